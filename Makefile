@@ -1,0 +1,39 @@
+# m2l_l2m: set-up, training and tests. `make train` and `make test` create the environment themselves.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+# CPU machines: install this torch build first (it lies on disk here); a GPU user sets TORCH_SPEC,
+# e.g. `make setup TORCH_SPEC="torch==2.13.0 --index-url <your CUDA wheel index>"`, or installs torch
+# into .venv before `make setup`.
+TORCH_SPEC ?= torch==2.13.0
+STAMP := $(VENV)/.installed
+
+.PHONY: help setup train test test-slow lint clean
+
+help: ## list the targets
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/'
+
+$(STAMP): pyproject.toml
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	@$(BIN)/python -c "import torch" 2>/dev/null || $(BIN)/pip install $(TORCH_SPEC)
+	$(BIN)/pip install -e ".[dev]"
+	@touch $(STAMP)
+
+setup: $(STAMP) ## create .venv and install the package with its dev tools (quick when done)
+
+train: setup ## the main job on the embedded synthetic corpus
+	WANDB_MODE=$${WANDB_MODE:-offline} $(BIN)/m2l data prepare --preset small
+
+test: setup ## the default test suite (no slow tests)
+	WANDB_MODE=offline WANDB_SILENT=true $(BIN)/pytest -m "not slow" -q
+
+test-slow: setup ## every test, the slow ones included
+	WANDB_MODE=offline WANDB_SILENT=true $(BIN)/pytest -q
+
+lint: setup ## ruff
+	$(BIN)/ruff check .
+
+clean: ## remove generated files (keeps .venv)
+	rm -rf outputs/* build dist src/*.egg-info .pytest_cache .ruff_cache
+	touch outputs/.gitkeep

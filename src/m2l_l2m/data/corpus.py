@@ -1,0 +1,242 @@
+"""From a release on disk to the preprocessed corpus: filter, split, z-score, vocabulary; cached.
+
+The cache holds the joint angles at the original 100 Hz, already z-scored, so that every offset of
+the 10 Hz down-sampling is a cheap strided view at batch time.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import logging
+import os
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from m2l_l2m.data.errors import DataFormatError
+from m2l_l2m.data.joints import KITML_JOINTS
+from m2l_l2m.data.kitml import OnError, ReleaseSource, SkippedRecord, iter_release
+from m2l_l2m.data.motion import NormStats
+from m2l_l2m.data.split import SPLITS, read_split_lists, split_by_motion
+from m2l_l2m.data.stats import MotionSummary, before_after, passes_filter
+from m2l_l2m.data.text import Vocabulary, normalize
+
+log = logging.getLogger(__name__)
+
+CACHE_VERSION = 1
+
+
+@dataclass(frozen=True)
+class CorpusConfig:
+    """Every setting that changes the preprocessed corpus (and so its cache key).
+
+    :ivar path: release folder or zip.
+    :ivar max_duration: motions of this many seconds or more are dropped (paper: 30).
+    :ivar min_annotations: motions with fewer annotations are dropped (paper: 1).
+    :ivar split_fractions: train/val/test fractions by motion (paper: 0.8/0.1/0.1).
+    :ivar split_seed: seed of the split.
+    :ivar split_ids: a folder with published ``train``/``val``/``test`` ID lists, used instead.
+    :ivar min_word_count: training-split words seen fewer times map to UNK.
+    :ivar on_error: ``raise`` at the first bad record, or ``skip`` it and count it.
+    """
+
+    path: str
+    max_duration: float = 30.0
+    min_annotations: int = 1
+    split_fractions: tuple[float, float, float] = (0.8, 0.1, 0.1)
+    split_seed: int = 0
+    split_ids: str | None = None
+    min_word_count: int = 1
+    on_error: OnError = "raise"
+    joints: tuple[str, ...] = KITML_JOINTS
+
+
+@dataclass
+class PreparedCorpus:
+    """The filtered, split and normalised corpus.
+
+    :ivar motion_ids: kept motions, sorted, length N.
+    :ivar joints: N tensors [T_i, J] float32, z-scored, at the release's 100 Hz.
+    :ivar annotations: N lists of normalised annotation strings (tokens joined by spaces).
+    :ivar splits: split name -> indices into the lists above.
+    :ivar vocab: built from the training annotations.
+    :ivar norm: statistics of the training motions.
+    :ivar meta: N meta dicts from ``<id>_meta.json``.
+    :ivar stats: ``{"before": ..., "after": ...}`` corpus statistics.
+    :ivar skipped: records passed over under ``on_error="skip"``, and motions lacking joints.
+    """
+
+    motion_ids: list[str]
+    joints: list[torch.Tensor]
+    annotations: list[list[str]]
+    splits: dict[str, list[int]]
+    vocab: Vocabulary
+    norm: NormStats
+    meta: list[dict[str, Any]]
+    stats: dict[str, dict[str, float | int]]
+    skipped: list[SkippedRecord] = field(default_factory=list)
+    dropped_by_split_lists: int = 0
+
+    def split_ids(self, split: str) -> list[str]:
+        return [self.motion_ids[i] for i in self.splits[split]]
+
+
+def cache_key(config: CorpusConfig, source: ReleaseSource) -> str:
+    """Hash of the config, the release's file listing (names, sizes, mtimes) and the cache format."""
+    payload = {
+        "version": CACHE_VERSION,
+        "config": {**dataclasses.asdict(config), "path": str(Path(config.path).resolve())},
+        "files": source.fingerprint(),
+    }
+    return hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def prepare_corpus(config: CorpusConfig, cache_dir: str | Path | None = None, progress: bool = False) -> PreparedCorpus:
+    """Load the preprocessed corpus from ``cache_dir`` or build it (and write the cache).
+
+    :raises FileNotFoundError: when the release path does not exist.
+    :raises DataFormatError: on the first bad record under ``on_error="raise"``.
+    """
+    with ReleaseSource(config.path) as source:
+        key = cache_key(config, source)
+    cache_file = Path(cache_dir) / f"corpus-{key}.pt" if cache_dir is not None else None
+    if cache_file is not None and cache_file.is_file():
+        log.info("loading preprocessed corpus from %s", cache_file)
+        return _load(cache_file)
+    started = time.perf_counter()
+    corpus = build_corpus(config, progress=progress)
+    log.info("preprocessed %d motions in %.1f s", len(corpus.motion_ids), time.perf_counter() - started)
+    if cache_file is not None:
+        _save(corpus, cache_file)
+    return corpus
+
+
+def build_corpus(config: CorpusConfig, progress: bool = False) -> PreparedCorpus:
+    """Read, filter, split and normalise a release (no cache)."""
+    skipped: list[SkippedRecord] = []
+    summaries: list[MotionSummary] = []
+    kept_ids: list[str] = []
+    raw_joints: list[np.ndarray] = []
+    annotations: list[list[str]] = []
+    metas: list[dict[str, Any]] = []
+    bar = _progress_bar("reading " + Path(config.path).name) if progress else None
+    callback = None
+    if bar is not None:
+        task = bar.add_task("records", total=None)
+
+        def callback(done: int, total: int) -> None:
+            bar.update(task, completed=done, total=total)
+
+    try:
+        if bar is not None:
+            bar.start()
+        for record in iter_release(config.path, on_error=config.on_error, skipped=skipped, progress=callback):
+            summary = MotionSummary.of(record.id, record.motion.duration, record.annotations)
+            summaries.append(summary)
+            if not passes_filter(summary, config.max_duration, config.min_annotations):
+                continue
+            missing = record.motion.missing_joints(config.joints)
+            if missing:
+                err = DataFormatError(
+                    record.mmm_file,
+                    f"record {record.id} JointOrder",
+                    f"lacks {len(missing)} joint(s): {', '.join(missing)}",
+                )
+                if config.on_error == "raise":
+                    raise err
+                skipped.append(SkippedRecord(record.id, err.file, str(err)))
+                continue
+            kept_ids.append(record.id)
+            raw_joints.append(record.motion.select_joints(config.joints))
+            annotations.append([normalize(a) for a in record.annotations])
+            metas.append(record.meta)
+    finally:
+        if bar is not None:
+            bar.stop()
+    if not kept_ids:
+        raise DataFormatError(config.path, "", "no usable motion after filtering (is it a KIT-ML release?)")
+
+    splits_by_id, dropped = _split(kept_ids, config)
+    position = {m: i for i, m in enumerate(kept_ids)}
+    splits = {name: [position[m] for m in ids] for name, ids in splits_by_id.items()}
+    norm = NormStats.fit(raw_joints[i] for i in splits["train"])
+    vocab = Vocabulary.build(
+        (a.split() for i in splits["train"] for a in annotations[i]), min_count=config.min_word_count
+    )
+    joints = [torch.from_numpy(norm.normalize(j)) for j in raw_joints]
+    return PreparedCorpus(
+        motion_ids=kept_ids,
+        joints=joints,
+        annotations=annotations,
+        splits=splits,
+        vocab=vocab,
+        norm=norm,
+        meta=metas,
+        stats=before_after(summaries, config.max_duration, config.min_annotations),
+        skipped=skipped,
+        dropped_by_split_lists=dropped,
+    )
+
+
+def _split(motion_ids: Sequence[str], config: CorpusConfig) -> tuple[dict[str, list[str]], int]:
+    """The split, and how many kept motions a published list does not mention."""
+    if config.split_ids is None:
+        return split_by_motion(motion_ids, config.split_fractions, config.split_seed), 0
+    lists = read_split_lists(config.split_ids)
+    present = set(motion_ids)
+    splits = {name: sorted(set(lists[name]) & present) for name in SPLITS}
+    if not splits["train"]:
+        raise ValueError(f"none of the training IDs in {config.split_ids} is in {config.path}")
+    listed = set().union(*map(set, splits.values()))
+    return splits, len(present - listed)
+
+
+def _save(corpus: PreparedCorpus, path: Path) -> None:
+    lengths = [int(j.shape[0]) for j in corpus.joints]
+    payload = {
+        "motion_ids": corpus.motion_ids,
+        "joints": torch.cat(corpus.joints) if corpus.joints else torch.zeros(0),
+        "lengths": lengths,
+        "annotations": corpus.annotations,
+        "splits": corpus.splits,
+        "vocab": corpus.vocab.words,
+        "norm": corpus.norm.to_dict(),
+        "meta": json.dumps(corpus.meta),
+        "stats": corpus.stats,
+        "skipped": [dataclasses.asdict(s) for s in corpus.skipped],
+        "dropped_by_split_lists": corpus.dropped_by_split_lists,
+    }
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(f".tmp{os.getpid()}")
+    torch.save(payload, tmp)
+    os.replace(tmp, path)  # atomic: a killed run never leaves half a cache behind
+
+
+def _load(path: Path) -> PreparedCorpus:
+    payload = torch.load(path, weights_only=True)
+    joints = list(torch.split(payload["joints"], payload["lengths"])) if payload["lengths"] else []
+    return PreparedCorpus(
+        motion_ids=payload["motion_ids"],
+        joints=joints,
+        annotations=payload["annotations"],
+        splits=payload["splits"],
+        vocab=Vocabulary(payload["vocab"]),
+        norm=NormStats.from_dict(payload["norm"]),
+        meta=json.loads(payload["meta"]),
+        stats=payload["stats"],
+        skipped=[SkippedRecord(**s) for s in payload["skipped"]],
+        dropped_by_split_lists=payload["dropped_by_split_lists"],
+    )
+
+
+def _progress_bar(description: str):  # noqa: ANN202 - rich is imported lazily
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    return Progress(TextColumn(description), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(), transient=True)

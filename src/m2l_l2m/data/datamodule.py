@@ -1,0 +1,202 @@
+"""The LightningDataModule shared by both directions."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, Literal
+
+import lightning as L
+from torch.utils.data import DataLoader, Dataset
+
+from m2l_l2m.data.corpus import CorpusConfig, PreparedCorpus, prepare_corpus
+from m2l_l2m.data.datasets import AnnotationDataset, Collator, LengthBucketBatchSampler, MotionDataset
+from m2l_l2m.data.motion import NormStats, downsampled_length
+from m2l_l2m.data.split import SPLITS
+from m2l_l2m.data.text import Vocabulary
+
+log = logging.getLogger(__name__)
+
+EvalView = Literal["annotations", "motions"]
+
+
+class MotionLanguageDataModule(L.LightningDataModule):
+    """Padded, down-sampled motions and tokenised sentences from a KIT-ML release or the synthetic corpus.
+
+    Training: each annotation with each of ``train_offsets`` versions of its motion.
+    Validation/test: the ``annotations`` view (each annotation once, at ``eval_offset``) for losses,
+    and the ``motions`` view (each motion once, with all its references) for decoding and BLEU,
+    through :meth:`eval_dataloader`. ``val_dataloader``/``test_dataloader`` give the annotations view.
+
+    :param source: ``kitml`` (read ``path``) or ``synthetic`` (generate ``preset`` with ``seed``
+        under ``data_root`` on first use, then reuse it).
+    :param pad_to: ``batch`` (each batch's longest), ``dataset`` (the corpus's longest, as the
+        paper: 300 steps at 10 Hz) or a number of steps.
+    """
+
+    def __init__(
+        self,
+        source: Literal["kitml", "synthetic"] = "synthetic",
+        path: str | None = None,
+        preset: str = "small",
+        seed: int = 0,
+        data_root: str = "outputs/data",
+        cache_dir: str | None = "outputs/cache",
+        max_duration: float = 30.0,
+        min_annotations: int = 1,
+        split_fractions: Sequence[float] = (0.8, 0.1, 0.1),
+        split_seed: int = 0,
+        split_ids: str | None = None,
+        min_word_count: int = 1,
+        on_error: Literal["raise", "skip"] = "raise",
+        downsample_factor: int = 10,
+        train_offsets: Sequence[int] | None = None,
+        eval_offset: int = 0,
+        pad_to: str | int = "batch",
+        batch_size: int = 128,
+        eval_batch_size: int | None = None,
+        num_workers: int = 0,
+        bucket_by_length: bool = False,
+        shuffle_seed: int = 0,
+    ) -> None:
+        super().__init__()
+        if source not in ("kitml", "synthetic"):
+            raise ValueError(f"data.source must be 'kitml' or 'synthetic', got {source!r}")
+        if source == "kitml" and not path:
+            raise ValueError(
+                "data=kitml needs data.path: the release folder or zip (e.g. data.path=/data/2016-10-10.zip)"
+            )
+        if source == "kitml" and not Path(path).exists():
+            raise FileNotFoundError(f"data.path does not exist: {path} (the KIT-ML release folder or zip)")
+        offsets = list(range(downsample_factor)) if train_offsets is None else list(train_offsets)
+        for o in [*offsets, eval_offset]:
+            if not 0 <= o < downsample_factor:
+                raise ValueError(f"offsets must lie in [0, {downsample_factor}), got {o}")
+        if not (pad_to in ("batch", "dataset") or (isinstance(pad_to, int) and pad_to > 0)):
+            raise ValueError(f"data.pad_to must be 'batch', 'dataset' or a positive number, got {pad_to!r}")
+        self.save_hyperparameters(logger=False)
+        self.source, self.path, self.preset, self.seed = source, path, preset, seed
+        self.data_root, self.cache_dir = data_root, cache_dir
+        self.factor, self.train_offsets, self.eval_offset = downsample_factor, offsets, eval_offset
+        self.pad_to, self.batch_size = pad_to, batch_size
+        self.eval_batch_size = eval_batch_size or batch_size
+        self.num_workers, self.bucket_by_length, self.shuffle_seed = (
+            num_workers,
+            bucket_by_length,
+            shuffle_seed,
+        )
+        self._corpus_fields = dict(
+            max_duration=max_duration,
+            min_annotations=min_annotations,
+            split_fractions=tuple(split_fractions),
+            split_seed=split_seed,
+            split_ids=split_ids,
+            min_word_count=min_word_count,
+            on_error=on_error,
+        )
+        self.corpus: PreparedCorpus | None = None
+
+    # -- corpus -------------------------------------------------------------------------------------
+    def release_path(self) -> Path:
+        """The release this module reads (for ``synthetic``, generated here on first call)."""
+        if self.source == "kitml":
+            return Path(self.path)
+        from m2l_l2m.data.synthetic import ensure_release
+
+        return ensure_release(self.preset, self.seed, self.data_root)
+
+    def corpus_config(self) -> CorpusConfig:
+        return CorpusConfig(path=str(self.release_path()), **self._corpus_fields)
+
+    def prepare_data(self) -> None:
+        """Generate the synthetic release if needed and build the preprocessed cache (rank 0 only)."""
+        prepare_corpus(self.corpus_config(), self.cache_dir, progress=True)
+
+    def setup(self, stage: str | None = None) -> None:
+        if self.corpus is None:
+            self.corpus = prepare_corpus(self.corpus_config(), self.cache_dir)
+            c = self.corpus
+            log.info(
+                "corpus: %s motions (%s), vocabulary %d, %d skipped",
+                len(c.motion_ids),
+                " / ".join(f"{s} {len(c.splits[s])}" for s in SPLITS),
+                len(c.vocab),
+                len(c.skipped),
+            )
+
+    def _require(self) -> PreparedCorpus:
+        if self.corpus is None:
+            raise RuntimeError("call setup() before asking for data")
+        return self.corpus
+
+    @property
+    def vocab(self) -> Vocabulary:
+        return self._require().vocab
+
+    @property
+    def norm(self) -> NormStats:
+        return self._require().norm
+
+    @property
+    def num_joints(self) -> int:
+        return int(self._require().joints[0].shape[1])
+
+    def max_motion_steps(self) -> int:
+        """The longest down-sampled motion of the corpus (offset 0 is always the longest)."""
+        return max(downsampled_length(j.shape[0], self.factor, 0) for j in self._require().joints)
+
+    def _collator(self) -> Collator:
+        if self.pad_to == "batch":
+            return Collator(None)
+        return Collator(self.max_motion_steps() if self.pad_to == "dataset" else int(self.pad_to))
+
+    # -- datasets -----------------------------------------------------------------------------------
+    def dataset(self, split: str, view: EvalView | Literal["train"] = "annotations") -> Dataset:
+        """``train`` (every annotation x every training offset), ``annotations`` or ``motions``."""
+        c = self._require()
+        if split not in SPLITS:
+            raise ValueError(f"split must be one of {SPLITS}, got {split!r}")
+        indices = c.splits[split]
+        if view == "train":
+            return AnnotationDataset(c, indices, self.train_offsets, self.factor)
+        if view == "annotations":
+            return AnnotationDataset(c, indices, [self.eval_offset], self.factor)
+        if view == "motions":
+            return MotionDataset(c, indices, self.eval_offset, self.factor)
+        raise ValueError(f"view must be 'train', 'annotations' or 'motions', got {view!r}")
+
+    def _loader(self, dataset: Dataset, batch_size: int, shuffle: bool) -> DataLoader:
+        common: dict[str, Any] = dict(
+            collate_fn=self._collator(), num_workers=self.num_workers, persistent_workers=self.num_workers > 0
+        )
+        if self.bucket_by_length:
+            sampler = LengthBucketBatchSampler(
+                dataset.motion_lengths(), batch_size, shuffle=shuffle, seed=self.shuffle_seed
+            )
+            return DataLoader(dataset, batch_sampler=sampler, **common)
+        return DataLoader(dataset, batch_size=batch_size, shuffle=shuffle, **common)
+
+    def train_dataloader(self) -> DataLoader:
+        return self._loader(self.dataset("train", "train"), self.batch_size, shuffle=True)
+
+    def val_dataloader(self) -> DataLoader:
+        return self.eval_dataloader("val", "annotations")
+
+    def test_dataloader(self) -> DataLoader:
+        return self.eval_dataloader("test", "annotations")
+
+    def eval_dataloader(self, split: str, view: EvalView = "motions") -> DataLoader:
+        """A split in fixed order: each motion once (``motions``) or each annotation once."""
+        return self._loader(self.dataset(split, view), self.eval_batch_size, shuffle=False)
+
+    # -- checkpoints --------------------------------------------------------------------------------
+    def checkpoint_state(self) -> dict[str, Any]:
+        """What a checkpoint must carry to be used without the data: vocabulary, statistics, config."""
+        c = self._require()
+        return {
+            "vocab": c.vocab.words,
+            "norm": c.norm.to_dict(),
+            "data_config": dict(self.hparams),
+            "joints": list(CorpusConfig.__dataclass_fields__["joints"].default),
+        }

@@ -1,0 +1,196 @@
+"""Torch datasets over a prepared corpus, the batch type, collation and a length-bucketed sampler."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+
+import torch
+import torch.distributed as dist
+from torch.utils.data import Dataset, Sampler
+
+from m2l_l2m.data.corpus import PreparedCorpus
+from m2l_l2m.data.motion import downsample, downsampled_length, pad_motions, pad_words
+
+
+@dataclass
+class Example:
+    """One annotation (or one motion) with one down-sampled version of its motion."""
+
+    motion: torch.Tensor  # [T, J] z-scored joints at 10 Hz
+    words: list[int]  # SOS w_1 ... w_n EOS
+    motion_id: str
+    references: list[str]  # every normalised annotation of the motion
+    text: str  # the normalised annotation behind ``words``
+
+
+@dataclass
+class MotionLanguageBatch:
+    """A padded batch; B examples.
+
+    :ivar motion: [B, T, J+1] float32, z-scored joints then the active flag; zeros after each end.
+    :ivar motion_lengths: [B] int64 true lengths (the active steps).
+    :ivar words: [B, L] int64 ids, SOS ... EOS then PAD (0).
+    :ivar word_lengths: [B] int64, SOS and EOS included.
+    :ivar motion_ids: B motion IDs.
+    :ivar references: B lists of all normalised annotations of each motion (for corpus BLEU).
+    :ivar texts: B normalised annotations behind ``words``.
+    """
+
+    motion: torch.Tensor
+    motion_lengths: torch.Tensor
+    words: torch.Tensor
+    word_lengths: torch.Tensor
+    motion_ids: list[str]
+    references: list[list[str]]
+    texts: list[str]
+
+    def __len__(self) -> int:
+        return len(self.motion_ids)
+
+
+class AnnotationDataset(Dataset[Example]):
+    """Each annotation of the chosen motions, paired with its motion at each of the given offsets.
+
+    The training set uses all 10 offsets (10 examples per annotation); evaluation uses one.
+    """
+
+    def __init__(
+        self, corpus: PreparedCorpus, motion_indices: Sequence[int], offsets: Sequence[int], factor: int = 10
+    ) -> None:
+        self.corpus, self.factor = corpus, factor
+        self.items = [(m, a, o) for m in motion_indices for a in range(len(corpus.annotations[m])) for o in offsets]
+        self._encoded = {
+            m: [corpus.vocab.encode(text.split()) for text in corpus.annotations[m]] for m in motion_indices
+        }
+
+    def __len__(self) -> int:
+        return len(self.items)
+
+    def __getitem__(self, index: int) -> Example:
+        m, a, offset = self.items[index]
+        c = self.corpus
+        return Example(
+            motion=downsample(c.joints[m], self.factor, offset),
+            words=self._encoded[m][a],
+            motion_id=c.motion_ids[m],
+            references=c.annotations[m],
+            text=c.annotations[m][a],
+        )
+
+    def motion_lengths(self) -> list[int]:
+        """Down-sampled length of every item (for length bucketing)."""
+        return [downsampled_length(self.corpus.joints[m].shape[0], self.factor, o) for m, _, o in self.items]
+
+
+class MotionDataset(Dataset[Example]):
+    """Each motion once, at one offset, with all its references (decoding for corpus BLEU).
+
+    ``words`` and ``text`` carry the motion's first annotation.
+    """
+
+    def __init__(self, corpus: PreparedCorpus, motion_indices: Sequence[int], offset: int, factor: int = 10):
+        self.corpus, self.indices, self.offset, self.factor = corpus, list(motion_indices), offset, factor
+
+    def __len__(self) -> int:
+        return len(self.indices)
+
+    def __getitem__(self, index: int) -> Example:
+        m, c = self.indices[index], self.corpus
+        return Example(
+            motion=downsample(c.joints[m], self.factor, self.offset),
+            words=c.vocab.encode(c.annotations[m][0].split()),
+            motion_id=c.motion_ids[m],
+            references=c.annotations[m],
+            text=c.annotations[m][0],
+        )
+
+    def motion_lengths(self) -> list[int]:
+        return [downsampled_length(self.corpus.joints[m].shape[0], self.factor, self.offset) for m in self.indices]
+
+
+class Collator:
+    """Pads a list of examples into a :class:`MotionLanguageBatch` (picklable for worker processes).
+
+    :param pad_to: pad every batch's motions to this many steps (the paper pads to the dataset's
+        longest, 300 at 10 Hz); None pads to each batch's longest.
+    """
+
+    def __init__(self, pad_to: int | None = None) -> None:
+        self.pad_to = pad_to
+
+    def __call__(self, examples: Sequence[Example]) -> MotionLanguageBatch:
+        motion, motion_lengths = pad_motions([e.motion for e in examples], self.pad_to)
+        words, word_lengths = pad_words([e.words for e in examples])
+        return MotionLanguageBatch(
+            motion=motion,
+            motion_lengths=motion_lengths,
+            words=words,
+            word_lengths=word_lengths,
+            motion_ids=[e.motion_id for e in examples],
+            references=[list(e.references) for e in examples],
+            texts=[e.text for e in examples],
+        )
+
+
+class LengthBucketBatchSampler(Sampler[list[int]]):
+    """Batches of similar motion length, to cut padding work; shuffled each epoch (seed + epoch).
+
+    Indices are shuffled, cut into pools of ``batch_size * pool_batches``, each pool sorted by length
+    and cut into batches, and the batches shuffled. Under torch.distributed each rank takes every
+    ``world_size``-th batch (the batch count is rounded up by repeating batches, so ranks stay in step).
+    """
+
+    def __init__(
+        self,
+        lengths: Sequence[int],
+        batch_size: int,
+        shuffle: bool = True,
+        seed: int = 0,
+        pool_batches: int = 50,
+        drop_last: bool = False,
+    ) -> None:
+        if batch_size < 1:
+            raise ValueError(f"batch_size must be positive, got {batch_size}")
+        self.lengths = list(lengths)
+        self.batch_size, self.shuffle, self.seed = batch_size, shuffle, seed
+        self.pool_batches, self.drop_last = pool_batches, drop_last
+        self.epoch = 0
+
+    def set_epoch(self, epoch: int) -> None:
+        self.epoch = epoch
+
+    def _world(self) -> tuple[int, int]:
+        if dist.is_available() and dist.is_initialized():
+            return dist.get_rank(), dist.get_world_size()
+        return 0, 1
+
+    def _all_batches(self) -> list[list[int]]:
+        g = torch.Generator().manual_seed(self.seed + self.epoch)
+        n = len(self.lengths)
+        order = torch.randperm(n, generator=g).tolist() if self.shuffle else list(range(n))
+        pool = self.batch_size * self.pool_batches
+        batches: list[list[int]] = []
+        for start in range(0, n, pool):
+            chunk = sorted(order[start : start + pool], key=lambda i: self.lengths[i])
+            batches += [chunk[i : i + self.batch_size] for i in range(0, len(chunk), self.batch_size)]
+        if self.drop_last:
+            batches = [b for b in batches if len(b) == self.batch_size]
+        if self.shuffle:
+            batches = [batches[i] for i in torch.randperm(len(batches), generator=g).tolist()]
+        return batches
+
+    def __iter__(self) -> Iterator[list[int]]:
+        rank, world = self._world()
+        batches = self._all_batches()
+        if world > 1 and batches:
+            per_rank = math.ceil(len(batches) / world)
+            batches = (batches * math.ceil(per_rank * world / len(batches)))[: per_rank * world]
+            batches = batches[rank::world]
+        yield from batches
+
+    def __len__(self) -> int:
+        rank, world = self._world()
+        n = len(self._all_batches())
+        return math.ceil(n / world) if world > 1 else n

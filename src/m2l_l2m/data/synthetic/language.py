@@ -1,0 +1,216 @@
+"""Annotations for synthetic motions, and reading the motion's parameters back out of a sentence.
+
+The grammar writes what crowd-sourced annotators write: varied subjects ("a person", "someone"),
+tenses ("walks", "is walking"), optional detail (side, direction, speed and count are often left
+out), and noise (capitals, punctuation, double spaces, misspellings from the normaliser's table).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from m2l_l2m.data.synthetic.spec import MotionSpec
+from m2l_l2m.data.text import spelling_corrections, tokenize
+
+SUBJECTS = ("a person", "a human", "someone", "the subject", "a man", "a woman", "the person", "somebody")
+PRONOUNS = ("the", "his", "her", "their")
+
+VERBS: dict[str, tuple[str, str]] = {
+    "walk": ("walks", "is walking"), "jog": ("jogs", "is jogging"), "run": ("runs", "is running"),
+    "wave": ("waves", "is waving"), "wipe": ("wipes", "is wiping"), "stir": ("stirs", "is stirring"),
+    "throw": ("throws", "is throwing"), "raise_arms": ("raises", "is raising"), "kick": ("kicks", "is kicking"),
+    "stomp": ("stomps", "is stomping"), "squat": ("squats down", "is squatting"), "bow": ("bows", "is bowing"),
+    "jump": ("jumps", "is jumping"), "turn": ("turns", "is turning"), "pushed": ("is pushed", "gets pushed"),
+}  # fmt: skip
+OBJECTS: dict[str, tuple[str, ...]] = {
+    "wipe": ("a table", "the table", "a surface", "something"), "stir": ("something", "in a bowl", "a pot", ""),
+    "throw": ("something", "a ball", "an object"), "kick": ("", "something", "a ball"), "wave": ("", "", "hello"),
+}  # fmt: skip
+HAND_KINDS = ("wave", "wipe", "stir", "throw")
+FOOT_KINDS = ("kick", "stomp")
+DIRECTION_WORDS = {
+    "forward": ("forward", "forwards", "straight forward"), "backward": ("backward", "backwards"),
+    "left": ("to the left", "sideways to the left", "left"),
+    "right": ("to the right", "sideways to the right", "right"),
+    "circle": ("in a circle", "around in a circle", "in a big circle"),
+}  # fmt: skip
+SPEED_WORDS = {
+    "slow": ("slowly", "very slowly", "at a slow pace"), "fast": ("quickly", "fast", "rapidly", "at a fast pace"),
+    "normal": ("at normal speed", "at a normal pace"),
+}  # fmt: skip
+NUMBER_WORDS = {"one": 1, "two": 2, "three": 3, "four": 4, "five": 5}
+COUNT_WORDS = {1: ("once", "one time"), 2: ("twice", "two times")}
+
+# Reading back: the word forms of each kind (the first one found in a sentence decides).
+KIND_LEXICON: dict[str, str] = {}
+for _kind, _forms in {
+    "walk": "walk walks walking", "jog": "jog jogs jogging", "run": "run runs running",
+    "wave": "wave waves waving", "wipe": "wipe wipes wiping", "stir": "stir stirs stirring",
+    "throw": "throw throws throwing", "raise_arms": "raise raises raising lift lifts lifting",
+    "kick": "kick kicks kicking", "stomp": "stomp stomps stomping", "squat": "squat squats squatting",
+    "bow": "bow bows bowing", "jump": "jump jumps jumping", "turn": "turn turns turning",
+    "pushed": "push pushed pushes",
+}.items():  # fmt: skip
+    for _form in _forms.split():
+        KIND_LEXICON[_form] = _kind
+DIRECTIONAL_KINDS = ("walk", "jog", "run", "jump", "turn", "pushed")
+SPEED_LEXICON = {"slowly": "slow", "slow": "slow", "quickly": "fast", "fast": "fast", "rapidly": "fast",
+                 "quick": "fast", "normal": "normal", "normally": "normal"}  # fmt: skip
+ATTRIBUTES = ("kind", "side", "direction", "speed", "count")
+
+
+def describe(spec: MotionSpec, rng: np.random.Generator) -> str:
+    """One noisy annotation of a motion."""
+    return add_noise(clean_description(spec, rng), rng)
+
+
+def clean_description(spec: MotionSpec, rng: np.random.Generator, full: bool = False) -> str:
+    """A lower-case annotation without noise; ``full`` names every parameter the motion has."""
+
+    def pick(options: Sequence[str]) -> str:
+        return str(options[int(rng.integers(len(options)))])
+
+    def named(p: float) -> bool:
+        return full or rng.random() < p
+
+    kind = spec.kind
+    words = [pick(SUBJECTS), VERBS[kind][int(rng.random() < 0.35)]]
+    pronoun = pick(PRONOUNS)
+    if kind == "raise_arms":
+        if spec.side == "both":
+            words.append(pick(("both arms", f"{pronoun} arms" if pronoun != "the" else "both arms")))
+        elif named(0.8):
+            words.append(f"{pronoun} {spec.side} arm")
+        else:
+            words.append("an arm")
+    elif kind in OBJECTS and (obj := pick(OBJECTS[kind])):
+        words.append(obj)
+    if spec.side is not None and kind != "raise_arms" and named(0.7):
+        if spec.side == "both":
+            words.append("with both hands")
+        else:
+            limb = pick(("foot", "leg")) if kind in FOOT_KINDS else pick(("hand", "arm", "hand"))
+            words.append(f"{pick(('with', 'with', 'using'))} {pronoun} {spec.side} {limb}")
+    if spec.direction is not None and named(0.8):
+        phrase = pick(DIRECTION_WORDS[spec.direction])
+        if kind == "turn":
+            phrase = pick((f"to the {spec.direction}", spec.direction, f"around to the {spec.direction}"))
+        words.append(phrase)
+    tail: list[str] = []
+    if named(0.6 if spec.speed != "normal" else 0.1):
+        tail.append(pick(SPEED_WORDS[spec.speed]))
+    if spec.count is not None and named(0.6):
+        tail.append(count_phrase(spec.count, rng))
+    rng.shuffle(tail)
+    words += tail
+    if kind in ("walk", "jog", "run") and not full and rng.random() < 0.1:
+        words.append(pick(("and stops", "and then stands still")))
+    return " ".join(words)
+
+
+def count_phrase(count: int, rng: np.random.Generator) -> str:
+    if count in COUNT_WORDS and rng.random() < 0.7:
+        options = COUNT_WORDS[count]
+        return options[int(rng.integers(len(options)))]
+    number = next(w for w, n in NUMBER_WORDS.items() if n == count) if rng.random() < 0.7 else str(count)
+    return f"{number} times"
+
+
+def add_noise(sentence: str, rng: np.random.Generator) -> str:
+    """Annotator noise: a misspelling, capitals, a full stop, double and trailing spaces."""
+    words = sentence.split(" ")
+    misspell = _misspellings()
+    candidates = [i for i, w in enumerate(words) if w in misspell]
+    if candidates and rng.random() < 0.2:
+        i = candidates[int(rng.integers(len(candidates)))]
+        options = misspell[words[i]]
+        words[i] = options[int(rng.integers(len(options)))]
+    if rng.random() < 0.03:
+        i = int(rng.integers(len(words)))
+        words[i] = words[i].upper()
+    if rng.random() < 0.07:
+        i = int(rng.integers(len(words)))
+        words[i] += " "
+    text = " ".join(words)
+    if rng.random() < 0.65:
+        text = text[0].upper() + text[1:]
+    if rng.random() < 0.55:
+        text += "."
+    elif rng.random() < 0.05:
+        text += "!"
+    if rng.random() < 0.12:
+        text += " "
+    return text
+
+
+def _misspellings() -> dict[str, list[str]]:
+    out: dict[str, list[str]] = {}
+    for wrong, right in sorted(spelling_corrections().items()):
+        out.setdefault(right, []).append(wrong)
+    return out
+
+
+def attributes(sentence: str) -> dict[str, str | int | None]:
+    """The kind, side, direction, speed and count a sentence names; None for what it leaves out.
+
+    >>> attributes("Someone is waving with his LEFT hand twice.")
+    {'kind': 'wave', 'side': 'left', 'direction': None, 'speed': None, 'count': 2}
+    """
+    tokens = tokenize(sentence)
+    out: dict[str, str | int | None] = dict.fromkeys(ATTRIBUTES)
+    out["kind"] = next((KIND_LEXICON[t] for t in tokens if t in KIND_LEXICON), None)
+    lateral = "both" if "both" in tokens else "left" if "left" in tokens else "right" if "right" in tokens else None
+    if lateral is None and {"arms", "hands"} & set(tokens):
+        lateral = "both"  # "raises his arms"
+    if out["kind"] in DIRECTIONAL_KINDS:
+        if "circle" in tokens:
+            out["direction"] = "circle"
+        elif {"forward", "forwards"} & set(tokens):
+            out["direction"] = "forward"
+        elif {"backward", "backwards"} & set(tokens):
+            out["direction"] = "backward"
+        elif lateral in ("left", "right"):
+            out["direction"] = lateral
+    else:
+        out["side"] = lateral
+    out["speed"] = next((SPEED_LEXICON[t] for t in tokens if t in SPEED_LEXICON), None)
+    out["count"] = _count(tokens)
+    return out
+
+
+def _count(tokens: Sequence[str]) -> int | None:
+    for i, t in enumerate(tokens):
+        if t == "once":
+            return 1
+        if t == "twice":
+            return 2
+        if t in ("times", "time") and i > 0:
+            prev = tokens[i - 1]
+            if prev in NUMBER_WORDS:
+                return NUMBER_WORDS[prev]
+            if prev.isdigit():
+                return int(prev)
+    return None
+
+
+def semantic_accuracy(
+    descriptions: Sequence[str], truths: Sequence[Mapping[str, str | int | None]]
+) -> dict[str, float | int | None]:
+    """How often descriptions name the true parameters of their motions.
+
+    ``kind``: share of all descriptions naming the right kind. ``side``/``direction``/``speed``/
+    ``count``: share right among the descriptions that name that parameter (None where none does);
+    ``<name>_named`` counts those. ``n``: the number of descriptions.
+    """
+    if len(descriptions) != len(truths):
+        raise ValueError(f"{len(descriptions)} descriptions for {len(truths)} motions")
+    read = [attributes(d) for d in descriptions]
+    out: dict[str, float | int | None] = {"n": len(read)}
+    out["kind"] = float(np.mean([r["kind"] == t["kind"] for r, t in zip(read, truths)])) if read else None
+    for key in ("side", "direction", "speed", "count"):
+        hits = [r[key] == t.get(key) for r, t in zip(read, truths) if r[key] is not None]
+        out[key] = float(np.mean(hits)) if hits else None
+        out[f"{key}_named"] = len(hits)
+    return out

@@ -1,0 +1,199 @@
+"""Write a synthetic corpus as a KIT-ML release: a folder or a zip, byte-identical for a seed."""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import os
+import shutil
+import tempfile
+import zipfile
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from m2l_l2m.data.mmm import format_mmm
+from m2l_l2m.data.synthetic.animate import animate
+from m2l_l2m.data.synthetic.language import describe
+from m2l_l2m.data.synthetic.spec import MotionSpec
+
+GENERATOR_VERSION = 1
+SIGNIFICANT_DIGITS = 6  # as the release files
+ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+
+
+@dataclass(frozen=True)
+class Preset:
+    """Size and shape of a generated corpus.
+
+    :ivar annotation_counts: probabilities of 1, 2, 3, 4 annotations for an annotated motion.
+    """
+
+    motions: int
+    p_unannotated: float
+    p_long: float
+    annotation_counts: tuple[float, float, float, float] = (0.3, 0.35, 0.2, 0.15)
+
+
+PRESETS: dict[str, Preset] = {
+    "tiny": Preset(motions=60, p_unannotated=0.05, p_long=0.03),
+    "small": Preset(motions=500, p_unannotated=0.05, p_long=0.02),
+    # Release 2016-10-10: 3,911 motions, 6,278 annotations, about a quarter not annotated yet.
+    "kit": Preset(motions=3911, p_unannotated=0.265, p_long=0.015),
+}
+
+
+@dataclass(frozen=True)
+class GeneratedFile:
+    name: str
+    data: bytes
+
+
+def check_arguments(preset: str, seed: int) -> Preset:
+    if preset not in PRESETS:
+        raise ValueError(f"unknown preset {preset!r}; choose one of {', '.join(PRESETS)}")
+    if not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    return PRESETS[preset]
+
+
+def motion_ids(preset: Preset, seed: int) -> list[str]:
+    """Five-digit IDs, increasing with gaps (not consecutive), as in the release."""
+    rng = np.random.default_rng([seed, 0])
+    ids = 1 + np.cumsum(rng.integers(1, 4, size=preset.motions)) - 1
+    return [f"{int(i):05d}" for i in ids]
+
+
+def record_rng(seed: int, index: int) -> np.random.Generator:
+    """The random stream of motion number ``index``: records are independent of each other."""
+    return np.random.default_rng([seed, 1, index])
+
+
+def record_spec(preset: Preset, seed: int, index: int) -> MotionSpec:
+    """What motion number ``index`` shows, without drawing it."""
+    return MotionSpec.sample(record_rng(seed, index), p_long=preset.p_long)
+
+
+def generate_record(preset: Preset, seed: int, index: int, motion_id: str) -> list[GeneratedFile]:
+    """The three files of motion number ``index``; depends only on (preset, seed, index)."""
+    rng = record_rng(seed, index)
+    spec = MotionSpec.sample(rng, p_long=preset.p_long)
+    motion = animate(spec, rng)
+    if rng.random() < preset.p_unannotated:
+        annotations: list[str] = []
+    else:
+        n = 1 + int(rng.choice(4, p=preset.annotation_counts))
+        annotations = [describe(spec, rng) for _ in range(n)]
+    first_annotation_id = 1 + index * 4
+    meta = {
+        "motion_annotation_tool": {
+            "id": index + 1,
+            "annotation_ids": list(range(first_annotation_id, first_annotation_id + len(annotations))),
+        },
+        "source": {
+            "institution": {"name": "m2l_l2m synthetic corpus", "identifier": "synthetic"},
+            "database": {"identifier": "kit", "motion_id": index + 1, "motion_file_id": index + 1},
+        },
+        "nb_annotations": len(annotations),
+        "annotation_perplexities": [round(float(rng.uniform(1.5, 12.0)), 4) for _ in annotations],
+        "synthetic": {
+            "generator_version": GENERATOR_VERSION,
+            **spec.attributes(),
+            "long": spec.long,
+            "duration": round(motion.duration, 2),
+            "subject": spec.to_dict()["subject"],
+        },
+    }
+    return [
+        GeneratedFile(f"{motion_id}_mmm.xml", format_mmm(motion, SIGNIFICANT_DIGITS).encode()),
+        GeneratedFile(f"{motion_id}_annotations.json", json.dumps(annotations).encode()),
+        GeneratedFile(f"{motion_id}_meta.json", json.dumps(meta, indent=2).encode()),
+    ]
+
+
+def _generate_star(args: tuple[Preset, int, int, str]) -> list[GeneratedFile]:
+    return generate_record(*args)
+
+
+def iter_records(preset: Preset, seed: int, workers: int = 1) -> Iterator[list[GeneratedFile]]:
+    """Every record's files in ID order; with ``workers`` > 1 made in parallel, same bytes."""
+    jobs = [(preset, seed, i, mid) for i, mid in enumerate(motion_ids(preset, seed))]
+    if workers <= 1:
+        yield from map(_generate_star, jobs)
+        return
+    with multiprocessing.get_context("spawn").Pool(workers) as pool:
+        yield from pool.imap(_generate_star, jobs, chunksize=8)
+
+
+def generate_release(
+    preset: str,
+    seed: int,
+    out: str | Path,
+    as_zip: bool = False,
+    force: bool = False,
+    workers: int = 1,
+    progress: Callable[[int, int], None] | None = None,
+) -> Path:
+    """Write a corpus to ``out`` (a folder; with ``as_zip`` a zip file, ``.zip`` added if missing).
+
+    Files are streamed to disk one record at a time, so memory stays bounded for any preset.
+    Writing goes to a temporary name first: a killed run leaves no half-written release behind.
+
+    :raises FileExistsError: when ``out`` exists and is not empty, unless ``force``.
+    :raises ValueError: for an unknown preset or a negative seed.
+    """
+    config = check_arguments(preset, seed)
+    out = Path(out)
+    if as_zip and out.suffix != ".zip":
+        out = out.with_name(out.name + ".zip")
+    if out.exists() and (out.is_file() or any(out.iterdir())):
+        if not force:
+            raise FileExistsError(f"{out} exists and is not empty; pass --force to overwrite it")
+        shutil.rmtree(out) if out.is_dir() else out.unlink()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    total = config.motions
+    try:
+        if as_zip:
+            target = tmp / out.name
+            top = out.stem
+            with zipfile.ZipFile(target, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=6) as archive:
+                for done, files in enumerate(iter_records(config, seed, workers), start=1):
+                    for f in files:
+                        info = zipfile.ZipInfo(f"{top}/{f.name}", date_time=ZIP_DATE)
+                        info.compress_type = zipfile.ZIP_DEFLATED
+                        info.external_attr = 0o644 << 16
+                        archive.writestr(info, f.data)
+                    if progress:
+                        progress(done, total)
+            os.replace(target, out)
+            tmp.rmdir()
+        else:
+            for done, files in enumerate(iter_records(config, seed, workers), start=1):
+                for f in files:
+                    (tmp / f.name).write_bytes(f.data)
+                if progress:
+                    progress(done, total)
+            if out.exists():
+                out.rmdir()
+            os.replace(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out
+
+
+def default_release_dir(preset: str, seed: int, root: str | Path = "outputs/data") -> Path:
+    return Path(root) / f"synthetic-{preset}-seed{seed}-v{GENERATOR_VERSION}"
+
+
+def ensure_release(preset: str, seed: int, root: str | Path = "outputs/data", workers: int | None = None) -> Path:
+    """The synthetic release under ``root``, generated on first use and reused afterwards."""
+    check_arguments(preset, seed)
+    out = default_release_dir(preset, seed, root)
+    if out.is_dir() and any(out.iterdir()):
+        return out
+    n_workers = workers if workers is not None else (min(2, os.cpu_count() or 1) if preset == "kit" else 1)
+    return generate_release(preset, seed, out, workers=n_workers)

@@ -1,0 +1,40 @@
+"""Test helpers: the real MMM fixtures and writers of small releases in the KIT-ML layout."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import zipfile
+from pathlib import Path
+
+FIXTURES = Path(__file__).parent / "fixtures"
+REAL_MMM = FIXTURES / "00001_mmm.xml"
+MMM_40_JOINTS = FIXTURES / "test_mmm_40joints.xml"
+
+
+def write_record(folder: Path, motion_id: str, mmm_source: Path | str, annotations: list[str]) -> None:
+    """One record in the release layout: the MMM file (copied or given as text), annotations, meta."""
+    folder.mkdir(parents=True, exist_ok=True)
+    target = folder / f"{motion_id}_mmm.xml"
+    if isinstance(mmm_source, Path):
+        shutil.copyfile(mmm_source, target)
+    else:
+        target.write_text(mmm_source)
+    (folder / f"{motion_id}_annotations.json").write_text(json.dumps(annotations))
+    meta = {
+        "motion_annotation_tool": {"id": int(motion_id), "annotation_ids": list(range(len(annotations)))},
+        "source": {
+            "institution": {"name": "Karlsruhe Institute of Technology", "identifier": "kit"},
+            "database": {"identifier": "kit", "motion_id": 18, "motion_file_id": 42},
+        },
+        "nb_annotations": len(annotations),
+        "annotation_perplexities": [3.0] * len(annotations),
+    }
+    (folder / f"{motion_id}_meta.json").write_text(json.dumps(meta))
+
+
+def zip_folder(folder: Path, zip_path: Path, top: str = "2016-10-10") -> Path:
+    with zipfile.ZipFile(zip_path, "w") as z:
+        for p in sorted(folder.iterdir()):
+            z.write(p, f"{top}/{p.name}")
+    return zip_path
