@@ -8,6 +8,8 @@ BIN := $(VENV)/bin
 # into .venv before `make setup`.
 TORCH_SPEC ?= torch==2.13.0
 STAMP := $(VENV)/.installed
+# one folder per `make train`, fixed when make starts (simple expansion)
+RUN_DIR := outputs/make_train/$(shell date +%Y-%m-%d_%H-%M-%S)
 
 .PHONY: help setup train test test-slow lint clean
 
@@ -22,8 +24,9 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP) ## create .venv and install the package with its dev tools (quick when done)
 
-train: setup ## the main job on the embedded synthetic corpus
-	WANDB_MODE=$${WANDB_MODE:-offline} $(BIN)/m2l data prepare --preset small
+train: setup ## the main job on the embedded synthetic corpus: train, then evaluate (outputs/make_train/)
+	WANDB_MODE=$${WANDB_MODE:-offline} $(BIN)/m2l-train experiment=synthetic_m2l hydra.run.dir=$(RUN_DIR)/m2l
+	$(BIN)/m2l-eval ckpt_path=$(RUN_DIR)/m2l/checkpoints/last.ckpt hydra.run.dir=$(RUN_DIR)/m2l/eval
 
 test: setup ## the default test suite (no slow tests)
 	WANDB_MODE=offline WANDB_SILENT=true $(BIN)/pytest -m "not slow" -q

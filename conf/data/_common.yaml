@@ -1,5 +1,6 @@
 # Every knob of the data pipeline (paper section 3 and 5.1); shared by data=synthetic and data=kitml.
 _target_: m2l_l2m.data.datamodule.MotionLanguageDataModule
+_convert_: all                     # plain lists and dicts, so checkpoints hold no OmegaConf objects
 data_root: ${paths.data_dir}       # where generated corpora live
 cache_dir: ${paths.cache_dir}      # preprocessed tensors, one file per data-config hash; null: no cache
 # filter (paper: drop motions of 30 s or more and motions without annotations)
@@ -23,3 +24,4 @@ eval_batch_size: null              # null: batch_size
 num_workers: 0
 bucket_by_length: false            # batches of similar motion length, less padding work
 shuffle_seed: 0
+val_views: [annotations, motions]   # validation loaders: losses on each annotation, decoding on each motion

@@ -55,7 +55,7 @@ def test_pad_to_dataset_uses_the_longest_motion(tiny_release: Path, tmp_path: Pa
     module = MotionLanguageDataModule(source="kitml", path=str(tiny_release), cache_dir=None, pad_to="dataset",
                                       batch_size=4)  # fmt: skip
     module.setup()
-    batch = next(iter(module.val_dataloader()))
+    batch = next(iter(module.val_dataloader()[0]))
     assert batch.motion.shape[1] == module.max_motion_steps() <= 300
 
 

@@ -120,6 +120,17 @@ def cmd_data_prepare(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_bench_decode(args: argparse.Namespace) -> int:
+    from m2l_l2m.cli.bench import bench_decode, print_bench
+
+    result = bench_decode(
+        batch=args.batch, beam=args.beam, steps=args.steps, max_length=args.max_length,
+        reference_items=args.reference_items, threads=args.threads,
+    )  # fmt: skip
+    print_bench(result, args.json)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="m2l", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -156,6 +167,19 @@ def build_parser() -> argparse.ArgumentParser:
     synth.add_argument("--plot", action="store_true", help="also draw one PNG of joint trajectories per kind")
     synth.add_argument("--plot-dir", default="outputs/plots/synthetic", help="where --plot writes")
     synth.set_defaults(func=cmd_data_synth)
+
+    bench = commands.add_parser("bench", help="benchmarks that print figures").add_subparsers(
+        dest="bench_command", required=True
+    )
+    decode = bench.add_parser("decode", help="batched beam decoding vs the per-example implementation")
+    decode.add_argument("--json", action="store_true")
+    decode.add_argument("--batch", type=int, default=128)
+    decode.add_argument("--beam", type=int, default=5)
+    decode.add_argument("--steps", type=int, default=70, help="motion length at 10 Hz")
+    decode.add_argument("--max-length", type=int, default=30, help="words per description")
+    decode.add_argument("--reference-items", type=int, default=8, help="motions for the per-example run")
+    decode.add_argument("--threads", type=int, default=None)
+    decode.set_defaults(func=cmd_bench_decode)
     return parser
 
 

@@ -26,8 +26,9 @@ class MotionLanguageDataModule(L.LightningDataModule):
 
     Training: each annotation with each of ``train_offsets`` versions of its motion.
     Validation/test: the ``annotations`` view (each annotation once, at ``eval_offset``) for losses,
-    and the ``motions`` view (each motion once, with all its references) for decoding and BLEU,
-    through :meth:`eval_dataloader`. ``val_dataloader``/``test_dataloader`` give the annotations view.
+    and the ``motions`` view (each motion once, with all its references) for decoding and BLEU.
+    ``val_dataloader``/``test_dataloader`` give one loader per entry of ``val_views`` (in order;
+    a single view gives a single loader); :meth:`eval_dataloader` gives any split and view.
 
     :param source: ``kitml`` (read ``path``) or ``synthetic`` (generate ``preset`` with ``seed``
         under ``data_root`` on first use, then reuse it).
@@ -59,6 +60,7 @@ class MotionLanguageDataModule(L.LightningDataModule):
         num_workers: int = 0,
         bucket_by_length: bool = False,
         shuffle_seed: int = 0,
+        val_views: Sequence[str] = ("annotations", "motions"),
     ) -> None:
         super().__init__()
         if source not in ("kitml", "synthetic"):
@@ -75,7 +77,11 @@ class MotionLanguageDataModule(L.LightningDataModule):
                 raise ValueError(f"offsets must lie in [0, {downsample_factor}), got {o}")
         if not (pad_to in ("batch", "dataset") or (isinstance(pad_to, int) and pad_to > 0)):
             raise ValueError(f"data.pad_to must be 'batch', 'dataset' or a positive number, got {pad_to!r}")
+        for view in val_views:
+            if view not in ("annotations", "motions"):
+                raise ValueError(f"data.val_views entries must be 'annotations' or 'motions', got {view!r}")
         self.save_hyperparameters(logger=False)
+        self.val_views = list(val_views)
         self.source, self.path, self.preset, self.seed = source, path, preset, seed
         self.data_root, self.cache_dir = data_root, cache_dir
         self.factor, self.train_offsets, self.eval_offset = downsample_factor, offsets, eval_offset
@@ -111,7 +117,11 @@ class MotionLanguageDataModule(L.LightningDataModule):
 
     def prepare_data(self) -> None:
         """Generate the synthetic release if needed and build the preprocessed cache (rank 0 only)."""
-        prepare_corpus(self.corpus_config(), self.cache_dir, progress=True)
+        if self.corpus is not None:
+            return
+        corpus = prepare_corpus(self.corpus_config(), self.cache_dir, progress=True)
+        if self.cache_dir is None:  # nothing to load from in setup(): keep what was built
+            self.corpus = corpus
 
     def setup(self, stage: str | None = None) -> None:
         if self.corpus is None:
@@ -180,11 +190,13 @@ class MotionLanguageDataModule(L.LightningDataModule):
     def train_dataloader(self) -> DataLoader:
         return self._loader(self.dataset("train", "train"), self.batch_size, shuffle=True)
 
-    def val_dataloader(self) -> DataLoader:
-        return self.eval_dataloader("val", "annotations")
+    def val_dataloader(self) -> DataLoader | list[DataLoader]:
+        loaders = [self.eval_dataloader("val", view) for view in self.val_views]
+        return loaders[0] if len(loaders) == 1 else loaders
 
-    def test_dataloader(self) -> DataLoader:
-        return self.eval_dataloader("test", "annotations")
+    def test_dataloader(self) -> DataLoader | list[DataLoader]:
+        loaders = [self.eval_dataloader("test", view) for view in self.val_views]
+        return loaders[0] if len(loaders) == 1 else loaders
 
     def eval_dataloader(self, split: str, view: EvalView = "motions") -> DataLoader:
         """A split in fixed order: each motion once (``motions``) or each annotation once."""
@@ -197,6 +209,6 @@ class MotionLanguageDataModule(L.LightningDataModule):
         return {
             "vocab": c.vocab.words,
             "norm": c.norm.to_dict(),
-            "data_config": dict(self.hparams),
+            "data_config": {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.hparams.items()},
             "joints": list(CorpusConfig.__dataclass_fields__["joints"].default),
         }

@@ -1,0 +1,4 @@
+defaults:
+  - default
+  - _self_
+lr_monitor: null

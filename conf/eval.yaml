@@ -1,0 +1,25 @@
+# m2l-eval: decode the chosen splits with a checkpoint and write the paper's tables.
+#   m2l-eval ckpt_path=outputs/train/m2l/runs/<run>/checkpoints/last.ckpt
+defaults:
+  - _self_
+  - paths: default
+
+ckpt_path: ???           # a checkpoint of m2l-train (self-contained: vocabulary, statistics, data config)
+splits: [train, test]
+batch_size: 64
+device: auto             # auto | cpu | cuda
+decoding:                # null: the checkpoint's own settings
+  width: null
+  max_length: null
+  length_penalty: null
+data:                    # overrides of the checkpoint's data config (null: keep), e.g. a moved release
+  path: null
+  data_root: null
+  cache_dir: null
+  on_error: null
+
+hydra:
+  run:
+    dir: ${paths.output_root}/eval/runs/${now:%Y-%m-%d_%H-%M-%S.%f}
+  job:
+    chdir: false

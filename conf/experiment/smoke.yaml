@@ -1,0 +1,19 @@
+# @package _global_
+# CI smoke training on the tiny synthetic corpus: a few batches, both directions (task=m2l|l2m).
+defaults:
+  - override /data: synthetic
+  - override /logger: csv
+
+data:
+  preset: tiny
+  batch_size: 16
+  eval_batch_size: 32
+trainer:
+  max_epochs: 2
+  limit_train_batches: 4
+  limit_val_batches: 2
+  num_sanity_val_steps: 0
+  log_every_n_steps: 1
+model:
+  decoding:
+    max_length: 12

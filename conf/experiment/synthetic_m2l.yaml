@@ -1,0 +1,17 @@
+# @package _global_
+# Motion to language on the small synthetic corpus, sized for a 2-core CPU (minutes).
+defaults:
+  - override /task: m2l
+  - override /data: synthetic
+  - override /trainer: cpu
+
+data:
+  preset: small
+  batch_size: 128
+  bucket_by_length: true
+trainer:
+  max_epochs: 12
+model:
+  bleu_every_n_epochs: 4
+  decoding:
+    max_length: 24

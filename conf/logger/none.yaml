@@ -1,0 +1,1 @@
+# No logger (use callbacks=no_logger too: the learning-rate monitor needs one).

@@ -1,0 +1,3 @@
+# Motion to language: describe motions with words.
+name: m2l
+optimized_metric: val/bleu_rank1

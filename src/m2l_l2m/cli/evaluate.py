@@ -1,0 +1,190 @@
+"""``m2l-eval``: decode splits with a checkpoint; BLEU per rank (paper table 2), baselines, semantics."""
+
+from __future__ import annotations
+
+import json
+import logging
+import sys
+from pathlib import Path
+from typing import Any
+
+import hydra
+import torch
+from omegaconf import DictConfig, OmegaConf
+
+from m2l_l2m.cli.hydra_app import config_dir, write_json
+from m2l_l2m.data.datamodule import MotionLanguageDataModule
+from m2l_l2m.data.motion import downsample
+from m2l_l2m.metrics.baselines import most_frequent_sentence, nearest_neighbour_descriptions
+from m2l_l2m.metrics.bleu import RankedBleu, corpus_bleu
+
+log = logging.getLogger("m2l_l2m.eval")
+RANK_NAMES = ("1st", "2nd", "3rd", "4th", "5th", "6th", "7th", "8th", "9th", "10th")
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that cannot be used: missing, unreadable, of the other direction, mismatched data."""
+
+
+def read_checkpoint_info(path: str | Path) -> dict[str, Any]:
+    """The ``m2l_l2m`` entry of a checkpoint (its task), with clear errors for unusable files."""
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"checkpoint not found: {path}")
+    try:
+        checkpoint = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as err:  # torch raises many kinds for a damaged file
+        raise CheckpointError(f"cannot read checkpoint {path}: {type(err).__name__}: {err}") from err
+    info = checkpoint.get("m2l_l2m") if isinstance(checkpoint, dict) else None
+    if not info:
+        raise CheckpointError(f"{path} is not a checkpoint of m2l-train (it has no 'm2l_l2m' entry)")
+    return info
+
+
+def _device(name: str) -> torch.device:
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)
+
+
+def load_m2l(path: str | Path, device: torch.device):  # noqa: ANN201 - M2LModule, imported lazily
+    from m2l_l2m.lit.m2l_module import M2LModule
+
+    info = read_checkpoint_info(path)
+    if info.get("task") != "m2l":
+        raise CheckpointError(
+            f"{path} is a {info.get('task')!r} checkpoint; a motion-to-language ('m2l') checkpoint is needed here"
+        )
+    module = M2LModule.load_from_checkpoint(path, map_location=device)
+    return module.eval().to(device)
+
+
+def datamodule_for(data_config: dict[str, Any], overrides: dict[str, Any], batch_size: int) -> MotionLanguageDataModule:
+    """The checkpoint's data config with the non-null overrides applied, set up."""
+    config = {**data_config, **{k: v for k, v in overrides.items() if v is not None}, "eval_batch_size": batch_size}
+    dm = MotionLanguageDataModule(**config)
+    dm.prepare_data()
+    dm.setup()
+    return dm
+
+
+def check_vocabulary(checkpoint_words: list[str], data_words: list[str], path: str) -> None:
+    if checkpoint_words == data_words:
+        return
+    first = next((i for i, (a, b) in enumerate(zip(checkpoint_words, data_words)) if a != b), None)
+    where = f"first difference at id {first}: {checkpoint_words[first]!r} vs {data_words[first]!r}" if first else ""
+    raise CheckpointError(
+        f"the data's vocabulary ({len(data_words)} words) does not match checkpoint {path} "
+        f"({len(checkpoint_words)} words){'; ' + where if where else ''}: "
+        "evaluate with the data config it was trained on"
+    )
+
+
+def evaluate_m2l(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
+    device = _device(cfg.device)
+    module = load_m2l(cfg.ckpt_path, device)
+    state = module.hparams.data_state
+    dm = datamodule_for(state["data_config"], OmegaConf.to_container(cfg.data), cfg.batch_size)
+    check_vocabulary(state["vocab"], dm.vocab.words, cfg.ckpt_path)
+    decoding = {k: v for k, v in OmegaConf.to_container(cfg.decoding).items() if v is not None}
+    width = decoding.get("width", module.decoding["width"])
+    corpus = dm.corpus
+    train_idx = corpus.splits["train"]
+    train_annotations = [corpus.annotations[i] for i in train_idx]
+    train_motions = [downsample(corpus.joints[i], dm.factor, dm.eval_offset) for i in train_idx]
+    constant = most_frequent_sentence(train_annotations)
+    results: dict[str, Any] = {"task": "m2l", "checkpoint": str(cfg.ckpt_path), "bleu": {}, "baselines": {}}
+    semantic: dict[str, Any] = {}
+    lines = []
+    for split in cfg.splits:
+        bleu = RankedBleu(width)
+        ids, refs, rank1 = [], [], []
+        loader = dm.eval_dataloader(split, "motions")
+        for batch in _progress(loader, f"{split}: describing"):
+            ranked = module.describe(batch.motion.to(device), batch.motion_lengths.to(device), **decoding)
+            bleu.update([[d.text for d in r] for r in ranked], batch.references)
+            for motion_id, references, r in zip(batch.motion_ids, batch.references, ranked):
+                ids.append(motion_id)
+                refs.append(references)
+                rank1.append(r[0].text)
+                hypotheses = [{"text": d.text, "log_prob": d.log_prob} for d in r]
+                line = {"id": motion_id, "split": split, "references": references, "hypotheses": hypotheses}
+                lines.append(json.dumps(line))
+        results["bleu"][split] = bleu.compute()
+        indices = [corpus.motion_ids.index(i) for i in ids]
+        queries = [downsample(corpus.joints[i], dm.factor, dm.eval_offset) for i in indices]
+        exclude = [train_idx.index(i) if split == "train" else None for i in indices]
+        neighbours = nearest_neighbour_descriptions(queries, train_motions, train_annotations, exclude=exclude)
+        results["baselines"][split] = {
+            "most_frequent_sentence": corpus_bleu([constant] * len(ids), refs),
+            "nearest_neighbour": corpus_bleu(neighbours, refs),
+        }
+        truths = [corpus.meta[i].get("synthetic") for i in indices]
+        if truths and all(t is not None for t in truths):
+            from m2l_l2m.data.synthetic import semantic_accuracy
+
+            semantic[split] = semantic_accuracy(rank1, truths)
+    results["baselines"]["most_frequent_sentence_text"] = constant
+    results["semantic_accuracy"] = semantic
+    (out_dir / "hypotheses.jsonl").write_text("\n".join(lines) + "\n")
+    write_json(out_dir / "results.json", results)
+    (out_dir / "results.md").write_text(results_markdown(results, width))
+    return results
+
+
+def results_markdown(results: dict[str, Any], width: int) -> str:
+    """The paper's table 2 layout (rows Train/Test, columns 1st..5th), then baselines and semantics."""
+    header = "| split | " + " | ".join(RANK_NAMES[:width]) + " |"
+    rule = "|---|" + "---:|" * width
+    rows = [
+        f"| {s.capitalize()} | " + " | ".join(f"{v:.4f}" for v in vals) + " |" for s, vals in results["bleu"].items()
+    ]
+    out = ["# Motion to language: corpus BLEU-4 per hypothesis rank", "", header, rule, *rows, ""]
+    out += ["## Baselines (BLEU-4)", "", "| split | most frequent sentence | nearest neighbour |", "|---|---:|---:|"]
+    for split, b in results["baselines"].items():
+        if isinstance(b, dict):
+            out.append(f"| {split.capitalize()} | {b['most_frequent_sentence']:.4f} | {b['nearest_neighbour']:.4f} |")
+    out += ["", f'Most frequent training sentence: "{results["baselines"].get("most_frequent_sentence_text", "")}".']
+    out += ["Nearest neighbour: the first annotation of the training motion with the closest per-joint mean and "
+            "standard deviation (leave-one-out on the training split).", ""]  # fmt: skip
+    if results.get("semantic_accuracy"):
+        out += ["## Semantic accuracy of the rank-1 description (synthetic corpus)", "",
+                "| split | kind | side | direction | speed | count |", "|---|---:|---:|---:|---:|---:|"]  # fmt: skip
+        for split, s in results["semantic_accuracy"].items():
+            cells = [_pct(s["kind"])] + [
+                f"{_pct(s[k])} ({s[k + '_named']})" for k in ("side", "direction", "speed", "count")
+            ]
+            out.append(f"| {split.capitalize()} | " + " | ".join(cells) + " |")
+        out += ["", "kind: share of all motions; others: share right where the description names it (count named).", ""]
+    return "\n".join(out)
+
+
+def _pct(value: float | None) -> str:
+    return "n/a" if value is None else f"{100 * value:.1f}%"
+
+
+def _progress(iterable, description: str):  # noqa: ANN001, ANN202
+    from rich.progress import track
+
+    return track(iterable, description=description, transient=True, disable=not sys.stderr.isatty())
+
+
+@hydra.main(version_base="1.3", config_path=config_dir(), config_name="eval")
+def main(cfg: DictConfig) -> None:
+    from hydra.core.hydra_config import HydraConfig
+
+    out_dir = Path(HydraConfig.get().runtime.output_dir)
+    try:
+        info = read_checkpoint_info(cfg.ckpt_path)
+        if info.get("task") != "m2l":
+            raise CheckpointError(f"{cfg.ckpt_path}: evaluation of {info.get('task')!r} checkpoints is not built yet")
+        results = evaluate_m2l(cfg, out_dir)
+    except (CheckpointError, FileNotFoundError, ValueError) as err:
+        sys.exit(f"m2l-eval: error: {err}")
+    print((out_dir / "results.md").read_text())
+    print(f"results: {out_dir / 'results.json'}; hypotheses: {out_dir / 'hypotheses.jsonl'}")
+    del results
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,92 @@
+"""``m2l-train``: the Hydra training app for both directions (``task=m2l`` | ``task=l2m``)."""
+
+from __future__ import annotations
+
+import logging
+import sys
+from pathlib import Path
+
+import hydra
+import lightning as L
+from hydra.core.hydra_config import HydraConfig
+from hydra.utils import instantiate
+from omegaconf import DictConfig, OmegaConf
+
+from m2l_l2m.cli.hydra_app import config_dir, finish_wandb, instantiate_group, write_json
+
+log = logging.getLogger("m2l_l2m.train")
+
+
+def resolve_checkpoint(ckpt_path: str | None, output_dir: Path, output_root: Path, task: str) -> str | None:
+    """``last``: this run's ``last.ckpt``, else the newest ``last.ckpt`` of this task under ``output_root``."""
+    if ckpt_path in (None, "", "null"):
+        return None
+    if ckpt_path != "last":
+        if not Path(ckpt_path).is_file():
+            raise FileNotFoundError(f"ckpt_path does not exist: {ckpt_path}")
+        return ckpt_path
+    own = output_dir / "checkpoints" / "last.ckpt"
+    if own.is_file():
+        return str(own)
+    candidates = sorted(
+        (output_root / "train" / task).glob("*/*/checkpoints/last.ckpt"), key=lambda p: p.stat().st_mtime
+    )
+    candidates += sorted(
+        (output_root / "train" / task).glob("*/*/*/checkpoints/last.ckpt"), key=lambda p: p.stat().st_mtime
+    )
+    if not candidates:
+        raise FileNotFoundError(f"ckpt_path=last: no last.ckpt under {output_root / 'train' / task}")
+    newest = max(candidates, key=lambda p: p.stat().st_mtime)
+    log.info("resuming from %s", newest)
+    return str(newest)
+
+
+def train(cfg: DictConfig) -> float | None:
+    """Build data, module, callbacks, loggers and trainer from ``cfg``; fit; return the optimised metric."""
+    if cfg.get("seed") is not None:
+        L.seed_everything(cfg.seed, workers=True)
+    output_dir = Path(cfg.paths.output_dir)
+    datamodule = instantiate(cfg.data)
+    datamodule.prepare_data()
+    datamodule.setup("fit")
+    module = instantiate(cfg.model, data_state=datamodule.checkpoint_state())
+    if hasattr(module, "parameter_report"):
+        log.info("parameters: %s", module.parameter_report())
+    loggers = instantiate_group(cfg.get("logger"))
+    trainer = instantiate(cfg.trainer, callbacks=instantiate_group(cfg.get("callbacks")), logger=loggers or False)
+    for logger in loggers:
+        logger.log_hyperparams(OmegaConf.to_container(cfg, resolve=True))
+    ckpt = resolve_checkpoint(cfg.get("ckpt_path"), output_dir, Path(cfg.paths.output_root), cfg.task.name)
+    trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt)
+    metrics = {k: float(v) for k, v in trainer.callback_metrics.items()}
+    checkpoint = trainer.checkpoint_callback
+    write_json(
+        output_dir / "metrics.json",
+        {
+            "task": cfg.task.name,
+            "epochs": trainer.current_epoch,
+            "metrics": metrics,
+            "best_checkpoint": getattr(checkpoint, "best_model_path", None) or None,
+            "last_checkpoint": str(output_dir / "checkpoints" / "last.ckpt"),
+        },
+    )
+    value = metrics.get(cfg.get("optimized_metric") or "")
+    log.info("done: %s = %s; outputs in %s", cfg.get("optimized_metric"), value, output_dir)
+    return value
+
+
+@hydra.main(version_base="1.3", config_path=config_dir(), config_name="train")
+def main(cfg: DictConfig) -> float | None:
+    try:
+        return train(cfg)
+    except (FileNotFoundError, ValueError, FloatingPointError) as err:
+        log.error("%s", err)
+        if HydraConfig.initialized() and HydraConfig.get().mode.name == "MULTIRUN":
+            raise
+        sys.exit(f"m2l-train: error: {err}")
+    finally:
+        finish_wandb()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,1 @@
+"""Decoding: beam search over a model's step function."""

@@ -1,0 +1,1 @@
+"""LightningModules: steps, optimisers, validation decoding. Models stay plain torch.nn."""

@@ -1,0 +1,136 @@
+"""The LightningModule for motion to language: losses, optimiser, validation beam decoding and BLEU."""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+import lightning as L
+import torch
+
+from m2l_l2m.data.datasets import MotionLanguageBatch
+from m2l_l2m.data.motion import NormStats
+from m2l_l2m.data.text import Vocabulary
+from m2l_l2m.decoding.describe import Description, describe
+from m2l_l2m.metrics.bleu import RankedBleu
+from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage, masked_cross_entropy, parameter_report
+
+log = logging.getLogger(__name__)
+
+CHECKPOINT_KEY = "m2l_l2m"
+
+
+class M2LModule(L.LightningModule):
+    """Trains :class:`MotionToLanguage`; every ``bleu_every_n_epochs`` epochs the validation
+    hook decodes each validation motion once and logs corpus BLEU-4 per rank.
+
+    :param data_state: the DataModule's ``checkpoint_state()`` (vocabulary, normalisation
+        statistics, data config): saved in every checkpoint, so it needs nothing else.
+    :param net: model sizes (see :class:`M2LConfig`).
+    :param optim: NAdam settings (``lr``, ``betas``, ``weight_decay``).
+    :param decoding: beam ``width``, ``max_length``, ``length_penalty``.
+    """
+
+    task = "m2l"
+
+    def __init__(
+        self,
+        data_state: dict[str, Any],
+        net: dict[str, Any] | None = None,
+        optim: dict[str, Any] | None = None,
+        decoding: dict[str, Any] | None = None,
+        bleu_every_n_epochs: int = 1,
+        log_examples: int = 8,
+    ) -> None:
+        super().__init__()
+        self.save_hyperparameters()
+        self.vocab = Vocabulary(data_state["vocab"])
+        self.norm = NormStats.from_dict(data_state["norm"])
+        features = len(data_state["joints"]) + 1
+        self.model = MotionToLanguage(M2LConfig(vocab_size=len(self.vocab), motion_features=features, **(net or {})))
+        self.optim = {"lr": 1e-3, "betas": (0.9, 0.999), "weight_decay": 0.0, **(optim or {})}
+        self.decoding = {"width": 5, "max_length": 40, "length_penalty": 0.0, **(decoding or {})}
+        self.bleu_every_n_epochs = bleu_every_n_epochs
+        self.log_examples = log_examples
+        self.val_bleu = RankedBleu(self.decoding["width"])
+        self._examples: list[dict[str, Any]] = []
+
+    # -- steps --------------------------------------------------------------------------------------
+    def _loss(self, batch: MotionLanguageBatch) -> torch.Tensor:
+        logits = self.model(batch.motion, batch.motion_lengths, batch.words[:, :-1])
+        return masked_cross_entropy(logits, batch.words[:, 1:], batch.word_lengths - 1)
+
+    def training_step(self, batch: MotionLanguageBatch, batch_idx: int) -> torch.Tensor:
+        loss = self._loss(batch)
+        if not torch.isfinite(loss):
+            raise FloatingPointError(
+                f"non-finite training loss ({loss.item()}) at epoch {self.current_epoch}, batch {batch_idx} "
+                f"(motions {', '.join(batch.motion_ids[:5])}{', ...' if len(batch) > 5 else ''}); "
+                "stopping before a broken checkpoint is written"
+            )
+        self.log("train/loss", loss, prog_bar=True, batch_size=len(batch), on_step=True, on_epoch=True)
+        return loss
+
+    def _decoding_due(self) -> bool:
+        if self.trainer.sanity_checking:
+            return False
+        epoch = self.current_epoch + 1
+        last = self.trainer.max_epochs is not None and epoch >= self.trainer.max_epochs
+        return epoch % max(1, self.bleu_every_n_epochs) == 0 or last
+
+    def validation_step(self, batch: MotionLanguageBatch, batch_idx: int, dataloader_idx: int = 0) -> None:
+        if dataloader_idx == 0:
+            loss = self._loss(batch)
+            self.log("val/loss", loss, prog_bar=True, batch_size=len(batch), add_dataloader_idx=False)
+            return
+        if not self._decoding_due():
+            return
+        ranked = self.describe(batch.motion, batch.motion_lengths)
+        self.val_bleu.update([[d.text for d in r] for r in ranked], batch.references)
+        for motion_id, refs, r in zip(batch.motion_ids, batch.references, ranked):
+            if len(self._examples) < self.log_examples:
+                self._examples.append({"id": motion_id, "references": refs, "hypotheses": r})
+
+    def on_validation_epoch_end(self) -> None:
+        if not self.val_bleu.updated:
+            return
+        for k, value in enumerate(self.val_bleu.compute(), start=1):
+            self.log(f"val/bleu_rank{k}", value, prog_bar=k == 1, sync_dist=False)
+        self.val_bleu.reset()
+        self._log_examples()
+
+    def _log_examples(self) -> None:
+        rows = [
+            [e["id"], " | ".join(e["references"]), rank, d.text, round(d.log_prob, 3)]
+            for e in self._examples
+            for rank, d in enumerate(e["hypotheses"], start=1)
+        ]
+        self._examples = []
+        if not rows or self.trainer.global_rank != 0:
+            return
+        columns = ["motion", "references", "rank", "description", "log_prob"]
+        for logger in self.loggers:
+            if hasattr(logger, "log_text"):
+                logger.log_text(key="val/examples", columns=columns, data=rows)
+        first = rows[0]
+        log.info("epoch %d, motion %s: %r (refs: %s)", self.current_epoch, first[0], first[3], first[1])
+
+    # -- inference ----------------------------------------------------------------------------------
+    def describe(self, motion: torch.Tensor, motion_lengths: torch.Tensor, **overrides: Any) -> list[list[Description]]:
+        """Ranked descriptions for a batch of motions [B, T, J+1] (z-scored) with lengths [B]."""
+        settings = {**self.decoding, **{k: v for k, v in overrides.items() if v is not None}}
+        return describe(self.model, motion, motion_lengths, self.vocab, **settings)
+
+    def parameter_report(self) -> dict[str, int]:
+        return parameter_report(self.model)
+
+    def configure_optimizers(self) -> torch.optim.Optimizer:
+        return torch.optim.NAdam(
+            self.parameters(),
+            lr=self.optim["lr"],
+            betas=tuple(self.optim["betas"]),
+            weight_decay=self.optim["weight_decay"],
+        )
+
+    def on_save_checkpoint(self, checkpoint: dict[str, Any]) -> None:
+        checkpoint[CHECKPOINT_KEY] = {"task": self.task, "vocab_size": len(self.vocab)}

@@ -1,0 +1,1 @@
+"""Metrics: corpus BLEU per hypothesis rank, baselines. They take strings, not models."""

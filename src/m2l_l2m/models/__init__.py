@@ -1,0 +1,1 @@
+"""Models: plain torch.nn modules (no Lightning)."""

@@ -1,0 +1,46 @@
+import pytest
+
+from m2l_l2m.cli.evaluate import CheckpointError, check_vocabulary, results_markdown
+from m2l_l2m.metrics.baselines import most_frequent_sentence, nearest_neighbour_descriptions
+from m2l_l2m.metrics.bleu import RankedBleu, corpus_bleu
+
+
+def test_vocabulary_mismatch_names_the_difference():
+    words = ["PAD", "SOS", "EOS", "UNK", "a", "walks"]
+    check_vocabulary(words, list(words), "m.ckpt")
+    with pytest.raises(CheckpointError, match=r"does not match checkpoint m.ckpt .*id 5: 'walks' vs 'runs'"):
+        check_vocabulary(words, words[:5] + ["runs"], "m.ckpt")
+
+
+def test_ranked_bleu_accumulates_corpus_statistics():
+    bleu = RankedBleu(ranks=2)
+    refs = [["a person walks forward slowly"], ["someone waves with the left hand"]]
+    bleu.update([["a person walks forward slowly", "a person runs"]], refs[:1])
+    bleu.update([["someone waves with the left hand", "someone waves"]], refs[1:])
+    first, second = bleu.compute()
+    assert first == pytest.approx(1.0)
+    assert second < first
+    one_shot = corpus_bleu(["a person runs", "someone waves"], refs)
+    assert second == pytest.approx(one_shot)
+    with pytest.raises(ValueError):
+        bleu.update([["a", "b"]], [])
+
+
+def test_baselines():
+    assert most_frequent_sentence([["a b", "c d"], ["c d"], ["a b"], ["c d"]]) == "c d"
+    import torch
+
+    train = [torch.zeros(5, 2), torch.ones(5, 2) * 3]
+    got = nearest_neighbour_descriptions([torch.ones(4, 2) * 2.5], train, [["zero"], ["three"]])
+    assert got == ["three"]
+    assert nearest_neighbour_descriptions([train[1]], train, [["zero"], ["three"]], exclude=[1]) == ["zero"]
+
+
+def test_results_markdown_has_the_paper_layout():
+    baselines = {"test": {"most_frequent_sentence": 0.1, "nearest_neighbour": 0.2}}
+    text = results_markdown({"bleu": {"train": [0.5, 0.4], "test": [0.3, 0.2]}, "baselines": baselines}, 2)
+    assert (
+        "| split | 1st | 2nd |" in text
+        and "| Train | 0.5000 | 0.4000 |" in text
+        and "| Test | 0.1000 | 0.2000 |" in text
+    )

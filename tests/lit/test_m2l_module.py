@@ -1,0 +1,55 @@
+from pathlib import Path
+
+import lightning as L
+import pytest
+import torch
+
+from m2l_l2m.data.datamodule import MotionLanguageDataModule
+from m2l_l2m.lit.m2l_module import M2LModule
+
+SMALL_NET = {"encoder_units": 8, "decoder_units": 16, "embedding_size": 8}
+
+
+@pytest.fixture
+def dm(tiny_release: Path, tmp_path: Path) -> MotionLanguageDataModule:
+    module = MotionLanguageDataModule(source="kitml", path=str(tiny_release), cache_dir=None, batch_size=8)
+    module.setup()
+    return module
+
+
+def test_checkpoint_is_self_contained(dm: MotionLanguageDataModule, tmp_path: Path):
+    module = M2LModule(dm.checkpoint_state(), net=SMALL_NET, decoding={"width": 3, "max_length": 6})
+    trainer = L.Trainer(max_epochs=1, limit_train_batches=2, limit_val_batches=1, logger=False,
+                        enable_checkpointing=False, enable_progress_bar=False, default_root_dir=tmp_path)  # fmt: skip
+    trainer.fit(module, datamodule=dm)
+    trainer.save_checkpoint(tmp_path / "m.ckpt")
+    raw = torch.load(tmp_path / "m.ckpt", weights_only=False)
+    assert raw["m2l_l2m"]["task"] == "m2l"
+    loaded = M2LModule.load_from_checkpoint(tmp_path / "m.ckpt").eval()
+    assert loaded.vocab.words == dm.vocab.words
+    assert loaded.norm.mean.tolist() == dm.norm.mean.tolist()
+    assert loaded.hparams.data_state["data_config"]["path"] == dm.path
+    batch = next(iter(dm.eval_dataloader("test", "motions")))
+    module.eval()
+    a = module.describe(batch.motion, batch.motion_lengths)
+    b = loaded.describe(batch.motion, batch.motion_lengths)
+    assert a == b and len(a[0]) == 3
+
+
+def test_validation_logs_bleu_for_every_rank(dm: MotionLanguageDataModule, tmp_path: Path):
+    module = M2LModule(dm.checkpoint_state(), net=SMALL_NET, decoding={"width": 5, "max_length": 6})
+    trainer = L.Trainer(max_epochs=1, limit_train_batches=1, limit_val_batches=1, logger=False,
+                        enable_checkpointing=False, enable_progress_bar=False, default_root_dir=tmp_path)  # fmt: skip
+    trainer.fit(module, datamodule=dm)
+    metrics = trainer.callback_metrics
+    assert {f"val/bleu_rank{k}" for k in range(1, 6)} <= set(metrics)
+    assert all(0.0 <= float(metrics[f"val/bleu_rank{k}"]) <= 1.0 for k in range(1, 6))
+    assert "val/loss" in metrics and torch.isfinite(metrics["val/loss"])
+
+
+def test_non_finite_loss_stops_with_the_batch_index(dm: MotionLanguageDataModule):
+    module = M2LModule(dm.checkpoint_state(), net=SMALL_NET)
+    batch = next(iter(dm.train_dataloader()))
+    batch.motion[0, 0, 0] = float("nan")
+    with pytest.raises(FloatingPointError, match="non-finite training loss .* batch 7 .*motions"):
+        module.training_step(batch, 7)
