@@ -4,7 +4,7 @@ defaults:
   - _self_
   - paths: default
 
-ckpt_path: ???           # a checkpoint of m2l-train (self-contained: vocabulary, statistics, data config)
+ckpt_path: ???           # a checkpoint of m2l-train, or a run folder (its best checkpoint by val/loss)
 splits: [train, test]
 batch_size: 64
 device: auto             # auto | cpu | cuda

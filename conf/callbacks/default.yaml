@@ -1,4 +1,6 @@
-# Checkpoints on the validation loss (always logged) plus last.ckpt for resuming.
+# The best checkpoint by validation loss (always logged), and last.ckpt after every epoch for
+# resuming. Two callbacks on purpose: Lightning's `save_last=True` rewrites last.ckpt only in an
+# epoch that also saved a top-k checkpoint, so a resumed run would lose the epochs since the best.
 model_checkpoint:
   _target_: lightning.pytorch.callbacks.ModelCheckpoint
   dirpath: ${paths.output_dir}/checkpoints
@@ -6,8 +8,15 @@ model_checkpoint:
   monitor: val/loss
   mode: min
   save_top_k: 1
-  save_last: true
+  save_last: false
   auto_insert_metric_name: false
+last_checkpoint:
+  _target_: lightning.pytorch.callbacks.ModelCheckpoint
+  dirpath: ${paths.output_dir}/checkpoints
+  filename: last
+  monitor: null
+  save_top_k: 1
+  enable_version_counter: false
 lr_monitor:                # needs a logger: with logger=none use callbacks=no_logger
   _target_: lightning.pytorch.callbacks.LearningRateMonitor
   logging_interval: epoch

@@ -10,7 +10,7 @@ data:
   batch_size: 128
   bucket_by_length: true
 trainer:
-  max_epochs: 12
+  max_epochs: 8          # the validation loss bottoms out around epoch 4 on `small`
 model:
   bleu_every_n_epochs: 4
   decoding:

@@ -33,8 +33,10 @@ def smoke_run(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 def test_smoke_training_writes_checkpoints_metrics_and_logs(smoke_run):
     run = smoke_run["run"]
     assert (run / "checkpoints" / "last.ckpt").is_file()
+    assert torch.load(run / "checkpoints" / "last.ckpt", weights_only=False)["epoch"] == 1  # the final epoch
     metrics = json.loads((run / "metrics.json").read_text())
     assert metrics["task"] == "m2l" and metrics["epochs"] == 2
+    assert Path(metrics["best_checkpoint"]).name.startswith("epoch_")
     assert 0.0 <= metrics["metrics"]["val/bleu_rank1"] <= 1.0
     assert (run / ".hydra" / "config.yaml").is_file()
     assert list((run / "wandb").glob("offline-run-*/run-*.wandb"))
@@ -43,8 +45,7 @@ def test_smoke_training_writes_checkpoints_metrics_and_logs(smoke_run):
 
 def test_smoke_evaluation_writes_the_tables(smoke_run):
     out = smoke_run["root"] / "eval"
-    ckpt = smoke_run["run"] / "checkpoints" / "last.ckpt"
-    result = _run("m2l-eval", f"ckpt_path={ckpt}", f"paths.output_root={smoke_run['out']}", f"hydra.run.dir={out}")
+    result = _run("m2l-eval", f"ckpt_path={smoke_run['run']}", f"paths.output_root={smoke_run['out']}", f"hydra.run.dir={out}")
     assert "| Train |" in result.stdout and "| Test |" in result.stdout
     results = json.loads((out / "results.json").read_text())
     assert results["task"] == "m2l"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import statistics
 import time
 from typing import Any
 
@@ -21,10 +22,12 @@ def bench_decode(
     vocab_size: int = 1344,
     threads: int | None = None,
     seed: int = 0,
+    repeats: int = 5,
 ) -> dict[str, Any]:
     """Descriptions per second of both implementations on the same random paper-size model and motions.
 
     :param steps: motion length at 10 Hz (70: a typical 7 s KIT-ML motion).
+    :param repeats: batched runs; the median time counts (the per-example run is long enough once).
     """
     if threads:
         torch.set_num_threads(threads)
@@ -33,9 +36,12 @@ def bench_decode(
     motion = torch.randn(batch, steps, 45)
     lengths = torch.full((batch,), steps)
     beam_describe(model, motion[:4], lengths[:4], beam, max_length)  # warm-up
-    started = time.perf_counter()
-    batched = beam_describe(model, motion, lengths, beam, max_length)
-    batched_s = time.perf_counter() - started
+    times = []
+    for _ in range(max(1, repeats)):
+        started = time.perf_counter()
+        batched = beam_describe(model, motion, lengths, beam, max_length)
+        times.append(time.perf_counter() - started)
+    batched_s = statistics.median(times)
     n_ref = min(reference_items, batch)
     started = time.perf_counter()
     reference = beam_describe(model, motion[:n_ref], lengths[:n_ref], beam, max_length, reference=True)

@@ -41,6 +41,20 @@ def read_checkpoint_info(path: str | Path) -> dict[str, Any]:
     return info
 
 
+def resolve_checkpoint_path(path: str | Path) -> Path:
+    """A checkpoint file as given, or for a training run's folder its best checkpoint (from
+    ``metrics.json``), else its ``checkpoints/last.ckpt``."""
+    path = Path(path)
+    if not path.is_dir():
+        return path
+    metrics = path / "metrics.json"
+    if metrics.is_file():
+        best = json.loads(metrics.read_text()).get("best_checkpoint")
+        if best and Path(best).is_file():
+            return Path(best)
+    return path / "checkpoints" / "last.ckpt"
+
+
 def _device(name: str) -> torch.device:
     if name == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
@@ -175,6 +189,8 @@ def main(cfg: DictConfig) -> None:
 
     out_dir = Path(HydraConfig.get().runtime.output_dir)
     try:
+        cfg.ckpt_path = str(resolve_checkpoint_path(cfg.ckpt_path))
+        log.info("checkpoint: %s", cfg.ckpt_path)
         info = read_checkpoint_info(cfg.ckpt_path)
         if info.get("task") != "m2l":
             raise CheckpointError(f"{cfg.ckpt_path}: evaluation of {info.get('task')!r} checkpoints is not built yet")

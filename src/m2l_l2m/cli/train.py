@@ -59,14 +59,14 @@ def train(cfg: DictConfig) -> float | None:
     ckpt = resolve_checkpoint(cfg.get("ckpt_path"), output_dir, Path(cfg.paths.output_root), cfg.task.name)
     trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt)
     metrics = {k: float(v) for k, v in trainer.callback_metrics.items()}
-    checkpoint = trainer.checkpoint_callback
+    best = next((c for c in trainer.checkpoint_callbacks if getattr(c, "monitor", None)), None)
     write_json(
         output_dir / "metrics.json",
         {
             "task": cfg.task.name,
             "epochs": trainer.current_epoch,
             "metrics": metrics,
-            "best_checkpoint": getattr(checkpoint, "best_model_path", None) or None,
+            "best_checkpoint": getattr(best, "best_model_path", None) or None,
             "last_checkpoint": str(output_dir / "checkpoints" / "last.ckpt"),
         },
     )

@@ -92,26 +92,38 @@ def beam_search(
     state = reorder(state, rows)
     scores = torch.full((b, w), float("-inf"), device=device)
     scores[:, 0] = 0.0  # all beams start equal: expand only the first at step one
-    tokens = torch.full((b * w, 0), pad_id, dtype=torch.long, device=device)
     last = torch.full((b * w,), sos_id, dtype=torch.long, device=device)
     finished = torch.zeros(b * w, dtype=torch.bool, device=device)
     lengths = torch.zeros(b * w, dtype=torch.long, device=device)
     offsets = (torch.arange(b, device=device) * w)[:, None]
     banned = tuple(sorted({pad_id, sos_id}))
+    parents, choices = [], []  # per step: [B*W] parent rows and chosen tokens, backtracked at the end
+    # A finished row offers one candidate, PAD at no cost. Only a row's own top W can survive, so
+    # each row is cut to its top W before the per-input top W of W*W (same result as W*V, less work).
+    frozen = torch.full((w,), float("-inf"), device=device)
+    frozen[0] = 0.0
     for _ in range(max_length):
         log_probs, state = step(last, state)
-        vocab = log_probs.shape[-1]
-        candidates = scores.reshape(-1, 1) + _expand(log_probs, finished, pad_id, banned)
-        scores, flat = candidates.reshape(b, w * vocab).topk(w, dim=1)
-        parent = (offsets + torch.div(flat, vocab, rounding_mode="floor")).reshape(-1)
-        last = (flat % vocab).reshape(-1)
+        if log_probs.shape[-1] < w:
+            raise ValueError(f"beam width {w} exceeds the vocabulary ({log_probs.shape[-1]} tokens)")
+        log_probs[:, list(banned)] = float("-inf")
+        row_lp, row_tokens = log_probs.topk(w, dim=1)
+        if bool(finished.any()):
+            row_lp = torch.where(finished[:, None], frozen, row_lp)
+            row_tokens = row_tokens.masked_fill(finished[:, None], pad_id)
+        candidates = (scores.reshape(-1, 1) + row_lp).reshape(b, w * w)
+        scores, flat = candidates.topk(w, dim=1)
+        parent = (offsets + torch.div(flat, w, rounding_mode="floor")).reshape(-1)
+        last = row_tokens.reshape(b, w * w).gather(1, flat).reshape(-1)
         state = reorder(state, parent)
         parent_finished = finished[parent]
-        tokens = torch.cat([tokens[parent], last[:, None]], dim=1)
+        parents.append(parent)
+        choices.append(last)
         lengths = lengths[parent] + (~parent_finished).long()
         finished = parent_finished | (last == eos_id)
         if bool(finished.all()):
             break
+    tokens = _backtrack(parents, choices)
     result = BeamResult(
         tokens=tokens.reshape(b, w, -1),
         lengths=lengths.reshape(b, w),
@@ -119,6 +131,16 @@ def beam_search(
         finished=finished.reshape(b, w),
     )
     return _sort(result, length_penalty)
+
+
+def _backtrack(parents: list[torch.Tensor], choices: list[torch.Tensor]) -> torch.Tensor:
+    """[N, steps] token histories of the final rows, from per-step parent pointers and tokens."""
+    row = torch.arange(choices[-1].shape[0], device=choices[-1].device)
+    columns = []
+    for parent, token in zip(reversed(parents), reversed(choices)):
+        columns.append(token[row])
+        row = parent[row]
+    return torch.stack(columns[::-1], dim=1)
 
 
 def beam_search_reference(

@@ -120,26 +120,59 @@ class MotionToLanguage(nn.Module):
         return logits
 
     def step(
-        self, tokens: torch.Tensor, state: tuple[torch.Tensor, torch.Tensor]
-    ) -> tuple[torch.Tensor, tuple[torch.Tensor, torch.Tensor]]:
-        """One decoding step: log-probabilities [N, V] of the word after ``tokens`` [N].
+        self, tokens: torch.Tensor, state: tuple[torch.Tensor, torch.Tensor, list[torch.Tensor]]
+    ) -> tuple[torch.Tensor, tuple[torch.Tensor, torch.Tensor, list[torch.Tensor]]]:
+        """One decoding step (inference: no dropout): log-probabilities [N, V] of the word after ``tokens`` [N].
 
-        :param state: (hidden [layers, N, units], context [N, C]).
+        :param state: from :meth:`initial_state`: (hidden [layers, N, units], context projections
+            [layers, N, 3*units], per-layer word projections [V, 3*units]).
         """
-        hidden, context = state
-        logits, hidden = self.decoder(tokens.unsqueeze(1), context, hidden)
-        return torch.log_softmax(logits[:, 0].float(), dim=-1), (hidden, context)
+        hidden, context_proj, word_proj = state
+        units = self.cfg.decoder_units
+        new_hidden, below = [], None
+        for i, layer in enumerate(self.decoder.layers):
+            gi = word_proj[i].index_select(0, tokens) + context_proj[i]
+            if below is not None:
+                gi = gi + below @ layer.weight_ih_l0[:, -units:].t()
+            h = hidden[i]
+            gh = torch.addmm(layer.bias_hh_l0, h, layer.weight_hh_l0.t())
+            r, z, n = gi.chunk(3, dim=-1)
+            hr, hz, hn = gh.chunk(3, dim=-1)
+            r, z = torch.sigmoid(r + hr), torch.sigmoid(z + hz)
+            n = torch.tanh(n + r * hn)
+            h = n + z * (h - n)  # (1 - z) * n + z * h
+            new_hidden.append(h)
+            below = h
+        logits = self.decoder.output(torch.cat(new_hidden, dim=-1))
+        return torch.log_softmax(logits.float(), dim=-1), (torch.stack(new_hidden), context_proj, word_proj)
 
-    def initial_state(self, motion: torch.Tensor, motion_lengths: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Decoding state after encoding: (zeros [layers, B, units], context [B, C])."""
+    def initial_state(
+        self, motion: torch.Tensor, motion_lengths: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor, list[torch.Tensor]]:
+        """Decoding state after encoding.
+
+        The input projection of a GRU layer splits into parts for the word embedding, the context
+        and the layer below; the first two are computed once here (per vocabulary word and per
+        motion) instead of at every step, which makes beam decoding about a third cheaper.
+        """
         context = self.encoder(motion, motion_lengths)
-        return self.decoder.initial_state(motion.shape[0], motion.device), context
+        e, c = self.cfg.embedding_size, self.cfg.context_size
+        embedding = self.decoder.embedding.weight
+        word_proj, context_proj = [], []
+        for layer in self.decoder.layers:
+            w = layer.weight_ih_l0
+            word_proj.append(torch.addmm(layer.bias_ih_l0, embedding, w[:, :e].t()))
+            context_proj.append(context @ w[:, e : e + c].t())
+        hidden = self.decoder.initial_state(motion.shape[0], motion.device)
+        return hidden, torch.stack(context_proj), word_proj
 
 
-def reorder_state(state: tuple[torch.Tensor, torch.Tensor], index: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """Select rows ``index`` [N'] of a decoding state (hidden rows are dimension 1)."""
-    hidden, context = state
-    return hidden.index_select(1, index), context.index_select(0, index)
+def reorder_state(
+    state: tuple[torch.Tensor, torch.Tensor, list[torch.Tensor]], index: torch.Tensor
+) -> tuple[torch.Tensor, torch.Tensor, list[torch.Tensor]]:
+    """Select rows ``index`` [N'] of a decoding state (rows are dimension 1; word projections are shared)."""
+    hidden, context_proj, word_proj = state
+    return hidden.index_select(1, index), context_proj.index_select(1, index), word_proj
 
 
 def masked_cross_entropy(logits: torch.Tensor, targets: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import multiprocessing
 import os
@@ -9,7 +10,7 @@ import shutil
 import tempfile
 import zipfile
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -39,7 +40,7 @@ class Preset:
 
 PRESETS: dict[str, Preset] = {
     "tiny": Preset(motions=60, p_unannotated=0.05, p_long=0.03),
-    "small": Preset(motions=500, p_unannotated=0.05, p_long=0.02),
+    "small": Preset(motions=1000, p_unannotated=0.05, p_long=0.02),
     # Release 2016-10-10: 3,911 motions, 6,278 annotations, about a quarter not annotated yet.
     "kit": Preset(motions=3911, p_unannotated=0.265, p_long=0.015),
 }
@@ -186,7 +187,11 @@ def generate_release(
 
 
 def default_release_dir(preset: str, seed: int, root: str | Path = "outputs/data") -> Path:
-    return Path(root) / f"synthetic-{preset}-seed{seed}-v{GENERATOR_VERSION}"
+    """Where ``ensure_release`` keeps a corpus: named by preset, seed and a hash of the preset's
+    definition and the generator version, so that a changed generator never reuses a stale corpus."""
+    definition = json.dumps([GENERATOR_VERSION, asdict(check_arguments(preset, seed))], sort_keys=True)
+    digest = hashlib.sha256(definition.encode()).hexdigest()[:8]
+    return Path(root) / f"synthetic-{preset}-seed{seed}-{digest}"
 
 
 def ensure_release(preset: str, seed: int, root: str | Path = "outputs/data", workers: int | None = None) -> Path:
@@ -196,4 +201,9 @@ def ensure_release(preset: str, seed: int, root: str | Path = "outputs/data", wo
     if out.is_dir() and any(out.iterdir()):
         return out
     n_workers = workers if workers is not None else (min(2, os.cpu_count() or 1) if preset == "kit" else 1)
-    return generate_release(preset, seed, out, workers=n_workers)
+    try:
+        return generate_release(preset, seed, out, workers=n_workers)
+    except (FileExistsError, OSError):
+        if out.is_dir() and any(out.iterdir()):  # another process finished it first
+            return out
+        raise

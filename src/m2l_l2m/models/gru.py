@@ -1,0 +1,111 @@
+"""A layer-normalised GRU (Ba, Kiros, Hinton 2016), stackable and bidirectional.
+
+Layer normalisation is applied to the input projection and to the recurrent projection of each
+gate separately: r, z = sigmoid(LN(W_x x) + LN(W_h h)), n = tanh(LN(W_xn x) + r * LN(W_hn h)),
+h' = (1 - z) * n + z * h. Speed: the input projections of all gates and all time steps are one
+matrix product (and one layer norm); only the recurrent part runs step by step.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+
+class LayerNormGRUCell(nn.Module):
+    """One layer-normalised GRU layer in one direction; weights fused over the three gates (r, z, n)."""
+
+    def __init__(self, input_size: int, hidden_size: int, eps: float = 1e-5) -> None:
+        super().__init__()
+        self.input_size, self.hidden_size, self.eps = input_size, hidden_size, eps
+        self.weight_ih = nn.Parameter(torch.empty(3 * hidden_size, input_size))
+        self.weight_hh = nn.Parameter(torch.empty(3 * hidden_size, hidden_size))
+        self.ln_ih_weight = nn.Parameter(torch.ones(3, hidden_size))
+        self.ln_ih_bias = nn.Parameter(torch.zeros(3, hidden_size))
+        self.ln_hh_weight = nn.Parameter(torch.ones(3, hidden_size))
+        self.ln_hh_bias = nn.Parameter(torch.zeros(3, hidden_size))
+        bound = hidden_size**-0.5
+        nn.init.uniform_(self.weight_ih, -bound, bound)
+        nn.init.uniform_(self.weight_hh, -bound, bound)
+
+    def _norm(self, x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor) -> torch.Tensor:
+        """Layer norm of each gate's block: [..., 3H] -> [..., 3H]."""
+        shape = x.shape
+        x = x.reshape(*shape[:-1], 3, self.hidden_size)
+        mean = x.mean(-1, keepdim=True)
+        var = x.var(-1, keepdim=True, unbiased=False)
+        return ((x - mean) * torch.rsqrt(var + self.eps) * weight + bias).reshape(shape)
+
+    def project_inputs(self, x: torch.Tensor) -> torch.Tensor:
+        """Normalised input projections of a whole sequence at once: [..., in] -> [..., 3H]."""
+        return self._norm(x @ self.weight_ih.t(), self.ln_ih_weight, self.ln_ih_bias)
+
+    def step(self, gi: torch.Tensor, h: torch.Tensor) -> torch.Tensor:
+        """One step from projected inputs ``gi`` [N, 3H] and state ``h`` [N, H] to the next state [N, H]."""
+        gh = self._norm(h @ self.weight_hh.t(), self.ln_hh_weight, self.ln_hh_bias)
+        i_r, i_z, i_n = gi.chunk(3, -1)
+        h_r, h_z, h_n = gh.chunk(3, -1)
+        r = torch.sigmoid(i_r + h_r)
+        z = torch.sigmoid(i_z + h_z)
+        n = torch.tanh(i_n + r * h_n)
+        return n + z * (h - n)
+
+    def forward(
+        self, x: torch.Tensor, h0: torch.Tensor | None = None, lengths: torch.Tensor | None = None
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Run over a sequence.
+
+        :param x: [B, T, in]; :param h0: [B, H] (zeros when None).
+        :param lengths: [B] true lengths; the state stops changing after each end.
+        :return: (outputs [B, T, H], zero after each end; final state [B, H] at each true end).
+        """
+        b, steps, _ = x.shape
+        h = x.new_zeros(b, self.hidden_size) if h0 is None else h0
+        gi = self.project_inputs(x)
+        outputs = []
+        for t in range(steps):
+            h_new = self.step(gi[:, t], h)
+            if lengths is not None:
+                alive = (t < lengths).unsqueeze(1)
+                h_new = torch.where(alive, h_new, h)
+                outputs.append(h_new * alive)
+            else:
+                outputs.append(h_new)
+            h = h_new
+        return torch.stack(outputs, 1), h
+
+
+def reverse_padded(x: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
+    """Reverse each sequence of [B, T, F] within its own length (the padding stays at the end)."""
+    steps = x.shape[1]
+    t = torch.arange(steps, device=x.device)[None, :]
+    index = torch.where(t < lengths[:, None], lengths[:, None] - 1 - t, t)
+    return x.gather(1, index[..., None].expand_as(x))
+
+
+class LayerNormBiGRU(nn.Module):
+    """Stacked bidirectional layer-normalised GRU; both directions' outputs concatenated between layers."""
+
+    def __init__(self, input_size: int, hidden_size: int, num_layers: int = 2, dropout: float = 0.0) -> None:
+        super().__init__()
+        self.forward_cells = nn.ModuleList()
+        self.backward_cells = nn.ModuleList()
+        for i in range(num_layers):
+            size = input_size if i == 0 else 2 * hidden_size
+            self.forward_cells.append(LayerNormGRUCell(size, hidden_size))
+            self.backward_cells.append(LayerNormGRUCell(size, hidden_size))
+        self.dropout = nn.Dropout(dropout)
+
+    def forward(self, x: torch.Tensor, lengths: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """:param x: [B, T, in]; :param lengths: [B].
+        :return: (top-layer outputs [B, T, 2H], context [B, 2H]: the top layer's final forward state
+            at each true end and final backward state, which has read back to the first step)."""
+        lengths = lengths.to(x.device)
+        out, h_f, h_b = x, None, None
+        for i, (fwd, bwd) in enumerate(zip(self.forward_cells, self.backward_cells)):
+            if i > 0:
+                out = self.dropout(out)
+            y_f, h_f = fwd(out, lengths=lengths)
+            y_b, h_b = bwd(reverse_padded(out, lengths), lengths=lengths)
+            out = torch.cat([y_f, reverse_padded(y_b, lengths)], dim=-1)
+        return out, torch.cat([h_f, h_b], dim=-1)

@@ -1,0 +1,110 @@
+"""Mixture-density output (paper section 4.3): K diagonal Gaussians over the joints plus a Bernoulli
+active flag, its two losses, log likelihoods of frames, and sampling."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+LOG_2PI = math.log(2.0 * math.pi)
+
+
+@dataclass
+class MixtureParams:
+    """Per step: K component log-weights [..., K], means and scales [..., K, J], active logit [...]."""
+
+    log_weights: torch.Tensor
+    means: torch.Tensor
+    scales: torch.Tensor
+    active_logit: torch.Tensor
+
+    def index_select(self, dim: int, index: torch.Tensor) -> MixtureParams:
+        return MixtureParams(*(t.index_select(dim, index) for t in (self.log_weights, self.means, self.scales,
+                                                                    self.active_logit)))  # fmt: skip
+
+
+class MixtureDensityHead(nn.Module):
+    """Linear layer to [K weights, K*J means, K*J scales, 1 active logit] = K*(2J+1)+1 outputs.
+
+    Scales are softplus plus ``min_scale``, so that no component collapses to a point.
+    """
+
+    def __init__(self, input_size: int, joints: int = 44, components: int = 20, min_scale: float = 1e-3) -> None:
+        super().__init__()
+        self.joints, self.components, self.min_scale = joints, components, min_scale
+        self.linear = nn.Linear(input_size, components * (2 * joints + 1) + 1)
+
+    def forward(self, x: torch.Tensor) -> MixtureParams:
+        """[..., input] -> mixture parameters with leading shape [...]."""
+        k, j = self.components, self.joints
+        out = self.linear(x)
+        lead = out.shape[:-1]
+        weights, means, scales, active = out.split([k, k * j, k * j, 1], dim=-1)
+        return MixtureParams(
+            log_weights=F.log_softmax(weights, dim=-1),
+            means=means.reshape(*lead, k, j),
+            scales=F.softplus(scales.reshape(*lead, k, j)) + self.min_scale,
+            active_logit=active[..., 0],
+        )
+
+
+def component_log_densities(params: MixtureParams, joints: torch.Tensor) -> torch.Tensor:
+    """log N(x | mu_k, sigma_k) per component: joints [..., J] -> [..., K] (a sum of logs, never a product)."""
+    z = (joints.unsqueeze(-2) - params.means) / params.scales
+    return -0.5 * (z * z + LOG_2PI).sum(-1) - torch.log(params.scales).sum(-1)
+
+
+def joint_log_likelihood(params: MixtureParams, joints: torch.Tensor) -> torch.Tensor:
+    """Exact log of the mixture density, by log-sum-exp: [..., J] -> [...]."""
+    return torch.logsumexp(params.log_weights + component_log_densities(params, joints), dim=-1)
+
+
+def frame_log_likelihood(params: MixtureParams, frames: torch.Tensor) -> torch.Tensor:
+    """log p(frame) of frames [..., J+1] (joints then the 0/1 flag): mixture plus Bernoulli, [...]."""
+    flag = frames[..., -1]
+    bernoulli = -F.binary_cross_entropy_with_logits(params.active_logit, flag, reduction="none")
+    return joint_log_likelihood(params, frames[..., :-1]) + bernoulli
+
+
+def mdn_loss(
+    params: MixtureParams,
+    targets: torch.Tensor,
+    joint_mask: torch.Tensor,
+    flag_mask: torch.Tensor,
+    kind: str = "surrogate",
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Mean joint loss over ``joint_mask`` and mean flag cross entropy over ``flag_mask``.
+
+    :param targets: [B, T, J+1]; :param joint_mask, flag_mask: [B, T] bool.
+    :param kind: ``surrogate`` (the paper's L~: -sum_k alpha_k log N_k) or ``exact`` (-log sum_k alpha_k N_k).
+    :return: (joint loss, flag loss), scalars.
+    """
+    log_densities = component_log_densities(params, targets[..., :-1])
+    if kind == "surrogate":
+        per_step = -(params.log_weights.exp() * log_densities).sum(-1)
+    elif kind == "exact":
+        per_step = -torch.logsumexp(params.log_weights + log_densities, dim=-1)
+    else:
+        raise ValueError(f"model.loss must be 'surrogate' or 'exact', got {kind!r}")
+    flag = F.binary_cross_entropy_with_logits(params.active_logit, targets[..., -1], reduction="none")
+    joint_loss = (per_step * joint_mask).sum() / joint_mask.sum().clamp(min=1)
+    flag_loss = (flag * flag_mask).sum() / flag_mask.sum().clamp(min=1)
+    return joint_loss, flag_loss
+
+
+def sample_frames(params: MixtureParams, samples: int, generator: torch.Generator | None = None) -> torch.Tensor:
+    """``samples`` frames per row: params with leading [N] -> frames [N, S, J+1] (joints, then 0/1 flag)."""
+    n, k, j = params.means.shape
+    component = torch.multinomial(params.log_weights.exp(), samples, replacement=True, generator=generator)  # [N, S]
+    pick = component[..., None].expand(n, samples, j)
+    means = params.means.gather(1, pick)
+    scales = params.scales.gather(1, pick)
+    noise = torch.randn(n, samples, j, generator=generator, device=means.device, dtype=means.dtype)
+    joints = means + scales * noise
+    p_active = torch.sigmoid(params.active_logit)[:, None].expand(n, samples)
+    flag = (torch.rand(n, samples, generator=generator, device=means.device) < p_active).to(joints.dtype)
+    return torch.cat([joints, flag[..., None]], dim=-1)
