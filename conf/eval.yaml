@@ -8,7 +8,15 @@ ckpt_path: ???           # a checkpoint of m2l-train, or a run folder (its best 
 splits: [train, test]
 batch_size: 64
 device: auto             # auto | cpu | cuda
-decoding:                # null: the checkpoint's own settings
+max_sentences: null      # language to motion: sentences per split (null: all)
+roundtrip:
+  m2l_ckpt: null         # language to motion: the frozen motion-to-language checkpoint (or run folder)
+generation:              # language to motion; null: the checkpoint's own settings
+  width: null
+  samples: null
+  max_length: null
+  seed: null
+decoding:                # motion to language; null: the checkpoint's own settings
   width: null
   max_length: null
   length_penalty: null

@@ -17,6 +17,11 @@ seed: 42
 ckpt_path: null          # a checkpoint to resume from; `last`: this run's or the newest of this task
 optimized_metric: ${task.optimized_metric}   # returned to sweepers
 
+roundtrip:               # language to motion: describe generated motions with a frozen m2l checkpoint
+  m2l_ckpt: null         # a motion-to-language checkpoint (or null: no round trip while training)
+  every_n_epochs: 1
+  max_sentences: 64      # validation sentences per round trip (null: all)
+
 hydra:
   run:
     dir: ${paths.output_root}/train/${task.name}/runs/${now:%Y-%m-%d_%H-%M-%S.%f}

@@ -45,7 +45,9 @@ def test_smoke_training_writes_checkpoints_metrics_and_logs(smoke_run):
 
 def test_smoke_evaluation_writes_the_tables(smoke_run):
     out = smoke_run["root"] / "eval"
-    result = _run("m2l-eval", f"ckpt_path={smoke_run['run']}", f"paths.output_root={smoke_run['out']}", f"hydra.run.dir={out}")
+    result = _run(
+        "m2l-eval", f"ckpt_path={smoke_run['run']}", f"paths.output_root={smoke_run['out']}", f"hydra.run.dir={out}"
+    )
     assert "| Train |" in result.stdout and "| Test |" in result.stdout
     results = json.loads((out / "results.json").read_text())
     assert results["task"] == "m2l"
@@ -79,9 +81,12 @@ def test_eval_errors_are_clear(smoke_run, tmp_path: Path):
     (tmp_path / "junk.ckpt").write_bytes(b"not a checkpoint")
     junk = _run("m2l-eval", f"ckpt_path={tmp_path}/junk.ckpt", f"hydra.run.dir={tmp_path}/e2", check=False)
     assert junk.returncode != 0 and "cannot read checkpoint" in junk.stderr
-    torch.save({"m2l_l2m": {"task": "l2m"}}, tmp_path / "other.ckpt")
+    torch.save({"m2l_l2m": {"task": "dance"}}, tmp_path / "other.ckpt")
     other = _run("m2l-eval", f"ckpt_path={tmp_path}/other.ckpt", f"hydra.run.dir={tmp_path}/e3", check=False)
-    assert other.returncode != 0 and "'l2m'" in other.stderr
+    assert other.returncode != 0 and "unknown task 'dance'" in other.stderr
+    torch.save({"state_dict": {}}, tmp_path / "foreign.ckpt")
+    foreign = _run("m2l-eval", f"ckpt_path={tmp_path}/foreign.ckpt", f"hydra.run.dir={tmp_path}/e4", check=False)
+    assert foreign.returncode != 0 and "not a checkpoint of m2l-train" in foreign.stderr
 
 
 def test_train_with_a_missing_kitml_path_is_a_clear_error(tmp_path: Path):
@@ -89,3 +94,61 @@ def test_train_with_a_missing_kitml_path_is_a_clear_error(tmp_path: Path):
                   check=False)  # fmt: skip
     assert result.returncode != 0
     assert "data.path does not exist" in result.stderr + result.stdout
+
+
+@pytest.fixture(scope="module")
+def l2m_run(smoke_run) -> Path:
+    run = smoke_run["root"] / "l2m"
+    _run("m2l-train", "experiment=smoke", "task=l2m", f"roundtrip.m2l_ckpt={smoke_run['run']}/checkpoints/last.ckpt",
+         f"paths.output_root={smoke_run['out']}", f"hydra.run.dir={run}")  # fmt: skip
+    return run
+
+
+def test_l2m_smoke_trains_with_the_round_trip(l2m_run):
+    metrics = json.loads((l2m_run / "metrics.json").read_text())
+    assert metrics["task"] == "l2m" and metrics["epochs"] == 2
+    assert all(0.0 <= metrics["metrics"][f"val/rt_bleu_rank{k}"] <= 1.0 for k in range(1, 6))
+    ckpt = torch.load(l2m_run / "checkpoints" / "last.ckpt", weights_only=False)
+    assert ckpt["m2l_l2m"]["task"] == "l2m"
+    assert not any(key.startswith("_describer") for key in ckpt["state_dict"])  # the m2l model is not saved
+
+
+def test_l2m_evaluation_writes_tables_3_and_4(smoke_run, l2m_run):
+    out = smoke_run["root"] / "eval_l2m"
+    result = _run("m2l-eval", f"ckpt_path={l2m_run}", f"roundtrip.m2l_ckpt={smoke_run['run']}",
+                  f"paths.output_root={smoke_run['out']}", f"hydra.run.dir={out}")  # fmt: skip
+    assert "table 3" in result.stdout and "table 4" in result.stdout
+    results = json.loads((out / "results.json").read_text())
+    assert results["task"] == "l2m"
+    for split in ("train", "test"):
+        assert len(results["roundtrip_bleu"][split]) == 5
+        assert all(0.0 <= v <= 1.0 for v in results["roundtrip_bleu"][split])
+        assert len(results["relative"][split]) == 5
+        assert "kind" in results["semantic_accuracy"][split]
+    lines = (out / "roundtrip.jsonl").read_text().splitlines()
+    assert len(json.loads(lines[0])["roundtrip"]) == 5
+
+
+def test_l2m_needs_a_motion_to_language_round_trip_checkpoint(smoke_run, l2m_run, tmp_path: Path):
+    none = _run("m2l-eval", f"ckpt_path={l2m_run}", f"hydra.run.dir={tmp_path}/a", check=False)
+    assert none.returncode != 0 and "needs roundtrip.m2l_ckpt" in none.stderr
+    wrong = _run("m2l-eval", f"ckpt_path={l2m_run}", f"roundtrip.m2l_ckpt={l2m_run}/checkpoints/last.ckpt",
+                 f"hydra.run.dir={tmp_path}/b", check=False)  # fmt: skip
+    assert wrong.returncode != 0 and "must be a motion-to-language checkpoint" in wrong.stderr
+    missing = _run("m2l-train", "experiment=smoke", "task=l2m", f"roundtrip.m2l_ckpt={tmp_path}/none.ckpt",
+                   f"paths.output_root={smoke_run['out']}", f"hydra.run.dir={tmp_path}/c", check=False)  # fmt: skip
+    assert missing.returncode != 0 and "roundtrip.m2l_ckpt not found" in missing.stderr + missing.stdout
+
+
+def test_generate_writes_ranked_mmm_files_and_reports_unknown_words(l2m_run, tmp_path: Path):
+    from m2l_l2m.data.mmm import read_mmm
+
+    ckpt = l2m_run / "checkpoints" / "last.ckpt"
+    result = _run("m2l", "generate", str(ckpt), "A person walks zorbly.", "--out", str(tmp_path / "g"))
+    assert "encoded as UNK: zorbly" in result.stderr
+    files = sorted((tmp_path / "g").glob("rank*_mmm.xml"))
+    assert len(files) == 5
+    motion = read_mmm(files[0])
+    assert motion.joint_angles.shape[1] == 44 and abs(motion.frame_rate - 100.0) < 1e-6
+    empty = _run("m2l", "generate", str(ckpt), " ?! ", check=False)
+    assert empty.returncode != 0 and "no words" in empty.stderr

@@ -12,6 +12,7 @@ import hydra
 import torch
 from omegaconf import DictConfig, OmegaConf
 
+from m2l_l2m.checkpoints import resolve_checkpoint_path
 from m2l_l2m.cli.hydra_app import config_dir, write_json
 from m2l_l2m.data.datamodule import MotionLanguageDataModule
 from m2l_l2m.data.motion import downsample
@@ -39,20 +40,6 @@ def read_checkpoint_info(path: str | Path) -> dict[str, Any]:
     if not info:
         raise CheckpointError(f"{path} is not a checkpoint of m2l-train (it has no 'm2l_l2m' entry)")
     return info
-
-
-def resolve_checkpoint_path(path: str | Path) -> Path:
-    """A checkpoint file as given, or for a training run's folder its best checkpoint (from
-    ``metrics.json``), else its ``checkpoints/last.ckpt``."""
-    path = Path(path)
-    if not path.is_dir():
-        return path
-    metrics = path / "metrics.json"
-    if metrics.is_file():
-        best = json.loads(metrics.read_text()).get("best_checkpoint")
-        if best and Path(best).is_file():
-            return Path(best)
-    return path / "checkpoints" / "last.ckpt"
 
 
 def _device(name: str) -> torch.device:
@@ -183,6 +170,91 @@ def _progress(iterable, description: str):  # noqa: ANN001, ANN202
     return track(iterable, description=description, transient=True, disable=not sys.stderr.isatty())
 
 
+def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
+    """Round trip (paper tables 3 and 4): generate W motions per sentence, describe each with a
+    frozen motion-to-language checkpoint, corpus BLEU per rank against the source motion's references."""
+    from m2l_l2m.data.synthetic import attributes, semantic_accuracy
+    from m2l_l2m.lit.l2m_module import L2MModule, load_roundtrip_describer
+
+    if not cfg.roundtrip.m2l_ckpt:
+        raise CheckpointError("evaluating a language-to-motion checkpoint needs roundtrip.m2l_ckpt=<an m2l checkpoint>")
+    device = _device(cfg.device)
+    describer = load_roundtrip_describer(resolve_checkpoint_path(cfg.roundtrip.m2l_ckpt), device)
+    module = L2MModule.load_from_checkpoint(cfg.ckpt_path, map_location=device, roundtrip_m2l_ckpt=None)
+    module = module.eval().to(device)
+    state = module.hparams.data_state
+    dm = datamodule_for(state["data_config"], OmegaConf.to_container(cfg.data), cfg.batch_size)
+    check_vocabulary(state["vocab"], dm.vocab.words, cfg.ckpt_path)
+    generation = {k: v for k, v in OmegaConf.to_container(cfg.generation).items() if v is not None}
+    module.generation.update(generation)
+    width = module.generation["width"]
+    corpus = dm.corpus
+    results: dict[str, Any] = {"task": "l2m", "checkpoint": str(cfg.ckpt_path)}
+    results.update(m2l_checkpoint=str(cfg.roundtrip.m2l_ckpt), roundtrip_bleu={}, m2l_bleu={}, relative={})
+    semantic: dict[str, Any] = {}
+    lines = []
+    for split in cfg.splits:
+        bleu, m2l_bleu = RankedBleu(width), RankedBleu(describer.decoding["width"])
+        seen, descriptions, truths = 0, [], []
+        for batch in _progress(dm.eval_dataloader(split, "annotations"), f"{split}: round trip"):
+            if cfg.max_sentences is not None and seen >= cfg.max_sentences:
+                break
+            seen += len(batch)
+            words, lengths = batch.words.to(device), batch.word_lengths.to(device)
+            ranked = module.roundtrip(words, lengths, describer=describer)
+            bleu.update([[d.text for d in r] for r in ranked], batch.references)
+            for motion_id, text, r in zip(batch.motion_ids, batch.texts, ranked):
+                descriptions.append(r[0].text)
+                truth = corpus.meta[corpus.motion_ids.index(motion_id)].get("synthetic")
+                if truth is not None:
+                    named = attributes(text)
+                    truths.append({k: named[k] if named[k] is not None else truth.get(k) for k in named})
+                described = [{"text": d.text, "log_prob": d.log_prob} for d in r]
+                lines.append(json.dumps({"id": motion_id, "split": split, "sentence": text, "roundtrip": described}))
+        for batch in dm.eval_dataloader(split, "motions"):
+            ranked = describer.describe(batch.motion.to(device), batch.motion_lengths.to(device))
+            m2l_bleu.update([[d.text for d in r] for r in ranked], batch.references)
+        results["roundtrip_bleu"][split] = bleu.compute()
+        results["m2l_bleu"][split] = m2l_bleu.compute()
+        best = max(results["m2l_bleu"][split])
+        results["relative"][split] = [v / best if best > 0 else 0.0 for v in results["roundtrip_bleu"][split]]
+        if truths and len(truths) == len(descriptions):
+            semantic[split] = semantic_accuracy(descriptions, truths)
+    results["semantic_accuracy"] = semantic
+    (out_dir / "roundtrip.jsonl").write_text("\n".join(lines) + "\n")
+    write_json(out_dir / "results.json", results)
+    (out_dir / "results.md").write_text(roundtrip_markdown(results, width))
+    return results
+
+
+def roundtrip_markdown(results: dict[str, Any], width: int) -> str:
+    """Tables 3 (round-trip BLEU per rank) and 4 (relative to the best motion-to-language BLEU)."""
+    header = "| split | " + " | ".join(RANK_NAMES[:width]) + " |"
+    rule = "|---|" + "---:|" * width
+
+    def rows(table: dict[str, list[float]], percent: bool = False) -> list[str]:
+        fmt = (lambda v: f"{100 * v:.1f}%") if percent else (lambda v: f"{v:.4f}")
+        return [f"| {s.capitalize()} | " + " | ".join(fmt(v) for v in vals) + " |" for s, vals in table.items()]
+
+    out = ["# Language to motion: round-trip corpus BLEU-4 per motion rank (table 3)", "", header, rule,
+           *rows(results["roundtrip_bleu"]), "", "## Relative to the best motion-to-language BLEU (table 4)", "",
+           header, rule, *rows(results["relative"], percent=True), "",
+           "Motion to language on the real motions, per rank: "
+           + "; ".join(f"{s}: " + ", ".join(f"{v:.4f}" for v in vals) for s, vals in results["m2l_bleu"].items()),
+           ""]  # fmt: skip
+    if results.get("semantic_accuracy"):
+        out += ["## Semantic accuracy of the round trip (synthetic corpus)", "",
+                "| split | kind | side | direction | speed | count |", "|---|---:|---:|---:|---:|---:|"]  # fmt: skip
+        for split, s in results["semantic_accuracy"].items():
+            cells = [_pct(s["kind"])] + [
+                f"{_pct(s[k])} ({s[k + '_named']})" for k in ("side", "direction", "speed", "count")
+            ]
+            out.append(f"| {split.capitalize()} | " + " | ".join(cells) + " |")
+        out += ["", "Does the description of the rank-1 generated motion name what the input sentence names "
+                "(parameters the sentence leaves out: the motion's true ones)?", ""]  # fmt: skip
+    return "\n".join(out)
+
+
 @hydra.main(version_base="1.3", config_path=config_dir(), config_name="eval")
 def main(cfg: DictConfig) -> None:
     from hydra.core.hydra_config import HydraConfig
@@ -192,14 +264,17 @@ def main(cfg: DictConfig) -> None:
         cfg.ckpt_path = str(resolve_checkpoint_path(cfg.ckpt_path))
         log.info("checkpoint: %s", cfg.ckpt_path)
         info = read_checkpoint_info(cfg.ckpt_path)
-        if info.get("task") != "m2l":
-            raise CheckpointError(f"{cfg.ckpt_path}: evaluation of {info.get('task')!r} checkpoints is not built yet")
-        results = evaluate_m2l(cfg, out_dir)
+        if info.get("task") == "m2l":
+            results = evaluate_m2l(cfg, out_dir)
+        elif info.get("task") == "l2m":
+            results = evaluate_l2m(cfg, out_dir)
+        else:
+            raise CheckpointError(f"{cfg.ckpt_path}: unknown task {info.get('task')!r}")
     except (CheckpointError, FileNotFoundError, ValueError) as err:
         sys.exit(f"m2l-eval: error: {err}")
     print((out_dir / "results.md").read_text())
-    print(f"results: {out_dir / 'results.json'}; hypotheses: {out_dir / 'hypotheses.jsonl'}")
-    del results
+    listing = "hypotheses.jsonl" if results["task"] == "m2l" else "roundtrip.jsonl"
+    print(f"results: {out_dir / 'results.json'} (and results.md, {listing})")
 
 
 if __name__ == "__main__":

@@ -131,6 +131,51 @@ def cmd_bench_decode(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_bench_generate(args: argparse.Namespace) -> int:
+    from m2l_l2m.cli.bench import bench_generate, print_generate_bench
+
+    result = bench_generate(batch=args.batch, beam=args.beam, samples=args.samples, steps=args.steps,
+                            reference_items=args.reference_items, threads=args.threads)  # fmt: skip
+    print_generate_bench(result, args.json)
+    return 0
+
+
+def cmd_generate(args: argparse.Namespace) -> int:
+    import torch
+
+    from m2l_l2m.data.mmm import write_mmm
+    from m2l_l2m.data.text import tokenize
+    from m2l_l2m.decoding.generate import to_mmm, to_radians
+    from m2l_l2m.lit.l2m_module import L2MModule
+
+    ckpt = Path(args.ckpt)
+    if not ckpt.is_file():
+        raise FileNotFoundError(f"checkpoint not found: {ckpt}")
+    tokens = tokenize(args.sentence)
+    if not tokens:
+        raise ValueError(f"the sentence {args.sentence!r} has no words after normalisation")
+    task = (torch.load(ckpt, map_location="cpu", weights_only=False).get("m2l_l2m") or {}).get("task")
+    if task != "l2m":
+        raise ValueError(f"{ckpt} is a {task!r} checkpoint; generating motions needs a language-to-motion ('l2m') one")
+    module = L2MModule.load_from_checkpoint(ckpt, map_location="cpu", roundtrip_m2l_ckpt=None).eval()
+    unknown = module.vocab.unknown(tokens)
+    if unknown:
+        print(f"m2l: warning: not in the vocabulary, encoded as UNK: {', '.join(unknown)}", file=sys.stderr)
+    ids = torch.tensor([module.vocab.encode(tokens)])
+    result = module.generate(ids, torch.tensor([ids.shape[1]]), width=args.width, seed=args.seed,
+                             max_length=args.max_length)  # fmt: skip
+    out = Path(args.out or f"outputs/generated/{time.strftime('%Y-%m-%d_%H-%M-%S')}")
+    out.mkdir(parents=True, exist_ok=True)
+    joints = module.hparams.data_state["joints"]
+    for k in range(result.frames.shape[1]):
+        length = int(result.lengths[0, k])
+        angles = to_radians(result.frames[0, k], max(length, 1), module.norm)
+        path = out / f"rank{k + 1}_mmm.xml"
+        write_mmm(to_mmm(angles, joints), path)
+        print(f"{k + 1}. log p = {float(result.scores[0, k]):.1f}, {length / 10:.1f} s -> {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="m2l", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -168,6 +213,15 @@ def build_parser() -> argparse.ArgumentParser:
     synth.add_argument("--plot-dir", default="outputs/plots/synthetic", help="where --plot writes")
     synth.set_defaults(func=cmd_data_synth)
 
+    gen = commands.add_parser("generate", help="ranked motions (MMM XML, 100 Hz) for a sentence")
+    gen.add_argument("ckpt", help="a language-to-motion checkpoint")
+    gen.add_argument("sentence")
+    gen.add_argument("--out", default=None, help="folder for rank<k>_mmm.xml (default outputs/generated/<time>)")
+    gen.add_argument("--width", type=int, default=None, help="beam width (default: the checkpoint's)")
+    gen.add_argument("--max-length", type=int, default=None, help="steps at 10 Hz (default: the checkpoint's)")
+    gen.add_argument("--seed", type=int, default=0)
+    gen.set_defaults(func=cmd_generate)
+
     bench = commands.add_parser("bench", help="benchmarks that print figures").add_subparsers(
         dest="bench_command", required=True
     )
@@ -180,6 +234,15 @@ def build_parser() -> argparse.ArgumentParser:
     decode.add_argument("--reference-items", type=int, default=8, help="motions for the per-example run")
     decode.add_argument("--threads", type=int, default=None)
     decode.set_defaults(func=cmd_bench_decode)
+    generate = bench.add_parser("generate", help="batched sampling beam generation vs per-example; LN-GRU step")
+    generate.add_argument("--json", action="store_true")
+    generate.add_argument("--batch", type=int, default=16)
+    generate.add_argument("--beam", type=int, default=5)
+    generate.add_argument("--samples", type=int, default=10)
+    generate.add_argument("--steps", type=int, default=70, help="motion length at 10 Hz")
+    generate.add_argument("--reference-items", type=int, default=2)
+    generate.add_argument("--threads", type=int, default=None)
+    generate.set_defaults(func=cmd_bench_generate)
     return parser
 
 

@@ -9,6 +9,7 @@ from pathlib import Path
 import hydra
 import lightning as L
 from hydra.core.hydra_config import HydraConfig
+from hydra.errors import InstantiationException
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
@@ -79,7 +80,7 @@ def train(cfg: DictConfig) -> float | None:
 def main(cfg: DictConfig) -> float | None:
     try:
         return train(cfg)
-    except (FileNotFoundError, ValueError, FloatingPointError) as err:
+    except (FileNotFoundError, ValueError, FloatingPointError, InstantiationException) as err:
         log.error("%s", err)
         if HydraConfig.initialized() and HydraConfig.get().mode.name == "MULTIRUN":
             raise

@@ -22,6 +22,11 @@ class MixtureParams:
     scales: torch.Tensor
     active_logit: torch.Tensor
 
+    def unsqueeze(self, dim: int) -> MixtureParams:
+        """Insert a dimension in the leading shape (e.g. to broadcast over samples)."""
+        return MixtureParams(self.log_weights.unsqueeze(dim), self.means.unsqueeze(dim),
+                             self.scales.unsqueeze(dim), self.active_logit.unsqueeze(dim))  # fmt: skip
+
     def index_select(self, dim: int, index: torch.Tensor) -> MixtureParams:
         return MixtureParams(*(t.index_select(dim, index) for t in (self.log_weights, self.means, self.scales,
                                                                     self.active_logit)))  # fmt: skip
@@ -63,11 +68,15 @@ def joint_log_likelihood(params: MixtureParams, joints: torch.Tensor) -> torch.T
     return torch.logsumexp(params.log_weights + component_log_densities(params, joints), dim=-1)
 
 
+def flag_log_likelihood(params: MixtureParams, flag: torch.Tensor) -> torch.Tensor:
+    """log Bernoulli(flag | p) of 0/1 flags [...] (broadcasting, stable for any logit)."""
+    logit = params.active_logit
+    return flag * F.logsigmoid(logit) + (1 - flag) * F.logsigmoid(-logit)
+
+
 def frame_log_likelihood(params: MixtureParams, frames: torch.Tensor) -> torch.Tensor:
     """log p(frame) of frames [..., J+1] (joints then the 0/1 flag): mixture plus Bernoulli, [...]."""
-    flag = frames[..., -1]
-    bernoulli = -F.binary_cross_entropy_with_logits(params.active_logit, flag, reduction="none")
-    return joint_log_likelihood(params, frames[..., :-1]) + bernoulli
+    return joint_log_likelihood(params, frames[..., :-1]) + flag_log_likelihood(params, frames[..., -1])
 
 
 def mdn_loss(
@@ -96,15 +105,26 @@ def mdn_loss(
     return joint_loss, flag_loss
 
 
-def sample_frames(params: MixtureParams, samples: int, generator: torch.Generator | None = None) -> torch.Tensor:
-    """``samples`` frames per row: params with leading [N] -> frames [N, S, J+1] (joints, then 0/1 flag)."""
+def sample_frames(params: MixtureParams, noise: torch.Tensor) -> torch.Tensor:
+    """Frames drawn from the mixture and the Bernoulli with given noise, so that the caller owns the
+    randomness (the batched and per-example searches then draw exactly the same frames).
+
+    :param params: leading shape [N].
+    :param noise: [N, S, J + 2]: uniform for the component, uniform for the flag, then J standard normals.
+    :return: frames [N, S, J + 1] (joints, then the 0/1 active flag).
+    """
     n, k, j = params.means.shape
-    component = torch.multinomial(params.log_weights.exp(), samples, replacement=True, generator=generator)  # [N, S]
+    samples = noise.shape[1]
+    cdf = params.log_weights.exp().cumsum(-1)  # [N, K]
+    component = torch.searchsorted(cdf, noise[..., 0].contiguous()).clamp(max=k - 1)  # [N, S]
     pick = component[..., None].expand(n, samples, j)
-    means = params.means.gather(1, pick)
-    scales = params.scales.gather(1, pick)
-    noise = torch.randn(n, samples, j, generator=generator, device=means.device, dtype=means.dtype)
-    joints = means + scales * noise
-    p_active = torch.sigmoid(params.active_logit)[:, None].expand(n, samples)
-    flag = (torch.rand(n, samples, generator=generator, device=means.device) < p_active).to(joints.dtype)
+    joints = params.means.gather(1, pick) + params.scales.gather(1, pick) * noise[..., 2:]
+    flag = (noise[..., 1] < torch.sigmoid(params.active_logit)[:, None]).to(joints.dtype)
     return torch.cat([joints, flag[..., None]], dim=-1)
+
+
+def draw_noise(rows: int, samples: int, joints: int, generator: torch.Generator, device: torch.device) -> torch.Tensor:
+    """The noise :func:`sample_frames` takes: [rows, samples, joints + 2]."""
+    uniform = torch.rand(rows, samples, 2, generator=generator, device=device)
+    normal = torch.randn(rows, samples, joints, generator=generator, device=device)
+    return torch.cat([uniform, normal], dim=-1)

@@ -1,0 +1,27 @@
+# @package _global_
+# Language to motion on the small synthetic corpus, sized for a 2-core CPU: a smaller decoder than
+# the paper's 3 x 400 (the layer-normalised GRU runs step by step), one offset per annotation.
+defaults:
+  - override /task: l2m
+  - override /data: synthetic
+  - override /trainer: cpu
+
+data:
+  preset: small
+  batch_size: 64
+  bucket_by_length: true
+  train_offsets: [0, 5]
+trainer:
+  max_epochs: 10
+  gradient_clip_val: 25
+model:
+  net:
+    decoder_layers: 2
+    decoder_units: 128
+    components: 8
+  generation:
+    samples: 8
+    max_length: 150
+roundtrip:
+  every_n_epochs: 5
+  max_sentences: 32

@@ -1,0 +1,187 @@
+"""The LightningModule for language to motion: MDN losses, optimiser, validation round trip."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Any
+
+import lightning as L
+import torch
+
+from m2l_l2m.checkpoints import resolve_checkpoint_path
+from m2l_l2m.data.datasets import MotionLanguageBatch
+from m2l_l2m.data.motion import NormStats
+from m2l_l2m.data.text import Vocabulary
+from m2l_l2m.decoding.beam import SampledBeamResult
+from m2l_l2m.decoding.generate import beam_generate
+from m2l_l2m.metrics.bleu import RankedBleu
+from m2l_l2m.models.l2m import L2MConfig, LanguageToMotion, parameter_report
+from m2l_l2m.models.mdn import mdn_loss
+
+log = logging.getLogger(__name__)
+
+CHECKPOINT_KEY = "m2l_l2m"
+
+
+def load_roundtrip_describer(path: str | Path, device: torch.device | str = "cpu"):  # noqa: ANN201
+    """A frozen motion-to-language module for the round trip (a checkpoint or a run folder), with
+    clear errors for a wrong file."""
+    from m2l_l2m.lit.m2l_module import M2LModule
+
+    path = resolve_checkpoint_path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"roundtrip.m2l_ckpt not found: {path}")
+    checkpoint = torch.load(path, map_location="cpu", weights_only=False)
+    task = (checkpoint.get("m2l_l2m") or {}).get("task") if isinstance(checkpoint, dict) else None
+    if task != "m2l":
+        raise ValueError(f"roundtrip.m2l_ckpt must be a motion-to-language checkpoint, {path} is {task!r}")
+    module = M2LModule.load_from_checkpoint(path, map_location=device).eval()
+    for p in module.parameters():
+        p.requires_grad_(False)
+    return module
+
+
+class L2MModule(L.LightningModule):
+    """Trains :class:`LanguageToMotion`; every ``roundtrip_every_n_epochs`` epochs (with a
+    ``roundtrip_m2l_ckpt``) the validation hook generates W motions per validation sentence,
+    describes each with the frozen motion-to-language model and logs BLEU per rank (``val/rt_bleu_rankK``).
+
+    :param loss: ``surrogate`` (the paper's L~) or ``exact`` (log-sum-exp mixture likelihood).
+    :param generation: ``width`` W, ``samples`` S per hypothesis and step, ``max_length`` (10 Hz steps), ``seed``.
+    """
+
+    task = "l2m"
+
+    def __init__(
+        self,
+        data_state: dict[str, Any],
+        net: dict[str, Any] | None = None,
+        optim: dict[str, Any] | None = None,
+        loss: str = "surrogate",
+        generation: dict[str, Any] | None = None,
+        roundtrip_m2l_ckpt: str | None = None,
+        roundtrip_every_n_epochs: int = 1,
+        roundtrip_max_sentences: int | None = 64,
+    ) -> None:
+        super().__init__()
+        if loss not in ("surrogate", "exact"):
+            raise ValueError(f"model.loss must be 'surrogate' or 'exact', got {loss!r}")
+        self.save_hyperparameters()
+        self.vocab = Vocabulary(data_state["vocab"])
+        self.norm = NormStats.from_dict(data_state["norm"])
+        features = len(data_state["joints"]) + 1
+        self.model = LanguageToMotion(L2MConfig(vocab_size=len(self.vocab), motion_features=features, **(net or {})))
+        self.loss_kind = loss
+        self.optim = {"lr": 1e-3, "betas": (0.9, 0.999), "weight_decay": 0.0, **(optim or {})}
+        self.generation = {"width": 5, "samples": 10, "max_length": 300, "seed": 0, **(generation or {})}
+        self.roundtrip_every = roundtrip_every_n_epochs
+        self.roundtrip_max = roundtrip_max_sentences
+        self.rt_bleu = RankedBleu(self.generation["width"])
+        self._describer = None
+        if roundtrip_m2l_ckpt:
+            # kept out of the module tree: not trained, not saved in this checkpoint
+            object.__setattr__(self, "_describer", load_roundtrip_describer(roundtrip_m2l_ckpt))
+        self._rt_seen = 0
+
+    def parameter_report(self) -> dict[str, int]:
+        return parameter_report(self.model)
+
+    # -- steps --------------------------------------------------------------------------------------
+    def _losses(self, batch: MotionLanguageBatch) -> tuple[torch.Tensor, torch.Tensor]:
+        params = self.model(batch.words, batch.word_lengths, batch.motion)
+        b, steps, features = batch.motion.shape
+        targets = torch.cat([batch.motion, batch.motion.new_zeros(b, 1, features)], dim=1)  # + the terminal frame
+        t = torch.arange(steps + 1, device=targets.device)[None, :]
+        lengths = batch.motion_lengths.to(targets.device)[:, None]
+        return mdn_loss(params, targets, t < lengths, t <= lengths, self.loss_kind)
+
+    def training_step(self, batch: MotionLanguageBatch, batch_idx: int) -> torch.Tensor:
+        joint_loss, flag_loss = self._losses(batch)
+        loss = joint_loss + flag_loss
+        if not torch.isfinite(loss):
+            raise FloatingPointError(
+                f"non-finite training loss ({loss.item()}) at epoch {self.current_epoch}, batch {batch_idx} "
+                f"(motions {', '.join(batch.motion_ids[:5])}); stopping before a broken checkpoint is written"
+            )
+        n = len(batch)
+        self.log("train/loss", loss, prog_bar=True, batch_size=n, on_step=True, on_epoch=True)
+        self.log("train/joint_loss", joint_loss, batch_size=n, on_epoch=True)
+        self.log("train/flag_loss", flag_loss, batch_size=n, on_epoch=True)
+        return loss
+
+    def _roundtrip_due(self) -> bool:
+        if self._describer is None or self.trainer.sanity_checking:
+            return False
+        epoch = self.current_epoch + 1
+        last = self.trainer.max_epochs is not None and epoch >= self.trainer.max_epochs
+        return epoch % max(1, self.roundtrip_every) == 0 or last
+
+    def validation_step(self, batch: MotionLanguageBatch, batch_idx: int, dataloader_idx: int = 0) -> None:
+        if dataloader_idx != 0:
+            return  # the motions view serves motion to language
+        joint_loss, flag_loss = self._losses(batch)
+        n = len(batch)
+        self.log("val/loss", joint_loss + flag_loss, prog_bar=True, batch_size=n, add_dataloader_idx=False)
+        self.log("val/joint_loss", joint_loss, batch_size=n, add_dataloader_idx=False)
+        self.log("val/flag_loss", flag_loss, batch_size=n, add_dataloader_idx=False)
+        if self._roundtrip_due() and (self.roundtrip_max is None or self._rt_seen < self.roundtrip_max):
+            self._rt_seen += n
+            ranked = self.roundtrip(batch.words, batch.word_lengths)
+            self.rt_bleu.update([[d.text for d in r] for r in ranked], batch.references)
+
+    def on_validation_epoch_end(self) -> None:
+        self._rt_seen = 0
+        if not self.rt_bleu.updated:
+            return
+        for k, value in enumerate(self.rt_bleu.compute(), start=1):
+            self.log(f"val/rt_bleu_rank{k}", value, prog_bar=k == 1)
+        self.rt_bleu.reset()
+
+    # -- inference ----------------------------------------------------------------------------------
+    def generate(self, words: torch.Tensor, word_lengths: torch.Tensor, **overrides: Any) -> SampledBeamResult:
+        """W ranked motions per sentence (z-scored, 10 Hz), in eval mode."""
+        settings = {**self.generation, **{k: v for k, v in overrides.items() if v is not None}}
+        was_training = self.model.training
+        self.model.eval()
+        try:
+            return beam_generate(self.model, words, word_lengths, **settings)
+        finally:
+            self.model.train(was_training)
+
+    def roundtrip(self, words: torch.Tensor, word_lengths: torch.Tensor, describer=None) -> list[list]:  # noqa: ANN001
+        """Generate W motions per sentence and describe each with the frozen motion-to-language model;
+        per sentence, the rank-1 description of each of its W motions, in motion rank order."""
+        describer = describer or self._describer
+        if describer is None:
+            raise ValueError("the round trip needs roundtrip.m2l_ckpt: a motion-to-language checkpoint")
+        describer.to(words.device)
+        result = self.generate(words, word_lengths)
+        b, w, steps, features = result.frames.shape
+        frames = result.frames.reshape(b * w, steps, features)
+        lengths = result.lengths.reshape(-1).clamp(min=1)
+        frames = _renormalise(frames, self.norm, describer.norm)
+        described = describer.describe(frames, lengths)
+        return [[described[i * w + k][0] for k in range(w)] for i in range(b)]
+
+    def configure_optimizers(self) -> torch.optim.Optimizer:
+        return torch.optim.NAdam(
+            self.parameters(),
+            lr=self.optim["lr"],
+            betas=tuple(self.optim["betas"]),
+            weight_decay=self.optim["weight_decay"],
+        )
+
+    def on_save_checkpoint(self, checkpoint: dict[str, Any]) -> None:
+        checkpoint[CHECKPOINT_KEY] = {"task": self.task, "vocab_size": len(self.vocab)}
+
+
+def _renormalise(frames: torch.Tensor, source: NormStats, target: NormStats) -> torch.Tensor:
+    """Z-scores under ``source`` statistics -> z-scores under ``target`` (flag column unchanged)."""
+    if source.mean.tolist() == target.mean.tolist() and source.std.tolist() == target.std.tolist():
+        return frames
+    radians = source.denormalize(frames[..., :-1])
+    mean = torch.as_tensor(target.mean, device=frames.device)
+    std = torch.as_tensor(target.std, device=frames.device)
+    active = frames[..., -1:]
+    return torch.cat([((radians - mean) / std) * active, active], dim=-1)
