@@ -149,15 +149,21 @@ def results_markdown(results: dict[str, Any], width: int) -> str:
     out += ["Nearest neighbour: the first annotation of the training motion with the closest per-joint mean and "
             "standard deviation (leave-one-out on the training split).", ""]  # fmt: skip
     if results.get("semantic_accuracy"):
-        out += ["## Semantic accuracy of the rank-1 description (synthetic corpus)", "",
-                "| split | kind | side | direction | speed | count |", "|---|---:|---:|---:|---:|---:|"]  # fmt: skip
-        for split, s in results["semantic_accuracy"].items():
-            cells = [_pct(s["kind"])] + [
-                f"{_pct(s[k])} ({s[k + '_named']})" for k in ("side", "direction", "speed", "count")
-            ]
-            out.append(f"| {split.capitalize()} | " + " | ".join(cells) + " |")
-        out += ["", "kind: share of all motions; others: share right where the description names it (count named).", ""]
+        out += semantic_table(
+            results["semantic_accuracy"],
+            "Semantic accuracy of the rank-1 description (synthetic corpus)",
+            "kind: share of all motions; others: share right where the description names it (count named).",
+        )
     return "\n".join(out)
+
+
+def semantic_table(accuracy: dict[str, dict[str, Any]], title: str, note: str) -> list[str]:
+    """Markdown lines: per split the kind accuracy, and per named attribute its accuracy (count named)."""
+    out = [f"## {title}", "", "| split | kind | side | direction | speed | count |", "|---|---:|---:|---:|---:|---:|"]
+    for split, s in accuracy.items():
+        named = [f"{_pct(s[k])} ({s[k + '_named']})" for k in ("side", "direction", "speed", "count")]
+        out.append(f"| {split.capitalize()} | " + " | ".join([_pct(s["kind"]), *named]) + " |")
+    return [*out, "", note, ""]
 
 
 def _pct(value: float | None) -> str:
@@ -243,15 +249,12 @@ def roundtrip_markdown(results: dict[str, Any], width: int) -> str:
            + "; ".join(f"{s}: " + ", ".join(f"{v:.4f}" for v in vals) for s, vals in results["m2l_bleu"].items()),
            ""]  # fmt: skip
     if results.get("semantic_accuracy"):
-        out += ["## Semantic accuracy of the round trip (synthetic corpus)", "",
-                "| split | kind | side | direction | speed | count |", "|---|---:|---:|---:|---:|---:|"]  # fmt: skip
-        for split, s in results["semantic_accuracy"].items():
-            cells = [_pct(s["kind"])] + [
-                f"{_pct(s[k])} ({s[k + '_named']})" for k in ("side", "direction", "speed", "count")
-            ]
-            out.append(f"| {split.capitalize()} | " + " | ".join(cells) + " |")
-        out += ["", "Does the description of the rank-1 generated motion name what the input sentence names "
-                "(parameters the sentence leaves out: the motion's true ones)?", ""]  # fmt: skip
+        out += semantic_table(
+            results["semantic_accuracy"],
+            "Semantic accuracy of the round trip (synthetic corpus)",
+            "Does the description of the rank-1 generated motion name what the input sentence names "
+            "(parameters the sentence leaves out: the motion's true ones)?",
+        )
     return "\n".join(out)
 
 

@@ -6,22 +6,19 @@ import logging
 from pathlib import Path
 from typing import Any
 
-import lightning as L
 import torch
 
 from m2l_l2m.checkpoints import resolve_checkpoint_path
 from m2l_l2m.data.datasets import MotionLanguageBatch
 from m2l_l2m.data.motion import NormStats
-from m2l_l2m.data.text import Vocabulary
 from m2l_l2m.decoding.beam import SampledBeamResult
 from m2l_l2m.decoding.generate import beam_generate
+from m2l_l2m.lit.base import SequenceModule
 from m2l_l2m.metrics.bleu import RankedBleu
 from m2l_l2m.models.l2m import L2MConfig, LanguageToMotion, parameter_report
 from m2l_l2m.models.mdn import mdn_loss
 
 log = logging.getLogger(__name__)
-
-CHECKPOINT_KEY = "m2l_l2m"
 
 
 def load_roundtrip_describer(path: str | Path, device: torch.device | str = "cpu"):  # noqa: ANN201
@@ -42,7 +39,7 @@ def load_roundtrip_describer(path: str | Path, device: torch.device | str = "cpu
     return module
 
 
-class L2MModule(L.LightningModule):
+class L2MModule(SequenceModule):
     """Trains :class:`LanguageToMotion`; every ``roundtrip_every_n_epochs`` epochs (with a
     ``roundtrip_m2l_ckpt``) the validation hook generates W motions per validation sentence,
     describes each with the frozen motion-to-language model and logs BLEU per rank (``val/rt_bleu_rankK``).
@@ -68,12 +65,10 @@ class L2MModule(L.LightningModule):
         if loss not in ("surrogate", "exact"):
             raise ValueError(f"model.loss must be 'surrogate' or 'exact', got {loss!r}")
         self.save_hyperparameters()
-        self.vocab = Vocabulary(data_state["vocab"])
-        self.norm = NormStats.from_dict(data_state["norm"])
-        features = len(data_state["joints"]) + 1
-        self.model = LanguageToMotion(L2MConfig(vocab_size=len(self.vocab), motion_features=features, **(net or {})))
+        self._init_common(data_state, optim)
+        cfg = L2MConfig(vocab_size=len(self.vocab), motion_features=self.motion_features, **(net or {}))
+        self.model = LanguageToMotion(cfg)
         self.loss_kind = loss
-        self.optim = {"lr": 1e-3, "betas": (0.9, 0.999), "weight_decay": 0.0, **(optim or {})}
         self.generation = {"width": 5, "samples": 10, "max_length": 300, "seed": 0, **(generation or {})}
         self.roundtrip_every = roundtrip_every_n_epochs
         self.roundtrip_max = roundtrip_max_sentences
@@ -99,11 +94,7 @@ class L2MModule(L.LightningModule):
     def training_step(self, batch: MotionLanguageBatch, batch_idx: int) -> torch.Tensor:
         joint_loss, flag_loss = self._losses(batch)
         loss = joint_loss + flag_loss
-        if not torch.isfinite(loss):
-            raise FloatingPointError(
-                f"non-finite training loss ({loss.item()}) at epoch {self.current_epoch}, batch {batch_idx} "
-                f"(motions {', '.join(batch.motion_ids[:5])}); stopping before a broken checkpoint is written"
-            )
+        self._check_finite(loss, batch_idx, batch.motion_ids)
         n = len(batch)
         self.log("train/loss", loss, prog_bar=True, batch_size=n, on_step=True, on_epoch=True)
         self.log("train/joint_loss", joint_loss, batch_size=n, on_epoch=True)
@@ -111,11 +102,7 @@ class L2MModule(L.LightningModule):
         return loss
 
     def _roundtrip_due(self) -> bool:
-        if self._describer is None or self.trainer.sanity_checking:
-            return False
-        epoch = self.current_epoch + 1
-        last = self.trainer.max_epochs is not None and epoch >= self.trainer.max_epochs
-        return epoch % max(1, self.roundtrip_every) == 0 or last
+        return self._describer is not None and self._epoch_due(self.roundtrip_every)
 
     def validation_step(self, batch: MotionLanguageBatch, batch_idx: int, dataloader_idx: int = 0) -> None:
         if dataloader_idx != 0:
@@ -163,17 +150,6 @@ class L2MModule(L.LightningModule):
         frames = _renormalise(frames, self.norm, describer.norm)
         described = describer.describe(frames, lengths)
         return [[described[i * w + k][0] for k in range(w)] for i in range(b)]
-
-    def configure_optimizers(self) -> torch.optim.Optimizer:
-        return torch.optim.NAdam(
-            self.parameters(),
-            lr=self.optim["lr"],
-            betas=tuple(self.optim["betas"]),
-            weight_decay=self.optim["weight_decay"],
-        )
-
-    def on_save_checkpoint(self, checkpoint: dict[str, Any]) -> None:
-        checkpoint[CHECKPOINT_KEY] = {"task": self.task, "vocab_size": len(self.vocab)}
 
 
 def _renormalise(frames: torch.Tensor, source: NormStats, target: NormStats) -> torch.Tensor:

@@ -5,22 +5,18 @@ from __future__ import annotations
 import logging
 from typing import Any
 
-import lightning as L
 import torch
 
 from m2l_l2m.data.datasets import MotionLanguageBatch
-from m2l_l2m.data.motion import NormStats
-from m2l_l2m.data.text import Vocabulary
 from m2l_l2m.decoding.describe import Description, describe
+from m2l_l2m.lit.base import SequenceModule
 from m2l_l2m.metrics.bleu import RankedBleu
 from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage, masked_cross_entropy, parameter_report
 
 log = logging.getLogger(__name__)
 
-CHECKPOINT_KEY = "m2l_l2m"
 
-
-class M2LModule(L.LightningModule):
+class M2LModule(SequenceModule):
     """Trains :class:`MotionToLanguage`; every ``bleu_every_n_epochs`` epochs the validation
     hook decodes each validation motion once and logs corpus BLEU-4 per rank.
 
@@ -44,11 +40,9 @@ class M2LModule(L.LightningModule):
     ) -> None:
         super().__init__()
         self.save_hyperparameters()
-        self.vocab = Vocabulary(data_state["vocab"])
-        self.norm = NormStats.from_dict(data_state["norm"])
-        features = len(data_state["joints"]) + 1
-        self.model = MotionToLanguage(M2LConfig(vocab_size=len(self.vocab), motion_features=features, **(net or {})))
-        self.optim = {"lr": 1e-3, "betas": (0.9, 0.999), "weight_decay": 0.0, **(optim or {})}
+        self._init_common(data_state, optim)
+        cfg = M2LConfig(vocab_size=len(self.vocab), motion_features=self.motion_features, **(net or {}))
+        self.model = MotionToLanguage(cfg)
         self.decoding = {"width": 5, "max_length": 40, "length_penalty": 0.0, **(decoding or {})}
         self.bleu_every_n_epochs = bleu_every_n_epochs
         self.log_examples = log_examples
@@ -62,21 +56,12 @@ class M2LModule(L.LightningModule):
 
     def training_step(self, batch: MotionLanguageBatch, batch_idx: int) -> torch.Tensor:
         loss = self._loss(batch)
-        if not torch.isfinite(loss):
-            raise FloatingPointError(
-                f"non-finite training loss ({loss.item()}) at epoch {self.current_epoch}, batch {batch_idx} "
-                f"(motions {', '.join(batch.motion_ids[:5])}{', ...' if len(batch) > 5 else ''}); "
-                "stopping before a broken checkpoint is written"
-            )
+        self._check_finite(loss, batch_idx, batch.motion_ids)
         self.log("train/loss", loss, prog_bar=True, batch_size=len(batch), on_step=True, on_epoch=True)
         return loss
 
     def _decoding_due(self) -> bool:
-        if self.trainer.sanity_checking:
-            return False
-        epoch = self.current_epoch + 1
-        last = self.trainer.max_epochs is not None and epoch >= self.trainer.max_epochs
-        return epoch % max(1, self.bleu_every_n_epochs) == 0 or last
+        return self._epoch_due(self.bleu_every_n_epochs)
 
     def validation_step(self, batch: MotionLanguageBatch, batch_idx: int, dataloader_idx: int = 0) -> None:
         if dataloader_idx == 0:
@@ -123,14 +108,3 @@ class M2LModule(L.LightningModule):
 
     def parameter_report(self) -> dict[str, int]:
         return parameter_report(self.model)
-
-    def configure_optimizers(self) -> torch.optim.Optimizer:
-        return torch.optim.NAdam(
-            self.parameters(),
-            lr=self.optim["lr"],
-            betas=tuple(self.optim["betas"]),
-            weight_decay=self.optim["weight_decay"],
-        )
-
-    def on_save_checkpoint(self, checkpoint: dict[str, Any]) -> None:
-        checkpoint[CHECKPOINT_KEY] = {"task": self.task, "vocab_size": len(self.vocab)}
