@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import torch
 from torch import nn
+from torch.nn import functional as F
 
 
 class LayerNormGRUCell(nn.Module):
@@ -29,12 +30,10 @@ class LayerNormGRUCell(nn.Module):
         nn.init.uniform_(self.weight_hh, -bound, bound)
 
     def _norm(self, x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor) -> torch.Tensor:
-        """Layer norm of each gate's block: [..., 3H] -> [..., 3H]."""
+        """Layer norm of each gate's block: [..., 3H] -> [..., 3H] (torch's fused kernel, gate-wise affine)."""
         shape = x.shape
-        x = x.reshape(*shape[:-1], 3, self.hidden_size)
-        mean = x.mean(-1, keepdim=True)
-        var = x.var(-1, keepdim=True, unbiased=False)
-        return ((x - mean) * torch.rsqrt(var + self.eps) * weight + bias).reshape(shape)
+        x = F.layer_norm(x.reshape(*shape[:-1], 3, self.hidden_size), (self.hidden_size,), eps=self.eps)
+        return torch.addcmul(bias, x, weight).reshape(shape)
 
     def project_inputs(self, x: torch.Tensor) -> torch.Tensor:
         """Normalised input projections of a whole sequence at once: [..., in] -> [..., 3H]."""
@@ -61,10 +60,11 @@ class LayerNormGRUCell(nn.Module):
         """
         b, steps, _ = x.shape
         h = x.new_zeros(b, self.hidden_size) if h0 is None else h0
-        gi = self.project_inputs(x)
+        # unbind, not gi[:, t]: the backward of each slice would fill a whole [B, T, 3H] zero tensor
+        gi = self.project_inputs(x).unbind(1)
         outputs = []
         for t in range(steps):
-            h_new = self.step(gi[:, t], h)
+            h_new = self.step(gi[t], h)
             if lengths is not None:
                 alive = (t < lengths).unsqueeze(1)
                 h_new = torch.where(alive, h_new, h)
