@@ -127,20 +127,27 @@ def evaluate_m2l(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
             semantic[split] = semantic_accuracy(rank1, truths)
     results["baselines"]["most_frequent_sentence_text"] = constant
     results["semantic_accuracy"] = semantic
-    (out_dir / "hypotheses.jsonl").write_text("\n".join(lines) + "\n")
-    write_json(out_dir / "results.json", results)
-    (out_dir / "results.md").write_text(results_markdown(results, width))
+    write_outputs(out_dir, results, results_markdown(results, width), "hypotheses.jsonl", lines)
     return results
+
+
+def write_outputs(out_dir: Path, results: dict[str, Any], markdown: str, listing: str, lines: list[str]) -> None:
+    """results.json, results.md and the per-item listing (one JSON object a line)."""
+    (out_dir / listing).write_text("\n".join(lines) + "\n")
+    write_json(out_dir / "results.json", results)
+    (out_dir / "results.md").write_text(markdown)
+
+
+def rank_table(table: dict[str, list[float]], width: int, percent: bool = False) -> list[str]:
+    """Markdown rows of a per-rank table: one row per split, columns 1st..Wth."""
+    fmt = (lambda v: f"{100 * v:.1f}%") if percent else (lambda v: f"{v:.4f}")  # noqa: E731
+    header = ["| split | " + " | ".join(RANK_NAMES[:width]) + " |", "|---|" + "---:|" * width]
+    return header + [f"| {s.capitalize()} | " + " | ".join(fmt(v) for v in vals) + " |" for s, vals in table.items()]
 
 
 def results_markdown(results: dict[str, Any], width: int) -> str:
     """The paper's table 2 layout (rows Train/Test, columns 1st..5th), then baselines and semantics."""
-    header = "| split | " + " | ".join(RANK_NAMES[:width]) + " |"
-    rule = "|---|" + "---:|" * width
-    rows = [
-        f"| {s.capitalize()} | " + " | ".join(f"{v:.4f}" for v in vals) + " |" for s, vals in results["bleu"].items()
-    ]
-    out = ["# Motion to language: corpus BLEU-4 per hypothesis rank", "", header, rule, *rows, ""]
+    out = ["# Motion to language: corpus BLEU-4 per hypothesis rank", "", *rank_table(results["bleu"], width), ""]
     out += ["## Baselines (BLEU-4)", "", "| split | most frequent sentence | nearest neighbour |", "|---|---:|---:|"]
     for split, b in results["baselines"].items():
         if isinstance(b, dict):
@@ -227,27 +234,18 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
         if truths and len(truths) == len(descriptions):
             semantic[split] = semantic_accuracy(descriptions, truths)
     results["semantic_accuracy"] = semantic
-    (out_dir / "roundtrip.jsonl").write_text("\n".join(lines) + "\n")
-    write_json(out_dir / "results.json", results)
-    (out_dir / "results.md").write_text(roundtrip_markdown(results, width))
+    write_outputs(out_dir, results, roundtrip_markdown(results, width), "roundtrip.jsonl", lines)
     return results
 
 
 def roundtrip_markdown(results: dict[str, Any], width: int) -> str:
     """Tables 3 (round-trip BLEU per rank) and 4 (relative to the best motion-to-language BLEU)."""
-    header = "| split | " + " | ".join(RANK_NAMES[:width]) + " |"
-    rule = "|---|" + "---:|" * width
-
-    def rows(table: dict[str, list[float]], percent: bool = False) -> list[str]:
-        fmt = (lambda v: f"{100 * v:.1f}%") if percent else (lambda v: f"{v:.4f}")
-        return [f"| {s.capitalize()} | " + " | ".join(fmt(v) for v in vals) + " |" for s, vals in table.items()]
-
-    out = ["# Language to motion: round-trip corpus BLEU-4 per motion rank (table 3)", "", header, rule,
-           *rows(results["roundtrip_bleu"]), "", "## Relative to the best motion-to-language BLEU (table 4)", "",
-           header, rule, *rows(results["relative"], percent=True), "",
-           "Motion to language on the real motions, per rank: "
-           + "; ".join(f"{s}: " + ", ".join(f"{v:.4f}" for v in vals) for s, vals in results["m2l_bleu"].items()),
-           ""]  # fmt: skip
+    m2l = "; ".join(f"{s}: " + ", ".join(f"{v:.4f}" for v in vals) for s, vals in results["m2l_bleu"].items())
+    out = ["# Language to motion: round-trip corpus BLEU-4 per motion rank (table 3)", "",
+           *rank_table(results["roundtrip_bleu"], width), "",
+           "## Relative to the best motion-to-language BLEU (table 4)", "",
+           *rank_table(results["relative"], width, percent=True), "",
+           f"Motion to language on the real motions, per rank: {m2l}", ""]  # fmt: skip
     if results.get("semantic_accuracy"):
         out += semantic_table(
             results["semantic_accuracy"],
