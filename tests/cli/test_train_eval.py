@@ -152,3 +152,11 @@ def test_generate_writes_ranked_mmm_files_and_reports_unknown_words(l2m_run, tmp
     assert motion.joint_angles.shape[1] == 44 and abs(motion.frame_rate - 100.0) < 1e-6
     empty = _run("m2l", "generate", str(ckpt), " ?! ", check=False)
     assert empty.returncode != 0 and "no words" in empty.stderr
+
+
+def test_tsne_pictures_from_a_tiny_checkpoint(smoke_run, tmp_path: Path):
+    result = _run("m2l", "analyze", "tsne", f"ckpt_path={smoke_run['run']}", f"out={tmp_path}", "split=train")
+    assert (tmp_path / "tsne_m2l_train_kind.png").stat().st_size > 1000
+    assert "wrote" in result.stdout
+    bad = _run("m2l", "analyze", "tsne", "checkpoint=x", check=False)
+    assert bad.returncode != 0 and "expected key=value" in bad.stderr

@@ -176,6 +176,36 @@ def cmd_generate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_analyze_tsne(args: argparse.Namespace) -> int:
+    from m2l_l2m.analysis.tsne import tsne_pictures
+    from m2l_l2m.checkpoints import resolve_checkpoint_path
+    from m2l_l2m.cli.evaluate import datamodule_for, read_checkpoint_info
+
+    options = {"split": "test", "out": None, "seed": "0", "ckpt_path": None}
+    for item in args.options:
+        key, sep, value = item.partition("=")
+        if not sep or key not in options:
+            raise ValueError(f"expected key=value with key in {', '.join(options)}, got {item!r}")
+        options[key] = value
+    if not options["ckpt_path"]:
+        raise ValueError("m2l analyze tsne needs ckpt_path=<checkpoint or run folder>")
+    ckpt = resolve_checkpoint_path(options["ckpt_path"])
+    task = read_checkpoint_info(ckpt).get("task")
+    if task == "m2l":
+        from m2l_l2m.lit.m2l_module import M2LModule
+
+        module = M2LModule.load_from_checkpoint(ckpt, map_location="cpu")
+    else:
+        from m2l_l2m.lit.l2m_module import L2MModule
+
+        module = L2MModule.load_from_checkpoint(ckpt, map_location="cpu", roundtrip_m2l_ckpt=None)
+    dm = datamodule_for(module.hparams.data_state["data_config"], {}, 64)
+    out = Path(options["out"] or f"outputs/analysis/{time.strftime('%Y-%m-%d_%H-%M-%S')}")
+    for path in tsne_pictures(module, dm, options["split"], out, seed=int(options["seed"])):
+        print(f"wrote {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="m2l", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -221,6 +251,13 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--max-length", type=int, default=None, help="steps at 10 Hz (default: the checkpoint's)")
     gen.add_argument("--seed", type=int, default=0)
     gen.set_defaults(func=cmd_generate)
+
+    analyze = commands.add_parser("analyze", help="analysis pictures").add_subparsers(
+        dest="analyze_command", required=True
+    )
+    tsne = analyze.add_parser("tsne", help="t-SNE of context vectors: by kind, and walking motions by direction")
+    tsne.add_argument("options", nargs="*", help="ckpt_path=... [split=test] [out=DIR] [seed=0]")
+    tsne.set_defaults(func=cmd_analyze_tsne)
 
     bench = commands.add_parser("bench", help="benchmarks that print figures").add_subparsers(
         dest="bench_command", required=True

@@ -1,0 +1,1 @@
+"""Analysis: t-SNE of context vectors and other pictures."""
