@@ -160,3 +160,16 @@ def test_tsne_pictures_from_a_tiny_checkpoint(smoke_run, tmp_path: Path):
     assert "wrote" in result.stdout
     bad = _run("m2l", "analyze", "tsne", "checkpoint=x", check=False)
     assert bad.returncode != 0 and "expected key=value" in bad.stderr
+
+
+def test_multirun_gives_one_job_folder_with_metrics_per_value(smoke_run, tmp_path: Path):
+    sweep = tmp_path / "sweep"
+    _run("m2l-train", "-m", "experiment=smoke", "model.optim.lr=1e-3,3e-3", f"paths.output_root={smoke_run['out']}",
+         f"hydra.sweep.dir={sweep}")  # fmt: skip
+    jobs = sorted(p.name for p in sweep.iterdir() if p.is_dir())
+    assert jobs == ["0", "1"]
+    for job in jobs:
+        metrics = json.loads((sweep / job / "metrics.json").read_text())
+        assert "val/loss" in metrics["metrics"]
+    lrs = [json.loads((sweep / j / "metrics.json").read_text())["metrics"]["lr-NAdam"] for j in jobs]
+    assert lrs == pytest.approx([1e-3, 3e-3])
