@@ -98,23 +98,27 @@ def cache_key(config: CorpusConfig, source: ReleaseSource) -> str:
     return hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
+def cache_file(config: CorpusConfig, cache_dir: str | Path) -> Path:
+    """Where the preprocessed corpus of ``config`` is (or would be) cached."""
+    with ReleaseSource(config.path) as source:
+        return Path(cache_dir) / f"corpus-{cache_key(config, source)}.pt"
+
+
 def prepare_corpus(config: CorpusConfig, cache_dir: str | Path | None = None, progress: bool = False) -> PreparedCorpus:
     """Load the preprocessed corpus from ``cache_dir`` or build it (and write the cache).
 
     :raises FileNotFoundError: when the release path does not exist.
     :raises DataFormatError: on the first bad record under ``on_error="raise"``.
     """
-    with ReleaseSource(config.path) as source:
-        key = cache_key(config, source)
-    cache_file = Path(cache_dir) / f"corpus-{key}.pt" if cache_dir is not None else None
-    if cache_file is not None and cache_file.is_file():
-        log.info("loading preprocessed corpus from %s", cache_file)
-        return _load(cache_file)
+    path = cache_file(config, cache_dir) if cache_dir is not None else None
+    if path is not None and path.is_file():
+        log.info("loading preprocessed corpus from %s", path)
+        return _load(path)
     started = time.perf_counter()
     corpus = build_corpus(config, progress=progress)
     log.info("preprocessed %d motions in %.1f s", len(corpus.motion_ids), time.perf_counter() - started)
-    if cache_file is not None:
-        _save(corpus, cache_file)
+    if path is not None:
+        _save(corpus, path)
     return corpus
 
 

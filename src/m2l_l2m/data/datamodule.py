@@ -10,7 +10,7 @@ from typing import Any, Literal
 import lightning as L
 from torch.utils.data import DataLoader, Dataset
 
-from m2l_l2m.data.corpus import CorpusConfig, PreparedCorpus, prepare_corpus
+from m2l_l2m.data.corpus import CorpusConfig, PreparedCorpus, cache_file, prepare_corpus
 from m2l_l2m.data.datasets import AnnotationDataset, Collator, LengthBucketBatchSampler, MotionDataset
 from m2l_l2m.data.motion import NormStats, downsampled_length
 from m2l_l2m.data.split import SPLITS
@@ -119,7 +119,10 @@ class MotionLanguageDataModule(L.LightningDataModule):
         """Generate the synthetic release if needed and build the preprocessed cache (rank 0 only)."""
         if self.corpus is not None:
             return
-        corpus = prepare_corpus(self.corpus_config(), self.cache_dir, progress=True)
+        config = self.corpus_config()
+        if self.cache_dir is not None and cache_file(config, self.cache_dir).is_file():
+            return  # setup() loads it; no need to read it twice
+        corpus = prepare_corpus(config, self.cache_dir, progress=True)
         if self.cache_dir is None:  # nothing to load from in setup(): keep what was built
             self.corpus = corpus
 
