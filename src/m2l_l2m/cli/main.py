@@ -143,18 +143,18 @@ def cmd_bench_generate(args: argparse.Namespace) -> int:
 def cmd_generate(args: argparse.Namespace) -> int:
     import torch
 
+    from m2l_l2m.checkpoints import resolve_checkpoint_path
+    from m2l_l2m.cli.evaluate import read_checkpoint_info
     from m2l_l2m.data.mmm import write_mmm
     from m2l_l2m.data.text import tokenize
     from m2l_l2m.decoding.generate import to_mmm, to_radians
     from m2l_l2m.lit.l2m_module import L2MModule
 
-    ckpt = Path(args.ckpt)
-    if not ckpt.is_file():
-        raise FileNotFoundError(f"checkpoint not found: {ckpt}")
+    ckpt = resolve_checkpoint_path(args.ckpt)
     tokens = tokenize(args.sentence)
     if not tokens:
         raise ValueError(f"the sentence {args.sentence!r} has no words after normalisation")
-    task = (torch.load(ckpt, map_location="cpu", weights_only=False).get("m2l_l2m") or {}).get("task")
+    task = read_checkpoint_info(ckpt).get("task")
     if task != "l2m":
         raise ValueError(f"{ckpt} is a {task!r} checkpoint; generating motions needs a language-to-motion ('l2m') one")
     module = L2MModule.load_from_checkpoint(ckpt, map_location="cpu", roundtrip_m2l_ckpt=None).eval()
@@ -244,7 +244,7 @@ def build_parser() -> argparse.ArgumentParser:
     synth.set_defaults(func=cmd_data_synth)
 
     gen = commands.add_parser("generate", help="ranked motions (MMM XML, 100 Hz) for a sentence")
-    gen.add_argument("ckpt", help="a language-to-motion checkpoint")
+    gen.add_argument("ckpt", help="a language-to-motion checkpoint, or its run folder")
     gen.add_argument("sentence")
     gen.add_argument("--out", default=None, help="folder for rank<k>_mmm.xml (default outputs/generated/<time>)")
     gen.add_argument("--width", type=int, default=None, help="beam width (default: the checkpoint's)")

@@ -27,10 +27,6 @@ class MixtureParams:
         return MixtureParams(self.log_weights.unsqueeze(dim), self.means.unsqueeze(dim),
                              self.scales.unsqueeze(dim), self.active_logit.unsqueeze(dim))  # fmt: skip
 
-    def index_select(self, dim: int, index: torch.Tensor) -> MixtureParams:
-        return MixtureParams(*(t.index_select(dim, index) for t in (self.log_weights, self.means, self.scales,
-                                                                    self.active_logit)))  # fmt: skip
-
 
 class MixtureDensityHead(nn.Module):
     """Linear layer to [K weights, K*J means, K*J scales, 1 active logit] = K*(2J+1)+1 outputs.
@@ -110,7 +106,8 @@ def sample_frames(params: MixtureParams, noise: torch.Tensor) -> torch.Tensor:
     randomness (the batched and per-example searches then draw exactly the same frames).
 
     :param params: leading shape [N].
-    :param noise: [N, S, J + 2]: uniform for the component, uniform for the flag, then J standard normals.
+    :param noise: [N, S, J + 2]: uniform for the component, uniform for the flag, then J standard normals
+        (`m2l_l2m.decoding.beam.step_noise` draws it).
     :return: frames [N, S, J + 1] (joints, then the 0/1 active flag).
     """
     n, k, j = params.means.shape
@@ -121,10 +118,3 @@ def sample_frames(params: MixtureParams, noise: torch.Tensor) -> torch.Tensor:
     joints = params.means.gather(1, pick) + params.scales.gather(1, pick) * noise[..., 2:]
     flag = (noise[..., 1] < torch.sigmoid(params.active_logit)[:, None]).to(joints.dtype)
     return torch.cat([joints, flag[..., None]], dim=-1)
-
-
-def draw_noise(rows: int, samples: int, joints: int, generator: torch.Generator, device: torch.device) -> torch.Tensor:
-    """The noise :func:`sample_frames` takes: [rows, samples, joints + 2]."""
-    uniform = torch.rand(rows, samples, 2, generator=generator, device=device)
-    normal = torch.randn(rows, samples, joints, generator=generator, device=device)
-    return torch.cat([uniform, normal], dim=-1)
