@@ -12,6 +12,8 @@ defaults:
   - logger: wandb        # wandb (offline) | csv | none
   - paths: default
   - experiment: null
+  - hparams_search: null   # paper_grid | optuna: a multirun over the paper's hyperparameters
+  - optional search_space: ${hparams_search}_${task}   # the chosen search's axes for this task
 
 seed: 42
 ckpt_path: null          # a checkpoint to resume from; `last`: this run's or the newest of this task

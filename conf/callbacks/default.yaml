@@ -22,3 +22,15 @@ lr_monitor:                # needs a logger: with logger=none use callbacks=no_l
   logging_interval: epoch
 progress_bar:
   _target_: lightning.pytorch.callbacks.RichProgressBar
+history:                   # history.json every epoch, curves.png at the end (and to wandb)
+  _target_: m2l_l2m.lit.callbacks.MetricHistory
+  dirpath: ${paths.output_dir}
+generated_motions:         # language to motion only: ranked generated trajectories vs the recording
+  _target_: m2l_l2m.lit.callbacks.GeneratedMotionPlots
+  dirpath: ${paths.output_dir}
+  every_n_epochs: ${roundtrip.every_n_epochs}
+  sentences: 2
+tsne:                      # at the end: t-SNE of the validation context vectors, analysis/*.png
+  _target_: m2l_l2m.lit.callbacks.ContextVectorTsne
+  dirpath: ${paths.output_dir}
+  split: val

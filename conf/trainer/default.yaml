@@ -10,3 +10,6 @@ gradient_clip_algorithm: norm
 log_every_n_steps: 10
 num_sanity_val_steps: 1
 deterministic: false
+# The DataModule shards its loaders between ranks itself: Lightning's sampler would repeat
+# validation motions to even out the shards, and a repeated motion counts twice in corpus BLEU.
+use_distributed_sampler: false

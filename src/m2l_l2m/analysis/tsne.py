@@ -85,13 +85,14 @@ def context_vectors(module: Any, datamodule: Any, split: str) -> tuple[np.ndarra
     encoder (each motion once), sentences through a language-to-motion encoder (each annotation once)."""
     vectors, ids = [], []
     module.eval()
+    device = next(module.parameters()).device
     if module.task == "m2l":
         for batch in datamodule.eval_dataloader(split, "motions"):
-            vectors.append(module.model.encoder(batch.motion, batch.motion_lengths))
+            vectors.append(module.model.encoder(batch.motion.to(device), batch.motion_lengths.to(device)))
             ids += batch.motion_ids
     else:
         for batch in datamodule.eval_dataloader(split, "annotations"):
-            vectors.append(module.model.encoder(batch.words, batch.word_lengths))
+            vectors.append(module.model.encoder(batch.words.to(device), batch.word_lengths.to(device)))
             ids += batch.motion_ids
     return torch.cat(vectors).cpu().numpy(), ids
 

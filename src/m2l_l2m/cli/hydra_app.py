@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from hydra.utils import instantiate
-from omegaconf import DictConfig
+from omegaconf import DictConfig, ListConfig, OmegaConf
 
 
 def config_dir() -> str:
@@ -20,6 +20,33 @@ def config_dir() -> str:
             "or set M2L_CONFIG_DIR to the repository's conf/ folder"
         )
     return str(path)
+
+
+def sweep_values(value: Any) -> str:
+    """A grid axis as the basic sweeper's value string: a list sweeps its items, anything else is
+    one value (null included).
+
+    >>> sweep_values([1, 2]), sweep_values(None), sweep_values(0.4), sweep_values([None, 25])
+    ('1,2', 'null', '0.4', 'null,25')
+    """
+    items = list(value) if isinstance(value, (list, tuple, ListConfig)) else [value]
+    return ",".join("null" if v is None else str(v) for v in items)
+
+
+def direction_of(metric: str) -> str:
+    """The way to optimise a metric: losses down, everything else (BLEU) up.
+
+    >>> direction_of("val/loss"), direction_of("val/bleu_rank1")
+    ('minimize', 'maximize')
+    """
+    return "minimize" if "loss" in str(metric) else "maximize"
+
+
+def register_resolvers() -> None:
+    """``${sweep_values:...}`` and ``${direction_of:...}`` for the hparams_search configs."""
+    for name, fn in (("sweep_values", sweep_values), ("direction_of", direction_of)):
+        if not OmegaConf.has_resolver(name):
+            OmegaConf.register_new_resolver(name, fn)
 
 
 def instantiate_group(group: DictConfig | None) -> list[Any]:

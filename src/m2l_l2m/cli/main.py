@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from collections.abc import Sequence
@@ -181,7 +182,7 @@ def cmd_analyze_tsne(args: argparse.Namespace) -> int:
     from m2l_l2m.checkpoints import resolve_checkpoint_path
     from m2l_l2m.cli.evaluate import datamodule_for, read_checkpoint_info
 
-    options = {"split": "test", "out": None, "seed": "0", "ckpt_path": None}
+    options = {"split": "test", "out": None, "seed": "0", "ckpt_path": None, "wandb": "false"}
     for item in args.options:
         key, sep, value = item.partition("=")
         if not sep or key not in options:
@@ -201,7 +202,43 @@ def cmd_analyze_tsne(args: argparse.Namespace) -> int:
         module = L2MModule.load_from_checkpoint(ckpt, map_location="cpu", roundtrip_m2l_ckpt=None)
     dm = datamodule_for(module.hparams.data_state["data_config"], {}, 64)
     out = Path(options["out"] or f"outputs/analysis/{time.strftime('%Y-%m-%d_%H-%M-%S')}")
-    for path in tsne_pictures(module, dm, options["split"], out, seed=int(options["seed"])):
+    paths = tsne_pictures(module, dm, options["split"], out, seed=int(options["seed"]))
+    for path in paths:
+        print(f"wrote {path}")
+    if options["wandb"].lower() in ("1", "true", "yes"):
+        print(f"logged to the wandb run in {log_pictures_to_wandb(paths, out, {'ckpt_path': str(ckpt), **options})}")
+    return 0
+
+
+def log_pictures_to_wandb(paths: Sequence[Path], out: Path, config: dict) -> Path:
+    """Log PNG files as one offline wandb run (unless WANDB_MODE says otherwise) under ``out``;
+    upload later with ``wandb sync``. Returns the run's folder."""
+    import wandb
+
+    run = wandb.init(project="m2l_l2m", dir=str(out), job_type="analysis", config=config,
+                     mode=os.environ.get("WANDB_MODE", "offline"))  # fmt: skip
+    try:
+        run.log({"analysis/tsne": [wandb.Image(str(p), caption=p.stem) for p in paths]})
+        return Path(run.dir).parent
+    finally:
+        run.finish()
+
+
+def cmd_analyze_curves(args: argparse.Namespace) -> int:
+    from m2l_l2m.analysis.curves import CURVES_FILE, plot_curves, read_history
+
+    run = Path(args.run_dir)
+    path = plot_curves(read_history(run), Path(args.out) if args.out else run / CURVES_FILE, title=run.name)
+    print(f"wrote {path}")
+    return 0
+
+
+def cmd_sweep_summary(args: argparse.Namespace) -> int:
+    from m2l_l2m.analysis.sweep import summarize
+
+    result = summarize(args.sweep_dir, metric=args.metric, out_dir=args.out)
+    print(result["markdown"])
+    for path in result["files"]:
         print(f"wrote {path}")
     return 0
 
@@ -256,8 +293,19 @@ def build_parser() -> argparse.ArgumentParser:
         dest="analyze_command", required=True
     )
     tsne = analyze.add_parser("tsne", help="t-SNE of context vectors: by kind, and walking motions by direction")
-    tsne.add_argument("options", nargs="*", help="ckpt_path=... [split=test] [out=DIR] [seed=0]")
+    tsne.add_argument("options", nargs="*", help="ckpt_path=... [split=test] [out=DIR] [seed=0] [wandb=false]")
     tsne.set_defaults(func=cmd_analyze_tsne)
+    curves = analyze.add_parser("curves", help="training curves (loss, BLEU per rank) of a run folder, as PNG")
+    curves.add_argument("run_dir", help="an m2l-train run folder (with history.json)")
+    curves.add_argument("--out", default=None, help="PNG file (default <run_dir>/curves.png)")
+    curves.set_defaults(func=cmd_analyze_curves)
+
+    sweep = commands.add_parser("sweep", help="Hydra multiruns").add_subparsers(dest="sweep_command", required=True)
+    summary = sweep.add_parser("summary", help="table of each job's overrides and metrics (MD, CSV), PNG per parameter")
+    summary.add_argument("sweep_dir", help="a multirun folder (outputs/train/<task>/multiruns/<time>)")
+    summary.add_argument("--metric", default=None, help="sort and plot by this metric (default: the optimised one)")
+    summary.add_argument("--out", default=None, help="where to write (default: the sweep folder)")
+    summary.set_defaults(func=cmd_sweep_summary)
 
     bench = commands.add_parser("bench", help="benchmarks that print figures").add_subparsers(
         dest="bench_command", required=True

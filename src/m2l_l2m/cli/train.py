@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import math
 import sys
 from pathlib import Path
 
@@ -13,9 +14,10 @@ from hydra.errors import InstantiationException
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from m2l_l2m.cli.hydra_app import config_dir, finish_wandb, instantiate_group, write_json
+from m2l_l2m.cli.hydra_app import config_dir, finish_wandb, instantiate_group, register_resolvers, write_json
 
 log = logging.getLogger("m2l_l2m.train")
+register_resolvers()
 
 
 def resolve_checkpoint(ckpt_path: str | None, output_dir: Path, output_root: Path, task: str) -> str | None:
@@ -55,36 +57,79 @@ def train(cfg: DictConfig) -> float | None:
         log.info("parameters: %s", module.parameter_report())
     loggers = instantiate_group(cfg.get("logger"))
     trainer = instantiate(cfg.trainer, callbacks=instantiate_group(cfg.get("callbacks")), logger=loggers or False)
+    refuse_relaunching_ddp_in_multirun(trainer)
     for logger in loggers:
         logger.log_hyperparams(OmegaConf.to_container(cfg, resolve=True))
     ckpt = resolve_checkpoint(cfg.get("ckpt_path"), output_dir, Path(cfg.paths.output_root), cfg.task.name)
     trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt)
     metrics = {k: float(v) for k, v in trainer.callback_metrics.items()}
     best = next((c for c in trainer.checkpoint_callbacks if getattr(c, "monitor", None)), None)
-    write_json(
-        output_dir / "metrics.json",
-        {
-            "task": cfg.task.name,
-            "epochs": trainer.current_epoch,
-            "metrics": metrics,
-            "best_checkpoint": getattr(best, "best_model_path", None) or None,
-            "last_checkpoint": str(output_dir / "checkpoints" / "last.ckpt"),
-        },
-    )
+    best_score = getattr(best, "best_model_score", None)
+    if trainer.is_global_zero:  # under `ddp` every rank runs this function
+        write_json(
+            output_dir / "metrics.json",
+            {
+                "task": cfg.task.name,
+                "status": "finished",
+                "epochs": trainer.current_epoch,
+                "metrics": metrics,
+                "optimized_metric": cfg.get("optimized_metric"),
+                "best": {"monitor": getattr(best, "monitor", None),
+                         "score": None if best_score is None else float(best_score)},  # fmt: skip
+                "best_checkpoint": getattr(best, "best_model_path", None) or None,
+                "last_checkpoint": str(output_dir / "checkpoints" / "last.ckpt"),
+            },
+        )
     value = metrics.get(cfg.get("optimized_metric") or "")
     log.info("done: %s = %s; outputs in %s", cfg.get("optimized_metric"), value, output_dir)
     return value
 
 
+def refuse_relaunching_ddp_in_multirun(trainer: L.Trainer) -> None:
+    """Lightning's ``ddp`` starts ranks 1.. by re-running the command line; inside a Hydra multirun
+    that re-runs the whole sweep (Lightning issue 11300). Spawned processes, or processes that
+    SLURM/torchrun started, are fine."""
+    from lightning.pytorch.strategies.launchers import _SubprocessScriptLauncher
+
+    if not (HydraConfig.initialized() and HydraConfig.get().mode.name == "MULTIRUN"):
+        return
+    if isinstance(getattr(trainer.strategy, "launcher", None), _SubprocessScriptLauncher):
+        raise ValueError(
+            "trainer=ddp re-runs the command for each extra device, which breaks a Hydra multirun; use "
+            "trainer=ddp_spawn_gpu (or ddp_sim on CPUs), or hydra/launcher=submitit_slurm with "
+            "hydra.launcher.tasks_per_node equal to trainer.devices"
+        )
+
+
+def _record_failure(cfg: DictConfig, err: BaseException) -> None:
+    """A failed multirun job leaves its error in its folder (metrics.json, status failed)."""
+    write_json(
+        Path(cfg.paths.output_dir) / "metrics.json",
+        {"task": cfg.task.name, "status": "failed", "error": f"{type(err).__name__}: {err}", "metrics": {},
+         "optimized_metric": cfg.get("optimized_metric")},  # fmt: skip
+    )
+
+
 @hydra.main(version_base="1.3", config_path=config_dir(), config_name="train")
 def main(cfg: DictConfig) -> float | None:
+    """One training run. In a multirun a failed job is logged, recorded in its folder and returns
+    NaN (Optuna marks the trial failed), so the other jobs of the sweep still run."""
+    multirun = HydraConfig.initialized() and HydraConfig.get().mode.name == "MULTIRUN"
     try:
         return train(cfg)
     except (FileNotFoundError, ValueError, FloatingPointError, InstantiationException) as err:
+        if multirun:
+            log.exception("job failed: %s", err)
+            _record_failure(cfg, err)
+            return math.nan
         log.error("%s", err)
-        if HydraConfig.initialized() and HydraConfig.get().mode.name == "MULTIRUN":
-            raise
         sys.exit(f"m2l-train: error: {err}")
+    except Exception as err:
+        if not multirun:
+            raise
+        log.exception("job failed: %s", err)
+        _record_failure(cfg, err)
+        return math.nan
     finally:
         finish_wandb()
 

@@ -8,11 +8,12 @@ from pathlib import Path
 from typing import Any, Literal
 
 import lightning as L
-from torch.utils.data import DataLoader, Dataset
+from torch.utils.data import DataLoader, Dataset, DistributedSampler
 
 from m2l_l2m.data.corpus import CorpusConfig, PreparedCorpus, cache_file, prepare_corpus
 from m2l_l2m.data.datasets import AnnotationDataset, Collator, LengthBucketBatchSampler, MotionDataset
 from m2l_l2m.data.motion import NormStats, downsampled_length
+from m2l_l2m.data.sharding import EvalShardSampler, world
 from m2l_l2m.data.split import SPLITS
 from m2l_l2m.data.text import Vocabulary
 
@@ -179,19 +180,28 @@ class MotionLanguageDataModule(L.LightningDataModule):
             return MotionDataset(c, indices, self.eval_offset, self.factor)
         raise ValueError(f"view must be 'train', 'annotations' or 'motions', got {view!r}")
 
-    def _loader(self, dataset: Dataset, batch_size: int, shuffle: bool) -> DataLoader:
+    def _loader(self, dataset: Dataset, batch_size: int, train: bool) -> DataLoader:
+        """A loader sharded between distributed ranks (see :mod:`m2l_l2m.data.sharding`): training
+        shuffled and padded to equal shards, evaluation in order with every example on one rank."""
         common: dict[str, Any] = dict(
             collate_fn=self._collator(), num_workers=self.num_workers, persistent_workers=self.num_workers > 0
         )
         if self.bucket_by_length:
-            sampler = LengthBucketBatchSampler(
-                dataset.motion_lengths(), batch_size, shuffle=shuffle, seed=self.shuffle_seed
+            batches = LengthBucketBatchSampler(
+                dataset.motion_lengths(), batch_size, shuffle=train, seed=self.shuffle_seed, even_ranks=train
             )
-            return DataLoader(dataset, batch_sampler=sampler, **common)
-        return DataLoader(dataset, batch_size=batch_size, shuffle=shuffle, **common)
+            return DataLoader(dataset, batch_sampler=batches, **common)
+        rank, world_size = world()
+        if world_size == 1:
+            return DataLoader(dataset, batch_size=batch_size, shuffle=train, **common)
+        if train:
+            sampler = DistributedSampler(dataset, world_size, rank, shuffle=True, seed=self.shuffle_seed)
+        else:
+            sampler = EvalShardSampler(len(dataset), rank, world_size)
+        return DataLoader(dataset, batch_size=batch_size, sampler=sampler, **common)
 
     def train_dataloader(self) -> DataLoader:
-        return self._loader(self.dataset("train", "train"), self.batch_size, shuffle=True)
+        return self._loader(self.dataset("train", "train"), self.batch_size, train=True)
 
     def val_dataloader(self) -> DataLoader | list[DataLoader]:
         loaders = [self.eval_dataloader("val", view) for view in self.val_views]
@@ -202,8 +212,9 @@ class MotionLanguageDataModule(L.LightningDataModule):
         return loaders[0] if len(loaders) == 1 else loaders
 
     def eval_dataloader(self, split: str, view: EvalView = "motions") -> DataLoader:
-        """A split in fixed order: each motion once (``motions``) or each annotation once."""
-        return self._loader(self.dataset(split, view), self.eval_batch_size, shuffle=False)
+        """A split in fixed order: each motion once (``motions``) or each annotation once (under
+        torch.distributed, this rank's share)."""
+        return self._loader(self.dataset(split, view), self.eval_batch_size, train=False)
 
     # -- checkpoints --------------------------------------------------------------------------------
     def checkpoint_state(self) -> dict[str, Any]:

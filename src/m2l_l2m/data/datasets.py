@@ -7,11 +7,11 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 import torch
-import torch.distributed as dist
 from torch.utils.data import Dataset, Sampler
 
 from m2l_l2m.data.corpus import PreparedCorpus
 from m2l_l2m.data.motion import downsample, downsampled_length, pad_motions, pad_words
+from m2l_l2m.data.sharding import world
 
 
 @dataclass
@@ -138,8 +138,10 @@ class LengthBucketBatchSampler(Sampler[list[int]]):
     """Batches of similar motion length, to cut padding work; shuffled each epoch (seed + epoch).
 
     Indices are shuffled, cut into pools of ``batch_size * pool_batches``, each pool sorted by length
-    and cut into batches, and the batches shuffled. Under torch.distributed each rank takes every
-    ``world_size``-th batch (the batch count is rounded up by repeating batches, so ranks stay in step).
+    and cut into batches, and the batches shuffled. Under torch.distributed, for training
+    (``even_ranks``) each rank takes every ``world_size``-th batch, the batch count rounded up by
+    repeating batches so that ranks stay in step; for evaluation (``even_ranks=False``) each rank
+    batches every ``world_size``-th index, so that no example is seen twice.
     """
 
     def __init__(
@@ -150,26 +152,26 @@ class LengthBucketBatchSampler(Sampler[list[int]]):
         seed: int = 0,
         pool_batches: int = 50,
         drop_last: bool = False,
+        even_ranks: bool = True,
     ) -> None:
         if batch_size < 1:
             raise ValueError(f"batch_size must be positive, got {batch_size}")
         self.lengths = list(lengths)
         self.batch_size, self.shuffle, self.seed = batch_size, shuffle, seed
-        self.pool_batches, self.drop_last = pool_batches, drop_last
+        self.pool_batches, self.drop_last, self.even_ranks = pool_batches, drop_last, even_ranks
         self.epoch = 0
 
     def set_epoch(self, epoch: int) -> None:
         self.epoch = epoch
 
-    def _world(self) -> tuple[int, int]:
-        if dist.is_available() and dist.is_initialized():
-            return dist.get_rank(), dist.get_world_size()
-        return 0, 1
-
     def _all_batches(self) -> list[list[int]]:
         g = torch.Generator().manual_seed(self.seed + self.epoch)
         n = len(self.lengths)
         order = torch.randperm(n, generator=g).tolist() if self.shuffle else list(range(n))
+        if not self.even_ranks:
+            rank, world_size = world()
+            order = order[rank::world_size]
+            n = len(order)
         pool = self.batch_size * self.pool_batches
         batches: list[list[int]] = []
         for start in range(0, n, pool):
@@ -182,15 +184,15 @@ class LengthBucketBatchSampler(Sampler[list[int]]):
         return batches
 
     def __iter__(self) -> Iterator[list[int]]:
-        rank, world = self._world()
+        rank, world_size = world()
         batches = self._all_batches()
-        if world > 1 and batches:
-            per_rank = math.ceil(len(batches) / world)
-            batches = (batches * math.ceil(per_rank * world / len(batches)))[: per_rank * world]
-            batches = batches[rank::world]
+        if self.even_ranks and world_size > 1 and batches:
+            per_rank = math.ceil(len(batches) / world_size)
+            batches = (batches * math.ceil(per_rank * world_size / len(batches)))[: per_rank * world_size]
+            batches = batches[rank::world_size]
         yield from batches
 
     def __len__(self) -> int:
-        rank, world = self._world()
+        _, world_size = world()
         n = len(self._all_batches())
-        return math.ceil(n / world) if world > 1 else n
+        return math.ceil(n / world_size) if self.even_ranks and world_size > 1 else n

@@ -6,6 +6,7 @@ from typing import Any
 
 import lightning as L
 import torch
+from lightning.pytorch.trainer.states import TrainerFn
 
 from m2l_l2m.data.motion import NormStats
 from m2l_l2m.data.text import Vocabulary
@@ -37,9 +38,12 @@ class SequenceModule(L.LightningModule):
             )
 
     def _epoch_due(self, every_n_epochs: int) -> bool:
-        """True in every N-th epoch and in the last one (never in the sanity check)."""
+        """True in every N-th epoch and in the last one (never in the sanity check); always in
+        ``trainer.validate``."""
         if self.trainer.sanity_checking:
             return False
+        if self.trainer.state.fn != TrainerFn.FITTING:
+            return True
         epoch = self.current_epoch + 1
         last = self.trainer.max_epochs is not None and epoch >= self.trainer.max_epochs
         return epoch % max(1, every_n_epochs) == 0 or last

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 import torch
+from torchmetrics import MeanMetric
 
 from m2l_l2m.checkpoints import resolve_checkpoint_path
 from m2l_l2m.data.datasets import MotionLanguageBatch
@@ -73,6 +74,9 @@ class L2MModule(SequenceModule):
         self.roundtrip_every = roundtrip_every_n_epochs
         self.roundtrip_max = roundtrip_max_sentences
         self.rt_bleu = RankedBleu(self.generation["width"])
+        # means over every frame of the split: torchmetrics means weighted by the batch's frame count
+        # do not depend on how the split is cut into batches or shared between DDP ranks
+        self.val_joint_loss, self.val_flag_loss = MeanMetric(), MeanMetric()
         self._describer = None
         if roundtrip_m2l_ckpt:
             # kept out of the module tree: not trained, not saved in this checkpoint
@@ -109,9 +113,9 @@ class L2MModule(SequenceModule):
             return  # the motions view serves motion to language
         joint_loss, flag_loss = self._losses(batch)
         n = len(batch)
-        self.log("val/loss", joint_loss + flag_loss, prog_bar=True, batch_size=n, add_dataloader_idx=False)
-        self.log("val/joint_loss", joint_loss, batch_size=n, add_dataloader_idx=False)
-        self.log("val/flag_loss", flag_loss, batch_size=n, add_dataloader_idx=False)
+        frames = batch.motion_lengths.to(joint_loss).sum()
+        self.val_joint_loss.update(joint_loss, weight=frames)  # over active frames
+        self.val_flag_loss.update(flag_loss, weight=frames + n)  # active frames and each first inactive one
         if self._roundtrip_due() and (self.roundtrip_max is None or self._rt_seen < self.roundtrip_max):
             self._rt_seen += n
             ranked = self.roundtrip(batch.words, batch.word_lengths)
@@ -119,6 +123,13 @@ class L2MModule(SequenceModule):
 
     def on_validation_epoch_end(self) -> None:
         self._rt_seen = 0
+        if self.val_joint_loss.update_called:
+            joint, flag = self.val_joint_loss.compute(), self.val_flag_loss.compute()
+            self.log("val/loss", joint + flag, prog_bar=True)
+            self.log("val/joint_loss", joint)
+            self.log("val/flag_loss", flag)
+            self.val_joint_loss.reset()
+            self.val_flag_loss.reset()
         if not self.rt_bleu.updated:
             return
         for k, value in enumerate(self.rt_bleu.compute(), start=1):

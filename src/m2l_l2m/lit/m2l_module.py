@@ -6,6 +6,7 @@ import logging
 from typing import Any
 
 import torch
+from torchmetrics import MeanMetric
 
 from m2l_l2m.data.datasets import MotionLanguageBatch
 from m2l_l2m.decoding.describe import Description, describe
@@ -47,6 +48,9 @@ class M2LModule(SequenceModule):
         self.bleu_every_n_epochs = bleu_every_n_epochs
         self.log_examples = log_examples
         self.val_bleu = RankedBleu(self.decoding["width"])
+        # mean over every target word of the split: a torchmetrics mean weighted by the batch's word
+        # count does not depend on how the split is cut into batches or shared between DDP ranks
+        self.val_loss = MeanMetric()
         self._examples: list[dict[str, Any]] = []
 
     # -- steps --------------------------------------------------------------------------------------
@@ -66,7 +70,8 @@ class M2LModule(SequenceModule):
     def validation_step(self, batch: MotionLanguageBatch, batch_idx: int, dataloader_idx: int = 0) -> None:
         if dataloader_idx == 0:
             loss = self._loss(batch)
-            self.log("val/loss", loss, prog_bar=True, batch_size=len(batch), add_dataloader_idx=False)
+            self.val_loss.update(loss, weight=(batch.word_lengths - 1).sum().to(loss))
+            self.log("val/loss", self.val_loss, prog_bar=True, add_dataloader_idx=False)
             return
         if not self._decoding_due():
             return
@@ -79,8 +84,8 @@ class M2LModule(SequenceModule):
     def on_validation_epoch_end(self) -> None:
         if not self.val_bleu.updated:
             return
-        for k, value in enumerate(self.val_bleu.compute(), start=1):
-            self.log(f"val/bleu_rank{k}", value, prog_bar=k == 1, sync_dist=False)
+        for k, value in enumerate(self.val_bleu.compute(), start=1):  # n-gram counts summed over ranks
+            self.log(f"val/bleu_rank{k}", value, prog_bar=k == 1)
         self.val_bleu.reset()
         self._log_examples()
 

@@ -1,0 +1,82 @@
+"""Distributed validation: corpus BLEU under two gloo processes equals the single-process figure."""
+
+from pathlib import Path
+
+import lightning as L
+import pytest
+import torch
+
+from m2l_l2m.data.datamodule import MotionLanguageDataModule
+from m2l_l2m.data.datasets import LengthBucketBatchSampler
+from m2l_l2m.data.sharding import EvalShardSampler
+from m2l_l2m.lit.m2l_module import M2LModule
+
+NET = {"encoder_units": 16, "decoder_units": 32, "embedding_size": 16, "dropout": 0.0}
+
+
+class TrainSplitValidation(MotionLanguageDataModule):
+    """Validates on the training split: the tiny corpus's 6 validation motions give a BLEU of 0, and
+    the equality must be shown on a figure that is not 0 == 0."""
+
+    def val_dataloader(self):  # noqa: ANN201
+        return [self.eval_dataloader("train", view) for view in self.val_views]
+
+
+def _datamodule(release: Path, cache: Path, bucket: bool) -> MotionLanguageDataModule:
+    # eval batches of 5 over 47 motions: the two ranks get shards of different sizes, the last batch short
+    return TrainSplitValidation(source="kitml", path=str(release), cache_dir=str(cache), batch_size=8,
+                                eval_batch_size=5, train_offsets=[0], bucket_by_length=bucket)  # fmt: skip
+
+
+def _validate(checkpoint: Path, dm: MotionLanguageDataModule, **trainer_kwargs) -> dict[str, float]:
+    trainer = L.Trainer(accelerator="cpu", logger=False, enable_progress_bar=False, enable_model_summary=False,
+                        use_distributed_sampler=False, **trainer_kwargs)  # fmt: skip
+    trainer.validate(M2LModule.load_from_checkpoint(checkpoint), datamodule=dm)
+    return {k: float(v) for k, v in trainer.callback_metrics.items()}
+
+
+@pytest.fixture(scope="module")
+def trained(tiny_release: Path, tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    root = tmp_path_factory.mktemp("ddp")
+    dm = _datamodule(tiny_release, root / "cache", bucket=False)
+    dm.setup()
+    torch.manual_seed(0)
+    module = M2LModule(dm.checkpoint_state(), net=NET, optim={"lr": 1e-2}, decoding={"width": 3, "max_length": 10})
+    trainer = L.Trainer(max_epochs=10, logger=False, enable_checkpointing=False, enable_progress_bar=False,
+                        enable_model_summary=False, num_sanity_val_steps=0, check_val_every_n_epoch=100)  # fmt: skip
+    trainer.fit(module, datamodule=dm)
+    trainer.save_checkpoint(root / "m2l.ckpt")
+    return root / "m2l.ckpt", root / "cache"
+
+
+@pytest.mark.parametrize("bucket", [False, True], ids=["plain", "length-buckets"])
+def test_ddp_sim_validation_bleu_equals_single_process_bleu(trained, tiny_release: Path, bucket: bool):
+    checkpoint, cache = trained
+    single = _validate(checkpoint, _datamodule(tiny_release, cache, bucket), devices=1)
+    ddp = _validate(checkpoint, _datamodule(tiny_release, cache, bucket), devices=2, strategy="ddp_spawn")
+    ranks = [f"val/bleu_rank{k}" for k in (1, 2, 3)]
+    assert single[ranks[0]] > 0.05  # a model that says something: the equality is not 0 == 0
+    for key in ranks:
+        assert ddp[key] == pytest.approx(single[key], abs=1e-6), key
+    assert ddp["val/loss"] == pytest.approx(single["val/loss"], rel=1e-5)
+
+
+def test_eval_shards_cover_every_index_once():
+    shards = [list(EvalShardSampler(7, rank, 3)) for rank in range(3)]
+    assert shards == [[0, 3, 6], [1, 4], [2, 5]]
+
+
+def test_eval_length_buckets_never_repeat_across_ranks(monkeypatch: pytest.MonkeyPatch):
+    import m2l_l2m.data.datasets as datasets
+
+    lengths = list(range(11))
+    seen = []
+    for rank in (0, 1):
+        monkeypatch.setattr(datasets, "world", lambda rank=rank: (rank, 2))
+        sampler = LengthBucketBatchSampler(lengths, batch_size=4, shuffle=False, even_ranks=False)
+        batches = list(sampler)
+        assert len(batches) == len(sampler)
+        seen += [i for b in batches for i in b]
+    assert sorted(seen) == lengths
+    train = LengthBucketBatchSampler(lengths, batch_size=4, shuffle=True)  # training: ranks kept in step
+    assert len(train) == 2 and sum(len(b) for b in train) >= 6
