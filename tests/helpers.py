@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
+import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
@@ -38,3 +41,15 @@ def zip_folder(folder: Path, zip_path: Path, top: str = "2016-10-10") -> Path:
         for p in sorted(folder.iterdir()):
             z.write(p, f"{top}/{p.name}")
     return zip_path
+
+
+BIN = Path(sys.executable).parent  # the environment's console scripts (m2l, m2l-train, m2l-eval)
+
+
+def run_tool(tool: str, *args: str, check: bool = True) -> subprocess.CompletedProcess:
+    """Run one of the package's console scripts as a user would, wandb offline."""
+    env = {**os.environ, "WANDB_MODE": "offline", "WANDB_SILENT": "true", "WANDB_DISABLE_GIT": "true"}
+    result = subprocess.run([str(BIN / tool), *args], capture_output=True, text=True, env=env)
+    if check and result.returncode != 0:
+        raise AssertionError(f"{tool} failed ({result.returncode}):\n{result.stdout[-3000:]}\n{result.stderr[-3000:]}")
+    return result

@@ -1,29 +1,31 @@
 # @package _global_
 # The grid of hparams_search=paper_grid for language to motion: each hyperparameter of the paper's
-# table 1 with its paper value and neighbours. The full grid is 2*3*2*3*3*3*3*2*3*3 = 17,496 jobs,
-# so pin what you do not sweep, on the command line: `grid.decoder_layers=3` keeps one value,
-# `grid.components=[10,20]` sweeps those values.
+# table 1 with its paper value (second of three, or as marked) and neighbours.
+# `grid.axes` chooses the swept axes (default dropout x lr: 9 jobs); the others keep the value the
+# experiment gives them. `grid.axes=all` sweeps all ten: 2*3*2*3*3*3*3*2*3*3 = 17,496 jobs.
+# Other values for an axis: `grid.components=[10,20]`; more axes: `grid.axes=[dropout,lr,components]`.
 grid:
-  encoder_layers: [1, 2]
-  encoder_units: [32, 64, 128]         # per direction (the paper: 2 x 64)
-  decoder_layers: [2, 3]
-  decoder_units: [128, 256, 400]
+  axes: [dropout, lr]   # the axes swept; `all` for the whole grid; the others keep the config's value
+  encoder_layers: [1, 2]   # the paper: 2
+  encoder_units: [32, 64, 128]   # per direction (the paper: 2 x 64)
+  decoder_layers: [2, 3]   # the paper: 3
+  decoder_units: [128, 256, 400]   # the paper: 400
   embedding_size: [32, 64, 128]
   dropout: [0.0, 0.1, 0.2]
   lr: [3.0e-4, 1.0e-3, 3.0e-3]
-  batch_size: [64, 128]
-  gradient_clip_val: [10, 25, 50]       # the paper: 25
-  components: [10, 20, 30]              # the paper: 20
+  batch_size: [64, 128]   # the paper: 128
+  gradient_clip_val: [10, 25, 50]
+  components: [10, 20, 30]   # mixture components K
 hydra:
   sweeper:
     params:
-      model.net.encoder_layers: ${sweep_values:${grid.encoder_layers}}
-      model.net.encoder_units: ${sweep_values:${grid.encoder_units}}
-      model.net.decoder_layers: ${sweep_values:${grid.decoder_layers}}
-      model.net.decoder_units: ${sweep_values:${grid.decoder_units}}
-      model.net.embedding_size: ${sweep_values:${grid.embedding_size}}
-      model.net.dropout: ${sweep_values:${grid.dropout}}
-      model.optim.lr: ${sweep_values:${grid.lr}}
-      data.batch_size: ${sweep_values:${grid.batch_size}}
-      trainer.gradient_clip_val: ${sweep_values:${grid.gradient_clip_val}}
-      model.net.components: ${sweep_values:${grid.components}}
+      model.net.encoder_layers: ${grid_axis:encoder_layers,${grid.axes},${grid.encoder_layers},${model.net.encoder_layers}}
+      model.net.encoder_units: ${grid_axis:encoder_units,${grid.axes},${grid.encoder_units},${model.net.encoder_units}}
+      model.net.decoder_layers: ${grid_axis:decoder_layers,${grid.axes},${grid.decoder_layers},${model.net.decoder_layers}}
+      model.net.decoder_units: ${grid_axis:decoder_units,${grid.axes},${grid.decoder_units},${model.net.decoder_units}}
+      model.net.embedding_size: ${grid_axis:embedding_size,${grid.axes},${grid.embedding_size},${model.net.embedding_size}}
+      model.net.dropout: ${grid_axis:dropout,${grid.axes},${grid.dropout},${model.net.dropout}}
+      model.optim.lr: ${grid_axis:lr,${grid.axes},${grid.lr},${model.optim.lr}}
+      data.batch_size: ${grid_axis:batch_size,${grid.axes},${grid.batch_size},${data.batch_size}}
+      trainer.gradient_clip_val: ${grid_axis:gradient_clip_val,${grid.axes},${grid.gradient_clip_val},${trainer.gradient_clip_val}}
+      model.net.components: ${grid_axis:components,${grid.axes},${grid.components},${model.net.components}}

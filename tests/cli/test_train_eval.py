@@ -1,23 +1,12 @@
 """End to end: the smoke experiment through m2l-train and m2l-eval, as a user runs them."""
 
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 import torch
-
-BIN = Path(sys.executable).parent
-
-
-def _run(tool: str, *args: str, check: bool = True) -> subprocess.CompletedProcess:
-    env = {**os.environ, "WANDB_MODE": "offline", "WANDB_SILENT": "true", "WANDB_DISABLE_GIT": "true"}
-    result = subprocess.run([str(BIN / tool), *args], capture_output=True, text=True, env=env)
-    if check and result.returncode != 0:
-        raise AssertionError(f"{tool} failed ({result.returncode}):\n{result.stdout[-3000:]}\n{result.stderr[-3000:]}")
-    return result
+from helpers import BIN
+from helpers import run_tool as _run
 
 
 @pytest.fixture(scope="module")
@@ -39,8 +28,23 @@ def test_smoke_training_writes_checkpoints_metrics_and_logs(smoke_run):
     assert Path(metrics["best_checkpoint"]).name.startswith("epoch_")
     assert 0.0 <= metrics["metrics"]["val/bleu_rank1"] <= 1.0
     assert (run / ".hydra" / "config.yaml").is_file()
-    assert list((run / "wandb").glob("offline-run-*/run-*.wandb"))
     assert "val/loss" in (run / "csv" / "metrics.csv").read_text()
+    history = json.loads((run / "history.json").read_text())["epochs"]
+    assert [r["epoch"] for r in history] == [0, 1]
+    assert history[-1]["metrics"]["val/bleu_rank1"] == pytest.approx(metrics["metrics"]["val/bleu_rank1"])
+    assert (run / "curves.png").stat().st_size > 1000
+    assert (run / "analysis" / "tsne_m2l_val_kind.png").is_file()
+
+
+def test_smoke_training_logs_to_an_offline_wandb_run(smoke_run):
+    runs = list((smoke_run["run"] / "wandb").glob("offline-run-*"))
+    assert len(runs) == 1
+    log = next(runs[0].glob("run-*.wandb")).read_bytes()  # the run's record log, synced later by `wandb sync`
+    for key in (b"val/loss", b"val/bleu_rank1", b"val/bleu_rank5", b"train/loss_epoch", b"val/examples"):
+        assert key in log, key
+    assert b"encoder_units" in log  # the resolved config
+    images = {p.parent.name + "/" + p.name.split("_")[0] for p in (runs[0] / "files" / "media").rglob("*.png")}
+    assert {"images/curves", "analysis/tsne"} <= images
 
 
 def test_smoke_evaluation_writes_the_tables(smoke_run):
@@ -73,6 +77,8 @@ def test_killed_run_resumes_from_last_checkpoint(smoke_run):
     assert (before["epoch"], after["epoch"]) == (1, 2)
     assert after["global_step"] == before["global_step"] + 4  # one more epoch of 4 batches, nothing redone
     assert json.loads((run / "metrics.json").read_text())["epochs"] == 3
+    history = json.loads((run / "history.json").read_text())["epochs"]  # carried in the checkpoint
+    assert [r["epoch"] for r in history] == [0, 1, 2]
 
 
 def test_eval_errors_are_clear(smoke_run, tmp_path: Path):
@@ -111,6 +117,9 @@ def test_l2m_smoke_trains_with_the_round_trip(l2m_run):
     ckpt = torch.load(l2m_run / "checkpoints" / "last.ckpt", weights_only=False)
     assert ckpt["m2l_l2m"]["task"] == "l2m"
     assert not any(key.startswith("_describer") for key in ckpt["state_dict"])  # the m2l model is not saved
+    plots = sorted(p.name for p in (l2m_run / "plots").glob("trajectories_*.png"))
+    assert plots == [f"trajectories_epoch00{e}_{i}.png" for e in (0, 1) for i in (0, 1)]  # 2 sentences an epoch
+    assert (l2m_run / "analysis" / "tsne_l2m_val_kind.png").is_file()
 
 
 def test_l2m_evaluation_writes_tables_3_and_4(smoke_run, l2m_run):

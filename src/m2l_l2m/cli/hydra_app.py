@@ -33,6 +33,19 @@ def sweep_values(value: Any) -> str:
     return ",".join("null" if v is None else str(v) for v in items)
 
 
+def grid_axis(name: str, axes: Any, values: Any, current: Any) -> str:
+    """One axis of the paper grid: its values when ``axes`` is ``all`` or names it, else the
+    config's current value (a no-op override, so the experiment's own setting stays).
+
+    >>> grid_axis("lr", ["lr"], [1e-3, 3e-3], 1e-3), grid_axis("dropout", ["lr"], [0.2, 0.4], 0.4)
+    ('0.001,0.003', '0.4')
+    >>> grid_axis("dropout", "all", [0.2, 0.4], 0.4)
+    '0.2,0.4'
+    """
+    chosen = axes == "all" or (isinstance(axes, (list, tuple, ListConfig)) and name in list(axes)) or axes == name
+    return sweep_values(values if chosen else current)
+
+
 def direction_of(metric: str) -> str:
     """The way to optimise a metric: losses down, everything else (BLEU) up.
 
@@ -43,8 +56,8 @@ def direction_of(metric: str) -> str:
 
 
 def register_resolvers() -> None:
-    """``${sweep_values:...}`` and ``${direction_of:...}`` for the hparams_search configs."""
-    for name, fn in (("sweep_values", sweep_values), ("direction_of", direction_of)):
+    """``${sweep_values:...}``, ``${grid_axis:...}`` and ``${direction_of:...}`` for the hparams_search configs."""
+    for name, fn in (("sweep_values", sweep_values), ("grid_axis", grid_axis), ("direction_of", direction_of)):
         if not OmegaConf.has_resolver(name):
             OmegaConf.register_new_resolver(name, fn)
 

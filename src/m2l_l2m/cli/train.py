@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import logging
 import math
 import sys
@@ -20,8 +21,12 @@ log = logging.getLogger("m2l_l2m.train")
 register_resolvers()
 
 
-def resolve_checkpoint(ckpt_path: str | None, output_dir: Path, output_root: Path, task: str) -> str | None:
-    """``last``: this run's ``last.ckpt``, else the newest ``last.ckpt`` of this task under ``output_root``."""
+def resolve_checkpoint(
+    ckpt_path: str | None, output_dir: Path, output_root: Path, task: str, multirun: bool = False
+) -> str | None:
+    """``last``: this run's ``last.ckpt``, else (single runs only) the newest ``last.ckpt`` of this
+    task under ``output_root``. A multirun job only ever resumes its own folder's checkpoint and
+    starts afresh without one: another job's checkpoint has other hyperparameters."""
     if ckpt_path in (None, "", "null"):
         return None
     if ckpt_path != "last":
@@ -31,6 +36,9 @@ def resolve_checkpoint(ckpt_path: str | None, output_dir: Path, output_root: Pat
     own = output_dir / "checkpoints" / "last.ckpt"
     if own.is_file():
         return str(own)
+    if multirun:
+        log.info("ckpt_path=last: no last.ckpt in this job's folder %s, starting afresh", output_dir)
+        return None
     candidates = sorted(
         (output_root / "train" / task).glob("*/*/checkpoints/last.ckpt"), key=lambda p: p.stat().st_mtime
     )
@@ -44,11 +52,32 @@ def resolve_checkpoint(ckpt_path: str | None, output_dir: Path, output_root: Pat
     return str(newest)
 
 
+def finished_result(cfg: DictConfig, output_dir: Path) -> float | None:
+    """With ``ckpt_path=last``, a run folder whose metrics.json records all ``max_epochs`` as done
+    needs no training: its recorded metric (``None``: train). This makes rerunning a killed sweep
+    in its own folder redo only the jobs that did not finish."""
+    path = output_dir / "metrics.json"
+    if cfg.get("ckpt_path") != "last" or not path.is_file():
+        return None
+    try:
+        record = json.loads(path.read_text())
+    except json.JSONDecodeError:
+        return None
+    if record.get("status") != "finished" or record.get("epochs", 0) < (cfg.trainer.get("max_epochs") or 0):
+        return None
+    value = record.get("metrics", {}).get(cfg.get("optimized_metric") or "")
+    log.info("already finished (%s): %s = %s, nothing to train", path, cfg.get("optimized_metric"), value)
+    return math.nan if value is None else float(value)
+
+
 def train(cfg: DictConfig) -> float | None:
     """Build data, module, callbacks, loggers and trainer from ``cfg``; fit; return the optimised metric."""
+    output_dir = Path(cfg.paths.output_dir)
+    done = finished_result(cfg, output_dir)
+    if done is not None:
+        return done
     if cfg.get("seed") is not None:
         L.seed_everything(cfg.seed, workers=True)
-    output_dir = Path(cfg.paths.output_dir)
     datamodule = instantiate(cfg.data)
     datamodule.prepare_data()
     datamodule.setup("fit")
@@ -60,7 +89,8 @@ def train(cfg: DictConfig) -> float | None:
     refuse_relaunching_ddp_in_multirun(trainer)
     for logger in loggers:
         logger.log_hyperparams(OmegaConf.to_container(cfg, resolve=True))
-    ckpt = resolve_checkpoint(cfg.get("ckpt_path"), output_dir, Path(cfg.paths.output_root), cfg.task.name)
+    ckpt = resolve_checkpoint(cfg.get("ckpt_path"), output_dir, Path(cfg.paths.output_root), cfg.task.name,
+                              multirun=_multirun())  # fmt: skip
     trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt)
     metrics = {k: float(v) for k, v in trainer.callback_metrics.items()}
     best = next((c for c in trainer.checkpoint_callbacks if getattr(c, "monitor", None)), None)
@@ -85,13 +115,17 @@ def train(cfg: DictConfig) -> float | None:
     return value
 
 
+def _multirun() -> bool:
+    return HydraConfig.initialized() and HydraConfig.get().mode.name == "MULTIRUN"
+
+
 def refuse_relaunching_ddp_in_multirun(trainer: L.Trainer) -> None:
     """Lightning's ``ddp`` starts ranks 1.. by re-running the command line; inside a Hydra multirun
     that re-runs the whole sweep (Lightning issue 11300). Spawned processes, or processes that
     SLURM/torchrun started, are fine."""
     from lightning.pytorch.strategies.launchers import _SubprocessScriptLauncher
 
-    if not (HydraConfig.initialized() and HydraConfig.get().mode.name == "MULTIRUN"):
+    if not _multirun():
         return
     if isinstance(getattr(trainer.strategy, "launcher", None), _SubprocessScriptLauncher):
         raise ValueError(
@@ -114,7 +148,7 @@ def _record_failure(cfg: DictConfig, err: BaseException) -> None:
 def main(cfg: DictConfig) -> float | None:
     """One training run. In a multirun a failed job is logged, recorded in its folder and returns
     NaN (Optuna marks the trial failed), so the other jobs of the sweep still run."""
-    multirun = HydraConfig.initialized() and HydraConfig.get().mode.name == "MULTIRUN"
+    multirun = _multirun()
     try:
         return train(cfg)
     except (FileNotFoundError, ValueError, FloatingPointError, InstantiationException) as err:
