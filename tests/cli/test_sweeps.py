@@ -94,3 +94,13 @@ def test_a_killed_sweep_resumes_job_by_job_in_its_folder(output_root: Path, tmp_
     for job in "01":
         assert json.loads((sweep / job / "metrics.json").read_text())["epochs"] == 2
         assert torch.load(sweep / job / "checkpoints" / "last.ckpt", weights_only=False)["global_step"] == 8
+
+
+def test_ddp_sim_trains_inside_a_multirun(output_root: Path, tmp_path: Path):
+    sweep = tmp_path / "ddp_sim"
+    _run("m2l-train", "-m", *SMOKE, "trainer=ddp_sim", "model.optim.lr=1e-3", f"paths.output_root={output_root}",
+         f"hydra.sweep.dir={sweep}")  # fmt: skip
+    assert _jobs(sweep) == ["0"]  # spawned ranks do not re-run the sweep
+    metrics = json.loads((sweep / "0" / "metrics.json").read_text())  # written by rank 0, which did the work
+    assert metrics["status"] == "finished" and metrics["epochs"] == 2 and metrics["best"]["score"] is not None
+    assert [r["epoch"] for r in json.loads((sweep / "0" / "history.json").read_text())["epochs"]] == [0, 1]

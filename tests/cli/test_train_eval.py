@@ -173,8 +173,8 @@ def test_tsne_pictures_from_a_tiny_checkpoint(smoke_run, tmp_path: Path):
 
 def test_multirun_gives_one_job_folder_with_metrics_per_value(smoke_run, tmp_path: Path):
     sweep = tmp_path / "sweep"
-    _run("m2l-train", "-m", "experiment=smoke", "model.optim.lr=1e-3,3e-3", f"paths.output_root={smoke_run['out']}",
-         f"hydra.sweep.dir={sweep}")  # fmt: skip
+    _run("m2l-train", "-m", "experiment=smoke", "logger=[csv,wandb]", "model.optim.lr=1e-3,3e-3",
+         f"paths.output_root={smoke_run['out']}", f"hydra.sweep.dir={sweep}")  # fmt: skip
     jobs = sorted(p.name for p in sweep.iterdir() if p.is_dir())
     assert jobs == ["0", "1"]
     for job in jobs:
@@ -182,3 +182,6 @@ def test_multirun_gives_one_job_folder_with_metrics_per_value(smoke_run, tmp_pat
         assert "val/loss" in metrics["metrics"]
     lrs = [json.loads((sweep / j / "metrics.json").read_text())["metrics"]["lr-NAdam"] for j in jobs]
     assert lrs == pytest.approx([1e-3, 3e-3])
+    runs = [list((sweep / j / "wandb").glob("offline-run-*")) for j in jobs]
+    assert [len(r) for r in runs] == [1, 1]  # each job its own wandb run, finished before the next
+    assert runs[0][0].name.split("-")[-1] != runs[1][0].name.split("-")[-1]

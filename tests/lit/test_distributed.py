@@ -80,3 +80,19 @@ def test_eval_length_buckets_never_repeat_across_ranks(monkeypatch: pytest.Monke
     assert sorted(seen) == lengths
     train = LengthBucketBatchSampler(lengths, batch_size=4, shuffle=True)  # training: ranks kept in step
     assert len(train) == 2 and sum(len(b) for b in train) >= 6
+
+
+@pytest.mark.parametrize("bucket", [False, True])
+def test_rank_loaders_share_the_split_and_analysis_loaders_take_it_all(tiny_release, tmp_path, monkeypatch, bucket):
+    import m2l_l2m.data.datamodule as datamodule
+
+    dm = _datamodule(tiny_release, tmp_path / "cache", bucket)
+    dm.setup()
+    everything = [m for b in dm.eval_dataloader("val", "motions") for m in b.motion_ids]
+    shards = []
+    for rank in (0, 1):
+        monkeypatch.setattr(datamodule, "world", lambda rank=rank: (rank, 2))
+        shards.append([m for b in dm.eval_dataloader("val", "motions") for m in b.motion_ids])
+        assert [m for b in dm.eval_dataloader("val", "motions", shard=False) for m in b.motion_ids] == everything
+    assert sorted(shards[0] + shards[1]) == sorted(everything) and not set(shards[0]) & set(shards[1])
+    assert len(shards[0]) == (len(everything) + 1) // 2

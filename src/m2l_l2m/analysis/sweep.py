@@ -147,6 +147,10 @@ def plot_parameter(jobs: Sequence[Job], param: str, metric: str, path: Path) -> 
         ax.scatter(xs, [y for _, y in points], s=22)
         if min(xs) > 0 and max(xs) / min(xs) > 10:
             ax.set_xscale("log")
+            ax.minorticks_off()
+        distinct = sorted(set(xs))
+        if len(distinct) <= 8:  # a grid: label its values, not matplotlib's round numbers
+            ax.set_xticks(distinct, [f"{x:g}" for x in distinct])
     else:
         labels = sorted({str(x) for x, _ in points})
         ax.scatter([labels.index(str(x)) for x, _ in points], [y for _, y in points], s=22)

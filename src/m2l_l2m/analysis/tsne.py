@@ -87,11 +87,11 @@ def context_vectors(module: Any, datamodule: Any, split: str) -> tuple[np.ndarra
     module.eval()
     device = next(module.parameters()).device
     if module.task == "m2l":
-        for batch in datamodule.eval_dataloader(split, "motions"):
+        for batch in datamodule.eval_dataloader(split, "motions", shard=False):
             vectors.append(module.model.encoder(batch.motion.to(device), batch.motion_lengths.to(device)))
             ids += batch.motion_ids
     else:
-        for batch in datamodule.eval_dataloader(split, "annotations"):
+        for batch in datamodule.eval_dataloader(split, "annotations", shard=False):
             vectors.append(module.model.encoder(batch.words.to(device), batch.word_lengths.to(device)))
             ids += batch.motion_ids
     return torch.cat(vectors).cpu().numpy(), ids

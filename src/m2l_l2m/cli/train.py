@@ -16,6 +16,7 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from m2l_l2m.cli.hydra_app import config_dir, finish_wandb, instantiate_group, register_resolvers, write_json
+from m2l_l2m.lit.callbacks import RunRecord
 
 log = logging.getLogger("m2l_l2m.train")
 register_resolvers()
@@ -85,31 +86,16 @@ def train(cfg: DictConfig) -> float | None:
     if hasattr(module, "parameter_report"):
         log.info("parameters: %s", module.parameter_report())
     loggers = instantiate_group(cfg.get("logger"))
-    trainer = instantiate(cfg.trainer, callbacks=instantiate_group(cfg.get("callbacks")), logger=loggers or False)
+    record = RunRecord(output_dir / "metrics.json", cfg.task.name, cfg.get("optimized_metric"))
+    callbacks = [*instantiate_group(cfg.get("callbacks")), record]
+    trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False)
     refuse_relaunching_ddp_in_multirun(trainer)
     for logger in loggers:
         logger.log_hyperparams(OmegaConf.to_container(cfg, resolve=True))
     ckpt = resolve_checkpoint(cfg.get("ckpt_path"), output_dir, Path(cfg.paths.output_root), cfg.task.name,
                               multirun=_multirun())  # fmt: skip
     trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt)
-    metrics = {k: float(v) for k, v in trainer.callback_metrics.items()}
-    best = next((c for c in trainer.checkpoint_callbacks if getattr(c, "monitor", None)), None)
-    best_score = getattr(best, "best_model_score", None)
-    if trainer.is_global_zero:  # under `ddp` every rank runs this function
-        write_json(
-            output_dir / "metrics.json",
-            {
-                "task": cfg.task.name,
-                "status": "finished",
-                "epochs": trainer.current_epoch,
-                "metrics": metrics,
-                "optimized_metric": cfg.get("optimized_metric"),
-                "best": {"monitor": getattr(best, "monitor", None),
-                         "score": None if best_score is None else float(best_score)},  # fmt: skip
-                "best_checkpoint": getattr(best, "best_model_path", None) or None,
-                "last_checkpoint": str(output_dir / "checkpoints" / "last.ckpt"),
-            },
-        )
+    metrics = {k: float(v) for k, v in trainer.callback_metrics.items()}  # rank 0's, also after spawning
     value = metrics.get(cfg.get("optimized_metric") or "")
     log.info("done: %s = %s; outputs in %s", cfg.get("optimized_metric"), value, output_dir)
     return value

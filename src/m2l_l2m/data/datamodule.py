@@ -180,18 +180,19 @@ class MotionLanguageDataModule(L.LightningDataModule):
             return MotionDataset(c, indices, self.eval_offset, self.factor)
         raise ValueError(f"view must be 'train', 'annotations' or 'motions', got {view!r}")
 
-    def _loader(self, dataset: Dataset, batch_size: int, train: bool) -> DataLoader:
+    def _loader(self, dataset: Dataset, batch_size: int, train: bool, shard: bool = True) -> DataLoader:
         """A loader sharded between distributed ranks (see :mod:`m2l_l2m.data.sharding`): training
-        shuffled and padded to equal shards, evaluation in order with every example on one rank."""
+        shuffled and padded to equal shards, evaluation in order with every example on one rank.
+        ``shard=False``: the whole dataset whatever the process group (rank-0 analysis)."""
         common: dict[str, Any] = dict(
             collate_fn=self._collator(), num_workers=self.num_workers, persistent_workers=self.num_workers > 0
         )
+        rank, world_size = world() if shard else (0, 1)
         if self.bucket_by_length:
-            batches = LengthBucketBatchSampler(
-                dataset.motion_lengths(), batch_size, shuffle=train, seed=self.shuffle_seed, even_ranks=train
-            )
+            batches = LengthBucketBatchSampler(dataset.motion_lengths(), batch_size, shuffle=train,
+                                               seed=self.shuffle_seed, even_ranks=train, rank=rank,
+                                               world_size=world_size)  # fmt: skip
             return DataLoader(dataset, batch_sampler=batches, **common)
-        rank, world_size = world()
         if world_size == 1:
             return DataLoader(dataset, batch_size=batch_size, shuffle=train, **common)
         if train:
@@ -211,10 +212,10 @@ class MotionLanguageDataModule(L.LightningDataModule):
         loaders = [self.eval_dataloader("test", view) for view in self.val_views]
         return loaders[0] if len(loaders) == 1 else loaders
 
-    def eval_dataloader(self, split: str, view: EvalView = "motions") -> DataLoader:
+    def eval_dataloader(self, split: str, view: EvalView = "motions", shard: bool = True) -> DataLoader:
         """A split in fixed order: each motion once (``motions``) or each annotation once (under
-        torch.distributed, this rank's share)."""
-        return self._loader(self.dataset(split, view), self.eval_batch_size, train=False)
+        torch.distributed, this rank's share unless ``shard=False``)."""
+        return self._loader(self.dataset(split, view), self.eval_batch_size, train=False, shard=shard)
 
     # -- checkpoints --------------------------------------------------------------------------------
     def checkpoint_state(self) -> dict[str, Any]:

@@ -153,13 +153,24 @@ class LengthBucketBatchSampler(Sampler[list[int]]):
         pool_batches: int = 50,
         drop_last: bool = False,
         even_ranks: bool = True,
+        rank: int | None = None,
+        world_size: int | None = None,
     ) -> None:
         if batch_size < 1:
             raise ValueError(f"batch_size must be positive, got {batch_size}")
         self.lengths = list(lengths)
         self.batch_size, self.shuffle, self.seed = batch_size, shuffle, seed
         self.pool_batches, self.drop_last, self.even_ranks = pool_batches, drop_last, even_ranks
+        self._rank, self._world_size = rank, world_size  # None: the process group's, read when iterating
         self.epoch = 0
+
+    def _world(self) -> tuple[int, int]:
+        rank, world_size = world()
+        if self._rank is not None:
+            rank = self._rank
+        if self._world_size is not None:
+            world_size = self._world_size
+        return rank, world_size
 
     def set_epoch(self, epoch: int) -> None:
         self.epoch = epoch
@@ -169,7 +180,7 @@ class LengthBucketBatchSampler(Sampler[list[int]]):
         n = len(self.lengths)
         order = torch.randperm(n, generator=g).tolist() if self.shuffle else list(range(n))
         if not self.even_ranks:
-            rank, world_size = world()
+            rank, world_size = self._world()
             order = order[rank::world_size]
             n = len(order)
         pool = self.batch_size * self.pool_batches
@@ -184,7 +195,7 @@ class LengthBucketBatchSampler(Sampler[list[int]]):
         return batches
 
     def __iter__(self) -> Iterator[list[int]]:
-        rank, world_size = world()
+        rank, world_size = self._world()
         batches = self._all_batches()
         if self.even_ranks and world_size > 1 and batches:
             per_rank = math.ceil(len(batches) / world_size)
@@ -193,6 +204,6 @@ class LengthBucketBatchSampler(Sampler[list[int]]):
         yield from batches
 
     def __len__(self) -> int:
-        _, world_size = world()
+        _, world_size = self._world()
         n = len(self._all_batches())
         return math.ceil(n / world_size) if self.even_ranks and world_size > 1 else n

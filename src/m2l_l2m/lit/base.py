@@ -37,7 +37,7 @@ class SequenceModule(L.LightningModule):
                 f"(motions {', '.join(motion_ids[:5])}{more}); stopping before a broken checkpoint is written"
             )
 
-    def _epoch_due(self, every_n_epochs: int) -> bool:
+    def epoch_due(self, every_n_epochs: int) -> bool:
         """True in every N-th epoch and in the last one (never in the sanity check); always in
         ``trainer.validate``."""
         if self.trainer.sanity_checking:

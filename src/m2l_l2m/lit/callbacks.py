@@ -39,6 +39,39 @@ def _never_fatal(what: str, fn: Callable[[], object]) -> None:
         log.warning("%s skipped: %s: %s", what, type(err).__name__, err)
 
 
+class RunRecord(Callback):
+    """``metrics.json`` of a finished fit: task, epochs, final metrics, best and last checkpoint.
+
+    Written when fitting ends, in the process that did the work (rank 0), because with spawned
+    DDP processes the launching process never sees the epoch count or the checkpoint scores.
+    """
+
+    def __init__(self, path: str | Path, task: str, optimized_metric: str | None) -> None:
+        self.path, self.task, self.optimized_metric = Path(path), task, optimized_metric
+
+    def on_fit_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        if not trainer.is_global_zero:
+            return
+        best = next((c for c in trainer.checkpoint_callbacks if getattr(c, "monitor", None)), None)
+        score = getattr(best, "best_model_score", None)
+        metrics = {k: float(v) for k, v in trainer.callback_metrics.items() if torch.as_tensor(v).numel() == 1}
+        if not metrics:  # resumed from a checkpoint of the final epoch: nothing ran, the history knows
+            history = next((c for c in trainer.callbacks if isinstance(c, MetricHistory) and c.epochs), None)
+            metrics = dict(history.epochs[-1]["metrics"]) if history else {}
+        record = {
+            "task": self.task,
+            "status": "finished",
+            "epochs": trainer.current_epoch,
+            "metrics": metrics,
+            "optimized_metric": self.optimized_metric,
+            "best": {"monitor": getattr(best, "monitor", None), "score": None if score is None else float(score)},
+            "best_checkpoint": getattr(best, "best_model_path", None) or None,
+            "last_checkpoint": str(self.path.parent / "checkpoints" / "last.ckpt"),
+        }
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.path.write_text(json.dumps(record, indent=2) + "\n")
+
+
 class MetricHistory(Callback):
     """Epoch-level metrics of a run in ``<dir>/history.json`` (rewritten each epoch) and, when
     fitting ends, the training curves in ``<dir>/curves.png``.
@@ -100,7 +133,7 @@ class GeneratedMotionPlots(Callback):
     def on_validation_epoch_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         if getattr(pl_module, "task", None) != "l2m" or not trainer.is_global_zero:
             return
-        if not pl_module._epoch_due(self.every_n_epochs):
+        if not pl_module.epoch_due(self.every_n_epochs):
             return
         tag = f"epoch{trainer.current_epoch:03d}"
         _never_fatal("generated-motion plots", lambda: self.plot(trainer, pl_module, tag))
@@ -109,7 +142,7 @@ class GeneratedMotionPlots(Callback):
         from m2l_l2m.analysis.trajectories import plot_trajectories
         from m2l_l2m.decoding.generate import to_radians
 
-        batch = next(iter(trainer.datamodule.eval_dataloader("val", "annotations")))
+        batch = next(iter(trainer.datamodule.eval_dataloader("val", "annotations", shard=False)))
         n = min(self.sentences, len(batch))
         device = pl_module.device
         result = pl_module.generate(batch.words[:n].to(device), batch.word_lengths[:n].to(device))

@@ -100,13 +100,13 @@ class L2MModule(SequenceModule):
         loss = joint_loss + flag_loss
         self._check_finite(loss, batch_idx, batch.motion_ids)
         n = len(batch)
-        self.log("train/loss", loss, prog_bar=True, batch_size=n, on_step=True, on_epoch=True)
-        self.log("train/joint_loss", joint_loss, batch_size=n, on_epoch=True)
-        self.log("train/flag_loss", flag_loss, batch_size=n, on_epoch=True)
+        self.log("train/loss", loss, prog_bar=True, batch_size=n, on_step=True, on_epoch=True, sync_dist=True)
+        self.log("train/joint_loss", joint_loss, batch_size=n, on_epoch=True, sync_dist=True)
+        self.log("train/flag_loss", flag_loss, batch_size=n, on_epoch=True, sync_dist=True)
         return loss
 
     def _roundtrip_due(self) -> bool:
-        return self._describer is not None and self._epoch_due(self.roundtrip_every)
+        return self._describer is not None and self.epoch_due(self.roundtrip_every)
 
     def validation_step(self, batch: MotionLanguageBatch, batch_idx: int, dataloader_idx: int = 0) -> None:
         if dataloader_idx != 0:
@@ -124,16 +124,17 @@ class L2MModule(SequenceModule):
     def on_validation_epoch_end(self) -> None:
         self._rt_seen = 0
         if self.val_joint_loss.update_called:
+            # computed from sums over ranks: the same on every rank, which sync_dist's mean keeps
             joint, flag = self.val_joint_loss.compute(), self.val_flag_loss.compute()
-            self.log("val/loss", joint + flag, prog_bar=True)
-            self.log("val/joint_loss", joint)
-            self.log("val/flag_loss", flag)
+            self.log("val/loss", joint + flag, prog_bar=True, sync_dist=True)
+            self.log("val/joint_loss", joint, sync_dist=True)
+            self.log("val/flag_loss", flag, sync_dist=True)
             self.val_joint_loss.reset()
             self.val_flag_loss.reset()
         if not self.rt_bleu.updated:
             return
-        for k, value in enumerate(self.rt_bleu.compute(), start=1):
-            self.log(f"val/rt_bleu_rank{k}", value, prog_bar=k == 1)
+        for k, value in enumerate(self.rt_bleu.compute(), start=1):  # summed counts: the same on every rank
+            self.log(f"val/rt_bleu_rank{k}", value, prog_bar=k == 1, sync_dist=True)
         self.rt_bleu.reset()
 
     # -- inference ----------------------------------------------------------------------------------

@@ -61,11 +61,11 @@ class M2LModule(SequenceModule):
     def training_step(self, batch: MotionLanguageBatch, batch_idx: int) -> torch.Tensor:
         loss = self._loss(batch)
         self._check_finite(loss, batch_idx, batch.motion_ids)
-        self.log("train/loss", loss, prog_bar=True, batch_size=len(batch), on_step=True, on_epoch=True)
+        self.log("train/loss", loss, prog_bar=True, batch_size=len(batch), on_step=True, on_epoch=True, sync_dist=True)
         return loss
 
     def _decoding_due(self) -> bool:
-        return self._epoch_due(self.bleu_every_n_epochs)
+        return self.epoch_due(self.bleu_every_n_epochs)
 
     def validation_step(self, batch: MotionLanguageBatch, batch_idx: int, dataloader_idx: int = 0) -> None:
         if dataloader_idx == 0:
@@ -84,8 +84,10 @@ class M2LModule(SequenceModule):
     def on_validation_epoch_end(self) -> None:
         if not self.val_bleu.updated:
             return
-        for k, value in enumerate(self.val_bleu.compute(), start=1):  # n-gram counts summed over ranks
-            self.log(f"val/bleu_rank{k}", value, prog_bar=k == 1)
+        # n-gram counts are summed over ranks, so every rank holds the same BLEU: the mean over
+        # ranks (sync_dist) leaves it as it is
+        for k, value in enumerate(self.val_bleu.compute(), start=1):
+            self.log(f"val/bleu_rank{k}", value, prog_bar=k == 1, sync_dist=True)
         self.val_bleu.reset()
         self._log_examples()
 
