@@ -1,5 +1,6 @@
 """Distributed validation: corpus BLEU under two gloo processes equals the single-process figure."""
 
+import os
 from pathlib import Path
 
 import lightning as L
@@ -49,8 +50,21 @@ def trained(tiny_release: Path, tmp_path_factory: pytest.TempPathFactory) -> tup
     return root / "m2l.ckpt", root / "cache"
 
 
+@pytest.fixture
+def one_thread():
+    """Lightning gives each of the 2 spawned CPU ranks cores / 2 threads (unless OMP_NUM_THREADS
+    says otherwise); the single process must compute with as many, or summation orders differ in
+    the last bits and a near-tie in the beam can go the other way."""
+    from lightning.fabric.utilities.distributed import _suggested_max_num_threads
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(int(os.environ.get("OMP_NUM_THREADS", _suggested_max_num_threads(2))))
+    yield
+    torch.set_num_threads(before)
+
+
 @pytest.mark.parametrize("bucket", [False, True], ids=["plain", "length-buckets"])
-def test_ddp_sim_validation_bleu_equals_single_process_bleu(trained, tiny_release: Path, bucket: bool):
+def test_ddp_sim_validation_bleu_equals_single_process_bleu(trained, tiny_release: Path, bucket: bool, one_thread):
     checkpoint, cache = trained
     single = _validate(checkpoint, _datamodule(tiny_release, cache, bucket), devices=1)
     ddp = _validate(checkpoint, _datamodule(tiny_release, cache, bucket), devices=2, strategy="ddp_spawn")
