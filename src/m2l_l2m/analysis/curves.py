@@ -7,6 +7,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from m2l_l2m.analysis.figures import pyplot, save_figure
+
 HISTORY_FILE = "history.json"
 CURVES_FILE = "curves.png"
 
@@ -46,11 +48,9 @@ def _panels(keys: set[str]) -> list[tuple[str, list[str]]]:
 
 def plot_curves(history: Sequence[dict[str, Any]], path: str | Path, title: str = "") -> Path:
     """One panel per metric family (training and validation loss, BLEU per rank) against the epoch."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from matplotlib.ticker import MaxNLocator
+
+    plt = pyplot()
 
     if not history:
         raise ValueError("no epochs in the history: nothing to plot")
@@ -66,11 +66,4 @@ def plot_curves(history: Sequence[dict[str, Any]], path: str | Path, title: str 
         ax.set_title(name, fontsize=10)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
-    if title:
-        fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, title)

@@ -13,6 +13,8 @@ from typing import Any
 
 import yaml
 
+from m2l_l2m.analysis.figures import pyplot, save_figure
+
 STANDARD_METRICS = (
     "val/loss",
     *(f"val/bleu_rank{k}" for k in range(1, 6)),
@@ -133,11 +135,7 @@ def markdown_table(columns: Sequence[str], rows: Sequence[Sequence[Any]]) -> str
 def plot_parameter(jobs: Sequence[Job], param: str, metric: str, path: Path) -> Path:
     """The metric of each finished job against one swept parameter (numbers on a numeric axis,
     logarithmic when they span more than a decade; anything else as categories)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     points = [(j.overrides.get(param), j.metrics[metric]) for j in jobs
               if metric in j.metrics and not math.isnan(j.metrics[metric])]  # fmt: skip
     fig, ax = plt.subplots(figsize=(5, 3.6))
@@ -159,11 +157,7 @@ def plot_parameter(jobs: Sequence[Job], param: str, metric: str, path: Path) -> 
     ax.set_ylabel(metric)
     ax.set_title(f"{metric} of {len(points)} jobs against {param}", fontsize=9)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def summarize(sweep_dir: str | Path, metric: str | None = None, out_dir: str | Path | None = None) -> dict[str, Any]:

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from m2l_l2m.analysis.figures import pyplot, save_figure
 from m2l_l2m.data.joints import JOINT_SUFFIX
 
 FIGURE_JOINTS = ("LHx", "RHx", "LKx", "RKx", "LSx", "RSx", "LEx", "REx", "BTx")
@@ -28,11 +29,7 @@ def plot_trajectories(
     :param joint_names: the J names (with or without the ``_joint`` suffix).
     :param joints: short names to plot; those missing from ``joint_names`` are left out.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     joint_names = [n.removesuffix(JOINT_SUFFIX) for n in joint_names]  # "LKx_joint" -> "LKx"
     names = [j for j in joints if j in joint_names]
     if not names:
@@ -58,11 +55,4 @@ def plot_trajectories(
         ax.set_xlabel("time [s]")
     axes[0][0].set_ylabel("angle [rad]")
     axes[0][0].legend(fontsize=6, loc="upper right")
-    if title:
-        fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, title, dpi=90)

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from m2l_l2m.analysis.figures import pyplot, save_figure
 from m2l_l2m.data.text import tokenize
 
 KEYWORD_KINDS = ("walk", "run", "wave", "wipe", "stir", "squat")
@@ -57,11 +58,7 @@ def embed(vectors: np.ndarray, seed: int = 0, perplexity: float = 30.0) -> np.nd
 
 
 def scatter(points: np.ndarray, labels: Sequence[str], title: str, path: Path) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 6))
     names = sorted(set(labels))
     colours = plt.get_cmap("tab20" if len(names) > 10 else "tab10")
@@ -72,11 +69,7 @@ def scatter(points: np.ndarray, labels: Sequence[str], title: str, path: Path) -
     ax.set_xticks([])
     ax.set_yticks([])
     ax.legend(fontsize=7, loc="best", markerscale=1.5)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 @torch.no_grad()
