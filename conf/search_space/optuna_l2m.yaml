@@ -1,6 +1,6 @@
 # @package _global_
 # Search ranges of hparams_search=optuna for language to motion, around the paper's table 1.
-# Replace one on the command line: 'hydra.sweeper.params.model.net.components=choice(10,20)'.
+# Replace one on the command line as a sweep: 'model.net.components=choice(10,20)'; pin one: model.net.components=20.
 hydra:
   sweeper:
     params:

@@ -1,6 +1,6 @@
 # @package _global_
 # Search ranges of hparams_search=optuna for motion to language, around the paper's table 1.
-# Replace one on the command line: 'hydra.sweeper.params.model.net.dropout=interval(0.3,0.5)'.
+# Replace one on the command line as a sweep: 'model.net.dropout=interval(0.3,0.5)'; pin one: model.net.dropout=0.4.
 hydra:
   sweeper:
     params:

@@ -104,3 +104,15 @@ def test_ddp_sim_trains_inside_a_multirun(output_root: Path, tmp_path: Path):
     metrics = json.loads((sweep / "0" / "metrics.json").read_text())  # written by rank 0, which did the work
     assert metrics["status"] == "finished" and metrics["epochs"] == 2 and metrics["best"]["score"] is not None
     assert [r["epoch"] for r in json.loads((sweep / "0" / "history.json").read_text())["epochs"]] == [0, 1]
+
+
+def test_a_failing_optuna_trial_is_marked_failed_and_the_study_goes_on(output_root: Path, tmp_path: Path):
+    sweep = tmp_path / "optuna_failing"
+    result = _run("m2l-train", "hparams_search=optuna", *SMOKE, "hydra.sweeper.n_trials=2",
+                  "model.net.dropout=choice(1.5,0.2)", "hydra.sweeper.sampler.seed=1",  # trial 0 draws 1.5
+                  f"paths.output_root={output_root}", f"hydra.sweep.dir={sweep}")  # fmt: skip
+    assert "Failed experiment" in result.stdout + result.stderr
+    statuses = [json.loads((sweep / j / "metrics.json").read_text())["status"] for j in "01"]
+    assert statuses == ["failed", "finished"]
+    results = yaml.safe_load((sweep / "optimization_results.yaml").read_text())
+    assert results["best_params"]["model.net.dropout"] == 0.2

@@ -130,26 +130,36 @@ def _record_failure(cfg: DictConfig, err: BaseException) -> None:
     )
 
 
+def _optuna_sweep() -> bool:
+    return _multirun() and "optuna" in str(HydraConfig.get().sweeper.get("_target_", "")).lower()
+
+
+def _failed_job(cfg: DictConfig, err: Exception) -> float:
+    """A failed multirun job is logged and recorded in its folder, and the sweep goes on: the
+    basic sweeper stops at a job that raises, so the job returns NaN; the Optuna sweeper stops at
+    a NaN (optuna 2.10 refuses to tell it), so the job raises and the trial is marked failed
+    (``max_failure_rate: 1.0`` in hparams_search/optuna.yaml keeps the study going)."""
+    log.exception("job failed: %s", err)
+    _record_failure(cfg, err)
+    if _optuna_sweep():
+        raise err
+    return math.nan
+
+
 @hydra.main(version_base="1.3", config_path=config_dir(), config_name="train")
 def main(cfg: DictConfig) -> float | None:
-    """One training run. In a multirun a failed job is logged, recorded in its folder and returns
-    NaN (Optuna marks the trial failed), so the other jobs of the sweep still run."""
-    multirun = _multirun()
+    """One training run; in a multirun a failing job does not end the sweep (:func:`_failed_job`)."""
     try:
         return train(cfg)
     except (FileNotFoundError, ValueError, FloatingPointError, InstantiationException) as err:
-        if multirun:
-            log.exception("job failed: %s", err)
-            _record_failure(cfg, err)
-            return math.nan
+        if _multirun():
+            return _failed_job(cfg, err)
         log.error("%s", err)
         sys.exit(f"m2l-train: error: {err}")
     except Exception as err:
-        if not multirun:
+        if not _multirun():
             raise
-        log.exception("job failed: %s", err)
-        _record_failure(cfg, err)
-        return math.nan
+        return _failed_job(cfg, err)
     finally:
         finish_wandb()
 
