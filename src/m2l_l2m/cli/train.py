@@ -116,8 +116,8 @@ def refuse_relaunching_ddp_in_multirun(trainer: L.Trainer) -> None:
     if isinstance(getattr(trainer.strategy, "launcher", None), _SubprocessScriptLauncher):
         raise ValueError(
             "trainer=ddp re-runs the command for each extra device, which breaks a Hydra multirun; use "
-            "trainer=ddp_spawn_gpu (or ddp_sim on CPUs), or hydra/launcher=submitit_slurm with "
-            "hydra.launcher.tasks_per_node equal to trainer.devices"
+            "trainer=ddp_spawn_gpu (or ddp_sim on CPUs), or hydra/launcher=slurm (SLURM starts the processes) "
+            "with hydra.launcher.tasks_per_node equal to trainer.devices"
         )
 
 
