@@ -78,3 +78,27 @@ def test_trajectory_plot_takes_suffixed_joint_names_and_refuses_unknown_joints(t
     assert path.stat().st_size > 1000
     with pytest.raises(ValueError, match="none of the joints"):
         plot_trajectories(motions, ["a", "b", "c"], tmp_path / "u.png")
+
+
+def test_history_leaves_out_values_of_earlier_epochs(dm, tmp_path: Path):
+    history = MetricHistory(dirpath=str(tmp_path))
+    module = M2LModule(dm.checkpoint_state(), net=SMALL_M2L, decoding={"width": 2, "max_length": 4},
+                       bleu_every_n_epochs=2)  # fmt: skip
+    _trainer(tmp_path, [history], max_epochs=4).fit(module, datamodule=dm)
+    has_bleu = ["val/bleu_rank1" in r["metrics"] for r in history.epochs]
+    assert has_bleu == [False, True, False, True]  # epoch 3 did not decode: its callback_metrics were stale
+    assert all("val/loss" in r["metrics"] for r in history.epochs)
+
+
+def test_drawing_generated_motions_leaves_the_random_stream_alone(dm, tmp_path: Path):
+    import torch
+
+    module = L2MModule(dm.checkpoint_state(), net=SMALL_L2M, generation={"width": 2, "samples": 2, "max_length": 4})
+    trainer = _trainer(tmp_path, [], max_epochs=1)
+    trainer.fit(module, datamodule=dm)
+    torch.manual_seed(7)
+    expected = torch.rand(3)
+    torch.manual_seed(7)
+    GeneratedMotionPlots(every_n_epochs=1, dirpath=str(tmp_path / "p")).on_validation_epoch_end(trainer, module)
+    assert len(list((tmp_path / "p" / "plots").glob("*.png"))) == 2  # it drew (and iterated a DataLoader)
+    assert torch.equal(torch.rand(3), expected)

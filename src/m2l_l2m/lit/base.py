@@ -27,6 +27,14 @@ class SequenceModule(L.LightningModule):
         self.norm = NormStats.from_dict(data_state["norm"])
         self.motion_features = len(data_state["joints"]) + 1
         self.optim = {"lr": 1e-3, "betas": (0.9, 0.999), "weight_decay": 0.0, **(optim or {})}
+        self.logged_names: set[str] = set()
+
+    def log(self, name: str, value: Any, *args: Any, **kwargs: Any) -> None:
+        """``LightningModule.log`` that remembers the names logged, so that a per-epoch record
+        (:class:`~m2l_l2m.lit.callbacks.MetricHistory`) can leave out values of earlier epochs that
+        ``trainer.callback_metrics`` still holds (BLEU logged every N epochs)."""
+        self.logged_names.add(name)
+        super().log(name, value, *args, **kwargs)
 
     def _check_finite(self, loss: torch.Tensor, batch_idx: int, motion_ids: list[str]) -> None:
         """Stop on a non-finite loss, naming where, before a broken checkpoint is written."""

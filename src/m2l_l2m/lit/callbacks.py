@@ -77,7 +77,8 @@ class MetricHistory(Callback):
     fitting ends, the training curves in ``<dir>/curves.png``.
 
     The history is part of the checkpoint (``state_dict``), so a resumed run continues it.
-    Validation metrics are recorded only in epochs that validated.
+    Validation metrics are recorded only in epochs that validated, and (for modules that keep
+    ``logged_names``) only metrics logged in that epoch.
     """
 
     def __init__(self, dirpath: str | None = None, plot: bool = True) -> None:
@@ -85,15 +86,24 @@ class MetricHistory(Callback):
         self.epochs: list[dict[str, Any]] = []
         self._validated = False
 
+    def on_train_epoch_start(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        if isinstance(getattr(pl_module, "logged_names", None), set):
+            pl_module.logged_names.clear()  # also forgets what the sanity check logged
+
     def on_validation_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         self._validated = self._validated or not trainer.sanity_checking
 
     def on_train_epoch_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         keep = ("train/", "val/") if self._validated else ("train/",)
+        logged = getattr(pl_module, "logged_names", None)  # this epoch's names: callback_metrics keeps old ones
+
+        def fresh(key: str) -> bool:
+            return logged is None or key in logged or key.removesuffix("_epoch") in logged
+
         metrics = {
             k: float(v)
             for k, v in trainer.callback_metrics.items()
-            if k.startswith(keep) and not k.endswith("_step") and torch.as_tensor(v).numel() == 1
+            if k.startswith(keep) and not k.endswith("_step") and fresh(k) and torch.as_tensor(v).numel() == 1
         }
         self._validated = False
         self.epochs = [r for r in self.epochs if r["epoch"] != trainer.current_epoch]
@@ -136,7 +146,10 @@ class GeneratedMotionPlots(Callback):
         if not pl_module.epoch_due(self.every_n_epochs):
             return
         tag = f"epoch{trainer.current_epoch:03d}"
-        _never_fatal("generated-motion plots", lambda: self.plot(trainer, pl_module, tag))
+        # a new DataLoader iterator draws its base seed from the global generator: fork it, so
+        # that drawing pictures leaves the training's random stream (dropout, shuffling) as it was
+        with torch.random.fork_rng(devices=[]):
+            _never_fatal("generated-motion plots", lambda: self.plot(trainer, pl_module, tag))
 
     def plot(self, trainer: L.Trainer, pl_module: Any, tag: str) -> list[Path]:
         from m2l_l2m.analysis.trajectories import plot_trajectories
