@@ -1,4 +1,5 @@
-"""The plain ``m2l`` command: ``m2l data stats PATH``, ``m2l data synth --preset small --out DIR``."""
+"""The plain ``m2l`` command: corpora (``data stats|synth|prepare``), ``generate``, pictures
+(``analyze tsne|curves``), ``sweep summary`` and benchmarks (``bench decode|generate``)."""
 
 from __future__ import annotations
 
