@@ -86,8 +86,13 @@ def swept_parameters(jobs: Sequence[Job]) -> list[str]:
     return [k for k in keys if len({json.dumps(j.overrides.get(k), default=str) for j in jobs}) > 1]
 
 
-def _direction(metric: str) -> int:
-    return -1 if "loss" in metric else 1
+def direction_of(metric: str) -> str:
+    """The way to optimise a metric: losses down, everything else (BLEU) up.
+
+    >>> direction_of("val/loss"), direction_of("val/bleu_rank1")
+    ('minimize', 'maximize')
+    """
+    return "minimize" if "loss" in str(metric) else "maximize"
 
 
 def summary_rows(jobs: Sequence[Job], metric: str) -> tuple[list[str], list[list[Any]]]:
@@ -101,7 +106,7 @@ def summary_rows(jobs: Sequence[Job], metric: str) -> tuple[list[str], list[list
         value = job.metrics.get(metric)
         if value is None or math.isnan(value):
             return (1, 0.0)
-        return (0, -_direction(metric) * value)
+        return (0, value if direction_of(metric) == "minimize" else -value)
 
     rows = []
     for job in sorted(jobs, key=key):

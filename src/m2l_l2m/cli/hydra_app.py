@@ -10,6 +10,8 @@ from typing import Any
 from hydra.utils import instantiate
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
+from m2l_l2m.analysis.sweep import direction_of  # ${direction_of:...}: Optuna's direction, the summary's order
+
 
 def config_dir() -> str:
     """The project's ``conf/`` (``M2L_CONFIG_DIR`` overrides; the package is installed editable)."""
@@ -44,15 +46,6 @@ def grid_axis(name: str, axes: Any, values: Any, current: Any) -> str:
     """
     chosen = axes == "all" or (isinstance(axes, (list, tuple, ListConfig)) and name in list(axes)) or axes == name
     return sweep_values(values if chosen else current)
-
-
-def direction_of(metric: str) -> str:
-    """The way to optimise a metric: losses down, everything else (BLEU) up.
-
-    >>> direction_of("val/loss"), direction_of("val/bleu_rank1")
-    ('minimize', 'maximize')
-    """
-    return "minimize" if "loss" in str(metric) else "maximize"
 
 
 def register_resolvers() -> None:

@@ -95,8 +95,8 @@ def train(cfg: DictConfig) -> float | None:
     ckpt = resolve_checkpoint(cfg.get("ckpt_path"), output_dir, Path(cfg.paths.output_root), cfg.task.name,
                               multirun=_multirun())  # fmt: skip
     trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt)
-    metrics = {k: float(v) for k, v in trainer.callback_metrics.items()}  # rank 0's, also after spawning
-    value = metrics.get(cfg.get("optimized_metric") or "")
+    found = trainer.callback_metrics.get(cfg.get("optimized_metric") or "")  # rank 0's, also after spawning
+    value = None if found is None else float(found)
     log.info("done: %s = %s; outputs in %s", cfg.get("optimized_metric"), value, output_dir)
     return value
 

@@ -31,6 +31,11 @@ def _run_dir(trainer: L.Trainer, dirpath: str | None) -> Path:
     return Path(dirpath or trainer.default_root_dir)
 
 
+def _write_json(path: Path, payload: Any) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(payload, indent=1) + "\n")
+
+
 def _never_fatal(what: str, fn: Callable[[], object]) -> None:
     """A picture that cannot be drawn is a warning, never the end of a training run."""
     try:
@@ -68,8 +73,7 @@ class RunRecord(Callback):
             "best_checkpoint": getattr(best, "best_model_path", None) or None,
             "last_checkpoint": str(self.path.parent / "checkpoints" / "last.ckpt"),
         }
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.path.write_text(json.dumps(record, indent=2) + "\n")
+        _write_json(self.path, record)
 
 
 class MetricHistory(Callback):
@@ -109,9 +113,7 @@ class MetricHistory(Callback):
         self.epochs = [r for r in self.epochs if r["epoch"] != trainer.current_epoch]
         self.epochs.append({"epoch": trainer.current_epoch, "step": trainer.global_step, "metrics": metrics})
         if trainer.is_global_zero:
-            path = _run_dir(trainer, self.dirpath) / HISTORY_FILE
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(json.dumps({"epochs": self.epochs}, indent=1) + "\n")
+            _write_json(_run_dir(trainer, self.dirpath) / HISTORY_FILE, {"epochs": self.epochs})
 
     def on_fit_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         if not (self.plot and trainer.is_global_zero and self.epochs):
