@@ -16,6 +16,11 @@ generation:              # language to motion; null: the checkpoint's own settin
   samples: null
   max_length: null
   seed: null
+  temperature: null
+  length_normalised: null
+  end: null
+  sigma_scale: null
+  shared_noise: null
 decoding:                # motion to language; null: the checkpoint's own settings
   width: null
   max_length: null

@@ -10,16 +10,32 @@ net:
   dropout: 0.1
   components: 20          # mixture components K
   min_scale: 1.0e-3       # floor of the Gaussian scales (z-score units)
+  # remedies for exposure bias (README "Language to motion: what was wrong"); these values are the paper's model
+  reduction: 1            # r frames per decoder step (Tacotron); motion lengths become multiples of r
+  prenet: []              # ReLU layers over the previous step, e.g. [256, 256] (Tacotron 2)
+  prenet_dropout: 0.0     # dropout on the previous step (after each prenet layer, or on the raw step)
+  prenet_dropout_at_inference: true   # keep that dropout on while generating (Tacotron 2)
+  input_noise: 0.0        # std of Gaussian noise on the teacher-forced previous joints (z units, training)
+  feed_previous: true     # false: the decoder never reads its previous step, only c (and the progress input)
+  duration_head: false    # predict the motion's log length from the sentence context (for generation.end=duration)
+  progress_input: false   # feed the decoder t/L and (L-t)/L: L the true length (training) or the predicted one
 optim:                    # NAdam; the paper clips gradients at 25 (trainer.gradient_clip_val)
   lr: 1.0e-3
   betas: [0.9, 0.999]
   weight_decay: 0.0
 loss: surrogate           # surrogate (the paper's L~) | exact (log-sum-exp likelihood of the mixture)
+scheduled_sampling: 0.0   # share of previous steps replaced by the model's own sample (scheduled sampling)
+scheduled_sampling_mode: parallel   # parallel: from a teacher-forced pass | sequential: from the free-running decoder
 generation:
   width: 5                # beam width W: 5 ranked motions
   samples: 10             # candidate frames sampled per hypothesis and step, S
   max_length: 300         # steps at 10 Hz (30 s)
   seed: 0
+  temperature: 1.0        # of the mixture at generation: < 1 sharpens (weights^(1/t), scales * t)
+  sigma_scale: 1.0        # multiplies the Gaussians' scales alone at generation (the component draw unchanged)
+  shared_noise: false     # one normal per joint and step, shared by the step's r frames (no jitter inside a step)
+  length_normalised: false   # rank the W motions by log likelihood per frame (true) or in total (the paper)
+  end: flag               # flag: each candidate draws its flag | flag_per_hypothesis: one draw per hypothesis | duration
 roundtrip_m2l_ckpt: ${roundtrip.m2l_ckpt}
 roundtrip_every_n_epochs: ${roundtrip.every_n_epochs}
 roundtrip_max_sentences: ${roundtrip.max_sentences}

@@ -8,6 +8,8 @@ import torch
 from helpers import BIN
 from helpers import run_tool as _run
 
+from m2l_l2m.metrics.bleu import corpus_bleu
+
 
 @pytest.fixture(scope="module")
 def smoke_run(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
@@ -134,8 +136,35 @@ def test_l2m_evaluation_writes_tables_3_and_4(smoke_run, l2m_run):
         assert all(0.0 <= v <= 1.0 for v in results["roundtrip_bleu"][split])
         assert len(results["relative"][split]) == 5
         assert "kind" in results["semantic_accuracy"][split]
-    lines = (out / "roundtrip.jsonl").read_text().splitlines()
-    assert len(json.loads(lines[0])["roundtrip"]) == 5
+    lines = [json.loads(line) for line in (out / "roundtrip.jsonl").read_text().splitlines()]
+    assert len(lines[0]["roundtrip"]) == 5
+    for split in ("train", "test"):  # the round-trip BLEU recomputes from the file alone
+        rows = [r for r in lines if r["split"] == split]
+        per_rank = [[r["roundtrip"][k]["text"] for r in rows] for k in range(5)]
+        recomputed = [corpus_bleu(hyps, [r["references"] for r in rows]) for hyps in per_rank]
+        assert recomputed == pytest.approx(results["roundtrip_bleu"][split], abs=1e-6)
+        assert all(r["sentence"] in r["references"] for r in rows)
+        fidelity = results["kind_fidelity"][split]
+        assert fidelity["n"] == len(rows) and 0.0 <= fidelity["rank1"] <= fidelity["any"] <= 1.0
+        assert sum(fidelity["predicted"].values()) == len(rows)
+        assert "all" in results["generated_vs_recorded"][split]
+    assert "Kind fidelity" in result.stdout
+
+
+def test_analyze_generation_writes_tables_and_pictures(l2m_run, tmp_path: Path):
+    result = _run("m2l", "analyze", "generation", str(l2m_run), "--split", "test", "--out", str(tmp_path))
+    assert "Does the decoder use the sentence?" in result.stdout
+    d = json.loads((tmp_path / "diagnosis.json").read_text())
+    assert d["split"] == "test" and d["sentences"] > 0
+    swap = d["context_swap"]
+    assert swap["gap"] == pytest.approx(swap["log_likelihood_per_frame_own"] - swap["log_likelihood_per_frame_swapped"])
+    assert len(d["error_by_second"]["teacher_forced_rmse"]) == 10
+    assert d["error_by_second"]["teacher_forced_rmse"][0] > 0
+    kinds = [k for k in d["per_kind"] if k != "all"]
+    assert kinds and all((tmp_path / f"trajectories_{k}.png").stat().st_size > 1000 for k in kinds)
+    assert (tmp_path / "error_over_time.png").is_file() and (tmp_path / "diagnosis.md").is_file()
+    wrong = _run("m2l", "analyze", "generation", str(l2m_run.parent / "run"), check=False)
+    assert wrong.returncode != 0 and "language-to-motion" in wrong.stderr
 
 
 def test_l2m_needs_a_motion_to_language_round_trip_checkpoint(smoke_run, l2m_run, tmp_path: Path):

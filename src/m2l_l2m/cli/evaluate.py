@@ -12,12 +12,15 @@ import hydra
 import torch
 from omegaconf import DictConfig, OmegaConf
 
+from m2l_l2m.analysis.generation import recorded_motions, synthetic_kinds, train_kind_judge
+from m2l_l2m.analysis.motion_stats import compare_by_kind
 from m2l_l2m.checkpoints import resolve_checkpoint_path
 from m2l_l2m.cli.hydra_app import config_dir, write_json
 from m2l_l2m.data.datamodule import MotionLanguageDataModule
 from m2l_l2m.data.motion import downsample
 from m2l_l2m.metrics.baselines import most_frequent_sentence, nearest_neighbour_descriptions
 from m2l_l2m.metrics.bleu import RankedBleu, corpus_bleu
+from m2l_l2m.metrics.kind_judge import kind_fidelity
 
 log = logging.getLogger("m2l_l2m.eval")
 RANK_NAMES = ("1st", "2nd", "3rd", "4th", "5th", "6th", "7th", "8th", "9th", "10th")
@@ -205,25 +208,35 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     results: dict[str, Any] = {"task": "l2m", "checkpoint": str(cfg.ckpt_path)}
     results.update(m2l_checkpoint=str(cfg.roundtrip.m2l_ckpt), roundtrip_bleu={}, m2l_bleu={}, relative={})
     semantic: dict[str, Any] = {}
+    judge = train_kind_judge(dm) if synthetic_kinds(corpus, corpus.splits["train"]) else None
+    results.update(kind_fidelity={}, generated_vs_recorded={})
     lines = []
     for split in cfg.splits:
         bleu, m2l_bleu = RankedBleu(width), RankedBleu(describer.decoding["width"])
-        seen, descriptions, truths = 0, [], []
+        seen, descriptions, truths, generated, kinds = 0, [], [], [], []
         for batch in _progress(dm.eval_dataloader(split, "annotations"), f"{split}: round trip"):
             if cfg.max_sentences is not None and seen >= cfg.max_sentences:
                 break
             seen += len(batch)
             words, lengths = batch.words.to(device), batch.word_lengths.to(device)
-            ranked = module.roundtrip(words, lengths, describer=describer)
+            result, ranked = module.generate_and_describe(words, lengths, describer=describer)
             bleu.update([[d.text for d in r] for r in ranked], batch.references)
-            for motion_id, text, r in zip(batch.motion_ids, batch.texts, ranked):
+            generated += ranked_joints(result)
+            for motion_id, text, refs, r in zip(batch.motion_ids, batch.texts, batch.references, ranked):
                 descriptions.append(r[0].text)
                 truth = corpus.meta[corpus.motion_ids.index(motion_id)].get("synthetic")
                 if truth is not None:
+                    kinds.append(truth["kind"])
                     named = attributes(text)
                     truths.append({k: named[k] if named[k] is not None else truth.get(k) for k in named})
                 described = [{"text": d.text, "log_prob": d.log_prob} for d in r]
-                lines.append(json.dumps({"id": motion_id, "split": split, "sentence": text, "roundtrip": described}))
+                lines.append(json.dumps({"id": motion_id, "split": split, "sentence": text, "references": refs,
+                                         "roundtrip": described}))  # fmt: skip
+        if judge is not None and len(kinds) == len(generated):
+            results["kind_fidelity"][split] = kind_fidelity(judge, generated, kinds)
+            recorded, recorded_kinds = recorded_motions(dm, split)
+            rank1 = [motions[0] for motions in generated]
+            results["generated_vs_recorded"][split] = compare_by_kind(rank1, kinds, recorded, recorded_kinds)
         for batch in dm.eval_dataloader(split, "motions"):
             ranked = describer.describe(batch.motion.to(device), batch.motion_lengths.to(device))
             m2l_bleu.update([[d.text for d in r] for r in ranked], batch.references)
@@ -236,6 +249,42 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     results["semantic_accuracy"] = semantic
     write_outputs(out_dir, results, roundtrip_markdown(results, width), "roundtrip.jsonl", lines)
     return results
+
+
+def ranked_joints(result) -> list[list]:  # noqa: ANN001 - SampledBeamResult
+    """Per input its W generated motions' joints (numpy [T_k, J], z-scored), best first."""
+    frames, lengths = result.frames.cpu(), result.lengths.cpu()
+    return [[frames[i, k, : max(1, int(lengths[i, k])), :-1].numpy() for k in range(frames.shape[1])]
+            for i in range(frames.shape[0])]  # fmt: skip
+
+
+def fidelity_markdown(results: dict[str, Any]) -> list[str]:
+    """The independent kind judge, and generated vs recorded duration and speed per kind."""
+    if not results.get("kind_fidelity"):
+        return []
+    out = ["## Kind fidelity (independent judge: a random forest on recorded training motions)", "",
+           "| split | rank 1 | any of W | sentences | most often predicted (rank 1) |",
+           "|---|---:|---:|---:|---|"]  # fmt: skip
+    for split, f in results["kind_fidelity"].items():
+        common = ", ".join(f"{k} {v}" for k, v in list(f["predicted"].items())[:3])
+        out.append(f"| {split.capitalize()} | {_pct(f['rank1'])} | {_pct(f['any'])} | {f['n']} | {common} |")
+    out.append("")
+    for split, table in results.get("generated_vs_recorded", {}).items():
+        out += [f"### Rank-1 generated vs recorded motions per kind ({split}; ratio generated / recorded)", "",
+                "| kind | n | duration | temporal std | mean abs velocity | dominant frequency |",
+                "|---|---:|---:|---:|---:|---:|"]  # fmt: skip
+        for kind, row in table.items():
+            if kind == "all":
+                continue
+            r = row["ratio"]
+            out.append(f"| {kind} | {row['n_generated']} | {r['duration']:.2f} | {r['temporal_std']:.2f} | "
+                       f"{r['mean_abs_velocity']:.2f} | {r['dominant_frequency']:.2f} |")  # fmt: skip
+        if "all" in table:
+            w = table["all"]["kinds_within_25pct"]
+            out += ["", f"Kinds within 25 % of the recorded motions: duration {_pct(w['duration'])}, "
+                        f"mean abs velocity {_pct(w['mean_abs_velocity'])}."]  # fmt: skip
+        out.append("")
+    return out
 
 
 def roundtrip_markdown(results: dict[str, Any], width: int) -> str:
@@ -253,6 +302,7 @@ def roundtrip_markdown(results: dict[str, Any], width: int) -> str:
             "Does the description of the rank-1 generated motion name what the input sentence names "
             "(parameters the sentence leaves out: the motion's true ones)?",
         )
+    out += fidelity_markdown(results)
     return "\n".join(out)
 
 

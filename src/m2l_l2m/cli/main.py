@@ -1,5 +1,5 @@
 """The plain ``m2l`` command: corpora (``data stats|synth|prepare``), ``generate``, pictures
-(``analyze tsne|curves``), ``sweep summary`` and benchmarks (``bench decode|generate``)."""
+(``analyze tsne|curves|generation``), ``sweep summary`` and benchmarks (``bench decode|generate``)."""
 
 from __future__ import annotations
 
@@ -225,6 +225,37 @@ def log_pictures_to_wandb(paths: Sequence[Path], out: Path, config: dict) -> Pat
         run.finish()
 
 
+def cmd_analyze_generation(args: argparse.Namespace) -> int:
+    from m2l_l2m.analysis.generation import diagnose, diagnosis_markdown, plot_diagnosis
+    from m2l_l2m.checkpoints import resolve_checkpoint_path
+    from m2l_l2m.cli.evaluate import datamodule_for, read_checkpoint_info
+    from m2l_l2m.cli.hydra_app import write_json
+    from m2l_l2m.lit.l2m_module import L2MModule
+
+    ckpt = resolve_checkpoint_path(args.ckpt)
+    task = read_checkpoint_info(ckpt).get("task")
+    if task != "l2m":
+        raise ValueError(f"{ckpt} is a {task!r} checkpoint; the generation diagnostics need a language-to-motion one")
+    module = L2MModule.load_from_checkpoint(ckpt, map_location="cpu", roundtrip_m2l_ckpt=None).eval()
+    if args.width is not None:
+        module.generation["width"] = args.width
+    dm = datamodule_for(module.hparams.data_state["data_config"], {}, 64)
+    out = Path(args.out or f"outputs/analysis/generation/{time.strftime('%Y-%m-%d_%H-%M-%S')}")
+    bar = _progress(f"diagnosing {args.split}")
+    task = bar.add_task("sentences", total=args.max_sentences)
+    with bar:
+        result = diagnose(module, dm, args.split, args.max_sentences, progress=lambda n: bar.update(task, completed=n))
+    paths = plot_diagnosis(result, out, module.hparams.data_state["joints"])
+    result.pop("_examples")
+    result["checkpoint"] = str(ckpt)
+    markdown = diagnosis_markdown(result, title=str(ckpt))
+    write_json(out / "diagnosis.json", result)
+    (out / "diagnosis.md").write_text(markdown)
+    print(markdown)
+    print(f"wrote {out / 'diagnosis.json'}, {out / 'diagnosis.md'} and {len(paths)} pictures in {out}")
+    return 0
+
+
 def cmd_analyze_curves(args: argparse.Namespace) -> int:
     from m2l_l2m.analysis.curves import CURVES_FILE, plot_curves, read_history
 
@@ -296,6 +327,15 @@ def build_parser() -> argparse.ArgumentParser:
     tsne = analyze.add_parser("tsne", help="t-SNE of context vectors: by kind, and walking motions by direction")
     tsne.add_argument("options", nargs="*", help="ckpt_path=... [split=test] [out=DIR] [seed=0] [wandb=false]")
     tsne.set_defaults(func=cmd_analyze_tsne)
+    generation = analyze.add_parser(
+        "generation", help="why generated motions do (not) follow the sentence: tables (MD, JSON) and pictures"
+    )
+    generation.add_argument("ckpt", help="a language-to-motion checkpoint, or its run folder")
+    generation.add_argument("--split", default="test", choices=["train", "val", "test"])
+    generation.add_argument("--max-sentences", type=int, default=128, help="sentences of the split (default 128)")
+    generation.add_argument("--width", type=int, default=None, help="beam width (default: the checkpoint's)")
+    generation.add_argument("--out", default=None, help="folder (default outputs/analysis/generation/<time>)")
+    generation.set_defaults(func=cmd_analyze_generation)
     curves = analyze.add_parser("curves", help="training curves (loss, BLEU per rank) of a run folder, as PNG")
     curves.add_argument("run_dir", help="an m2l-train run folder (with history.json)")
     curves.add_argument("--out", default=None, help="PNG file (default <run_dir>/curves.png)")

@@ -13,7 +13,7 @@ import lightning as L
 from hydra.core.hydra_config import HydraConfig
 from hydra.errors import InstantiationException
 from hydra.utils import instantiate
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, OmegaConf, open_dict
 
 from m2l_l2m.cli.hydra_app import config_dir, finish_wandb, instantiate_group, register_resolvers, write_json
 from m2l_l2m.lit.callbacks import RunRecord
@@ -86,6 +86,7 @@ def train(cfg: DictConfig) -> float | None:
     if hasattr(module, "parameter_report"):
         log.info("parameters: %s", module.parameter_report())
     loggers = instantiate_group(cfg.get("logger"))
+    fall_back_without_round_trip(cfg)
     record = RunRecord(output_dir / "metrics.json", cfg.task.name, cfg.get("optimized_metric"))
     callbacks = [*instantiate_group(cfg.get("callbacks")), record]
     trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False)
@@ -99,6 +100,20 @@ def train(cfg: DictConfig) -> float | None:
     value = None if found is None else float(found)
     log.info("done: %s = %s; outputs in %s", cfg.get("optimized_metric"), value, output_dir)
     return value
+
+
+def fall_back_without_round_trip(cfg: DictConfig) -> None:
+    """A checkpoint chosen by the validation round trip (``val/rt_*``) needs ``roundtrip.m2l_ckpt``;
+    without one, choose by ``val/loss`` and say so, rather than fail after the first epoch."""
+    checkpoint = (cfg.get("callbacks") or {}).get("model_checkpoint")
+    if not checkpoint or not str(checkpoint.get("monitor") or "").startswith("val/rt_"):
+        return
+    if cfg.get("roundtrip", {}).get("m2l_ckpt"):
+        return
+    log.warning("the best checkpoint follows %s, which needs roundtrip.m2l_ckpt; without one it follows val/loss",
+                checkpoint.monitor)
+    with open_dict(cfg):
+        checkpoint.monitor, checkpoint.mode = "val/loss", "min"
 
 
 def _multirun() -> bool:

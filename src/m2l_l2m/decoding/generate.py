@@ -11,7 +11,10 @@ from m2l_l2m.data.mmm import MMMMotion
 from m2l_l2m.data.motion import NormStats
 from m2l_l2m.decoding.beam import SampledBeamResult, sampling_beam_search, sampling_beam_search_reference
 from m2l_l2m.models.l2m import DecoderState, LanguageToMotion
-from m2l_l2m.models.mdn import flag_log_likelihood, joint_log_likelihood, sample_frames
+from m2l_l2m.models.mdn import flag_log_likelihood, joint_log_likelihood, sample_frames, tempered
+from m2l_l2m.models.steps import steps_to_frames
+
+END_MODES = ("flag", "flag_per_hypothesis", "duration")
 
 
 @torch.no_grad()
@@ -24,21 +27,79 @@ def beam_generate(
     max_length: int = 300,
     seed: int = 0,
     reference: bool = False,
+    temperature: float = 1.0,
+    length_normalised: bool = False,
+    end: str = "flag",
+    sigma_scale: float = 1.0,
+    shared_noise: bool = False,
 ) -> SampledBeamResult:
-    """W motions (z-scored frames with the flag, 10 Hz) per sentence [B, L], best first; seeded."""
+    """W motions (z-scored frames with the flag, 10 Hz) per sentence [B, L], best first; seeded.
+
+    :param max_length: in frames (10 Hz); a model of r frames per step runs ceil(max_length / r) steps
+        and its motions' lengths are multiples of r.
+    :param temperature: of the mixture (:func:`~m2l_l2m.models.mdn.tempered`), for sampling and ranking.
+    :param sigma_scale: multiplies the Gaussians' scales alone (the components' weights unchanged).
+    :param shared_noise: one standard normal per joint and step, shared by the step's r frames,
+        instead of one per frame: each frame's distribution is unchanged, the white jitter between
+        the frames of a step is gone.
+    :param length_normalised: rank the W results by log likelihood per frame instead of in total
+        (frame log densities are mostly positive, so the total favours long motions).
+    :param end: how a hypothesis ends: ``flag`` (each of its S candidates draws its own active flag,
+        so it ends sooner than the model's rate says), ``flag_per_hypothesis`` (one draw per
+        hypothesis and step, as in ancestral sampling) or ``duration`` (at the length the model's
+        duration head predicts from the sentence; the flag is not drawn). With either flag the
+        search returns the first W hypotheses to end, shorter than ancestral samples.
+    """
+    if end not in END_MODES:
+        raise ValueError(f"generation.end must be one of {', '.join(END_MODES)}, got {end!r}")
+    if end == "duration" and model.duration is None:
+        raise ValueError("generation.end=duration needs a model with a duration head (model.net.duration_head=true)")
+    cfg = model.cfg
+    r = cfg.reduction
+    joint_dims = cfg.step_features + 1  # the noise of sample_frames: 2 uniforms and r*J normals
 
     def propose(last: torch.Tensor, state: DecoderState, noise: torch.Tensor):  # noqa: ANN202
-        params, state = model.decoder.step(last, state)
+        # the dropout masks come from the search's noise (sample 0's extra columns): seeded per row
+        dropout_normals = noise[:, 0, joint_dims:] if noise.shape[-1] > joint_dims else None
+        params, next_state = model.decoder.step(last, state, dropout_normals)
+        params = tempered(params, temperature, sigma_scale)
+        noise = noise[..., :joint_dims]
+        if shared_noise and r > 1:  # the first frame's normals for all r frames of the step
+            normals = noise[..., 2 : 2 + cfg.joints].repeat(1, 1, r)
+            noise = torch.cat([noise[..., :2], normals], dim=-1)
+        if end == "flag_per_hypothesis":  # the flag's uniform of sample 0 for all S samples of a row
+            noise = torch.cat([noise[..., :1], noise[:, :1, 1:2].expand(-1, noise.shape[1], 1), noise[..., 2:]], -1)
         candidates = sample_frames(params, noise)
+        if end == "duration":
+            active = (state.elapsed < state.total).to(candidates.dtype)
+            candidates[..., -1] = active[:, None]
         per_sample = params.unsqueeze(1)
         joint_ll = joint_log_likelihood(per_sample, candidates[..., :-1])
-        return candidates, joint_ll, flag_log_likelihood(per_sample, candidates[..., -1]), state
+        return candidates, joint_ll, flag_log_likelihood(per_sample, candidates[..., -1]), next_state
 
     search = sampling_beam_search_reference if reference else sampling_beam_search
-    state = model.initial_state(words, word_lengths)
+    steps = -(-max_length // r)
+    state = model.initial_state(words, word_lengths, max_steps=steps)
     start = model.start_frames(words.shape[0], words.device)
-    noise_dims = model.cfg.motion_features + 1
-    return search(propose, DecoderState.index_select, state, start, width, samples, max_length, noise_dims, seed)
+    noise_dims = joint_dims + cfg.inference_dropout_dims
+    result = search(propose, DecoderState.index_select, state, start, width, samples, steps, noise_dims, seed)
+    if r > 1:
+        frames, lengths = steps_to_frames(result.frames, result.lengths, r)
+        result = SampledBeamResult(frames=frames, lengths=lengths, scores=result.scores, finished=result.finished)
+    return rank_per_frame(result) if length_normalised else result
+
+
+def rank_per_frame(result: SampledBeamResult) -> SampledBeamResult:
+    """The W results of each input re-sorted by score per frame (stable: ties keep their order)."""
+    per_frame = result.scores / result.lengths.clamp(min=1)
+    order = torch.sort(per_frame, dim=1, descending=True, stable=True).indices
+    pick = order[:, :, None, None].expand_as(result.frames)
+    return SampledBeamResult(
+        frames=result.frames.gather(1, pick),
+        lengths=result.lengths.gather(1, order),
+        scores=result.scores.gather(1, order),
+        finished=result.finished.gather(1, order),
+    )
 
 
 def to_radians(frames: torch.Tensor, length: int, norm: NormStats) -> np.ndarray:

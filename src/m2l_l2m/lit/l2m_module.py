@@ -17,7 +17,8 @@ from m2l_l2m.decoding.generate import beam_generate
 from m2l_l2m.lit.base import SequenceModule
 from m2l_l2m.metrics.bleu import RankedBleu
 from m2l_l2m.models.l2m import L2MConfig, LanguageToMotion, parameter_report
-from m2l_l2m.models.mdn import mdn_loss
+from m2l_l2m.models.mdn import MixtureParams, mdn_loss, sample_frames
+from m2l_l2m.models.steps import frame_joint_mask, frames_to_steps
 
 log = logging.getLogger(__name__)
 
@@ -46,7 +47,14 @@ class L2MModule(SequenceModule):
     describes each with the frozen motion-to-language model and logs BLEU per rank (``val/rt_bleu_rankK``).
 
     :param loss: ``surrogate`` (the paper's L~) or ``exact`` (log-sum-exp mixture likelihood).
-    :param generation: ``width`` W, ``samples`` S per hypothesis and step, ``max_length`` (10 Hz steps), ``seed``.
+    :param generation: ``width`` W, ``samples`` S per hypothesis and step, ``max_length`` (10 Hz steps),
+        ``seed``, ``temperature`` of the mixture, ``length_normalised`` ranking, ``end`` (how a
+        hypothesis ends: :func:`~m2l_l2m.decoding.generate.beam_generate`).
+    :param scheduled_sampling: probability that a teacher-forced previous step is replaced by a
+        sample of the model's own prediction for it; 0 is the paper's pure teacher forcing.
+    :param scheduled_sampling_mode: ``parallel`` (Duckworth et al. 2019: one extra teacher-forced
+        pass without gradients gives the predictions) or ``sequential`` (Bengio et al. 2015: the
+        decoder runs step by step and a replaced input is a sample of its own free-running output).
     """
 
     task = "l2m"
@@ -61,22 +69,35 @@ class L2MModule(SequenceModule):
         roundtrip_m2l_ckpt: str | None = None,
         roundtrip_every_n_epochs: int = 1,
         roundtrip_max_sentences: int | None = 64,
+        scheduled_sampling: float = 0.0,
+        scheduled_sampling_mode: str = "parallel",
     ) -> None:
         super().__init__()
         if loss not in ("surrogate", "exact"):
             raise ValueError(f"model.loss must be 'surrogate' or 'exact', got {loss!r}")
+        if not 0.0 <= scheduled_sampling <= 1.0:
+            raise ValueError(f"model.scheduled_sampling must be in [0, 1], got {scheduled_sampling}")
+        if scheduled_sampling_mode not in ("parallel", "sequential"):
+            raise ValueError(
+                f"model.scheduled_sampling_mode must be 'parallel' or 'sequential', got {scheduled_sampling_mode!r}"
+            )
+        self.scheduled_sampling = scheduled_sampling
+        self.scheduled_sampling_mode = scheduled_sampling_mode
         self.save_hyperparameters()
         self._init_common(data_state, optim)
         cfg = L2MConfig(vocab_size=len(self.vocab), motion_features=self.motion_features, **(net or {}))
         self.model = LanguageToMotion(cfg)
         self.loss_kind = loss
-        self.generation = {"width": 5, "samples": 10, "max_length": 300, "seed": 0, **(generation or {})}
+        defaults = {"width": 5, "samples": 10, "max_length": 300, "seed": 0, "temperature": 1.0,
+                    "length_normalised": False, "end": "flag", "sigma_scale": 1.0,
+                    "shared_noise": False}  # fmt: skip
+        self.generation = {**defaults, **(generation or {})}
         self.roundtrip_every = roundtrip_every_n_epochs
         self.roundtrip_max = roundtrip_max_sentences
         self.rt_bleu = RankedBleu(self.generation["width"])
         # means over every frame of the split: torchmetrics means weighted by the batch's frame count
         # do not depend on how the split is cut into batches or shared between DDP ranks
-        self.val_joint_loss, self.val_flag_loss = MeanMetric(), MeanMetric()
+        self.val_joint_loss, self.val_flag_loss, self.val_duration_loss = MeanMetric(), MeanMetric(), MeanMetric()
         self._describer = None
         if roundtrip_m2l_ckpt:
             # kept out of the module tree: not trained, not saved in this checkpoint
@@ -87,22 +108,88 @@ class L2MModule(SequenceModule):
         return parameter_report(self.model)
 
     # -- steps --------------------------------------------------------------------------------------
-    def _losses(self, batch: MotionLanguageBatch) -> tuple[torch.Tensor, torch.Tensor]:
-        params = self.model(batch.words, batch.word_lengths, batch.motion)
-        b, steps, features = batch.motion.shape
-        targets = torch.cat([batch.motion, batch.motion.new_zeros(b, 1, features)], dim=1)  # + the terminal frame
+    def _losses(self, batch: MotionLanguageBatch) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor | None]:
+        """(joint loss per active frame, flag loss per step, duration loss or None) of a batch,
+        teacher-forced; the duration loss is the squared error of the predicted log length."""
+        cfg = self.model.cfg
+        frame_lengths = batch.motion_lengths.to(batch.motion.device)
+        motion, step_lengths = frames_to_steps(batch.motion, frame_lengths, cfg.reduction)
+        b, steps, features = motion.shape
+        targets = torch.cat([motion, motion.new_zeros(b, 1, features)], dim=1)  # + the terminal step
+        context = self.model.encoder(batch.words, batch.word_lengths)
+        sequential = self.training and self.scheduled_sampling > 0 and self.scheduled_sampling_mode == "sequential"
+        if sequential:
+            params = self._sequential_sampling(context, motion, step_lengths)
+        else:
+            inputs = self._scheduled_inputs(batch, motion, step_lengths) if self.training else None
+            params = self.model.decode(context, motion, inputs, step_lengths)
+        duration_loss = None
+        if self.model.duration is not None:
+            log_length = frame_lengths.clamp(min=1).to(context.dtype).log()
+            duration_loss = ((self.model.predict_log_length(context) - log_length) ** 2).mean()
         t = torch.arange(steps + 1, device=targets.device)[None, :]
-        lengths = batch.motion_lengths.to(targets.device)[:, None]
-        return mdn_loss(params, targets, t < lengths, t <= lengths, self.loss_kind)
+        flag_mask = t <= step_lengths[:, None]
+        if cfg.reduction == 1:
+            joint_mask = t < step_lengths[:, None]
+        else:
+            joint_mask = frame_joint_mask(frame_lengths, steps + 1, cfg.reduction, cfg.joints)
+        joint_loss, flag_loss = mdn_loss(params, targets, joint_mask, flag_mask, self.loss_kind, cfg.reduction)
+        return joint_loss, flag_loss, duration_loss
+
+    def _sequential_sampling(
+        self, context: torch.Tensor, motion: torch.Tensor, step_lengths: torch.Tensor
+    ) -> MixtureParams:
+        """The decoder run step by step over [B, T, G] steps: each next input is, with probability
+        ``scheduled_sampling``, a sample (no gradient) of the decoder's own output, else the recorded
+        step (flags always the recorded ones). :return: MixtureParams with leading [B, T + 1]."""
+        model, decoder = self.model, self.model.decoder
+        b, steps, _ = motion.shape
+        total = step_lengths if model.duration is not None else None
+        state = decoder.initial_state(context, total)
+        step_input = model.start_frames(b, motion.device)
+        outputs = []
+        for t in range(steps + 1):
+            params, state = decoder.step(step_input, state)
+            outputs.append(params)
+            if t == steps:
+                break
+            with torch.no_grad():
+                own = _sample_once(params.unsqueeze(1), 1)[:, 0]  # [B, G-1]
+            replace = torch.rand(b, 1, device=motion.device) < self.scheduled_sampling
+            joints = torch.where(replace, own, motion[:, t, :-1])
+            step_input = torch.cat([joints, motion[:, t, -1:]], dim=-1)
+        stack = lambda name: torch.stack([getattr(o, name) for o in outputs], dim=1)  # noqa: E731
+        return MixtureParams(stack("log_weights"), stack("means"), stack("scales"), stack("active_logit"))
+
+    def _scheduled_inputs(
+        self, batch: MotionLanguageBatch, motion: torch.Tensor, step_lengths: torch.Tensor
+    ) -> torch.Tensor | None:
+        """Teacher-forced inputs [B, T+1, G] with a share of the previous steps replaced by samples of
+        the model's own (teacher-forced, no-gradient) prediction for them; flags stay the true ones."""
+        if self.scheduled_sampling == 0:
+            return None
+        inputs = self.model.teacher_inputs(motion)
+        with torch.no_grad():
+            # [B, T+1]: output t predicts input t+1
+            params = self.model(batch.words, batch.word_lengths, motion, step_lengths=step_lengths)
+            b, steps = motion.shape[:2]
+            predicted = _sample_once(params, steps)  # [B, T, G-1] joints for inputs 1..T
+        replace = torch.rand(b, steps, 1, device=motion.device) < self.scheduled_sampling
+        t = torch.arange(steps, device=motion.device)[None, :, None]
+        replace &= t < step_lengths[:, None, None]
+        joints = torch.where(replace, predicted, inputs[:, 1:, :-1])
+        return torch.cat([inputs[:, :1], torch.cat([joints, inputs[:, 1:, -1:]], dim=-1)], dim=1)
 
     def training_step(self, batch: MotionLanguageBatch, batch_idx: int) -> torch.Tensor:
-        joint_loss, flag_loss = self._losses(batch)
-        loss = joint_loss + flag_loss
+        joint_loss, flag_loss, duration_loss = self._losses(batch)
+        loss = joint_loss + flag_loss + (duration_loss if duration_loss is not None else 0.0)
         self._check_finite(loss, batch_idx, batch.motion_ids)
         n = len(batch)
         self.log("train/loss", loss, prog_bar=True, batch_size=n, on_step=True, on_epoch=True, sync_dist=True)
         self.log("train/joint_loss", joint_loss, batch_size=n, on_epoch=True, sync_dist=True)
         self.log("train/flag_loss", flag_loss, batch_size=n, on_epoch=True, sync_dist=True)
+        if duration_loss is not None:
+            self.log("train/duration_loss", duration_loss, batch_size=n, on_epoch=True, sync_dist=True)
         return loss
 
     def _roundtrip_due(self) -> bool:
@@ -111,8 +198,10 @@ class L2MModule(SequenceModule):
     def validation_step(self, batch: MotionLanguageBatch, batch_idx: int, dataloader_idx: int = 0) -> None:
         if dataloader_idx != 0:
             return  # the motions view serves motion to language
-        joint_loss, flag_loss = self._losses(batch)
+        joint_loss, flag_loss, duration_loss = self._losses(batch)
         n = len(batch)
+        if duration_loss is not None:
+            self.val_duration_loss.update(duration_loss, weight=n)
         frames = batch.motion_lengths.to(joint_loss).sum()
         self.val_joint_loss.update(joint_loss, weight=frames)  # over active frames
         self.val_flag_loss.update(flag_loss, weight=frames + n)  # active frames and each first inactive one
@@ -131,6 +220,9 @@ class L2MModule(SequenceModule):
             self.log("val/flag_loss", flag, sync_dist=True)
             self.val_joint_loss.reset()
             self.val_flag_loss.reset()
+        if self.val_duration_loss.update_called:
+            self.log("val/duration_loss", self.val_duration_loss.compute(), sync_dist=True)
+            self.val_duration_loss.reset()
         if not self.rt_bleu.updated:
             return
         for k, value in enumerate(self.rt_bleu.compute(), start=1):  # summed counts: the same on every rank
@@ -151,6 +243,12 @@ class L2MModule(SequenceModule):
     def roundtrip(self, words: torch.Tensor, word_lengths: torch.Tensor, describer=None) -> list[list]:  # noqa: ANN001
         """Generate W motions per sentence and describe each with the frozen motion-to-language model;
         per sentence, the rank-1 description of each of its W motions, in motion rank order."""
+        return self.generate_and_describe(words, word_lengths, describer)[1]
+
+    def generate_and_describe(
+        self, words: torch.Tensor, word_lengths: torch.Tensor, describer=None  # noqa: ANN001
+    ) -> tuple[SampledBeamResult, list[list]]:
+        """:meth:`generate`, and the round trip's rank-1 description of each generated motion."""
         describer = describer or self._describer
         if describer is None:
             raise ValueError("the round trip needs roundtrip.m2l_ckpt: a motion-to-language checkpoint")
@@ -161,7 +259,19 @@ class L2MModule(SequenceModule):
         lengths = result.lengths.reshape(-1).clamp(min=1)
         frames = _renormalise(frames, self.norm, describer.norm)
         described = describer.describe(frames, lengths)
-        return [[described[i * w + k][0] for k in range(w)] for i in range(b)]
+        return result, [[described[i * w + k][0] for k in range(w)] for i in range(b)]
+
+
+def _sample_once(params: MixtureParams, steps: int) -> torch.Tensor:
+    """One joint sample of each of the first ``steps`` outputs: [B, steps, J] (torch's RNG)."""
+    first = MixtureParams(params.log_weights[:, :steps], params.means[:, :steps], params.scales[:, :steps],
+                          params.active_logit[:, :steps])  # fmt: skip
+    b, _, k, j = first.means.shape
+    flat = MixtureParams(first.log_weights.reshape(b * steps, k), first.means.reshape(b * steps, k, j),
+                         first.scales.reshape(b * steps, k, j), first.active_logit.reshape(b * steps))  # fmt: skip
+    noise = torch.cat([torch.rand(b * steps, 1, 2, device=flat.means.device),
+                       torch.randn(b * steps, 1, j, device=flat.means.device)], dim=-1)  # fmt: skip
+    return sample_frames(flat, noise)[:, 0, :-1].reshape(b, steps, j)
 
 
 def _renormalise(frames: torch.Tensor, source: NormStats, target: NormStats) -> torch.Tensor:

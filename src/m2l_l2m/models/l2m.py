@@ -3,10 +3,11 @@ layer-normalised GRU decoder with a mixture-density output. Plain ``torch.nn``."
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 
 import torch
 from torch import nn
+from torch.nn import functional as F
 
 from m2l_l2m.models.gru import LayerNormBiGRU, LayerNormGRUCell
 from m2l_l2m.models.mdn import MixtureDensityHead, MixtureParams
@@ -26,10 +27,51 @@ class L2MConfig:
     dropout: float = 0.1
     components: int = 20
     min_scale: float = 1e-3
+    # remedies for exposure bias (issue 10); the defaults are the paper's model
+    reduction: int = 1  # r frames per decoder step (Tacotron)
+    prenet: list[int] = field(default_factory=list)  # ReLU layers over the previous step (Tacotron 2: [256, 256])
+    prenet_dropout: float = 0.0  # dropout on the previous step (after each prenet layer, or on the raw step)
+    prenet_dropout_at_inference: bool = True  # Tacotron 2 keeps it on while generating
+    input_noise: float = 0.0  # std of Gaussian noise added to the teacher-forced previous joints (training)
+    feed_previous: bool = True  # False: the decoder never reads its previous step (only c and the progress)
+    duration_head: bool = False  # predict the motion's log length from the sentence context
+    progress_input: bool = False  # feed the decoder t / L and (L - t) / L (L: the true or predicted length)
+
+    def __post_init__(self) -> None:
+        if self.reduction < 1:
+            raise ValueError(f"model.net.reduction must be >= 1, got {self.reduction}")
+        if not 0.0 <= self.prenet_dropout < 1.0:
+            raise ValueError(f"model.net.prenet_dropout must be in [0, 1), got {self.prenet_dropout}")
+        if self.input_noise < 0:
+            raise ValueError(f"model.net.input_noise must be >= 0, got {self.input_noise}")
+        if self.progress_input and not self.duration_head:
+            raise ValueError("model.net.progress_input needs model.net.duration_head (generation needs a length)")
+        object.__setattr__(self, "prenet", list(self.prenet))
 
     @property
     def context_size(self) -> int:
         return 2 * self.encoder_units
+
+    @property
+    def joints(self) -> int:
+        return self.motion_features - 1
+
+    @property
+    def step_features(self) -> int:
+        """Features of one decoder step: r frames' joints, then one active flag."""
+        return self.reduction * self.joints + 1
+
+    @property
+    def frame_input_size(self) -> int:
+        """Size of the previous step as the GRUs read it (after the prenet; + 2 progress features)."""
+        return (self.prenet[-1] if self.prenet else self.step_features) + (2 if self.progress_input else 0)
+
+    @property
+    def inference_dropout_dims(self) -> int:
+        """Normals per row and step that the generation's dropout masks are drawn from (0: none)."""
+        if self.prenet_dropout == 0 or not self.prenet_dropout_at_inference or not self.feed_previous:
+            return 0
+        return sum(self.prenet) if self.prenet else self.step_features
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -52,37 +94,102 @@ class SentenceEncoder(nn.Module):
 
 @dataclass
 class DecoderState:
-    """Decoding state of N rows: hidden [layers, N, units] and context projections [layers, N, 3*units]."""
+    """Decoding state of N rows: hidden [layers, N, units], context projections [layers, N, 3*units],
+    and with a duration head the steps done so far ``elapsed`` [N] and the predicted ``total`` [N]."""
 
     hidden: torch.Tensor
     context_proj: torch.Tensor
+    elapsed: torch.Tensor | None = None
+    total: torch.Tensor | None = None
 
     def index_select(self, index: torch.Tensor) -> DecoderState:
-        return DecoderState(self.hidden.index_select(1, index), self.context_proj.index_select(1, index))
+        pick = (lambda x: None if x is None else x.index_select(0, index))  # noqa: E731
+        return DecoderState(self.hidden.index_select(1, index), self.context_proj.index_select(1, index),
+                            pick(self.elapsed), pick(self.total))  # fmt: skip
 
 
-class MotionDecoder(nn.Module):
-    """Layer-normalised GRUs over [frame t-1; c] (+ the layer below), an MDN head over all layers."""
+def progress_features(elapsed: torch.Tensor, total: torch.Tensor) -> torch.Tensor:
+    """[t / L, (L - t) / L] for steps done t and length L (both [...], in steps): [..., 2]."""
+    total = total.clamp(min=1)
+    return torch.stack([elapsed / total, (total - elapsed) / total], dim=-1)
+
+
+class PreviousStepInput(nn.Module):
+    """What the decoder reads of the previous step [..., G]: optional Gaussian noise on the joints
+    (training), optional ReLU prenet layers, and dropout (in training, and where configured also in
+    generation, with masks drawn from the caller's noise so that the search stays seeded)."""
 
     def __init__(self, cfg: L2MConfig) -> None:
         super().__init__()
         self.cfg = cfg
-        step_input = cfg.motion_features + cfg.context_size
+        sizes = [cfg.step_features, *cfg.prenet]
+        self.layers = nn.ModuleList(nn.Linear(a, b) for a, b in zip(sizes[:-1], sizes[1:]))
+
+    def _drop(self, x: torch.Tensor, normals: torch.Tensor | None) -> torch.Tensor:
+        p = self.cfg.prenet_dropout
+        if p == 0:
+            return x
+        if self.training:
+            return F.dropout(x, p, training=True)
+        if not self.cfg.prenet_dropout_at_inference:
+            return x
+        if normals is None:  # teacher-forced evaluation (validation loss): torch's own RNG
+            return F.dropout(x, p, training=True)
+        keep = normals > torch.special.ndtri(torch.tensor(p, dtype=normals.dtype, device=normals.device))
+        return x * keep / (1 - p)
+
+    def forward(self, steps: torch.Tensor, normals: torch.Tensor | None = None) -> torch.Tensor:
+        """[..., G] -> [..., frame_input_size]; ``normals`` [..., inference_dropout_dims] in generation."""
+        if not self.cfg.feed_previous:  # zeros of the usual size: the GRUs' weights keep their shape
+            return steps.new_zeros(*steps.shape[:-1], self.cfg.prenet[-1] if self.cfg.prenet else steps.shape[-1])
+        if self.training and self.cfg.input_noise > 0:
+            noise = torch.randn_like(steps[..., :-1]) * self.cfg.input_noise
+            steps = torch.cat([steps[..., :-1] + noise, steps[..., -1:]], dim=-1)
+        if not self.layers:
+            return self._drop(steps, normals)
+        chunks = normals.split(self.cfg.prenet, dim=-1) if normals is not None else [None] * len(self.layers)
+        x = steps
+        for layer, chunk in zip(self.layers, chunks):
+            x = self._drop(torch.relu(layer(x)), chunk)
+        return x
+
+
+class MotionDecoder(nn.Module):
+    """Layer-normalised GRUs over [step t-1; c] (+ the layer below), an MDN head over all layers.
+
+    A step is r frames (``reduction``): the head's mixture is over r*J joints, one flag per step.
+    """
+
+    def __init__(self, cfg: L2MConfig) -> None:
+        super().__init__()
+        self.cfg = cfg
+        self.previous = PreviousStepInput(cfg)
+        step_input = cfg.frame_input_size + cfg.context_size
         self.layers = nn.ModuleList(
             LayerNormGRUCell(step_input + (cfg.decoder_units if i > 0 else 0), cfg.decoder_units)
             for i in range(cfg.decoder_layers)
         )
         self.dropout = nn.Dropout(cfg.dropout)
         self.head = MixtureDensityHead(
-            cfg.decoder_layers * cfg.decoder_units, cfg.motion_features - 1, cfg.components, cfg.min_scale
+            cfg.decoder_layers * cfg.decoder_units, cfg.reduction * cfg.joints, cfg.components, cfg.min_scale
         )
 
-    def forward(self, frames_in: torch.Tensor, context: torch.Tensor) -> MixtureParams:
-        """Teacher forcing: the distribution of each next frame, leading shape [B, T].
+    def forward(
+        self, steps_in: torch.Tensor, context: torch.Tensor, step_lengths: torch.Tensor | None = None
+    ) -> MixtureParams:
+        """Teacher forcing: the distribution of each next step, leading shape [B, T].
 
-        :param frames_in: [B, T, F] previous frames (the first a vector of ones).
+        :param steps_in: [B, T, G] previous steps (the first a vector of ones).
+        :param step_lengths: [B] true lengths in steps (for the progress input).
         """
-        b, steps, _ = frames_in.shape
+        b, steps, _ = steps_in.shape
+        frames_in = self.previous(steps_in)
+        if self.cfg.progress_input:
+            if step_lengths is None:
+                raise ValueError("the progress input needs the motions' lengths")
+            t = torch.arange(steps, device=steps_in.device, dtype=steps_in.dtype)[None].expand(b, steps)
+            total = step_lengths.to(steps_in.dtype)[:, None].expand(b, steps)
+            frames_in = torch.cat([frames_in, progress_features(t, total)], dim=-1)
         step_input = torch.cat([frames_in, context[:, None].expand(b, steps, context.shape[-1])], dim=-1)
         below, outputs = None, []
         for layer in self.layers:
@@ -92,16 +199,29 @@ class MotionDecoder(nn.Module):
             outputs.append(below)
         return self.head(torch.cat(outputs, dim=-1))
 
-    def initial_state(self, context: torch.Tensor) -> DecoderState:
-        """Zeros, and the context's share of each layer's input projection (computed once)."""
-        f, c = self.cfg.motion_features, self.cfg.context_size
+    def initial_state(self, context: torch.Tensor, total_steps: torch.Tensor | None = None) -> DecoderState:
+        """Zeros, and the context's share of each layer's input projection (computed once).
+
+        :param total_steps: [N] predicted lengths in steps (a model with a duration head).
+        """
+        f, c = self.cfg.frame_input_size, self.cfg.context_size
         proj = torch.stack([context @ layer.weight_ih[:, f : f + c].t() for layer in self.layers])
         hidden = context.new_zeros(len(self.layers), context.shape[0], self.cfg.decoder_units)
-        return DecoderState(hidden, proj)
+        if total_steps is None:
+            return DecoderState(hidden, proj)
+        return DecoderState(hidden, proj, context.new_zeros(context.shape[0]), total_steps.to(context.dtype))
 
-    def step(self, frame: torch.Tensor, state: DecoderState) -> tuple[MixtureParams, DecoderState]:
-        """One step (inference, no dropout): previous frames [N, F] -> next-frame distribution [N]."""
-        f = self.cfg.motion_features
+    def step(
+        self, frame: torch.Tensor, state: DecoderState, dropout_normals: torch.Tensor | None = None
+    ) -> tuple[MixtureParams, DecoderState]:
+        """One step (inference): previous steps [N, G] -> next-step distribution [N].
+
+        :param dropout_normals: [N, inference_dropout_dims] normals for the prenet dropout masks.
+        """
+        f = self.cfg.frame_input_size
+        frame = self.previous(frame, dropout_normals)
+        if self.cfg.progress_input:
+            frame = torch.cat([frame, progress_features(state.elapsed, state.total)], dim=-1)
         below, hiddens = None, []
         for i, layer in enumerate(self.layers):
             pre = frame @ layer.weight_ih[:, :f].t() + state.context_proj[i]
@@ -111,7 +231,9 @@ class MotionDecoder(nn.Module):
             h = layer.step(gi, state.hidden[i])
             hiddens.append(h)
             below = h
-        return self.head(torch.cat(hiddens, dim=-1)), DecoderState(torch.stack(hiddens), state.context_proj)
+        elapsed = None if state.elapsed is None else state.elapsed + 1
+        next_state = DecoderState(torch.stack(hiddens), state.context_proj, elapsed, state.total)
+        return self.head(torch.cat(hiddens, dim=-1)), next_state
 
 
 class LanguageToMotion(nn.Module):
@@ -122,23 +244,58 @@ class LanguageToMotion(nn.Module):
         self.cfg = cfg
         self.encoder = SentenceEncoder(cfg)
         self.decoder = MotionDecoder(cfg)
+        self.duration = (
+            nn.Sequential(nn.Linear(cfg.context_size, 64), nn.ReLU(), nn.Linear(64, 1)) if cfg.duration_head else None
+        )
+
+    def predict_log_length(self, context: torch.Tensor) -> torch.Tensor:
+        """Context [B, C] -> the predicted log of each motion's length in 10 Hz frames, [B]."""
+        if self.duration is None:
+            raise ValueError("this model has no duration head (model.net.duration_head=false)")
+        return self.duration(context)[:, 0]
+
+    def predicted_steps(self, context: torch.Tensor, max_steps: int) -> torch.Tensor:
+        """The predicted length in decoder steps, in [1, max_steps], [B] int64."""
+        frames = self.predict_log_length(context).exp()
+        return torch.ceil(frames / self.cfg.reduction).clamp(1, max_steps).long()
 
     def start_frames(self, n: int, device: torch.device) -> torch.Tensor:
-        """The first decoder input: a vector of ones per row, [n, F]."""
-        return torch.ones(n, self.cfg.motion_features, device=device)
+        """The first decoder input: a vector of ones per row, [n, G]."""
+        return torch.ones(n, self.cfg.step_features, device=device)
 
-    def forward(self, words: torch.Tensor, word_lengths: torch.Tensor, motion: torch.Tensor) -> MixtureParams:
-        """Distributions of frames 1..T given frames 0..T-1 of ``motion`` [B, T, F]: leading [B, T + 1].
+    def forward(
+        self, words: torch.Tensor, word_lengths: torch.Tensor, motion: torch.Tensor,
+        inputs: torch.Tensor | None = None, step_lengths: torch.Tensor | None = None,
+    ) -> MixtureParams:  # fmt: skip
+        """Distributions of steps 1..T given steps 0..T-1 of ``motion`` [B, T, G]: leading [B, T + 1].
 
-        The inputs are [ones, frame_1 .. frame_T]; output t predicts frame t+1, and output T the
-        terminal (inactive) frame after the end of the longest motion.
+        The inputs are [ones, step_1 .. step_T]; output t predicts step t+1, and output T the
+        terminal (inactive) step after the end of the longest motion.
+
+        :param inputs: [B, T + 1, G] decoder inputs to use instead (scheduled sampling).
+        :param step_lengths: [B] true lengths in steps (needed by the progress input).
         """
-        context = self.encoder(words, word_lengths)
-        ones = self.start_frames(motion.shape[0], motion.device)[:, None]
-        return self.decoder(torch.cat([ones, motion], dim=1), context)
+        return self.decode(self.encoder(words, word_lengths), motion, inputs, step_lengths)
 
-    def initial_state(self, words: torch.Tensor, word_lengths: torch.Tensor) -> DecoderState:
-        return self.decoder.initial_state(self.encoder(words, word_lengths))
+    def decode(
+        self, context: torch.Tensor, motion: torch.Tensor, inputs: torch.Tensor | None = None,
+        step_lengths: torch.Tensor | None = None,
+    ) -> MixtureParams:  # fmt: skip
+        """:meth:`forward` from the context [B, C]."""
+        if inputs is None:
+            inputs = self.teacher_inputs(motion)
+        return self.decoder(inputs, context, step_lengths)
+
+    def teacher_inputs(self, motion: torch.Tensor) -> torch.Tensor:
+        """[ones, step_1 .. step_T] for steps [B, T, G]: [B, T + 1, G]."""
+        ones = self.start_frames(motion.shape[0], motion.device)[:, None]
+        return torch.cat([ones, motion], dim=1)
+
+    def initial_state(self, words: torch.Tensor, word_lengths: torch.Tensor, max_steps: int = 300) -> DecoderState:
+        """The decoder's first state; with a duration head it carries the predicted lengths."""
+        context = self.encoder(words, word_lengths)
+        total = self.predicted_steps(context, max_steps) if self.duration is not None else None
+        return self.decoder.initial_state(context, total)
 
 
 def parameter_report(model: LanguageToMotion) -> dict[str, int]:
@@ -150,8 +307,10 @@ def parameter_report(model: LanguageToMotion) -> dict[str, int]:
     report = {
         "embedding": count(model.encoder.embedding),
         "encoder_rnn": count(model.encoder.rnn),
+        "prenet": count(model.decoder.previous),
         "decoder_rnn": sum(count(layer) for layer in model.decoder.layers),
         "head": count(model.decoder.head),
+        "duration_head": count(model.duration) if model.duration is not None else 0,
     }
     report["embedding_and_head"] = report["embedding"] + report["head"]
     report["total"] = sum(v for k, v in report.items() if k != "embedding_and_head")

@@ -53,10 +53,39 @@ class MixtureDensityHead(nn.Module):
         )
 
 
-def component_log_densities(params: MixtureParams, joints: torch.Tensor) -> torch.Tensor:
-    """log N(x | mu_k, sigma_k) per component: joints [..., J] -> [..., K] (a sum of logs, never a product)."""
+def component_log_densities(
+    params: MixtureParams, joints: torch.Tensor, dim_mask: torch.Tensor | None = None
+) -> torch.Tensor:
+    """log N(x | mu_k, sigma_k) per component: joints [..., J] -> [..., K] (a sum of logs, never a product).
+
+    :param dim_mask: [..., J] 0/1: the marginal over the dimensions kept (a diagonal Gaussian's
+        marginal drops the others), for steps of several frames that end inside the motion's last step.
+    """
     z = (joints.unsqueeze(-2) - params.means) / params.scales
-    return -0.5 * (z * z + LOG_2PI).sum(-1) - torch.log(params.scales).sum(-1)
+    per_dim = -0.5 * (z * z + LOG_2PI) - torch.log(params.scales)
+    if dim_mask is not None:
+        per_dim = per_dim * dim_mask.unsqueeze(-2).to(per_dim.dtype)
+    return per_dim.sum(-1)
+
+
+def tempered(params: MixtureParams, temperature: float, sigma_scale: float = 1.0) -> MixtureParams:
+    """The mixture sharpened (temperature < 1) or flattened: weights ~ alpha_k^(1/tau), scales * tau;
+    then the scales alone multiplied by ``sigma_scale`` (the component is drawn as before, its noise shrunk).
+
+    Graves (2013) "biased sampling" in a temperature form; 1.0 and 1.0 return ``params`` unchanged.
+    """
+    if temperature <= 0:
+        raise ValueError(f"generation.temperature must be positive, got {temperature}")
+    if sigma_scale <= 0:
+        raise ValueError(f"generation.sigma_scale must be positive, got {sigma_scale}")
+    if temperature == 1.0 and sigma_scale == 1.0:
+        return params
+    return MixtureParams(
+        log_weights=F.log_softmax(params.log_weights / temperature, dim=-1),
+        means=params.means,
+        scales=params.scales * (temperature * sigma_scale),
+        active_logit=params.active_logit,
+    )
 
 
 def joint_log_likelihood(params: MixtureParams, joints: torch.Tensor) -> torch.Tensor:
@@ -81,14 +110,18 @@ def mdn_loss(
     joint_mask: torch.Tensor,
     flag_mask: torch.Tensor,
     kind: str = "surrogate",
+    frames_per_step: int = 1,
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """Mean joint loss over ``joint_mask`` and mean flag cross entropy over ``flag_mask``.
 
-    :param targets: [B, T, J+1]; :param joint_mask, flag_mask: [B, T] bool.
+    :param targets: [B, T, J+1]; :param flag_mask: [B, T] bool.
+    :param joint_mask: [B, T] bool, or [B, T, J] per dimension (steps of r frames: the joint loss is
+        then per real frame, ``frames_per_step`` = r frames of J/r joints each).
     :param kind: ``surrogate`` (the paper's L~: -sum_k alpha_k log N_k) or ``exact`` (-log sum_k alpha_k N_k).
-    :return: (joint loss, flag loss), scalars.
+    :return: (joint loss per active frame, flag loss), scalars.
     """
-    log_densities = component_log_densities(params, targets[..., :-1])
+    dim_mask = joint_mask if joint_mask.dim() == targets.dim() else None
+    log_densities = component_log_densities(params, targets[..., :-1], dim_mask)
     if kind == "surrogate":
         per_step = -(params.log_weights.exp() * log_densities).sum(-1)
     elif kind == "exact":
@@ -96,7 +129,10 @@ def mdn_loss(
     else:
         raise ValueError(f"model.loss must be 'surrogate' or 'exact', got {kind!r}")
     flag = F.binary_cross_entropy_with_logits(params.active_logit, targets[..., -1], reduction="none")
-    joint_loss = (per_step * joint_mask).sum() / joint_mask.sum().clamp(min=1)
+    if dim_mask is not None:
+        joint_loss = per_step.sum() / (dim_mask.sum() * frames_per_step / dim_mask.shape[-1]).clamp(min=1)
+    else:
+        joint_loss = (per_step * joint_mask).sum() / joint_mask.sum().clamp(min=1)
     flag_loss = (flag * flag_mask).sum() / flag_mask.sum().clamp(min=1)
     return joint_loss, flag_loss
 
