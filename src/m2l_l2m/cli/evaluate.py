@@ -14,7 +14,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from m2l_l2m.analysis.generation import recorded_motions, synthetic_kinds, train_kind_judge
 from m2l_l2m.analysis.motion_stats import compare_by_kind
-from m2l_l2m.checkpoints import resolve_checkpoint_path
+from m2l_l2m.checkpoints import CheckpointError, load_plain_checkpoint, resolve_checkpoint_path
 from m2l_l2m.cli.hydra_app import config_dir, write_json
 from m2l_l2m.data.datamodule import MotionLanguageDataModule
 from m2l_l2m.data.motion import downsample
@@ -26,20 +26,11 @@ log = logging.getLogger("m2l_l2m.eval")
 RANK_NAMES = ("1st", "2nd", "3rd", "4th", "5th", "6th", "7th", "8th", "9th", "10th")
 
 
-class CheckpointError(ValueError):
-    """A checkpoint that cannot be used: missing, unreadable, of the other direction, mismatched data."""
-
-
 def read_checkpoint_info(path: str | Path) -> dict[str, Any]:
     """The ``m2l_l2m`` entry of a checkpoint (its task), with clear errors for unusable files."""
     path = Path(path)
-    if not path.is_file():
-        raise CheckpointError(f"checkpoint not found: {path}")
-    try:
-        checkpoint = torch.load(path, map_location="cpu", weights_only=False)
-    except Exception as err:  # torch raises many kinds for a damaged file
-        raise CheckpointError(f"cannot read checkpoint {path}: {type(err).__name__}: {err}") from err
-    info = checkpoint.get("m2l_l2m") if isinstance(checkpoint, dict) else None
+    checkpoint = load_plain_checkpoint(path)
+    info = checkpoint.get("m2l_l2m")
     if not info:
         raise CheckpointError(f"{path} is not a checkpoint of m2l-train (it has no 'm2l_l2m' entry)")
     return info

@@ -9,7 +9,7 @@ from typing import Any
 import torch
 from torchmetrics import MeanMetric
 
-from m2l_l2m.checkpoints import resolve_checkpoint_path
+from m2l_l2m.checkpoints import load_plain_checkpoint, resolve_checkpoint_path
 from m2l_l2m.data.datasets import MotionLanguageBatch
 from m2l_l2m.data.motion import NormStats
 from m2l_l2m.decoding.beam import SampledBeamResult
@@ -31,8 +31,8 @@ def load_roundtrip_describer(path: str | Path, device: torch.device | str = "cpu
     path = resolve_checkpoint_path(path)
     if not path.is_file():
         raise FileNotFoundError(f"roundtrip.m2l_ckpt not found: {path}")
-    checkpoint = torch.load(path, map_location="cpu", weights_only=False)
-    task = (checkpoint.get("m2l_l2m") or {}).get("task") if isinstance(checkpoint, dict) else None
+    checkpoint = load_plain_checkpoint(path)
+    task = (checkpoint.get("m2l_l2m") or {}).get("task")
     if task != "m2l":
         raise ValueError(f"roundtrip.m2l_ckpt must be a motion-to-language checkpoint, {path} is {task!r}")
     module = M2LModule.load_from_checkpoint(path, map_location=device).eval()

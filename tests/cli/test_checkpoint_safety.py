@@ -1,0 +1,58 @@
+"""Opening a checkpoint never runs code: a pickle payload is refused and never executed."""
+
+import os
+from pathlib import Path
+
+import pytest
+import torch
+from helpers import run_tool
+
+from m2l_l2m.checkpoints import CheckpointError, load_plain_checkpoint
+from m2l_l2m.cli.evaluate import read_checkpoint_info
+from m2l_l2m.lit.l2m_module import load_roundtrip_describer
+
+
+class _Payload:
+    """Unpickling this runs ``touch marker`` (what a hostile shared checkpoint would do)."""
+
+    def __init__(self, marker: Path) -> None:
+        self.marker = marker
+
+    def __reduce__(self):  # noqa: ANN204
+        return os.system, (f"touch {self.marker}",)
+
+
+@pytest.fixture
+def hostile(tmp_path: Path) -> tuple[Path, Path]:
+    marker = tmp_path / "payload_ran"
+    path = tmp_path / "hostile.ckpt"
+    torch.save({"m2l_l2m": {"task": "m2l"}, "state_dict": {}, "extra": _Payload(marker)}, path)
+    return path, marker
+
+
+def test_the_loaders_refuse_a_payload_without_running_it(hostile):
+    path, marker = hostile
+    for load in (load_plain_checkpoint, read_checkpoint_info, load_roundtrip_describer):
+        with pytest.raises(CheckpointError, match="is not a plain checkpoint of this project"):
+            load(path)
+    assert not marker.exists()
+
+
+def test_the_commands_refuse_a_payload_without_running_it(hostile, tmp_path: Path):
+    path, marker = hostile
+    result = run_tool("m2l-eval", f"ckpt_path={path}", f"hydra.run.dir={tmp_path}/eval", check=False)
+    assert result.returncode != 0 and "not a plain checkpoint" in result.stderr
+    generated = run_tool("m2l", "generate", str(path), "a person walks", check=False)
+    assert generated.returncode != 0 and "not a plain checkpoint" in generated.stderr
+    assert not marker.exists()
+
+
+def test_plain_checkpoints_still_load(tmp_path: Path):
+    torch.save({"m2l_l2m": {"task": "l2m", "vocab_size": 3}, "state_dict": {"w": torch.ones(2)}}, tmp_path / "ok.ckpt")
+    assert read_checkpoint_info(tmp_path / "ok.ckpt") == {"task": "l2m", "vocab_size": 3}
+    torch.save([1, 2], tmp_path / "list.ckpt")
+    with pytest.raises(CheckpointError, match="not a dictionary"):
+        load_plain_checkpoint(tmp_path / "list.ckpt")
+    (tmp_path / "junk.ckpt").write_bytes(b"not a checkpoint")
+    with pytest.raises(CheckpointError, match="cannot read checkpoint"):
+        load_plain_checkpoint(tmp_path / "junk.ckpt")
