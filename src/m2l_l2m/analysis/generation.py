@@ -26,6 +26,7 @@ from m2l_l2m.analysis.figures import pyplot, save_figure
 from m2l_l2m.analysis.motion_stats import RATE_HZ, STAT_NAMES, compare_by_kind
 from m2l_l2m.data.datamodule import MotionLanguageDataModule
 from m2l_l2m.data.motion import downsample
+from m2l_l2m.decoding.generate import ranked_joints
 from m2l_l2m.metrics.kind_judge import KindJudge, kind_fidelity
 from m2l_l2m.models.mdn import MixtureParams, component_log_densities
 from m2l_l2m.models.steps import frame_joint_mask, frames_to_steps, steps_to_frames
@@ -53,8 +54,7 @@ def teacher_forced(model, words, word_lengths, motion, lengths, context=None) ->
     params: MixtureParams = model.decoder(model.teacher_inputs(steps), context, step_lengths)
     n = steps.shape[1]
     mask = frame_joint_mask(lengths, n, cfg.reduction, cfg.joints)
-    first = MixtureParams(params.log_weights[:, :n], params.means[:, :n], params.scales[:, :n],
-                          params.active_logit[:, :n])  # fmt: skip
+    first = params.first_steps(n)
     log_density = component_log_densities(first, steps[..., :-1], mask)
     log_likelihood = torch.logsumexp(first.log_weights + log_density, dim=-1).sum(1)
     best = first.log_weights.argmax(-1)  # [B, n]
@@ -106,15 +106,13 @@ def diagnose(
         own += float(tf["log_likelihood"].sum())
         swapped += float(tf_other["log_likelihood"].sum())
         frames_total += int(lengths.sum())
-        result = module.generate(words, word_lengths)
+        motions = ranked_joints(module.generate(words, word_lengths))
         for i, kind in enumerate(batch_kinds):
             n = int(lengths[i])
             recorded = motion[i, :n, :-1].cpu().numpy()
-            length = max(1, int(result.lengths[i, 0]))
-            ranked = [result.frames[i, k, : max(1, int(result.lengths[i, k])), :-1].cpu().numpy()
-                      for k in range(result.frames.shape[1])]  # fmt: skip
+            ranked = motions[i]
             tf_pairs.append((tf["mode"][i, :n].cpu().numpy(), recorded))
-            fr_pairs.append((result.frames[i, 0, :length, :-1].cpu().numpy(), recorded))
+            fr_pairs.append((ranked[0], recorded))
             generated.append(ranked)
             kinds.append(kind)
             examples.setdefault(kind, (recorded, ranked[0], batch.texts[i]))

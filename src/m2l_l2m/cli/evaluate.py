@@ -18,6 +18,7 @@ from m2l_l2m.checkpoints import CheckpointError, load_plain_checkpoint, resolve_
 from m2l_l2m.cli.hydra_app import config_dir, write_json
 from m2l_l2m.data.datamodule import MotionLanguageDataModule
 from m2l_l2m.data.motion import downsample
+from m2l_l2m.decoding.generate import ranked_joints
 from m2l_l2m.metrics.baselines import most_frequent_sentence, nearest_neighbour_descriptions
 from m2l_l2m.metrics.bleu import RankedBleu, corpus_bleu
 from m2l_l2m.metrics.kind_judge import kind_fidelity
@@ -240,13 +241,6 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     results["semantic_accuracy"] = semantic
     write_outputs(out_dir, results, roundtrip_markdown(results, width), "roundtrip.jsonl", lines)
     return results
-
-
-def ranked_joints(result) -> list[list]:  # noqa: ANN001 - SampledBeamResult
-    """Per input its W generated motions' joints (numpy [T_k, J], z-scored), best first."""
-    frames, lengths = result.frames.cpu(), result.lengths.cpu()
-    return [[frames[i, k, : max(1, int(lengths[i, k])), :-1].numpy() for k in range(frames.shape[1])]
-            for i in range(frames.shape[0])]  # fmt: skip
 
 
 def fidelity_markdown(results: dict[str, Any]) -> list[str]:

@@ -89,6 +89,13 @@ def beam_generate(
     return rank_per_frame(result) if length_normalised else result
 
 
+def ranked_joints(result: SampledBeamResult) -> list[list[np.ndarray]]:
+    """Per input its W generated motions' joints (numpy [T_k, J], z-scored, at least one frame), best first."""
+    frames, lengths = result.frames.detach().cpu(), result.lengths.cpu()
+    return [[frames[i, k, : max(1, int(lengths[i, k])), :-1].numpy() for k in range(frames.shape[1])]
+            for i in range(frames.shape[0])]  # fmt: skip
+
+
 def rank_per_frame(result: SampledBeamResult) -> SampledBeamResult:
     """The W results of each input re-sorted by score per frame (stable: ties keep their order)."""
     per_frame = result.scores / result.lengths.clamp(min=1)

@@ -264,8 +264,7 @@ class L2MModule(SequenceModule):
 
 def _sample_once(params: MixtureParams, steps: int) -> torch.Tensor:
     """One joint sample of each of the first ``steps`` outputs: [B, steps, J] (torch's RNG)."""
-    first = MixtureParams(params.log_weights[:, :steps], params.means[:, :steps], params.scales[:, :steps],
-                          params.active_logit[:, :steps])  # fmt: skip
+    first = params.first_steps(steps)
     b, _, k, j = first.means.shape
     flat = MixtureParams(first.log_weights.reshape(b * steps, k), first.means.reshape(b * steps, k, j),
                          first.scales.reshape(b * steps, k, j), first.active_logit.reshape(b * steps))  # fmt: skip

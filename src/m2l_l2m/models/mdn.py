@@ -22,6 +22,11 @@ class MixtureParams:
     scales: torch.Tensor
     active_logit: torch.Tensor
 
+    def first_steps(self, steps: int) -> MixtureParams:
+        """The first ``steps`` entries of a [B, T] leading shape: [B, steps]."""
+        return MixtureParams(self.log_weights[:, :steps], self.means[:, :steps], self.scales[:, :steps],
+                             self.active_logit[:, :steps])  # fmt: skip
+
     def unsqueeze(self, dim: int) -> MixtureParams:
         """Insert a dimension in the leading shape (e.g. to broadcast over samples)."""
         return MixtureParams(self.log_weights.unsqueeze(dim), self.means.unsqueeze(dim),
