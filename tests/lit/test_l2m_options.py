@@ -63,7 +63,8 @@ def test_scheduled_sampling_replaces_only_joints_of_real_steps(dm: MotionLanguag
     module = L2MModule(dm.checkpoint_state(), net=SMALL_NET, scheduled_sampling=1.0).train()
     batch = next(iter(dm.train_dataloader()))
     lengths = batch.motion_lengths
-    inputs = module._scheduled_inputs(batch, batch.motion, lengths)
+    context = module.model.encoder(batch.words, batch.word_lengths)
+    inputs = module._scheduled_inputs(context, batch.motion, lengths)
     teacher = module.model.teacher_inputs(batch.motion)
     assert inputs.shape == teacher.shape
     assert torch.equal(inputs[:, 0], teacher[:, 0])  # the start vector of ones
@@ -72,7 +73,7 @@ def test_scheduled_sampling_replaces_only_joints_of_real_steps(dm: MotionLanguag
     n = int(lengths[short])
     assert not torch.equal(inputs[short, 1 : n + 1, :-1], teacher[short, 1 : n + 1, :-1])  # all replaced
     assert torch.equal(inputs[short, n + 1 :], teacher[short, n + 1 :])  # padding untouched
-    assert L2MModule(dm.checkpoint_state(), net=SMALL_NET)._scheduled_inputs(batch, batch.motion, lengths) is None
+    assert L2MModule(dm.checkpoint_state(), net=SMALL_NET)._scheduled_inputs(context, batch.motion, lengths) is None
     with pytest.raises(ValueError, match="scheduled_sampling must be in"):
         L2MModule(dm.checkpoint_state(), net=SMALL_NET, scheduled_sampling=1.5)
     with pytest.raises(ValueError, match="scheduled_sampling_mode must be"):

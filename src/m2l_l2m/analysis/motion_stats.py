@@ -41,6 +41,12 @@ def moving_joints(motions: Sequence[np.ndarray], count: int = MOVING_JOINTS) -> 
 STAT_NAMES = ("duration", "temporal_std", "mean_abs_velocity", "dominant_frequency")
 
 
+def _mean_statistics(motions: Sequence[np.ndarray], joints: Sequence[int]) -> dict[str, float]:
+    """Each statistic's mean over the motions (each motion's statistics computed once)."""
+    stats = [motion_statistics(m, joints) for m in motions]
+    return {n: float(np.mean([st[n] for st in stats])) for n in STAT_NAMES}
+
+
 def compare_by_kind(
     generated: Sequence[np.ndarray], generated_kinds: Sequence[str],
     recorded: Sequence[np.ndarray], recorded_kinds: Sequence[str],
@@ -59,8 +65,7 @@ def compare_by_kind(
         if not rec or not gen:
             continue
         joints = moving_joints(rec)
-        g = {n: float(np.mean([motion_statistics(m, joints)[n] for m in gen])) for n in STAT_NAMES}
-        r = {n: float(np.mean([motion_statistics(m, joints)[n] for m in rec])) for n in STAT_NAMES}
+        g, r = (_mean_statistics(motions, joints) for motions in (gen, rec))
         ratio = {n: (g[n] / r[n] if r[n] > 0 else float("nan")) for n in STAT_NAMES}
         out[kind] = {"n_generated": len(gen), "n_recorded": len(rec), "joints": joints,
                      "generated": g, "recorded": r, "ratio": ratio}  # fmt: skip

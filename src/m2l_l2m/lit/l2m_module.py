@@ -48,8 +48,8 @@ class L2MModule(SequenceModule):
 
     :param loss: ``surrogate`` (the paper's L~) or ``exact`` (log-sum-exp mixture likelihood).
     :param generation: ``width`` W, ``samples`` S per hypothesis and step, ``max_length`` (10 Hz steps),
-        ``seed``, ``temperature`` of the mixture, ``length_normalised`` ranking, ``end`` (how a
-        hypothesis ends: :func:`~m2l_l2m.decoding.generate.beam_generate`).
+        ``seed`` and the options of :func:`~m2l_l2m.decoding.generate.beam_generate`
+        (``temperature``, ``sigma_scale``, ``shared_noise``, ``length_normalised``, ``end``).
     :param scheduled_sampling: probability that a teacher-forced previous step is replaced by a
         sample of the model's own prediction for it; 0 is the paper's pure teacher forcing.
     :param scheduled_sampling_mode: ``parallel`` (Duckworth et al. 2019: one extra teacher-forced
@@ -121,7 +121,7 @@ class L2MModule(SequenceModule):
         if sequential:
             params = self._sequential_sampling(context, motion, step_lengths)
         else:
-            inputs = self._scheduled_inputs(batch, motion, step_lengths) if self.training else None
+            inputs = self._scheduled_inputs(context, motion, step_lengths) if self.training else None
             params = self.model.decode(context, motion, inputs, step_lengths)
         duration_loss = None
         if self.model.duration is not None:
@@ -162,16 +162,16 @@ class L2MModule(SequenceModule):
         return MixtureParams(stack("log_weights"), stack("means"), stack("scales"), stack("active_logit"))
 
     def _scheduled_inputs(
-        self, batch: MotionLanguageBatch, motion: torch.Tensor, step_lengths: torch.Tensor
+        self, context: torch.Tensor, motion: torch.Tensor, step_lengths: torch.Tensor
     ) -> torch.Tensor | None:
         """Teacher-forced inputs [B, T+1, G] with a share of the previous steps replaced by samples of
-        the model's own (teacher-forced, no-gradient) prediction for them; flags stay the true ones."""
+        the model's own (teacher-forced, no-gradient) prediction for them, from the same context
+        [B, C]; flags stay the true ones."""
         if self.scheduled_sampling == 0:
             return None
         inputs = self.model.teacher_inputs(motion)
         with torch.no_grad():
-            # [B, T+1]: output t predicts input t+1
-            params = self.model(batch.words, batch.word_lengths, motion, step_lengths=step_lengths)
+            params = self.model.decode(context, motion, None, step_lengths)  # [B, T+1]: output t predicts input t+1
             b, steps = motion.shape[:2]
             predicted = _sample_once(params, steps)  # [B, T, G-1] joints for inputs 1..T
         replace = torch.rand(b, steps, 1, device=motion.device) < self.scheduled_sampling
