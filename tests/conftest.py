@@ -1,11 +1,13 @@
-"""Shared fixtures: small releases built from the real MMM files, a tiny synthetic corpus."""
+"""Shared fixtures: small releases built from the real MMM files, a tiny synthetic corpus, and the
+smoke checkpoints of both directions trained once per session by the command-line tools."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import pytest
-from helpers import REAL_MMM, write_record
+from helpers import BIN, REAL_MMM, write_record
+from helpers import run_tool as _run
 
 
 @pytest.fixture
@@ -23,3 +25,21 @@ def tiny_release(tmp_path_factory: pytest.TempPathFactory) -> Path:
     from m2l_l2m.data.synthetic import generate_release
 
     return generate_release("tiny", 0, tmp_path_factory.mktemp("synthetic") / "tiny")
+
+
+@pytest.fixture(scope="session")
+def smoke_run(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    if not (BIN / "m2l-train").exists():
+        pytest.skip("m2l-train is not installed in this environment")
+    root = tmp_path_factory.mktemp("smoke")
+    out, run = root / "outputs", root / "run"
+    _run("m2l-train", "experiment=smoke", "logger=[csv,wandb]", f"paths.output_root={out}", f"hydra.run.dir={run}")
+    return {"root": root, "out": out, "run": run}
+
+
+@pytest.fixture(scope="session")
+def l2m_run(smoke_run) -> Path:
+    run = smoke_run["root"] / "l2m"
+    _run("m2l-train", "experiment=smoke", "task=l2m", f"roundtrip.m2l_ckpt={smoke_run['run']}/checkpoints/last.ckpt",
+         f"paths.output_root={smoke_run['out']}", f"hydra.run.dir={run}")  # fmt: skip
+    return run

@@ -51,3 +51,41 @@ def resolve_checkpoint_path(path: str | Path) -> Path:
         if best and Path(best).is_file():
             return Path(best)
     return path / "checkpoints" / "last.ckpt"
+
+
+def read_checkpoint_info(path: str | Path) -> dict[str, Any]:
+    """The ``m2l_l2m`` entry of a checkpoint (its task), with clear errors for unusable files."""
+    path = Path(path)
+    checkpoint = load_plain_checkpoint(path)
+    info = checkpoint.get("m2l_l2m")
+    if not info:
+        raise CheckpointError(f"{path} is not a checkpoint of m2l-train (it has no 'm2l_l2m' entry)")
+    return info
+
+
+_DIRECTIONS = {"m2l": "motion-to-language", "l2m": "language-to-motion"}
+
+
+def load_module(path: str | Path, task: str | None = None, device: str | torch.device = "cpu"):  # noqa: ANN201
+    """The trained LightningModule of a checkpoint (M2LModule or L2MModule), in eval mode on ``device``.
+
+    :param task: ``"m2l"`` or ``"l2m"`` to require that direction (a clear error for the other).
+    A language-to-motion module is loaded without its round-trip describer.
+    """
+    info = read_checkpoint_info(path)
+    found = info.get("task")
+    if task is not None and found != task:
+        raise CheckpointError(
+            f"{path} is a {found!r} checkpoint; a {_DIRECTIONS[task]} ({task!r}) checkpoint is needed here"
+        )
+    if found == "m2l":
+        from m2l_l2m.lit.m2l_module import M2LModule
+
+        module = M2LModule.load_from_checkpoint(path, map_location=device)
+    elif found == "l2m":
+        from m2l_l2m.lit.l2m_module import L2MModule
+
+        module = L2MModule.load_from_checkpoint(path, map_location=device, roundtrip_m2l_ckpt=None)
+    else:
+        raise CheckpointError(f"{path} names an unknown task {found!r}")
+    return module.eval().to(device)

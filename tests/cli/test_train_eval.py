@@ -5,20 +5,9 @@ from pathlib import Path
 
 import pytest
 import torch
-from helpers import BIN
 from helpers import run_tool as _run
 
 from m2l_l2m.metrics.bleu import corpus_bleu
-
-
-@pytest.fixture(scope="module")
-def smoke_run(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    if not (BIN / "m2l-train").exists():
-        pytest.skip("m2l-train is not installed in this environment")
-    root = tmp_path_factory.mktemp("smoke")
-    out, run = root / "outputs", root / "run"
-    _run("m2l-train", "experiment=smoke", "logger=[csv,wandb]", f"paths.output_root={out}", f"hydra.run.dir={run}")
-    return {"root": root, "out": out, "run": run}
 
 
 def test_smoke_training_writes_checkpoints_metrics_and_logs(smoke_run):
@@ -104,14 +93,6 @@ def test_train_with_a_missing_kitml_path_is_a_clear_error(tmp_path: Path):
     assert "data.path does not exist" in result.stderr + result.stdout
 
 
-@pytest.fixture(scope="module")
-def l2m_run(smoke_run) -> Path:
-    run = smoke_run["root"] / "l2m"
-    _run("m2l-train", "experiment=smoke", "task=l2m", f"roundtrip.m2l_ckpt={smoke_run['run']}/checkpoints/last.ckpt",
-         f"paths.output_root={smoke_run['out']}", f"hydra.run.dir={run}")  # fmt: skip
-    return run
-
-
 def test_l2m_smoke_trains_with_the_round_trip(l2m_run):
     metrics = json.loads((l2m_run / "metrics.json").read_text())
     assert metrics["task"] == "l2m" and metrics["epochs"] == 2
@@ -121,6 +102,8 @@ def test_l2m_smoke_trains_with_the_round_trip(l2m_run):
     assert not any(key.startswith("_describer") for key in ckpt["state_dict"])  # the m2l model is not saved
     plots = sorted(p.name for p in (l2m_run / "plots").glob("trajectories_*.png"))
     assert plots == [f"trajectories_epoch00{e}_{i}.png" for e in (0, 1) for i in (0, 1)]  # 2 sentences an epoch
+    strips = sorted(p.name for p in (l2m_run / "plots").glob("filmstrip_*.png"))
+    assert strips == [f"filmstrip_epoch00{e}_{i}.png" for e in (0, 1) for i in (0, 1)]
     assert (l2m_run / "analysis" / "tsne_l2m_val_kind.png").is_file()
 
 
@@ -192,10 +175,26 @@ def test_generate_writes_ranked_mmm_files_and_reports_unknown_words(l2m_run, tmp
     assert empty.returncode != 0 and "no words" in empty.stderr
 
 
+def test_generate_renders_the_ranks_with_their_round_trip_descriptions(smoke_run, l2m_run, tmp_path: Path):
+    from PIL import Image
+
+    result = _run("m2l", "generate", str(l2m_run), "a person walks forward", "--width", "3", "--render",
+                  "--describe", str(smoke_run["run"]), "--out", str(tmp_path))  # fmt: skip
+    lines = [line for line in result.stdout.splitlines() if line[:2] in ("1.", "2.", "3.")]
+    assert len(lines) == 3 and all(line.count('"') == 2 for line in lines)  # each with its description
+    with Image.open(tmp_path / "ranks.gif") as gif:
+        assert gif.n_frames >= 1 and gif.size[0] > 2 * gif.size[1]  # three figures side by side
+    wrong = _run("m2l", "generate", str(l2m_run), "a person walks", "--describe", str(l2m_run), check=False)
+    assert wrong.returncode == 2 and "motion-to-language" in wrong.stderr and "Traceback" not in wrong.stderr
+
+
 def test_tsne_pictures_from_a_tiny_checkpoint(smoke_run, tmp_path: Path):
-    result = _run("m2l", "analyze", "tsne", f"ckpt_path={smoke_run['run']}", f"out={tmp_path}", "split=train")
+    result = _run("m2l", "analyze", "tsne", str(smoke_run["run"]), "--out", str(tmp_path), "--split", "train")
     assert (tmp_path / "tsne_m2l_train_kind.png").stat().st_size > 1000
-    assert "wrote" in result.stdout
+    assert "wrote" in result.stdout and "deprecated" not in result.stderr
+    # the old key=value spelling still works for one release, with a deprecation message
+    old = _run("m2l", "analyze", "tsne", f"ckpt_path={smoke_run['run']}", f"out={tmp_path / 'old'}", "split=train")
+    assert (tmp_path / "old" / "tsne_m2l_train_kind.png").is_file() and "deprecated" in old.stderr
     bad = _run("m2l", "analyze", "tsne", "checkpoint=x", check=False)
     assert bad.returncode != 0 and "expected key=value" in bad.stderr
 

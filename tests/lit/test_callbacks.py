@@ -3,6 +3,7 @@ from pathlib import Path
 
 import lightning as L
 import pytest
+from PIL import Image
 
 from m2l_l2m.analysis.trajectories import plot_trajectories
 from m2l_l2m.data.datamodule import MotionLanguageDataModule
@@ -48,8 +49,12 @@ def test_generated_motion_plots_for_language_to_motion_only(dm, tmp_path: Path):
     plots = GeneratedMotionPlots(every_n_epochs=1, sentences=2, dirpath=str(tmp_path))
     module = L2MModule(dm.checkpoint_state(), net=SMALL_L2M, generation={"width": 3, "samples": 2, "max_length": 5})
     _trainer(tmp_path, [plots], max_epochs=1).fit(module, datamodule=dm)
-    assert sorted(p.name for p in (tmp_path / "plots").iterdir()) == ["trajectories_epoch000_0.png",
-                                                                        "trajectories_epoch000_1.png"]  # fmt: skip
+    assert sorted(p.name for p in (tmp_path / "plots").iterdir()) == [
+        "filmstrip_epoch000_0.png", "filmstrip_epoch000_1.png",
+        "trajectories_epoch000_0.png", "trajectories_epoch000_1.png",
+    ]  # fmt: skip
+    with Image.open(tmp_path / "plots" / "filmstrip_epoch000_0.png") as strip:
+        assert strip.size == (1920, 510)  # 8 poses of the generated and the recorded motion
     m2l_dir = tmp_path / "m2l"
     m2l = M2LModule(dm.checkpoint_state(), net=SMALL_M2L, decoding={"width": 2, "max_length": 4})
     plots = GeneratedMotionPlots(every_n_epochs=1, dirpath=str(m2l_dir))
@@ -100,5 +105,5 @@ def test_drawing_generated_motions_leaves_the_random_stream_alone(dm, tmp_path: 
     expected = torch.rand(3)
     torch.manual_seed(7)
     GeneratedMotionPlots(every_n_epochs=1, dirpath=str(tmp_path / "p")).on_validation_epoch_end(trainer, module)
-    assert len(list((tmp_path / "p" / "plots").glob("*.png"))) == 2  # it drew (and iterated a DataLoader)
+    assert len(list((tmp_path / "p" / "plots").glob("trajectories_*.png"))) == 2  # it drew (and iterated a DataLoader)
     assert torch.equal(torch.rand(3), expected)

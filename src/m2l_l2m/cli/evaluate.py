@@ -14,7 +14,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from m2l_l2m.analysis.generation import recorded_motions, synthetic_kinds, train_kind_judge
 from m2l_l2m.analysis.motion_stats import compare_by_kind
-from m2l_l2m.checkpoints import CheckpointError, load_plain_checkpoint, resolve_checkpoint_path
+from m2l_l2m.checkpoints import CheckpointError, load_module, read_checkpoint_info, resolve_checkpoint_path
 from m2l_l2m.cli.hydra_app import config_dir, write_json
 from m2l_l2m.data.datamodule import MotionLanguageDataModule
 from m2l_l2m.data.motion import downsample
@@ -27,16 +27,6 @@ log = logging.getLogger("m2l_l2m.eval")
 RANK_NAMES = ("1st", "2nd", "3rd", "4th", "5th", "6th", "7th", "8th", "9th", "10th")
 
 
-def read_checkpoint_info(path: str | Path) -> dict[str, Any]:
-    """The ``m2l_l2m`` entry of a checkpoint (its task), with clear errors for unusable files."""
-    path = Path(path)
-    checkpoint = load_plain_checkpoint(path)
-    info = checkpoint.get("m2l_l2m")
-    if not info:
-        raise CheckpointError(f"{path} is not a checkpoint of m2l-train (it has no 'm2l_l2m' entry)")
-    return info
-
-
 def _device(name: str) -> torch.device:
     if name == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
@@ -44,15 +34,7 @@ def _device(name: str) -> torch.device:
 
 
 def load_m2l(path: str | Path, device: torch.device):  # noqa: ANN201 - M2LModule, imported lazily
-    from m2l_l2m.lit.m2l_module import M2LModule
-
-    info = read_checkpoint_info(path)
-    if info.get("task") != "m2l":
-        raise CheckpointError(
-            f"{path} is a {info.get('task')!r} checkpoint; a motion-to-language ('m2l') checkpoint is needed here"
-        )
-    module = M2LModule.load_from_checkpoint(path, map_location=device)
-    return module.eval().to(device)
+    return load_module(path, "m2l", device)
 
 
 def datamodule_for(data_config: dict[str, Any], overrides: dict[str, Any], batch_size: int) -> MotionLanguageDataModule:

@@ -118,6 +118,7 @@ class MetricHistory(Callback):
     def on_fit_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         if not (self.plot and trainer.is_global_zero and self.epochs):
             return
+
         def draw() -> None:
             title = f"{pl_module.task}: {len(self.epochs)} epochs"
             path = plot_curves(self.epochs, _run_dir(trainer, self.dirpath) / CURVES_FILE, title=title)
@@ -136,10 +137,15 @@ class MetricHistory(Callback):
 class GeneratedMotionPlots(Callback):
     """Language to motion: every ``every_n_epochs`` epochs (and the last), the W ranked motions
     generated for the first ``sentences`` validation sentences, joint by joint against the
-    recording, in ``<dir>/plots/trajectories_epoch<E>_<k>.png``. Does nothing for motion to language."""
+    recording, in ``<dir>/plots/trajectories_epoch<E>_<k>.png``, and a stick-figure filmstrip of the
+    rank-1 motion above the recorded one, ``filmstrip_epoch<E>_<k>.png``; both go to every logger
+    that takes images. Does nothing for motion to language."""
 
-    def __init__(self, every_n_epochs: int = 5, sentences: int = 2, dirpath: str | None = None) -> None:
+    def __init__(
+        self, every_n_epochs: int = 5, sentences: int = 2, dirpath: str | None = None, filmstrip_frames: int = 8
+    ) -> None:
         self.every_n_epochs, self.sentences, self.dirpath = every_n_epochs, sentences, dirpath
+        self.filmstrip_frames = filmstrip_frames
 
     @torch.no_grad()
     def on_validation_epoch_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
@@ -154,6 +160,7 @@ class GeneratedMotionPlots(Callback):
             _never_fatal("generated-motion plots", lambda: self.plot(trainer, pl_module, tag))
 
     def plot(self, trainer: L.Trainer, pl_module: Any, tag: str) -> list[Path]:
+        from m2l_l2m.analysis.render import clip_from_angles, render_filmstrip
         from m2l_l2m.analysis.trajectories import plot_trajectories
         from m2l_l2m.decoding.generate import to_radians
 
@@ -162,17 +169,22 @@ class GeneratedMotionPlots(Callback):
         device = pl_module.device
         result = pl_module.generate(batch.words[:n].to(device), batch.word_lengths[:n].to(device))
         joints = pl_module.hparams.data_state["joints"]
-        paths, captions = [], []
+        paths, strips, captions = [], [], []
         for i in range(n):
             ranked = [to_radians(result.frames[i, k], max(1, int(result.lengths[i, k])), pl_module.norm)
                       for k in range(result.frames.shape[1])]  # fmt: skip
             recorded = to_radians(batch.motion[i], int(batch.motion_lengths[i]), pl_module.norm)
             caption = f'"{batch.texts[i]}" (motion {batch.motion_ids[i]}, {tag})'
-            path = _run_dir(trainer, self.dirpath) / "plots" / f"trajectories_{tag}_{i}.png"
-            paths.append(plot_trajectories(ranked, joints, path, title=caption, reference=recorded))
+            plots = _run_dir(trainer, self.dirpath) / "plots"
+            paths.append(plot_trajectories(ranked, joints, plots / f"trajectories_{tag}_{i}.png", title=caption,
+                                           reference=recorded))  # fmt: skip
+            clips = [clip_from_angles(ranked[0], joints, title=f"generated, rank 1: {caption}"),
+                     clip_from_angles(recorded, joints, title="recorded")]  # fmt: skip
+            strips.append(render_filmstrip(clips, plots / f"filmstrip_{tag}_{i}.png", frames=self.filmstrip_frames))
             captions.append(caption)
         log_image_files(trainer, "val/generated_motions", paths, captions)
-        return paths
+        log_image_files(trainer, "val/generated_filmstrips", strips, captions)
+        return paths + strips
 
 
 class ContextVectorTsne(Callback):

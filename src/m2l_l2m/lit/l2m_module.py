@@ -246,14 +246,19 @@ class L2MModule(SequenceModule):
         return self.generate_and_describe(words, word_lengths, describer)[1]
 
     def generate_and_describe(
-        self, words: torch.Tensor, word_lengths: torch.Tensor, describer=None  # noqa: ANN001
+        self,
+        words: torch.Tensor,
+        word_lengths: torch.Tensor,
+        describer=None,  # noqa: ANN001 - an M2LModule
+        **overrides: Any,
     ) -> tuple[SampledBeamResult, list[list]]:
-        """:meth:`generate`, and the round trip's rank-1 description of each generated motion."""
+        """:meth:`generate` (with its ``overrides``), and the round trip's rank-1 description of each
+        generated motion."""
         describer = describer or self._describer
         if describer is None:
             raise ValueError("the round trip needs roundtrip.m2l_ckpt: a motion-to-language checkpoint")
         describer.to(words.device)
-        result = self.generate(words, word_lengths)
+        result = self.generate(words, word_lengths, **overrides)
         b, w, steps, features = result.frames.shape
         frames = result.frames.reshape(b * w, steps, features)
         lengths = result.lengths.reshape(-1).clamp(min=1)

@@ -142,9 +142,13 @@ def _wander(n: int, scale: float, rng: np.random.Generator) -> np.ndarray:
 
 
 def _root(c: _Canvas, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """Integrate the body-frame velocity along the heading: [n, 3] mm and [n, 3] rad."""
-    fwd = np.stack([np.cos(c.heading), np.sin(c.heading)], 1)
-    left = np.stack([-np.sin(c.heading), np.cos(c.heading)], 1)
+    """Integrate the body-frame velocity along the heading: [n, 3] mm and [n, 3] rad.
+
+    In the MMM body frame x points to the body's right and y forward, and the root rotation is
+    Rz(yaw) Ry(pitch) Rx(roll): a body with yaw h faces (-sin h, cos h) and its left is (-cos h, -sin h).
+    """
+    fwd = np.stack([-np.sin(c.heading), np.cos(c.heading)], 1)
+    left = np.stack([-np.cos(c.heading), -np.sin(c.heading)], 1)
     planar = (c.velocity[:, :1] * fwd + c.velocity[:, 1:] * left) / FPS
     start = rng.uniform(-1500, 1500, size=2)
     xy = start + np.cumsum(planar, axis=0)

@@ -20,7 +20,7 @@ from m2l_l2m.data.synthetic.animate import animate
 from m2l_l2m.data.synthetic.language import describe
 from m2l_l2m.data.synthetic.spec import MotionSpec
 
-GENERATOR_VERSION = 1
+GENERATOR_VERSION = 2
 SIGNIFICANT_DIGITS = 6  # as the release files
 ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 

@@ -1,0 +1,240 @@
+"""Stick-figure pictures of motions: animations (GIF, MP4) and filmstrips (PNG), side by side.
+
+Headless: matplotlib's Agg backend, GIF through Pillow, MP4 through ffmpeg where it is installed.
+Every clip plays at its own speed; one that ends before the others holds its last pose.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from m2l_l2m.analysis.skeleton import BONES, POINT_INDEX, forward_kinematics
+from m2l_l2m.data.mmm import MMMMotion
+
+_LEFT, _RIGHT, _CENTRE = "#1f77b4", "#d62728", "#333333"
+
+
+@dataclass
+class MotionClip:
+    """One figure to draw.
+
+    :ivar positions: [T, P, 3] metres (:func:`~m2l_l2m.analysis.skeleton.forward_kinematics`).
+    :ivar frame_rate: frames per second of ``positions``.
+    :ivar title: shown above the figure.
+    """
+
+    positions: np.ndarray
+    frame_rate: float
+    title: str = ""
+
+    @property
+    def duration(self) -> float:
+        return self.positions.shape[0] / self.frame_rate
+
+
+def clip_from_mmm(
+    motion: MMMMotion, title: str = "", height: float | None = None, face_camera: bool = True
+) -> MotionClip:
+    """A clip of an MMM motion. A root position that is zero in every frame (as in the files that
+    ``m2l generate`` writes, which have no root trajectory) counts as none: the figure stands in place.
+
+    :param face_camera: turn and move the whole motion about the vertical so that in its first frame
+        the pelvis is above the origin and the body faces +y, where the camera looks from.
+    """
+    root = motion.root_position
+    if root is not None and not np.any(root):
+        root = None
+    positions = forward_kinematics(
+        motion.joint_angles, motion.joint_names, root, motion.root_rotation if root is not None else None,
+        height if height is not None else motion.height,
+    )  # fmt: skip
+    if face_camera:
+        positions = facing_first_frame(positions)
+    return MotionClip(positions, motion.frame_rate, title)
+
+
+def clip_from_angles(angles: np.ndarray, joint_names: Sequence[str], rate: float = 10.0, title: str = "") -> MotionClip:
+    """A clip of bare joint angles [T, J] in radians at ``rate`` Hz (no root: the figure stands in place)."""
+    return MotionClip(facing_first_frame(forward_kinematics(angles, joint_names)), rate, title)
+
+
+def facing_first_frame(positions: np.ndarray) -> np.ndarray:
+    """[T, P, 3] positions turned about z and moved in x, y so that in frame 0 the pelvis is over the
+    origin and the hips' left-to-right line points along +x (the body faces +y)."""
+    across = positions[0, POINT_INDEX["right_hip"], :2] - positions[0, POINT_INDEX["left_hip"], :2]
+    angle = -math.atan2(across[1], across[0])
+    c, s = math.cos(angle), math.sin(angle)
+    turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    shifted = positions - np.array([*positions[0, POINT_INDEX["pelvis"], :2], 0.0])
+    return shifted @ turn.T
+
+
+def frame_count(clips: Sequence[MotionClip], fps: float) -> int:
+    """Frames of an animation of the clips at ``fps``: the longest duration times fps, at least 1."""
+    return max(1, round(max(c.duration for c in clips) * fps))
+
+
+def _pose_at(clip: MotionClip, seconds: float) -> np.ndarray:
+    index = min(int(round(seconds * clip.frame_rate)), clip.positions.shape[0] - 1)
+    return clip.positions[index]
+
+
+def _bone_colour(child: int) -> str:
+    name = next(n for n, i in POINT_INDEX.items() if i == child)
+    return _LEFT if name.startswith("left") else _RIGHT if name.startswith("right") else _CENTRE
+
+
+_BONE_COLOURS = [_bone_colour(child) for _, child in BONES]
+
+
+def _limits(clip: MotionClip) -> tuple[np.ndarray, float]:
+    """Centre and half-size of a cube holding the whole motion (a fixed camera)."""
+    low, high = clip.positions.reshape(-1, 3).min(0), clip.positions.reshape(-1, 3).max(0)
+    low[2] = min(low[2], 0.0)
+    centre = (low + high) / 2
+    half = max(float((high - low).max()) / 2, 0.6) * 1.05
+    return centre, half
+
+
+def _following(clip: MotionClip, frame: int) -> tuple[np.ndarray, float]:
+    """Centre and half-size of a cube around one frame's pose, as large as the body gets in any frame
+    (a camera that follows the figure, so that a long walk does not shrink it to a dot)."""
+    spans = clip.positions.max(1) - clip.positions.min(1)  # [T, 3]
+    half = max(float(spans.max()) / 2, 0.6) * 1.05
+    centre = clip.positions[frame].mean(0)
+    centre[:2] = clip.positions[frame, POINT_INDEX["pelvis"], :2]
+    return centre, half
+
+
+def _setup_axes(ax, clip: MotionClip, view: tuple[np.ndarray, float] | None = None) -> None:  # noqa: ANN001
+    """Limits, camera, floor grid and title of one figure's 3-D axes; ``view`` (centre, half-size)
+    instead of the cube that holds the whole motion."""
+    centre, half = view if view is not None else _limits(clip)
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_zlim(0.0, 2 * half)
+    ax.set_box_aspect((1, 1, 1), zoom=1.25)
+    ax.view_init(elev=15, azim=60)  # in front of a body facing +y, to its right
+    ax.set_axis_off()
+    floor = np.floor(centre[:2] - half), np.ceil(centre[:2] + half)
+    for x in np.arange(floor[0][0], floor[1][0] + 0.01, 0.5):
+        ax.plot([x, x], [floor[0][1], floor[1][1]], [0, 0], color="#cccccc", lw=0.5)
+    for y in np.arange(floor[0][1], floor[1][1] + 0.01, 0.5):
+        ax.plot([floor[0][0], floor[1][0]], [y, y], [0, 0], color="#cccccc", lw=0.5)
+    ax.set_xlim(centre[0] - half, centre[0] + half)  # the grid lines widened the limits
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    if clip.title:
+        ax.set_title(clip.title, fontsize=9, wrap=True)
+
+
+class _Figure:
+    """The lines of one clip's figure, updated in place for each animation frame."""
+
+    def __init__(self, ax, clip: MotionClip) -> None:  # noqa: ANN001
+        self.clip = clip
+        self.bones = [ax.plot([], [], [], color=c, lw=2.0, solid_capstyle="round")[0] for c in _BONE_COLOURS]
+        self.trace = ax.plot([], [], [], color="#2ca02c", lw=1.0, alpha=0.8)[0]
+        pelvis = clip.positions[:, POINT_INDEX["pelvis"]]
+        self.ground_path = pelvis[:, :2]
+
+    def draw(self, seconds: float) -> None:
+        pose = _pose_at(self.clip, seconds)
+        for line, (a, b) in zip(self.bones, BONES):
+            line.set_data_3d([pose[a, 0], pose[b, 0]], [pose[a, 1], pose[b, 1]], [pose[a, 2], pose[b, 2]])
+        upto = min(int(round(seconds * self.clip.frame_rate)), len(self.ground_path) - 1) + 1
+        path = self.ground_path[:upto]
+        self.trace.set_data_3d(path[:, 0], path[:, 1], np.zeros(len(path)))
+
+
+def _figure(columns: int, rows: int = 1, size: float = 3.2):  # noqa: ANN202 - matplotlib Figure
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt.figure(figsize=(size * columns, size * rows + 0.3), dpi=100)
+
+
+def render_animation(clips: Sequence[MotionClip], out: str | Path, fps: float = 10.0) -> Path:
+    """Animate the clips side by side into ``out`` (``.gif`` or ``.mp4``) at ``fps`` frames per
+    second of real time, :func:`frame_count` frames in all.
+
+    :raises ValueError: for another suffix, no clips or fps <= 0.
+    :raises RuntimeError: for ``.mp4`` when ffmpeg is not installed.
+    """
+    import matplotlib.pyplot as plt
+    from matplotlib import animation
+
+    out = Path(out)
+    suffix = out.suffix.lower()
+    if suffix not in (".gif", ".mp4"):
+        raise ValueError(f"can write .gif or .mp4 animations, not {out.name!r}")
+    if not clips:
+        raise ValueError("nothing to render: no motions given")
+    if not fps > 0:
+        raise ValueError(f"fps must be positive, got {fps}")
+    if suffix == ".mp4" and shutil.which("ffmpeg") is None:
+        raise RuntimeError(
+            "writing .mp4 needs ffmpeg, which is not installed (apt-get install ffmpeg); write .gif instead"
+        )
+    fig = _figure(len(clips))
+    figures = []
+    for k, clip in enumerate(clips):
+        ax = fig.add_subplot(1, len(clips), k + 1, projection="3d")
+        _setup_axes(ax, clip)
+        figures.append(_Figure(ax, clip))
+    fig.subplots_adjust(left=0, right=1, bottom=0, top=0.9, wspace=0)
+
+    def update(frame: int) -> list:
+        for f in figures:
+            f.draw(frame / fps)
+        return []
+
+    frames = frame_count(clips, fps)
+    anim = animation.FuncAnimation(fig, update, frames=frames, interval=1000 / fps, blit=False)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.stem}.partial{out.suffix}")
+    writer = animation.PillowWriter(fps=fps) if suffix == ".gif" else animation.FFMpegWriter(fps=fps)
+    try:
+        anim.save(tmp, writer=writer)
+        tmp.replace(out)
+    finally:
+        plt.close(fig)
+        tmp.unlink(missing_ok=True)
+    return out
+
+
+def render_filmstrip(clips: Sequence[MotionClip], out: str | Path, frames: int = 6) -> Path:
+    """A PNG with one row per clip and ``frames`` poses per row, evenly spaced over each clip
+    (first and last pose included), the time under each; each panel's camera is centred on that
+    pose, the path walked so far drawn on the floor."""
+    import matplotlib.pyplot as plt
+
+    if not clips:
+        raise ValueError("nothing to render: no motions given")
+    if frames < 1:
+        raise ValueError(f"a filmstrip needs at least one frame, got {frames}")
+    out = Path(out)
+    fig = _figure(frames, len(clips), size=2.4)
+    for row, clip in enumerate(clips):
+        last = clip.positions.shape[0] - 1
+        for col in range(frames):
+            index = round(col * last / max(frames - 1, 1))
+            ax = fig.add_subplot(len(clips), frames, row * frames + col + 1, projection="3d")
+            _setup_axes(ax, MotionClip(clip.positions, clip.frame_rate, ""), view=_following(clip, index))
+            figure = _Figure(ax, clip)
+            figure.draw(index / clip.frame_rate)
+            ax.text2D(0.5, 0.02, f"{index / clip.frame_rate:.1f} s", transform=ax.transAxes, ha="center", fontsize=7)
+            if col == 0 and clip.title:
+                ax.text2D(0.0, 1.0, clip.title, transform=ax.transAxes, ha="left", va="bottom", fontsize=8)
+    fig.subplots_adjust(left=0, right=1, bottom=0, top=0.95, wspace=0, hspace=0.15)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out)
+    plt.close(fig)
+    return out

@@ -1,0 +1,132 @@
+"""``m2l analyze tsne|generation|curves``: pictures and tables about trained models and runs."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from m2l_l2m.cli.console import progress, warn
+
+_TSNE_LEGACY_KEYS = {"ckpt_path": "ckpt", "split": "split", "out": "out", "seed": "seed", "wandb": "wandb"}
+
+
+def _tsne_arguments(args: argparse.Namespace) -> argparse.Namespace:
+    """Fold the deprecated ``key=value`` spelling (``ckpt_path=... split=test``) into the flags."""
+    legacy = [t for t in args.ckpt if "=" in t]
+    plain = [t for t in args.ckpt if "=" not in t]
+    if legacy:
+        warn("`m2l analyze tsne key=value ...` is deprecated and goes in the next release; "
+             "write `m2l analyze tsne CKPT [--split S] [--out DIR] [--seed N] [--wandb]`")  # fmt: skip
+    for item in legacy:
+        key, _, value = item.partition("=")
+        if key not in _TSNE_LEGACY_KEYS:
+            raise ValueError(f"expected key=value with key in {', '.join(_TSNE_LEGACY_KEYS)}, got {item!r}")
+        if key == "ckpt_path":
+            plain.append(value)
+        elif key == "wandb":
+            args.wandb = value.lower() in ("1", "true", "yes")
+        else:
+            setattr(args, key, int(value) if key == "seed" else value)
+    if len(plain) != 1:
+        raise ValueError("m2l analyze tsne needs one checkpoint or run folder")
+    args.ckpt = plain[0]
+    return args
+
+
+def cmd_analyze_tsne(args: argparse.Namespace) -> int:
+    from m2l_l2m.analysis.tsne import tsne_pictures
+    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.cli.evaluate import datamodule_for
+
+    args = _tsne_arguments(args)
+    ckpt = resolve_checkpoint_path(args.ckpt)
+    module = load_module(ckpt)
+    dm = datamodule_for(module.hparams.data_state["data_config"], {}, 64)
+    out = Path(args.out or f"outputs/analysis/{time.strftime('%Y-%m-%d_%H-%M-%S')}")
+    paths = tsne_pictures(module, dm, args.split, out, seed=args.seed)
+    for path in paths:
+        print(f"wrote {path}")
+    if args.wandb:
+        config = {"ckpt_path": str(ckpt), "split": args.split, "seed": args.seed, "out": str(out)}
+        print(f"logged to the wandb run in {log_pictures_to_wandb(paths, out, config)}")
+    return 0
+
+
+def log_pictures_to_wandb(paths: Sequence[Path], out: Path, config: dict) -> Path:
+    """Log PNG files as one offline wandb run (unless WANDB_MODE says otherwise) under ``out``;
+    upload later with ``wandb sync``. Returns the run's folder."""
+    import wandb
+
+    run = wandb.init(project="m2l_l2m", dir=str(out), job_type="analysis", config=config,
+                     mode=os.environ.get("WANDB_MODE", "offline"))  # fmt: skip
+    try:
+        run.log({"analysis/tsne": [wandb.Image(str(p), caption=p.stem) for p in paths]})
+        return Path(run.dir).parent
+    finally:
+        run.finish()
+
+
+def cmd_analyze_generation(args: argparse.Namespace) -> int:
+    from m2l_l2m.analysis.generation import diagnose, diagnosis_markdown, plot_diagnosis
+    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.cli.evaluate import datamodule_for
+    from m2l_l2m.cli.hydra_app import write_json
+
+    ckpt = resolve_checkpoint_path(args.ckpt)
+    module = load_module(ckpt, "l2m")
+    if args.width is not None:
+        module.generation["width"] = args.width
+    dm = datamodule_for(module.hparams.data_state["data_config"], {}, 64)
+    out = Path(args.out or f"outputs/analysis/generation/{time.strftime('%Y-%m-%d_%H-%M-%S')}")
+    bar = progress(f"diagnosing {args.split}")
+    task = bar.add_task("sentences", total=args.max_sentences)
+    with bar:
+        result = diagnose(module, dm, args.split, args.max_sentences, progress=lambda n: bar.update(task, completed=n))
+    paths = plot_diagnosis(result, out, module.hparams.data_state["joints"])
+    result.pop("_examples")
+    result["checkpoint"] = str(ckpt)
+    markdown = diagnosis_markdown(result, title=str(ckpt))
+    write_json(out / "diagnosis.json", result)
+    (out / "diagnosis.md").write_text(markdown)
+    print(markdown)
+    print(f"wrote {out / 'diagnosis.json'}, {out / 'diagnosis.md'} and {len(paths)} pictures in {out}")
+    return 0
+
+
+def cmd_analyze_curves(args: argparse.Namespace) -> int:
+    from m2l_l2m.analysis.curves import CURVES_FILE, plot_curves, read_history
+
+    run = Path(args.run_dir)
+    path = plot_curves(read_history(run), Path(args.out) if args.out else run / CURVES_FILE, title=run.name)
+    print(f"wrote {path}")
+    return 0
+
+
+def add_commands(commands: argparse._SubParsersAction) -> None:
+    """Add the ``analyze`` group to the ``m2l`` parser."""
+    analyze = commands.add_parser("analyze", help="analysis pictures").add_subparsers(
+        dest="analyze_command", required=True
+    )
+    tsne = analyze.add_parser("tsne", help="t-SNE of context vectors: by kind, and walking motions by direction")
+    tsne.add_argument("ckpt", nargs="+", metavar="CKPT", help="a checkpoint or run folder of either direction")
+    tsne.add_argument("--split", default="test", choices=["train", "val", "test"])
+    tsne.add_argument("--out", default=None, help="folder (default outputs/analysis/<time>)")
+    tsne.add_argument("--seed", type=int, default=0)
+    tsne.add_argument("--wandb", action="store_true", help="also log the pictures as an offline wandb run")
+    tsne.set_defaults(func=cmd_analyze_tsne)
+    generation = analyze.add_parser(
+        "generation", help="why generated motions do (not) follow the sentence: tables (MD, JSON) and pictures"
+    )
+    generation.add_argument("ckpt", help="a language-to-motion checkpoint, or its run folder")
+    generation.add_argument("--split", default="test", choices=["train", "val", "test"])
+    generation.add_argument("--max-sentences", type=int, default=128, help="sentences of the split (default 128)")
+    generation.add_argument("--width", type=int, default=None, help="beam width (default: the checkpoint's)")
+    generation.add_argument("--out", default=None, help="folder (default outputs/analysis/generation/<time>)")
+    generation.set_defaults(func=cmd_analyze_generation)
+    curves = analyze.add_parser("curves", help="training curves (loss, BLEU per rank) of a run folder, as PNG")
+    curves.add_argument("run_dir", help="an m2l-train run folder (with history.json)")
+    curves.add_argument("--out", default=None, help="PNG file (default <run_dir>/curves.png)")
+    curves.set_defaults(func=cmd_analyze_curves)

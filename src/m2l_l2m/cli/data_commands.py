@@ -1,0 +1,140 @@
+"""``m2l data stats|synth|prepare``: inspect, generate and prepare corpora."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+from m2l_l2m.cli.console import console, interactive, progress
+
+
+def cmd_data_stats(args: argparse.Namespace) -> int:
+    from m2l_l2m.data.kitml import SkippedRecord, iter_release
+    from m2l_l2m.data.stats import STAT_KEYS, MotionSummary, before_after
+
+    skipped: list[SkippedRecord] = []
+    summaries = []
+    quiet = args.json or not interactive()
+    bar = None if quiet else progress(f"reading {Path(args.path).name}")
+    task = bar.add_task("records", total=None) if bar else None
+    if bar:
+        bar.start()
+    try:
+        for record in iter_release(
+            args.path,
+            on_error=args.on_error,
+            skipped=skipped,
+            progress=(lambda d, t: bar.update(task, completed=d, total=t)) if bar else None,
+        ):
+            summaries.append(MotionSummary.of(record.id, record.motion.duration, record.annotations))
+    finally:
+        if bar:
+            bar.stop()
+    result = before_after(summaries, args.max_duration, args.min_annotations)
+    result["skipped"] = [{"id": s.id, "file": s.file, "reason": s.reason} for s in skipped]
+    if args.json:
+        print(json.dumps(result, indent=2))
+        return 0
+    from rich.table import Table
+
+    table = Table(title=f"{args.path}", caption=f"filter: duration < {args.max_duration:g} s, "
+                  f">= {args.min_annotations} annotation(s); words and vocabulary after normalisation")  # fmt: skip
+    table.add_column("")
+    for key in STAT_KEYS:
+        table.add_column(key, justify="right")
+    for when in ("before", "after"):
+        table.add_row(when, *[f"{result[when][k]:,}" for k in STAT_KEYS])
+    terminal = console()
+    terminal.print(table)
+    if skipped:
+        terminal.print(f"[yellow]skipped {len(skipped)} record(s):[/yellow]")
+        for s in skipped:
+            terminal.print(f"  {s.id}: {s.reason}", markup=False, highlight=False)
+    return 0
+
+
+def cmd_data_synth(args: argparse.Namespace) -> int:
+    from m2l_l2m.data.synthetic.release import check_arguments, generate_release
+
+    check_arguments(args.preset, args.seed)
+    started = time.perf_counter()
+    bar = progress(f"synth {args.preset}") if interactive() else None
+    task = bar.add_task("records", total=None) if bar else None
+    if bar:
+        bar.start()
+    try:
+        out = generate_release(
+            args.preset,
+            args.seed,
+            args.out,
+            as_zip=args.zip,
+            force=args.force,
+            workers=args.workers,
+            progress=(lambda d, t: bar.update(task, completed=d, total=t)) if bar else None,
+        )
+    finally:
+        if bar:
+            bar.stop()
+    seconds = time.perf_counter() - started
+    size = out.stat().st_size if out.is_file() else sum(p.stat().st_size for p in out.iterdir())
+    print(f"wrote {out} ({size / 2**20:.1f} MiB) in {seconds:.1f} s")
+    if args.plot:
+        from m2l_l2m.data.synthetic.plots import plot_kinds
+
+        written = plot_kinds(out, args.plot_dir)
+        print(f"wrote {len(written)} plots to {args.plot_dir}")
+    return 0
+
+
+def cmd_data_prepare(args: argparse.Namespace) -> int:
+    from m2l_l2m.data.corpus import CorpusConfig, prepare_corpus
+    from m2l_l2m.data.synthetic.release import ensure_release
+
+    path = args.path or str(ensure_release(args.preset, args.seed, args.data_root))
+    config = CorpusConfig(path=path, on_error=args.on_error, split_ids=args.split_ids)
+    started = time.perf_counter()
+    corpus = prepare_corpus(config, args.cache_dir, progress=interactive())
+    seconds = time.perf_counter() - started
+    sizes = " / ".join(f"{name} {len(ids)}" for name, ids in corpus.splits.items())
+    print(f"{path}: {len(corpus.motion_ids)} motions ({sizes}), vocabulary {len(corpus.vocab)}, "
+          f"{len(corpus.skipped)} skipped; {seconds:.2f} s")  # fmt: skip
+    return 0
+
+
+def add_commands(commands: argparse._SubParsersAction) -> None:
+    """Add the ``data`` group to the ``m2l`` parser."""
+    data = commands.add_parser("data", help="inspect and generate corpora").add_subparsers(
+        dest="data_command", required=True
+    )
+    stats = data.add_parser("stats", help="corpus statistics before and after the paper's filter")
+    stats.add_argument("path", help="a KIT-ML release: folder or zip")
+    stats.add_argument("--json", action="store_true", help='print {"before": ..., "after": ..., "skipped": ...}')
+    stats.add_argument("--on-error", choices=("raise", "skip"), default="raise", help="on a bad record")
+    stats.add_argument("--max-duration", type=float, default=30.0, help="seconds; longer motions are dropped")
+    stats.add_argument("--min-annotations", type=int, default=1)
+    stats.set_defaults(func=cmd_data_stats)
+
+    from m2l_l2m.data.synthetic.release import PRESETS
+
+    prepare = data.add_parser("prepare", help="read, filter, split and normalise a corpus into the cache; timed")
+    prepare.add_argument("path", nargs="?", help="a KIT-ML release (default: the synthetic --preset)")
+    prepare.add_argument("--preset", default="small", help="synthetic preset when no PATH is given")
+    prepare.add_argument("--seed", type=int, default=0)
+    prepare.add_argument("--data-root", default="outputs/data")
+    prepare.add_argument("--cache-dir", default="outputs/cache")
+    prepare.add_argument("--split-ids", default=None, help="folder of published train/val/test ID lists")
+    prepare.add_argument("--on-error", choices=("raise", "skip"), default="raise")
+    prepare.set_defaults(func=cmd_data_prepare)
+
+    synth = data.add_parser("synth", help="write the synthetic corpus in the KIT-ML layout")
+    synth.add_argument("--preset", default="small", help=f"one of {', '.join(PRESETS)} (default small)")
+    synth.add_argument("--seed", type=int, default=0)
+    synth.add_argument("--out", required=True, help="folder to write (with --zip: the zip file)")
+    synth.add_argument("--zip", action="store_true", help="write one zip instead of a folder")
+    synth.add_argument("--force", action="store_true", help="overwrite a non-empty OUT")
+    synth.add_argument("--workers", type=int, default=1, help="processes generating motions")
+    synth.add_argument("--plot", action="store_true", help="also draw one PNG of joint trajectories per kind")
+    synth.add_argument("--plot-dir", default="outputs/plots/synthetic", help="where --plot writes")
+    synth.set_defaults(func=cmd_data_synth)

@@ -1,0 +1,214 @@
+"""``m2l generate``, ``m2l describe`` and ``m2l render``: use trained models on sentences and motion
+files, and look at motions."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from m2l_l2m.cli.console import interactive, progress, warn
+
+MAX_SIDE_BY_SIDE = 10
+
+
+def cmd_generate(args: argparse.Namespace) -> int:
+    import torch
+
+    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.data.mmm import write_mmm
+    from m2l_l2m.data.text import tokenize
+    from m2l_l2m.decoding.generate import to_mmm, to_radians
+
+    ckpt = resolve_checkpoint_path(args.ckpt)
+    tokens = tokenize(args.sentence)
+    if not tokens:
+        raise ValueError(f"the sentence {args.sentence!r} has no words after normalisation")
+    module = load_module(ckpt, "l2m")
+    describer = load_module(resolve_checkpoint_path(args.describe), "m2l") if args.describe else None
+    unknown = module.vocab.unknown(tokens)
+    if unknown:
+        warn(f"not in the vocabulary, encoded as UNK: {', '.join(unknown)}")
+    ids = torch.tensor([module.vocab.encode(tokens)])
+    lengths = torch.tensor([ids.shape[1]])
+    settings = {"width": args.width, "seed": args.seed, "max_length": args.max_length}
+    if describer is not None:
+        result, described = module.generate_and_describe(ids, lengths, describer, **settings)
+        descriptions = [d.text for d in described[0]]
+    else:
+        result, descriptions = module.generate(ids, lengths, **settings), None
+    out = Path(args.out or f"outputs/generated/{time.strftime('%Y-%m-%d_%H-%M-%S')}")
+    out.mkdir(parents=True, exist_ok=True)
+    joints = module.hparams.data_state["joints"]
+    motions, titles = [], []
+    for k in range(result.frames.shape[1]):
+        length = int(result.lengths[0, k])
+        motion = to_mmm(to_radians(result.frames[0, k], max(length, 1), module.norm), joints)
+        path = out / f"rank{k + 1}_mmm.xml"
+        write_mmm(motion, path)
+        score = float(result.scores[0, k])
+        said = f': "{descriptions[k]}"' if descriptions else ""
+        print(f"{k + 1}. log p = {score:.1f}, {length / 10:.1f} s -> {path}{said}")
+        motions.append(motion)
+        titles.append(f"{k + 1}. log p {score:.0f}" + (f"\n{descriptions[k]}" if descriptions else ""))
+    if args.render:
+        from m2l_l2m.analysis.render import clip_from_mmm, render_animation
+
+        gif = render_animation([clip_from_mmm(m, t) for m, t in zip(motions, titles)], out / "ranks.gif")
+        print(f"wrote {gif}")
+    return 0
+
+
+def cmd_describe(args: argparse.Namespace) -> int:
+    import torch
+
+    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.data.errors import DataFormatError
+    from m2l_l2m.data.inputs import iter_motion_inputs, model_input
+    from m2l_l2m.data.kitml import SkippedRecord
+    from m2l_l2m.data.motion import pad_motions
+
+    module = load_module(resolve_checkpoint_path(args.ckpt), "m2l")
+    state = module.hparams.data_state
+    config = state["data_config"]
+    factor, offset = int(config.get("downsample_factor", 10)), int(config.get("eval_offset", 0))
+    longest = float(config.get("max_duration", 30.0))
+    skipped: list[SkippedRecord] = []
+    inputs = iter_motion_inputs(args.input, ids=args.id or None, on_error=args.on_error, skipped=skipped)
+    results: list[dict] = []
+    batch: list[tuple] = []
+
+    def flush() -> None:
+        motion, lengths = pad_motions([torch.from_numpy(x) for _, x in batch])
+        ranked = module.describe(motion, lengths, width=args.width, max_length=args.max_length)
+        for (item, _), descriptions in zip(batch, ranked):
+            results.append(
+                {
+                    "id": item.id,
+                    "file": item.file,
+                    "descriptions": [{"text": d.text, "log_prob": round(d.log_prob, 4)} for d in descriptions],
+                }
+            )
+        batch.clear()
+
+    bar = progress("describing") if interactive() and not args.json else None
+    task = bar.add_task("motions", total=None) if bar else None
+    if bar:
+        bar.start()
+    try:
+        with torch.no_grad():
+            for item in inputs:
+                try:
+                    features = model_input(item, state["joints"], module.norm, factor, offset)
+                except DataFormatError as err:
+                    if args.on_error == "raise":
+                        raise
+                    skipped.append(SkippedRecord(item.id, err.file, str(err)))
+                    continue
+                if item.motion.duration > longest:
+                    warn(
+                        f"{item.file}: {item.motion.duration:.1f} s is longer than the motions the model was "
+                        f"trained on (at most {longest:g} s); its descriptions may be poor"
+                    )
+                batch.append((item, features))
+                if len(batch) == args.batch_size:
+                    flush()
+                if bar:
+                    bar.update(task, advance=1)
+            if batch:
+                flush()
+    finally:
+        if bar:
+            bar.stop()
+    if args.json:
+        print(json.dumps(results, indent=2))
+    else:
+        for r in results:
+            print(f"{r['id']} ({r['file']})")
+            for k, d in enumerate(r["descriptions"], start=1):
+                print(f"  {k}. {d['text']}   (log p {d['log_prob']:.2f})")
+    for s in skipped:
+        warn(f"skipped {s.id}: {s.reason}")
+    return 0
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    from m2l_l2m.analysis.render import clip_from_mmm, render_animation, render_filmstrip
+    from m2l_l2m.data.inputs import iter_motion_inputs
+
+    items = [
+        item
+        for path in args.inputs
+        for item in iter_motion_inputs(path, ids=None if path.lower().endswith(".xml") else args.id or None)
+    ]
+    if len(items) > MAX_SIDE_BY_SIDE:
+        raise ValueError(
+            f"{len(items)} motions are too many to draw side by side (at most {MAX_SIDE_BY_SIDE}); pick some with --id"
+        )
+    titles: Sequence[str] = args.titles or [item.id for item in items]
+    if len(titles) != len(items):
+        raise ValueError(f"--titles gives {len(titles)} title(s) for {len(items)} motion(s)")
+    clips = [clip_from_mmm(item.motion, title) for item, title in zip(items, titles)]
+    started = time.perf_counter()
+    if args.strip:
+        out = render_filmstrip(clips, args.out, frames=args.strip)
+    else:
+        out = render_animation(clips, args.out, fps=args.fps)
+    print(f"wrote {out} ({len(clips)} motion(s), {time.perf_counter() - started:.1f} s)")
+    return 0
+
+
+def add_commands(commands: argparse._SubParsersAction) -> None:
+    """Add ``generate``, ``describe`` and ``render`` to the ``m2l`` parser."""
+    gen = commands.add_parser("generate", help="ranked motions (MMM XML, 100 Hz) for a sentence")
+    gen.add_argument("ckpt", help="a language-to-motion checkpoint, or its run folder")
+    gen.add_argument("sentence")
+    gen.add_argument("--out", default=None, help="folder for rank<k>_mmm.xml (default outputs/generated/<time>)")
+    gen.add_argument("--width", type=int, default=None, help="beam width (default: the checkpoint's)")
+    gen.add_argument("--max-length", type=int, default=None, help="steps at 10 Hz (default: the checkpoint's)")
+    gen.add_argument("--seed", type=int, default=0)
+    gen.add_argument("--render", action="store_true", help="also write ranks.gif: the ranked motions side by side")
+    gen.add_argument(
+        "--describe",
+        default=None,
+        metavar="M2L_CKPT",
+        help="describe each generated motion with this motion-to-language checkpoint (the round trip)",
+    )
+    gen.set_defaults(func=cmd_generate)
+
+    describe = commands.add_parser(
+        "describe", help="ranked descriptions of motion files with a motion-to-language model"
+    )
+    describe.add_argument("ckpt", help="a motion-to-language checkpoint, or its run folder")
+    describe.add_argument("input", help="an MMM file, or a KIT-ML release folder or zip (every motion in it)")
+    describe.add_argument("--id", action="append", default=[], help="only this motion ID of a release (repeatable)")
+    describe.add_argument("--width", type=int, default=None, help="beam width (default: the checkpoint's)")
+    describe.add_argument(
+        "--max-length", type=int, default=None, help="words per description (default: the checkpoint's)"
+    )
+    describe.add_argument("--batch-size", type=int, default=64, help="motions decoded together")
+    describe.add_argument(
+        "--json", action="store_true", help='print [{"id", "file", "descriptions": [{"text", "log_prob"}, ...]}, ...]'
+    )
+    describe.add_argument(
+        "--on-error",
+        choices=("raise", "skip"),
+        default="raise",
+        help="on a broken motion of a release: stop, or skip it and list it at the end",
+    )
+    describe.set_defaults(func=cmd_describe)
+
+    render = commands.add_parser("render", help="stick-figure animation (GIF, MP4) or filmstrip (PNG) of motions")
+    render.add_argument("inputs", nargs="+", metavar="INPUT", help="MMM files or releases; drawn side by side")
+    render.add_argument("--out", required=True, help="FILE.gif or FILE.mp4 (ffmpeg), or FILE.png with --strip")
+    render.add_argument(
+        "--fps", type=float, default=10.0, help="animation frames per second (motions play in real time)"
+    )
+    render.add_argument("--titles", nargs="+", default=None, help="one title per motion (default: the motion IDs)")
+    render.add_argument("--id", action="append", default=[], help="only this motion ID of the releases (repeatable)")
+    render.add_argument(
+        "--strip", type=int, default=None, metavar="N", help="write a PNG filmstrip of N poses per motion"
+    )
+    render.set_defaults(func=cmd_render)
