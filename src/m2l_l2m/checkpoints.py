@@ -4,18 +4,21 @@ unpickling code (``weights_only``), so that opening a shared checkpoint never ru
 from __future__ import annotations
 
 import json
+import os
 import pickle
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import torch
+from lightning.fabric.plugins.io.torch_io import TorchCheckpointIO
 
 
 class CheckpointError(ValueError):
     """A checkpoint that cannot be used: missing, unreadable, of the other direction, mismatched data."""
 
 
-def load_plain_checkpoint(path: str | Path) -> dict[str, Any]:
+def load_plain_checkpoint(path: str | Path, map_location: Any = "cpu") -> dict[str, Any]:
     """The checkpoint's contents, read with ``torch.load(weights_only=True)``: tensors, numbers,
     strings, lists and dicts only. A file that needs anything else (a pickled object, code) is
     refused, never executed."""
@@ -23,7 +26,7 @@ def load_plain_checkpoint(path: str | Path) -> dict[str, Any]:
     if not path.is_file():
         raise CheckpointError(f"checkpoint not found: {path}")
     try:
-        checkpoint = torch.load(path, map_location="cpu", weights_only=True)
+        checkpoint = torch.load(path, map_location=map_location, weights_only=True)
     except pickle.UnpicklingError as err:
         globals_ = [line.strip() for line in str(err).splitlines() if "unsupported global" in line.lower()]
         if not globals_:
@@ -81,11 +84,42 @@ def load_module(path: str | Path, task: str | None = None, device: str | torch.d
     if found == "m2l":
         from m2l_l2m.lit.m2l_module import M2LModule
 
-        module = M2LModule.load_from_checkpoint(path, map_location=device)
+        module = M2LModule.load_from_checkpoint(path, map_location=device, weights_only=True)
     elif found == "l2m":
         from m2l_l2m.lit.l2m_module import L2MModule
 
-        module = L2MModule.load_from_checkpoint(path, map_location=device, roundtrip_m2l_ckpt=None)
+        module = L2MModule.load_from_checkpoint(path, map_location=device, weights_only=True, roundtrip_m2l_ckpt=None)
     else:
         raise CheckpointError(f"{path} names an unknown task {found!r}")
     return module.eval().to(device)
+
+
+class SafeCheckpointIO(TorchCheckpointIO):
+    """The trainer's checkpoint reader and writer: reads only plain checkpoints (as
+    :func:`load_plain_checkpoint`, so that resuming from a shared ``last.ckpt`` never runs code) and
+    writes a local checkpoint to a temporary file in the same folder, flushed to disk, then renamed
+    over the old one: a run killed while writing leaves the previous checkpoint whole."""
+
+    def save_checkpoint(self, checkpoint: dict[str, Any], path: Any, storage_options: Any | None = None) -> None:
+        if "://" in str(path):
+            return super().save_checkpoint(checkpoint, path, storage_options)
+        if storage_options is not None:
+            raise TypeError(f"{type(self).__name__} takes no storage_options")
+        target = Path(path)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        partial = target.with_name(f".{target.name}.partial{os.getpid()}")
+        try:
+            with open(partial, "wb") as f:
+                torch.save(checkpoint, f)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(partial, target)
+        finally:
+            partial.unlink(missing_ok=True)
+
+    def load_checkpoint(
+        self, path: Any, map_location: Callable | Any = None, weights_only: bool | None = None
+    ) -> dict[str, Any]:
+        if "://" in str(path):
+            return super().load_checkpoint(path, map_location=map_location, weights_only=True)
+        return load_plain_checkpoint(path, map_location=map_location if map_location is not None else "cpu")

@@ -5,9 +5,9 @@ from pathlib import Path
 
 import pytest
 import torch
-from helpers import run_tool
+from helpers import REAL_MMM, run_tool
 
-from m2l_l2m.checkpoints import CheckpointError, load_plain_checkpoint
+from m2l_l2m.checkpoints import CheckpointError, SafeCheckpointIO, load_module, load_plain_checkpoint
 from m2l_l2m.cli.evaluate import read_checkpoint_info
 from m2l_l2m.lit.l2m_module import load_roundtrip_describer
 
@@ -32,7 +32,8 @@ def hostile(tmp_path: Path) -> tuple[Path, Path]:
 
 def test_the_loaders_refuse_a_payload_without_running_it(hostile):
     path, marker = hostile
-    for load in (load_plain_checkpoint, read_checkpoint_info, load_roundtrip_describer):
+    for load in (load_plain_checkpoint, read_checkpoint_info, load_roundtrip_describer, load_module,
+                 SafeCheckpointIO().load_checkpoint):  # fmt: skip
         with pytest.raises(CheckpointError, match="is not a plain checkpoint of this project"):
             load(path)
     assert not marker.exists()
@@ -44,7 +45,30 @@ def test_the_commands_refuse_a_payload_without_running_it(hostile, tmp_path: Pat
     assert result.returncode != 0 and "not a plain checkpoint" in result.stderr
     generated = run_tool("m2l", "generate", str(path), "a person walks", check=False)
     assert generated.returncode != 0 and "not a plain checkpoint" in generated.stderr
+    described = run_tool("m2l", "describe", str(path), str(REAL_MMM), check=False)
+    assert described.returncode == 2 and "not a plain checkpoint" in described.stderr
+    # resuming through Lightning reads the checkpoint through the same loader
+    resumed = run_tool("m2l-train", "experiment=smoke", "logger=none", f"ckpt_path={path}",
+                       f"paths.output_root={tmp_path}/out", f"hydra.run.dir={tmp_path}/train", check=False)  # fmt: skip
+    assert resumed.returncode != 0 and "not a plain checkpoint" in resumed.stderr + resumed.stdout
     assert not marker.exists()
+
+
+def test_checkpoints_are_written_atomically(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
+    io, path = SafeCheckpointIO(), tmp_path / "checkpoints" / "last.ckpt"
+    io.save_checkpoint({"epoch": 1, "w": torch.ones(3)}, path)
+    assert io.load_checkpoint(path)["epoch"] == 1
+
+    def killed_while_writing(obj, f):  # noqa: ANN001
+        f.write(b"half a checkpoint")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(torch, "save", killed_while_writing)
+    with pytest.raises(KeyboardInterrupt):
+        io.save_checkpoint({"epoch": 2, "w": torch.zeros(3)}, path)
+    monkeypatch.undo()
+    assert io.load_checkpoint(path)["epoch"] == 1  # the previous checkpoint is whole
+    assert [p.name for p in path.parent.iterdir()] == ["last.ckpt"]
 
 
 def test_plain_checkpoints_still_load(tmp_path: Path):

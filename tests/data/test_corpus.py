@@ -2,6 +2,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 from helpers import MMM_40_JOINTS, write_record
 
 from m2l_l2m.data import corpus as corpus_module
@@ -78,6 +79,31 @@ def test_cache_is_written_and_reused(tiny_release: Path, tmp_path: Path, monkeyp
     assert second.splits == first.splits and second.stats == first.stats
     with pytest.raises(AssertionError, match="cache was not used"):  # another config, another key
         prepare_corpus(CorpusConfig(str(tiny_release), split_seed=1), tmp_path / "cache")
+
+
+@pytest.mark.parametrize("damage", ["truncate", "flip", "no_checksum"])
+def test_a_damaged_cache_is_rebuilt_with_a_warning_never_loaded(tiny_release: Path, tmp_path: Path, damage: str,
+                                                                   caplog: pytest.LogCaptureFixture):  # fmt: skip
+    config = CorpusConfig(str(tiny_release))
+    first = prepare_corpus(config, tmp_path / "cache")
+    (cached,) = (tmp_path / "cache").glob("corpus-*.pt")
+    data = cached.read_bytes()
+    if damage == "truncate":
+        cached.write_bytes(data[: len(data) // 2])
+    elif damage == "flip":  # a flipped byte in the middle of the tensor data: torch would load it
+        middle = len(data) // 2
+        cached.write_bytes(data[:middle] + bytes([data[middle] ^ 0xFF]) + data[middle + 1 :])
+    else:
+        (cached.parent / (cached.name + ".sha256")).unlink()
+    with caplog.at_level("WARNING"):
+        second = prepare_corpus(config, tmp_path / "cache")
+    assert "cannot be used" in caplog.text and "rebuilding" in caplog.text
+    assert second.motion_ids == first.motion_ids
+    assert all(torch.equal(a, b) for a, b in zip(first.joints, second.joints))
+    assert cached.read_bytes() == data  # rewritten whole
+    caplog.clear()
+    prepare_corpus(config, tmp_path / "cache")
+    assert "rebuilding" not in caplog.text
 
 
 def test_motion_lacking_joints_raises_or_is_skipped(real_release: Path):

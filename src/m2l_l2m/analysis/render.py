@@ -232,7 +232,7 @@ def render_filmstrip(clips: Sequence[MotionClip], out: str | Path, frames: int =
             figure.draw(index / clip.frame_rate)
             ax.text2D(0.5, 0.02, f"{index / clip.frame_rate:.1f} s", transform=ax.transAxes, ha="center", fontsize=7)
             if col == 0 and clip.title:
-                ax.text2D(0.0, 1.0, clip.title, transform=ax.transAxes, ha="left", va="bottom", fontsize=8)
+                ax.text2D(0.03, 1.0, clip.title, transform=ax.transAxes, ha="left", va="bottom", fontsize=8)
     fig.subplots_adjust(left=0, right=1, bottom=0, top=0.95, wspace=0, hspace=0.15)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out)

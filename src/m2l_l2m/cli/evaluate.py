@@ -15,7 +15,7 @@ from omegaconf import DictConfig, OmegaConf
 from m2l_l2m.analysis.generation import recorded_motions, synthetic_kinds, train_kind_judge
 from m2l_l2m.analysis.motion_stats import compare_by_kind
 from m2l_l2m.checkpoints import CheckpointError, load_module, read_checkpoint_info, resolve_checkpoint_path
-from m2l_l2m.cli.hydra_app import config_dir, write_json
+from m2l_l2m.cli.hydra_app import config_dir, require_values, write_json
 from m2l_l2m.data.datamodule import MotionLanguageDataModule
 from m2l_l2m.data.motion import downsample
 from m2l_l2m.decoding.generate import ranked_joints
@@ -164,14 +164,13 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     """Round trip (paper tables 3 and 4): generate W motions per sentence, describe each with a
     frozen motion-to-language checkpoint, corpus BLEU per rank against the source motion's references."""
     from m2l_l2m.data.synthetic import attributes, semantic_accuracy
-    from m2l_l2m.lit.l2m_module import L2MModule, load_roundtrip_describer
+    from m2l_l2m.lit.l2m_module import load_roundtrip_describer
 
     if not cfg.roundtrip.m2l_ckpt:
         raise CheckpointError("evaluating a language-to-motion checkpoint needs roundtrip.m2l_ckpt=<an m2l checkpoint>")
     device = _device(cfg.device)
     describer = load_roundtrip_describer(resolve_checkpoint_path(cfg.roundtrip.m2l_ckpt), device)
-    module = L2MModule.load_from_checkpoint(cfg.ckpt_path, map_location=device, roundtrip_m2l_ckpt=None)
-    module = module.eval().to(device)
+    module = load_module(cfg.ckpt_path, "l2m", device)
     state = module.hparams.data_state
     dm = datamodule_for(state["data_config"], OmegaConf.to_container(cfg.data), cfg.batch_size)
     check_vocabulary(state["vocab"], dm.vocab.words, cfg.ckpt_path)
@@ -279,6 +278,7 @@ def main(cfg: DictConfig) -> None:
 
     out_dir = Path(HydraConfig.get().runtime.output_dir)
     try:
+        require_values(cfg)
         cfg.ckpt_path = str(resolve_checkpoint_path(cfg.ckpt_path))
         log.info("checkpoint: %s", cfg.ckpt_path)
         info = read_checkpoint_info(cfg.ckpt_path)

@@ -75,3 +75,22 @@ def finish_wandb() -> None:
         return
     if wandb.run is not None:
         wandb.finish()
+
+
+_REQUIRED_HINTS = {
+    "data.path": "the KIT-ML release folder or zip, e.g. data.path=/data/2016-10-10.zip "
+    "(or data=synthetic for the embedded corpus)",
+    "ckpt_path": "a checkpoint of m2l-train or its run folder, e.g. ckpt_path=outputs/train/m2l/runs/<time>",
+}
+
+
+def require_values(cfg: DictConfig) -> None:
+    """Refuse a config with mandatory values (``???``) left unset, in one line that says what to pass
+    (rather than OmegaConf's MissingMandatoryValue deep inside instantiation).
+
+    :raises ValueError: naming each missing key.
+    """
+    missing = sorted(OmegaConf.missing_keys(cfg))
+    if missing:
+        parts = [f"{key} is required: {_REQUIRED_HINTS.get(key, f'pass {key}=...')}" for key in missing]
+        raise ValueError("; ".join(parts))

@@ -13,10 +13,21 @@ import lightning as L
 from hydra.core.hydra_config import HydraConfig
 from hydra.errors import InstantiationException
 from hydra.utils import instantiate
+from lightning.pytorch.callbacks import LearningRateMonitor
+from lightning.pytorch.utilities.exceptions import SIGTERMException
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from m2l_l2m.cli.hydra_app import config_dir, finish_wandb, instantiate_group, register_resolvers, write_json
+from m2l_l2m.checkpoints import SafeCheckpointIO
+from m2l_l2m.cli.hydra_app import (
+    config_dir,
+    finish_wandb,
+    instantiate_group,
+    register_resolvers,
+    require_values,
+    write_json,
+)
 from m2l_l2m.lit.callbacks import RunRecord
+from m2l_l2m.lit.random_state import RandomStateCheckpoint
 
 log = logging.getLogger("m2l_l2m.train")
 register_resolvers()
@@ -73,6 +84,7 @@ def finished_result(cfg: DictConfig, output_dir: Path) -> float | None:
 
 def train(cfg: DictConfig) -> float | None:
     """Build data, module, callbacks, loggers and trainer from ``cfg``; fit; return the optimised metric."""
+    require_values(cfg)
     output_dir = Path(cfg.paths.output_dir)
     done = finished_result(cfg, output_dir)
     if done is not None:
@@ -88,18 +100,39 @@ def train(cfg: DictConfig) -> float | None:
     loggers = instantiate_group(cfg.get("logger"))
     fall_back_without_round_trip(cfg)
     record = RunRecord(output_dir / "metrics.json", cfg.task.name, cfg.get("optimized_metric"))
-    callbacks = [*instantiate_group(cfg.get("callbacks")), record]
-    trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False)
+    callbacks = [*without_logger_callbacks(instantiate_group(cfg.get("callbacks")), loggers), record,
+                 RandomStateCheckpoint()]  # fmt: skip
+    trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False, plugins=[SafeCheckpointIO()])
     refuse_relaunching_ddp_in_multirun(trainer)
     for logger in loggers:
         logger.log_hyperparams(OmegaConf.to_container(cfg, resolve=True))
     ckpt = resolve_checkpoint(cfg.get("ckpt_path"), output_dir, Path(cfg.paths.output_root), cfg.task.name,
                               multirun=_multirun())  # fmt: skip
-    trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt)
+    try:
+        trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt)
+    except SIGTERMException as err:  # a SystemExit without a code: the run would end with status 0
+        raise RunInterrupted(
+            f"stopped by SIGTERM in epoch {trainer.current_epoch + 1}; resume with the same command and ckpt_path=last"
+        ) from err
     found = trainer.callback_metrics.get(cfg.get("optimized_metric") or "")  # rank 0's, also after spawning
     value = None if found is None else float(found)
     log.info("done: %s = %s; outputs in %s", cfg.get("optimized_metric"), value, output_dir)
     return value
+
+
+class RunInterrupted(RuntimeError):
+    """Training stopped before its end by a signal (SIGTERM: a scheduler's preemption, ``kill``)."""
+
+
+def without_logger_callbacks(callbacks: list, loggers: list) -> list:
+    """Without a logger (``logger=none``), leave out the callbacks that need one (Lightning's
+    learning-rate monitor raises), saying so, rather than fail inside Lightning."""
+    if loggers:
+        return callbacks
+    kept = [c for c in callbacks if not isinstance(c, LearningRateMonitor)]
+    if len(kept) < len(callbacks):
+        log.info("logger=none: the learning-rate monitor is left out (it needs a logger)")
+    return kept
 
 
 def fall_back_without_round_trip(cfg: DictConfig) -> None:
@@ -166,11 +199,19 @@ def main(cfg: DictConfig) -> float | None:
     """One training run; in a multirun a failing job does not end the sweep (:func:`_failed_job`)."""
     try:
         return train(cfg)
-    except (FileNotFoundError, ValueError, FloatingPointError, InstantiationException) as err:
+    except RunInterrupted as err:
         if _multirun():
             return _failed_job(cfg, err)
         log.error("%s", err)
-        sys.exit(f"m2l-train: error: {err}")
+        print(f"m2l-train: {err}", file=sys.stderr)
+        sys.exit(128 + 15)
+    except (FileNotFoundError, ValueError, FloatingPointError, InstantiationException) as err:
+        if _multirun():
+            return _failed_job(cfg, err)
+        # Hydra wraps what a constructor raised ("Error in call to target ...: ...; full_key: ...")
+        cause = err.__cause__ if isinstance(err, InstantiationException) and err.__cause__ else err
+        log.error("%s", cause)
+        sys.exit(f"m2l-train: error: {cause}")
     except Exception as err:
         if not _multirun():
             raise

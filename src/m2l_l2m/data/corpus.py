@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from filelock import FileLock
 
 from m2l_l2m.data.errors import DataFormatError
 from m2l_l2m.data.joints import KITML_JOINTS
@@ -107,19 +108,60 @@ def cache_file(config: CorpusConfig, cache_dir: str | Path) -> Path:
 def prepare_corpus(config: CorpusConfig, cache_dir: str | Path | None = None, progress: bool = False) -> PreparedCorpus:
     """Load the preprocessed corpus from ``cache_dir`` or build it (and write the cache).
 
+    Processes that share ``cache_dir`` (a joblib sweep's jobs) take turns through a file lock: the
+    first builds and writes the cache, the others then load it. A cache file whose checksum does
+    not match (truncated, damaged) is rebuilt with a warning, never loaded.
+
     :raises FileNotFoundError: when the release path does not exist.
     :raises DataFormatError: on the first bad record under ``on_error="raise"``.
     """
     path = cache_file(config, cache_dir) if cache_dir is not None else None
-    if path is not None and path.is_file():
-        log.info("loading preprocessed corpus from %s", path)
-        return _load(path)
+    if path is None:
+        return _build_timed(config, progress)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with FileLock(str(path) + ".lock"):
+        if path.is_file():
+            corpus = _load_checked(path)
+            if corpus is not None:
+                return corpus
+        corpus = _build_timed(config, progress)
+        _save(corpus, path)
+    return corpus
+
+
+def _build_timed(config: CorpusConfig, progress: bool) -> PreparedCorpus:
     started = time.perf_counter()
     corpus = build_corpus(config, progress=progress)
     log.info("preprocessed %d motions in %.1f s", len(corpus.motion_ids), time.perf_counter() - started)
-    if path is not None:
-        _save(corpus, path)
     return corpus
+
+
+def _digest_file(path: Path) -> Path:
+    return path.with_name(path.name + ".sha256")
+
+
+def _sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 22), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _load_checked(path: Path) -> PreparedCorpus | None:
+    """The cached corpus, or None (files removed, a warning logged) when its checksum is missing or
+    wrong or it cannot be read."""
+    digest = _digest_file(path)
+    try:
+        if not digest.is_file() or digest.read_text().strip() != _sha256(path):
+            raise ValueError("its checksum does not match (truncated or damaged)")
+        log.info("loading preprocessed corpus from %s", path)
+        return _load(path)
+    except Exception as err:  # a damaged cache must never stop a run: it is rebuilt
+        log.warning("the corpus cache %s cannot be used (%s); rebuilding it", path, err)
+        path.unlink(missing_ok=True)
+        digest.unlink(missing_ok=True)
+        return None
 
 
 def build_corpus(config: CorpusConfig, progress: bool = False) -> PreparedCorpus:
@@ -220,7 +262,12 @@ def _save(corpus: PreparedCorpus, path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(f".tmp{os.getpid()}")
     torch.save(payload, tmp)
-    os.replace(tmp, path)  # atomic: a killed run never leaves half a cache behind
+    digest = _digest_file(path).with_suffix(f".tmp{os.getpid()}")
+    digest.write_text(_sha256(tmp) + "\n")
+    # atomic: a killed run never leaves half a cache behind; the checksum goes second, so a cache
+    # file without its matching checksum is never trusted
+    os.replace(tmp, path)
+    os.replace(digest, _digest_file(path))
 
 
 def _load(path: Path) -> PreparedCorpus:

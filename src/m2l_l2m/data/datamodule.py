@@ -72,6 +72,8 @@ class MotionLanguageDataModule(L.LightningDataModule):
             )
         if source == "kitml" and not Path(path).exists():
             raise FileNotFoundError(f"data.path does not exist: {path} (the KIT-ML release folder or zip)")
+        if isinstance(downsample_factor, bool) or not isinstance(downsample_factor, int) or downsample_factor < 1:
+            raise ValueError(f"data.downsample_factor must be a whole number >= 1, got {downsample_factor!r}")
         offsets = list(range(downsample_factor)) if train_offsets is None else list(train_offsets)
         for o in [*offsets, eval_offset]:
             if not 0 <= o < downsample_factor:

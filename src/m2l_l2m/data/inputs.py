@@ -11,11 +11,11 @@ from pathlib import Path
 import numpy as np
 
 from m2l_l2m.data.errors import DataFormatError
-from m2l_l2m.data.kitml import PART_SUFFIXES, OnError, ReleaseSource, SkippedRecord
+from m2l_l2m.data.kitml import MAX_FILE_BYTES, PART_SUFFIXES, OnError, ReleaseSource, SkippedRecord
 from m2l_l2m.data.mmm import MMMMotion, parse_mmm
 from m2l_l2m.data.motion import NormStats, downsample
 
-MAX_MMM_BYTES = 512 * 2**20
+MAX_MMM_BYTES = MAX_FILE_BYTES["mmm"]
 """The largest MMM file read (KIT-ML's longest motions are a few MB); larger ones are refused unread."""
 RECORDED_RATE_HZ = 100.0
 
@@ -64,7 +64,7 @@ def _annotations(source: ReleaseSource, motion_id: str) -> list[str] | None:
     name = motion_id + PART_SUFFIXES["annotations"]
     try:
         value = json.loads(source.read(name).decode("utf-8"))
-    except (KeyError, UnicodeDecodeError, ValueError, RecursionError):
+    except (KeyError, UnicodeDecodeError, ValueError, RecursionError):  # DataFormatError is a ValueError
         return None
     return value if isinstance(value, list) and all(isinstance(a, str) for a in value) else None
 
@@ -103,10 +103,7 @@ def iter_motion_inputs(
             name = motion_id + PART_SUFFIXES["mmm"]
             file = source.describe(name)
             try:
-                data = source.read(name)
-                if len(data) > MAX_MMM_BYTES:
-                    raise DataFormatError(file, "", f"larger than the {MAX_MMM_BYTES // 2**20} MiB limit")
-                motion = parse_mmm(data, source=file)
+                motion = parse_mmm(source.read(name), source=file)
             except DataFormatError as err:
                 if on_error == "raise":
                     raise

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import re
 import zipfile
+import zlib
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -58,8 +59,28 @@ class Release:
     skipped: list[SkippedRecord] = field(default_factory=list)
 
 
+MAX_FILE_BYTES = {"mmm": 512 * 2**20, "json": 16 * 2**20}
+"""Size limits of one file (the longest KIT-ML motion is a few MB, its JSON files a few kB); a larger
+file is refused before it is read, a zip member by its declared size and while inflating."""
+
+
+def _limit_for(name: str) -> int:
+    return MAX_FILE_BYTES["json"] if name.endswith(".json") else MAX_FILE_BYTES["mmm"]
+
+
+def _unsafe_member(name: str) -> bool:
+    """A zip member name that would leave the extraction folder (absolute, a drive, or ``..``)."""
+    parts = name.replace("\\", "/").split("/")
+    return name.startswith(("/", "\\")) or (len(name) > 1 and name[1] == ":") or ".." in parts
+
+
 class ReleaseSource:
-    """Byte access to the files of a release, a folder or a zip, by base name."""
+    """Byte access to the files of a release, a folder or a zip, by base name.
+
+    Nothing is ever extracted to disk. A zip member with an unsafe name (absolute or with ``..``),
+    two members with the same base name, or a file over :data:`MAX_FILE_BYTES` make the record that
+    owns the name unreadable (a :class:`DataFormatError` naming it), not the release.
+    """
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
@@ -67,14 +88,28 @@ class ReleaseSource:
             raise FileNotFoundError(f"KIT-ML release not found: {self.path}")
         self._zip: zipfile.ZipFile | None = None
         self._members: dict[str, str] = {}
+        self._problems: dict[str, str] = {}
         if self.path.is_dir():
             names = [p.name for p in self.path.iterdir() if p.is_file()]
             self._members = {n: n for n in names}
         elif zipfile.is_zipfile(self.path):
-            self._zip = zipfile.ZipFile(self.path)
-            for info in self._zip.infolist():
-                if not info.is_dir():
-                    self._members.setdefault(info.filename.rsplit("/", 1)[-1], info.filename)
+            try:
+                self._zip = zipfile.ZipFile(self.path)
+                infos = self._zip.infolist()
+            except (zipfile.BadZipFile, OSError, ValueError, EOFError) as err:
+                raise DataFormatError(str(self.path), "", f"damaged zip file ({err})") from err
+            for info in infos:
+                if info.is_dir():
+                    continue
+                base = info.filename.replace("\\", "/").rsplit("/", 1)[-1]
+                if _unsafe_member(info.filename):
+                    self._problems[base] = f"unsafe member name {info.filename!r} (absolute or with '..')"
+                elif base in self._members:
+                    self._problems[base] = f"two members named {base}: {self._members[base]!r} and {info.filename!r}"
+                elif info.file_size > _limit_for(base):
+                    self._problems[base] = (f"{info.file_size / 2**20:.0f} MiB uncompressed, over the "
+                                            f"{_limit_for(base) // 2**20} MiB limit")  # fmt: skip
+                self._members.setdefault(base, info.filename)
         else:
             raise DataFormatError(str(self.path), "", "neither a folder nor a zip file")
 
@@ -85,10 +120,29 @@ class ReleaseSource:
         return str(self.path / name)
 
     def read(self, name: str) -> bytes:
-        member = self._members[name]
-        if self._zip is not None:
-            return self._zip.read(member)
-        return (self.path / member).read_bytes()
+        """The bytes of one file, by base name.
+
+        :raises DataFormatError: for an unsafe, duplicated, oversized or undecompressable member.
+        """
+        if name in self._problems:
+            raise DataFormatError(self.describe(name), "", self._problems[name])
+        member, limit = self._members[name], _limit_for(name)
+        try:
+            if self._zip is not None:
+                with self._zip.open(member) as f:
+                    data = f.read(limit + 1)  # inflating stops at the limit: no zip bomb fills memory
+            else:
+                file = self.path / member
+                if file.stat().st_size > limit:
+                    raise DataFormatError(self.describe(name), "", f"larger than the {limit // 2**20} MiB limit")
+                data = file.read_bytes()
+        except (zipfile.BadZipFile, OSError, EOFError, ValueError, zlib.error) as err:
+            if isinstance(err, DataFormatError):
+                raise
+            raise DataFormatError(self.describe(name), "", f"cannot be read ({type(err).__name__}: {err})") from err
+        if len(data) > limit:
+            raise DataFormatError(self.describe(name), "", f"larger than the {limit // 2**20} MiB limit")
+        return data
 
     def parts_by_id(self) -> dict[str, set[str]]:
         """Motion ID -> the parts present (``"mmm"``, ``"annotations"``, ``"meta"``)."""
@@ -175,6 +229,8 @@ def _read_json(source: ReleaseSource, name: str) -> Any:
         return json.loads(source.read(name).decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as err:
         raise DataFormatError(source.describe(name), "", f"not valid JSON ({err})") from err
+    except RecursionError as err:
+        raise DataFormatError(source.describe(name), "", "not valid JSON (nested too deeply)") from err
 
 
 def iter_release(

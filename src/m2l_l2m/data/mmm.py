@@ -108,6 +108,8 @@ def parse_mmm(data: bytes | str, source: str = "<bytes>") -> MMMMotion:
         raise DataFormatError(source, "", f"malformed XML ({err})") from err
     except DefusedXmlException as err:
         raise DataFormatError(source, "", f"refused unsafe XML ({type(err).__name__})") from err
+    except (ValueError, LookupError, UnicodeError, RecursionError, TypeError) as err:  # encodings, odd bytes
+        raise DataFormatError(source, "", f"malformed XML ({type(err).__name__}: {err})") from err
     motion = root if root.tag == "Motion" else root.find("Motion")
     if motion is None:
         raise DataFormatError(source, "", "no <Motion> element")

@@ -27,6 +27,11 @@ class SequenceModule(L.LightningModule):
         self.norm = NormStats.from_dict(data_state["norm"])
         self.motion_features = len(data_state["joints"]) + 1
         self.optim = {"lr": 1e-3, "betas": (0.9, 0.999), "weight_decay": 0.0, **(optim or {})}
+        for key, positive in (("lr", True), ("weight_decay", False)):
+            value = self.optim[key]
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0 or (positive and not value):
+                wanted = "a positive number" if positive else "a number >= 0"
+                raise ValueError(f"model.optim.{key} must be {wanted}, got {value!r}")
         self.logged_names: set[str] = set()
 
     def log(self, name: str, value: Any, *args: Any, **kwargs: Any) -> None:

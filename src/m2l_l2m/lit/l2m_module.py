@@ -9,7 +9,7 @@ from typing import Any
 import torch
 from torchmetrics import MeanMetric
 
-from m2l_l2m.checkpoints import load_plain_checkpoint, resolve_checkpoint_path
+from m2l_l2m.checkpoints import load_module, load_plain_checkpoint, resolve_checkpoint_path
 from m2l_l2m.data.datasets import MotionLanguageBatch
 from m2l_l2m.data.motion import NormStats
 from m2l_l2m.decoding.beam import SampledBeamResult
@@ -26,8 +26,6 @@ log = logging.getLogger(__name__)
 def load_roundtrip_describer(path: str | Path, device: torch.device | str = "cpu"):  # noqa: ANN201
     """A frozen motion-to-language module for the round trip (a checkpoint or a run folder), with
     clear errors for a wrong file."""
-    from m2l_l2m.lit.m2l_module import M2LModule
-
     path = resolve_checkpoint_path(path)
     if not path.is_file():
         raise FileNotFoundError(f"roundtrip.m2l_ckpt not found: {path}")
@@ -35,7 +33,7 @@ def load_roundtrip_describer(path: str | Path, device: torch.device | str = "cpu
     task = (checkpoint.get("m2l_l2m") or {}).get("task")
     if task != "m2l":
         raise ValueError(f"roundtrip.m2l_ckpt must be a motion-to-language checkpoint, {path} is {task!r}")
-    module = M2LModule.load_from_checkpoint(path, map_location=device).eval()
+    module = load_module(path, "m2l", device)
     for p in module.parameters():
         p.requires_grad_(False)
     return module

@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
+from filelock import FileLock
 
 from m2l_l2m.data.mmm import format_mmm
 from m2l_l2m.data.synthetic.animate import animate
@@ -201,9 +202,10 @@ def ensure_release(preset: str, seed: int, root: str | Path = "outputs/data", wo
     if out.is_dir() and any(out.iterdir()):
         return out
     n_workers = workers if workers is not None else (min(2, os.cpu_count() or 1) if preset == "kit" else 1)
-    try:
-        return generate_release(preset, seed, out, workers=n_workers)
-    except (FileExistsError, OSError):
-        if out.is_dir() and any(out.iterdir()):  # another process finished it first
+    out.parent.mkdir(parents=True, exist_ok=True)
+    # processes started together (a joblib sweep) take turns: the first writes the release (into a
+    # temporary folder renamed into place), the others wait and then find it complete
+    with FileLock(str(out) + ".lock"):
+        if out.is_dir() and any(out.iterdir()):
             return out
-        raise
+        return generate_release(preset, seed, out, workers=n_workers)
