@@ -17,7 +17,7 @@ last_checkpoint:
   monitor: null
   save_top_k: 1
   enable_version_counter: false
-lr_monitor:                # needs a logger: with logger=none use callbacks=no_logger
+lr_monitor:                # needs a logger: m2l-train leaves it out with logger=none
   _target_: lightning.pytorch.callbacks.LearningRateMonitor
   logging_interval: epoch
 progress_bar:

@@ -19,6 +19,8 @@ net:
   feed_previous: true     # false: the decoder never reads its previous step, only c (and the progress input)
   duration_head: false    # predict the motion's log length from the sentence context (for generation.end=duration)
   progress_input: false   # feed the decoder t/L and (L-t)/L: L the true length (training) or the predicted one
+  attention: false        # true: the head also reads the words, attended with the top decoder state (not in the paper)
+  attention_kind: luong   # luong (multiplicative) | bahdanau (additive)
 optim:                    # NAdam; the paper clips gradients at 25 (trainer.gradient_clip_val)
   lr: 1.0e-3
   betas: [0.9, 0.999]

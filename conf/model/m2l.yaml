@@ -8,6 +8,8 @@ net:
   decoder_units: 128
   embedding_size: 64
   dropout: 0.4
+  attention: false        # true: the decoder attends over the encoder's per-step outputs (not in the paper)
+  attention_kind: luong   # luong (multiplicative) | bahdanau (additive)
 optim:                    # NAdam (Adam with Nesterov momentum)
   lr: 1.0e-3
   betas: [0.9, 0.999]

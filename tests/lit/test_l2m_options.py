@@ -37,9 +37,14 @@ def dm(tiny_release: Path) -> MotionLanguageDataModule:
          "scheduled_sampling_mode": "sequential", "generation": {**GENERATION, "end": "duration"}},
         {"net": {"feed_previous": False, "duration_head": True, "progress_input": True},
          "generation": {**GENERATION, "end": "duration", "temperature": 0.3}},
+        {"net": {"attention": True}, "scheduled_sampling": 0.5, "scheduled_sampling_mode": "sequential"},
+        {"net": {"attention": True, "attention_kind": "bahdanau", "feed_previous": False, "duration_head": True,
+                 "progress_input": True, "reduction": 2}, "scheduled_sampling": 0.3,
+         "generation": {**GENERATION, "end": "duration"}},
     ],
     ids=["reduction", "prenet", "dropout_train_only", "input_noise", "scheduled_sampling", "exact_temperature",
-         "duration_progress", "flag_per_hypothesis", "sequential_sampling", "no_feedback"],
+         "duration_progress", "flag_per_hypothesis", "sequential_sampling", "no_feedback",
+         "attention_luong_sequential", "attention_bahdanau_no_feedback"],
 )
 def test_each_remedy_trains_checkpoints_and_generates(dm: MotionLanguageDataModule, tmp_path: Path, options):
     net = {**SMALL_NET, **options.get("net", {})}
@@ -63,7 +68,7 @@ def test_scheduled_sampling_replaces_only_joints_of_real_steps(dm: MotionLanguag
     module = L2MModule(dm.checkpoint_state(), net=SMALL_NET, scheduled_sampling=1.0).train()
     batch = next(iter(dm.train_dataloader()))
     lengths = batch.motion_lengths
-    context = module.model.encoder(batch.words, batch.word_lengths)
+    context = module.model.encode(batch.words, batch.word_lengths)
     inputs = module._scheduled_inputs(context, batch.motion, lengths)
     teacher = module.model.teacher_inputs(batch.motion)
     assert inputs.shape == teacher.shape
@@ -88,7 +93,7 @@ def test_sequential_sampling_with_teacher_inputs_equals_teacher_forcing(dm: Moti
     from m2l_l2m.models.steps import frames_to_steps
 
     motion, lengths = frames_to_steps(batch.motion, batch.motion_lengths, 2)
-    context = module.model.encoder(batch.words, batch.word_lengths)
+    context = module.model.encode(batch.words, batch.word_lengths)
     stepped = module._sequential_sampling(context, motion, lengths)
     forced = module.model.decode(context, motion, None, lengths)
     torch.testing.assert_close(stepped.means, forced.means, atol=1e-4, rtol=1e-4)

@@ -1,9 +1,13 @@
 from pathlib import Path
 
 import lightning as L
+import numpy as np
 import pytest
 import torch
+from helpers import REAL_MMM
 
+from m2l_l2m.analysis.attention import attention_map
+from m2l_l2m.cli.main import main
 from m2l_l2m.data.datamodule import MotionLanguageDataModule
 from m2l_l2m.lit.m2l_module import M2LModule
 
@@ -53,3 +57,33 @@ def test_non_finite_loss_stops_with_the_batch_index(dm: MotionLanguageDataModule
     batch.motion[0, 0, 0] = float("nan")
     with pytest.raises(FloatingPointError, match="non-finite training loss .* batch 7 .*motions"):
         module.training_step(batch, 7)
+
+
+@pytest.mark.parametrize("kind", ["luong", "bahdanau"])
+def test_trains_a_few_batches_with_attention_and_reloads(dm: MotionLanguageDataModule, tmp_path: Path, kind: str):
+    net = {**SMALL_NET, "attention": True, "attention_kind": kind}
+    module = M2LModule(dm.checkpoint_state(), net=net, decoding={"width": 3, "max_length": 6})
+    before = [p.detach().clone() for p in module.model.decoder.attention.parameters()]
+    trainer = L.Trainer(max_epochs=1, limit_train_batches=3, limit_val_batches=1, logger=False,
+                        enable_checkpointing=False, enable_progress_bar=False, default_root_dir=tmp_path)  # fmt: skip
+    trainer.fit(module, datamodule=dm)
+    assert torch.isfinite(trainer.callback_metrics["val/loss"])
+    assert any(not torch.equal(a, b) for a, b in zip(before, module.model.decoder.attention.parameters()))
+    trainer.save_checkpoint(tmp_path / "attention.ckpt")
+    loaded = M2LModule.load_from_checkpoint(tmp_path / "attention.ckpt", weights_only=True).eval()
+    assert loaded.model.cfg.attention and loaded.model.cfg.attention_kind == kind
+    batch = next(iter(dm.eval_dataloader("test", "motions")))
+    module.eval()
+    assert module.describe(batch.motion, batch.motion_lengths) == loaded.describe(batch.motion, batch.motion_lengths)
+    # the attention map of one motion: a row per written word, summing to one over the motion's steps
+    n = int(batch.motion_lengths[0])
+    result = attention_map(loaded, batch.motion[0, :n])
+    assert result["weights"].shape == (len(result["words"]), n) and result["words"][-1] == "<eos>"
+    assert np.allclose(result["weights"].sum(1), 1.0, atol=1e-5)
+    assert " ".join(result["words"][:-1]) == result["description"]
+    out = tmp_path / "map.png"
+    assert main(["analyze", "attention", str(tmp_path / "attention.ckpt"), str(REAL_MMM), "--out", str(out)]) == 0
+    assert out.stat().st_size > 1000
+    motion_id = batch.motion_ids[0]
+    assert main(["analyze", "attention", str(tmp_path / "attention.ckpt"), motion_id, "--out", str(out)]) == 0
+    assert main(["analyze", "attention", str(tmp_path / "attention.ckpt"), "99999"]) == 2

@@ -40,18 +40,19 @@ def _kind_of(dm: MotionLanguageDataModule, motion_id: str) -> str:
 
 
 @torch.no_grad()
-def teacher_forced(model, words, word_lengths, motion, lengths, context=None) -> dict[str, torch.Tensor]:  # noqa: ANN001
+def teacher_forced(model, words, word_lengths, motion, lengths, encoding=None) -> dict[str, torch.Tensor]:  # noqa: ANN001
     """Teacher-forced pass in frame terms.
 
-    :param motion: [B, T, F] frames; :param context: [B, C] to use instead of the sentences' own.
+    :param motion: [B, T, F] frames; :param encoding: a SentenceEncoding (the context and, with
+        attention, the words' memory) to use instead of the sentences' own.
     :return: ``log_likelihood`` [B] (exact mixture log density of the active joints, summed) and
         ``mode`` [B, T, J] (the most likely component's mean for each frame, given the recorded past).
     """
     cfg = model.cfg
     steps, step_lengths = frames_to_steps(motion, lengths, cfg.reduction)
-    if context is None:
-        context = model.encoder(words, word_lengths)
-    params: MixtureParams = model.decoder(model.teacher_inputs(steps), context, step_lengths)
+    if encoding is None:
+        encoding = model.encode(words, word_lengths)
+    params: MixtureParams = model.decode(encoding, steps, None, step_lengths)
     n = steps.shape[1]
     mask = frame_joint_mask(lengths, n, cfg.reduction, cfg.joints)
     first = params.first_steps(n)
@@ -99,10 +100,10 @@ def diagnose(
         words, word_lengths = batch.words.to(device), batch.word_lengths.to(device)
         motion, lengths = batch.motion.to(device), batch.motion_lengths.to(device)
         batch_kinds = [_kind_of(dm, i) for i in batch.motion_ids]
-        context = model.encoder(words, word_lengths)
-        tf = teacher_forced(model, words, word_lengths, motion, lengths, context)
-        other = _other_kind_rows(batch_kinds)
-        tf_other = teacher_forced(model, words, word_lengths, motion, lengths, context[other])
+        encoding = model.encode(words, word_lengths)
+        tf = teacher_forced(model, words, word_lengths, motion, lengths, encoding)
+        other = torch.as_tensor(_other_kind_rows(batch_kinds), dtype=torch.long, device=device)
+        tf_other = teacher_forced(model, words, word_lengths, motion, lengths, encoding.select(other))
         own += float(tf["log_likelihood"].sum())
         swapped += float(tf_other["log_likelihood"].sum())
         frames_total += int(lengths.sum())

@@ -105,6 +105,46 @@ def cmd_analyze_curves(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_analyze_attention(args: argparse.Namespace) -> int:
+    import re
+
+    import torch
+
+    from m2l_l2m.analysis.attention import attention_map, plot_attention
+    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.data.motion import downsample, pad_motions
+
+    ckpt = resolve_checkpoint_path(args.ckpt)
+    module = load_module(ckpt, "m2l")
+    if module.model.decoder.attention is None:
+        raise ValueError(f"{ckpt} was trained without attention (model.net.attention=false): nothing to draw")
+    state = module.hparams.data_state
+    config = state["data_config"]
+    factor, offset = int(config.get("downsample_factor", 10)), int(config.get("eval_offset", 0))
+    if re.fullmatch(r"\d{5}", args.input) and not Path(args.input).exists():
+        from m2l_l2m.cli.evaluate import datamodule_for
+
+        corpus = datamodule_for(config, {}, 64).corpus
+        if args.input not in corpus.motion_ids:
+            raise ValueError(f"motion {args.input} is not in the corpus of {ckpt} ({len(corpus.motion_ids)} motions)")
+        name = args.input
+        features = downsample(corpus.joints[corpus.motion_ids.index(args.input)], factor, offset)
+    else:
+        from m2l_l2m.data.inputs import iter_motion_inputs, model_input
+
+        items = list(iter_motion_inputs(args.input, ids=[args.id] if args.id else None))
+        if len(items) != 1:
+            raise ValueError(f"{args.input} holds {len(items)} motions: pick one with --id")
+        name = items[0].id
+        features = torch.from_numpy(model_input(items[0], state["joints"], module.norm, factor, offset))
+    motion, _ = pad_motions([torch.as_tensor(features)])
+    result = attention_map(module, motion[0])
+    out = Path(args.out or f"outputs/analysis/attention/attention_{name}.png")
+    plot_attention(result, out, title=f'motion {name}: "{result["description"]}" (log p {result["log_prob"]:.2f})')
+    print(f'{name}: "{result["description"]}" (log p {result["log_prob"]:.2f}); wrote {out}')
+    return 0
+
+
 def add_commands(commands: argparse._SubParsersAction) -> None:
     """Add the ``analyze`` group to the ``m2l`` parser."""
     analyze = commands.add_parser("analyze", help="analysis pictures").add_subparsers(
@@ -126,6 +166,12 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     generation.add_argument("--width", type=int, default=None, help="beam width (default: the checkpoint's)")
     generation.add_argument("--out", default=None, help="folder (default outputs/analysis/generation/<time>)")
     generation.set_defaults(func=cmd_analyze_generation)
+    attention = analyze.add_parser("attention", help="attention weights of an m2l model: words x motion steps (PNG)")
+    attention.add_argument("ckpt", help="a motion-to-language checkpoint trained with model.net.attention=true")
+    attention.add_argument("input", help="a motion ID of the checkpoint's corpus, an MMM file, or a release (--id)")
+    attention.add_argument("--id", default=None, help="the motion of a release")
+    attention.add_argument("--out", default=None, help="PNG (default outputs/analysis/attention/attention_<id>.png)")
+    attention.set_defaults(func=cmd_analyze_attention)
     curves = analyze.add_parser("curves", help="training curves (loss, BLEU per rank) of a run folder, as PNG")
     curves.add_argument("run_dir", help="an m2l-train run folder (with history.json)")
     curves.add_argument("--out", default=None, help="PNG file (default <run_dir>/curves.png)")

@@ -73,6 +73,7 @@ def evaluate_m2l(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     constant = most_frequent_sentence(train_annotations)
     results: dict[str, Any] = {"task": "m2l", "checkpoint": str(cfg.ckpt_path), "bleu": {}, "baselines": {}}
     semantic: dict[str, Any] = {}
+    confusions: dict[str, Any] = {}
     lines = []
     for split in cfg.splits:
         bleu = RankedBleu(width)
@@ -99,11 +100,13 @@ def evaluate_m2l(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
         }
         truths = [corpus.meta[i].get("synthetic") for i in indices]
         if truths and all(t is not None for t in truths):
-            from m2l_l2m.data.synthetic import semantic_accuracy
+            from m2l_l2m.data.synthetic import ATTRIBUTES, confusion, semantic_accuracy
 
             semantic[split] = semantic_accuracy(rank1, truths)
+            confusions[split] = {key: confusion(rank1, truths, key) for key in ATTRIBUTES}
     results["baselines"]["most_frequent_sentence_text"] = constant
     results["semantic_accuracy"] = semantic
+    results["confusion"] = confusions
     write_outputs(out_dir, results, results_markdown(results, width), "hypotheses.jsonl", lines)
     return results
 
@@ -138,7 +141,28 @@ def results_markdown(results: dict[str, Any], width: int) -> str:
             "Semantic accuracy of the rank-1 description (synthetic corpus)",
             "kind: share of all motions; others: share right where the description names it (count named).",
         )
+    for split, tables in (results.get("confusion") or {}).items():
+        if split != "train":
+            out += confusion_markdown(tables, split)
     return "\n".join(out)
+
+
+def confusion_markdown(tables: dict[str, dict[str, dict[str, int]]], split: str) -> list[str]:
+    """Markdown lines: per attribute, rows the true value, columns what the rank-1 description names
+    (``(none)``: names no value), the diagonal in bold, and each row's share named correctly."""
+    out = [f"## What the rank-1 descriptions name ({split}), against the truth", ""]
+    for key, table in tables.items():
+        if not table:
+            continue
+        columns = sorted({c for row in table.values() for c in row} - {"(none)"}) + ["(none)"]
+        header = "| true \\ named | " + " | ".join(columns) + " | correct |"
+        out += [f"**{key}** (rows: true; columns: named)", "", header, "|---|" + "---:|" * (len(columns) + 1)]
+        for truth, row in table.items():
+            cells = [f"**{row.get(c, 0)}**" if c == truth else str(row.get(c, 0) or "") for c in columns]
+            right = row.get(truth, 0) / max(1, sum(row.values()))
+            out.append(f"| {truth} | " + " | ".join(cells) + f" | {100 * right:.0f}% |")
+        out.append("")
+    return out
 
 
 def semantic_table(accuracy: dict[str, dict[str, Any]], title: str, note: str) -> list[str]:

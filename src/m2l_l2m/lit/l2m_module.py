@@ -16,7 +16,7 @@ from m2l_l2m.decoding.beam import SampledBeamResult
 from m2l_l2m.decoding.generate import beam_generate
 from m2l_l2m.lit.base import SequenceModule
 from m2l_l2m.metrics.bleu import RankedBleu
-from m2l_l2m.models.l2m import L2MConfig, LanguageToMotion, parameter_report
+from m2l_l2m.models.l2m import L2MConfig, LanguageToMotion, SentenceEncoding, parameter_report
 from m2l_l2m.models.mdn import MixtureParams, mdn_loss, sample_frames
 from m2l_l2m.models.steps import frame_joint_mask, frames_to_steps
 
@@ -114,17 +114,17 @@ class L2MModule(SequenceModule):
         motion, step_lengths = frames_to_steps(batch.motion, frame_lengths, cfg.reduction)
         b, steps, features = motion.shape
         targets = torch.cat([motion, motion.new_zeros(b, 1, features)], dim=1)  # + the terminal step
-        context = self.model.encoder(batch.words, batch.word_lengths)
+        encoding = self.model.encode(batch.words, batch.word_lengths)
         sequential = self.training and self.scheduled_sampling > 0 and self.scheduled_sampling_mode == "sequential"
         if sequential:
-            params = self._sequential_sampling(context, motion, step_lengths)
+            params = self._sequential_sampling(encoding, motion, step_lengths)
         else:
-            inputs = self._scheduled_inputs(context, motion, step_lengths) if self.training else None
-            params = self.model.decode(context, motion, inputs, step_lengths)
+            inputs = self._scheduled_inputs(encoding, motion, step_lengths) if self.training else None
+            params = self.model.decode(encoding, motion, inputs, step_lengths)
         duration_loss = None
         if self.model.duration is not None:
-            log_length = frame_lengths.clamp(min=1).to(context.dtype).log()
-            duration_loss = ((self.model.predict_log_length(context) - log_length) ** 2).mean()
+            log_length = frame_lengths.clamp(min=1).to(encoding.context.dtype).log()
+            duration_loss = ((self.model.predict_log_length(encoding.context) - log_length) ** 2).mean()
         t = torch.arange(steps + 1, device=targets.device)[None, :]
         flag_mask = t <= step_lengths[:, None]
         if cfg.reduction == 1:
@@ -135,7 +135,7 @@ class L2MModule(SequenceModule):
         return joint_loss, flag_loss, duration_loss
 
     def _sequential_sampling(
-        self, context: torch.Tensor, motion: torch.Tensor, step_lengths: torch.Tensor
+        self, encoding: SentenceEncoding, motion: torch.Tensor, step_lengths: torch.Tensor
     ) -> MixtureParams:
         """The decoder run step by step over [B, T, G] steps: each next input is, with probability
         ``scheduled_sampling``, a sample (no gradient) of the decoder's own output, else the recorded
@@ -143,7 +143,7 @@ class L2MModule(SequenceModule):
         model, decoder = self.model, self.model.decoder
         b, steps, _ = motion.shape
         total = step_lengths if model.duration is not None else None
-        state = decoder.initial_state(context, total)
+        state = decoder.initial_state(encoding.context, total, encoding.memory)
         step_input = model.start_frames(b, motion.device)
         outputs = []
         for t in range(steps + 1):
@@ -160,7 +160,7 @@ class L2MModule(SequenceModule):
         return MixtureParams(stack("log_weights"), stack("means"), stack("scales"), stack("active_logit"))
 
     def _scheduled_inputs(
-        self, context: torch.Tensor, motion: torch.Tensor, step_lengths: torch.Tensor
+        self, encoding: SentenceEncoding, motion: torch.Tensor, step_lengths: torch.Tensor
     ) -> torch.Tensor | None:
         """Teacher-forced inputs [B, T+1, G] with a share of the previous steps replaced by samples of
         the model's own (teacher-forced, no-gradient) prediction for them, from the same context
@@ -169,7 +169,7 @@ class L2MModule(SequenceModule):
             return None
         inputs = self.model.teacher_inputs(motion)
         with torch.no_grad():
-            params = self.model.decode(context, motion, None, step_lengths)  # [B, T+1]: output t predicts input t+1
+            params = self.model.decode(encoding, motion, None, step_lengths)  # [B, T+1]: output t predicts input t+1
             b, steps = motion.shape[:2]
             predicted = _sample_once(params, steps)  # [B, T, G-1] joints for inputs 1..T
         replace = torch.rand(b, steps, 1, device=motion.device) < self.scheduled_sampling

@@ -4,11 +4,13 @@ layer-normalised GRU decoder with a mixture-density output. Plain ``torch.nn``."
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
+from typing import NamedTuple
 
 import torch
 from torch import nn
 from torch.nn import functional as F
 
+from m2l_l2m.models.attention import ATTENTION_KINDS, Attention, Memory, length_mask
 from m2l_l2m.models.gru import LayerNormBiGRU, LayerNormGRUCell
 from m2l_l2m.models.mdn import MixtureDensityHead, MixtureParams
 
@@ -36,6 +38,8 @@ class L2MConfig:
     feed_previous: bool = True  # False: the decoder never reads its previous step (only c and the progress)
     duration_head: bool = False  # predict the motion's log length from the sentence context
     progress_input: bool = False  # feed the decoder t / L and (L - t) / L (L: the true or predicted length)
+    attention: bool = False  # the decoder's head also reads the words, attended with its top state (not in the paper)
+    attention_kind: str = "luong"  # or "bahdanau"
 
     def __post_init__(self) -> None:
         if self.reduction < 1:
@@ -46,6 +50,9 @@ class L2MConfig:
             raise ValueError(f"model.net.input_noise must be >= 0, got {self.input_noise}")
         if self.progress_input and not self.duration_head:
             raise ValueError("model.net.progress_input needs model.net.duration_head (generation needs a length)")
+        if self.attention_kind not in ATTENTION_KINDS:
+            raise ValueError(f"model.net.attention_kind must be one of {', '.join(ATTENTION_KINDS)}, "
+                             f"got {self.attention_kind!r}")  # fmt: skip
         object.__setattr__(self, "prenet", list(self.prenet))
 
     @property
@@ -91,6 +98,24 @@ class SentenceEncoder(nn.Module):
         _, context = self.rnn(self.dropout(self.embedding(words)), lengths)
         return context
 
+    def encode(self, words: torch.Tensor, lengths: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """The context [B, 2*units], the top layer's output at every word [B, L, 2*units] and their
+        mask [B, L] (True at real words), for attention."""
+        outputs, context = self.rnn(self.dropout(self.embedding(words)), lengths)
+        return context, outputs, length_mask(lengths.to(outputs.device), outputs.shape[1])
+
+
+class SentenceEncoding(NamedTuple):
+    """What the decoder reads of a sentence: the context [B, C] and, with attention, its memory."""
+
+    context: torch.Tensor
+    memory: Memory | None = None
+
+    def select(self, index: torch.Tensor) -> SentenceEncoding:
+        """Rows ``index`` of both (the diagnostics' context swap)."""
+        memory = self.memory.select(index) if self.memory is not None else None
+        return SentenceEncoding(self.context.index_select(0, index), memory)
+
 
 @dataclass
 class DecoderState:
@@ -101,11 +126,13 @@ class DecoderState:
     context_proj: torch.Tensor
     elapsed: torch.Tensor | None = None
     total: torch.Tensor | None = None
+    memory: Memory | None = None  # with attention: the sentence's words, rows [N, ...]
 
     def index_select(self, index: torch.Tensor) -> DecoderState:
         pick = (lambda x: None if x is None else x.index_select(0, index))  # noqa: E731
+        memory = self.memory.select(index) if self.memory is not None else None
         return DecoderState(self.hidden.index_select(1, index), self.context_proj.index_select(1, index),
-                            pick(self.elapsed), pick(self.total))  # fmt: skip
+                            pick(self.elapsed), pick(self.total), memory)  # fmt: skip
 
 
 def progress_features(elapsed: torch.Tensor, total: torch.Tensor) -> torch.Tensor:
@@ -170,17 +197,35 @@ class MotionDecoder(nn.Module):
             for i in range(cfg.decoder_layers)
         )
         self.dropout = nn.Dropout(cfg.dropout)
+        # with attention the head also reads the words attended with the top layer's state
+        self.attention = Attention(cfg.decoder_units, cfg.context_size, cfg.attention_kind) if cfg.attention else None
         self.head = MixtureDensityHead(
-            cfg.decoder_layers * cfg.decoder_units, cfg.reduction * cfg.joints, cfg.components, cfg.min_scale
-        )
+            cfg.decoder_layers * cfg.decoder_units + (cfg.context_size if cfg.attention else 0),
+            cfg.reduction * cfg.joints, cfg.components, cfg.min_scale,
+        )  # fmt: skip
+
+    def memory(self, values: torch.Tensor, mask: torch.Tensor) -> Memory:
+        """The attention's memory of the encoder's word outputs [B, L, C] with mask [B, L]."""
+        assert self.attention is not None
+        return Memory(self.attention.keys(values), values, mask)
+
+    def _head(self, outputs: list[torch.Tensor], memory: Memory | None) -> MixtureParams:
+        if self.attention is not None:
+            if memory is None:
+                raise ValueError("a decoder with attention needs the sentence's word outputs (memory)")
+            attended, _ = self.attention(outputs[-1], memory.keys, memory.values, memory.mask)
+            outputs = [*outputs, attended]
+        return self.head(torch.cat(outputs, dim=-1))
 
     def forward(
-        self, steps_in: torch.Tensor, context: torch.Tensor, step_lengths: torch.Tensor | None = None
-    ) -> MixtureParams:
+        self, steps_in: torch.Tensor, context: torch.Tensor, step_lengths: torch.Tensor | None = None,
+        memory: Memory | None = None,
+    ) -> MixtureParams:  # fmt: skip
         """Teacher forcing: the distribution of each next step, leading shape [B, T].
 
         :param steps_in: [B, T, G] previous steps (the first a vector of ones).
         :param step_lengths: [B] true lengths in steps (for the progress input).
+        :param memory: the words to attend to (needed with attention).
         """
         b, steps, _ = steps_in.shape
         frames_in = self.previous(steps_in)
@@ -197,19 +242,23 @@ class MotionDecoder(nn.Module):
             out, _ = layer(x)
             below = self.dropout(out)
             outputs.append(below)
-        return self.head(torch.cat(outputs, dim=-1))
+        return self._head(outputs, memory)
 
-    def initial_state(self, context: torch.Tensor, total_steps: torch.Tensor | None = None) -> DecoderState:
+    def initial_state(
+        self, context: torch.Tensor, total_steps: torch.Tensor | None = None, memory: Memory | None = None
+    ) -> DecoderState:
         """Zeros, and the context's share of each layer's input projection (computed once).
 
         :param total_steps: [N] predicted lengths in steps (a model with a duration head).
+        :param memory: the words to attend to (with attention).
         """
         f, c = self.cfg.frame_input_size, self.cfg.context_size
         proj = torch.stack([context @ layer.weight_ih[:, f : f + c].t() for layer in self.layers])
         hidden = context.new_zeros(len(self.layers), context.shape[0], self.cfg.decoder_units)
         if total_steps is None:
-            return DecoderState(hidden, proj)
-        return DecoderState(hidden, proj, context.new_zeros(context.shape[0]), total_steps.to(context.dtype))
+            return DecoderState(hidden, proj, memory=memory)
+        elapsed = context.new_zeros(context.shape[0])
+        return DecoderState(hidden, proj, elapsed, total_steps.to(context.dtype), memory)
 
     def step(
         self, frame: torch.Tensor, state: DecoderState, dropout_normals: torch.Tensor | None = None
@@ -232,8 +281,8 @@ class MotionDecoder(nn.Module):
             hiddens.append(h)
             below = h
         elapsed = None if state.elapsed is None else state.elapsed + 1
-        next_state = DecoderState(torch.stack(hiddens), state.context_proj, elapsed, state.total)
-        return self.head(torch.cat(hiddens, dim=-1)), next_state
+        next_state = DecoderState(torch.stack(hiddens), state.context_proj, elapsed, state.total, state.memory)
+        return self._head(hiddens, state.memory), next_state
 
 
 class LanguageToMotion(nn.Module):
@@ -275,16 +324,24 @@ class LanguageToMotion(nn.Module):
         :param inputs: [B, T + 1, G] decoder inputs to use instead (scheduled sampling).
         :param step_lengths: [B] true lengths in steps (needed by the progress input).
         """
-        return self.decode(self.encoder(words, word_lengths), motion, inputs, step_lengths)
+        return self.decode(self.encode(words, word_lengths), motion, inputs, step_lengths)
+
+    def encode(self, words: torch.Tensor, word_lengths: torch.Tensor) -> SentenceEncoding:
+        """The sentence's context [B, C] and, with attention, the memory of its words."""
+        if self.decoder.attention is None:
+            return SentenceEncoding(self.encoder(words, word_lengths))
+        context, values, mask = self.encoder.encode(words, word_lengths)
+        return SentenceEncoding(context, self.decoder.memory(values, mask))
 
     def decode(
-        self, context: torch.Tensor, motion: torch.Tensor, inputs: torch.Tensor | None = None,
+        self, encoding: SentenceEncoding | torch.Tensor, motion: torch.Tensor, inputs: torch.Tensor | None = None,
         step_lengths: torch.Tensor | None = None,
     ) -> MixtureParams:  # fmt: skip
-        """:meth:`forward` from the context [B, C]."""
+        """:meth:`forward` from :meth:`encode`'s result (or a bare context [B, C] without attention)."""
+        encoding = encoding if isinstance(encoding, SentenceEncoding) else SentenceEncoding(encoding)
         if inputs is None:
             inputs = self.teacher_inputs(motion)
-        return self.decoder(inputs, context, step_lengths)
+        return self.decoder(inputs, encoding.context, step_lengths, encoding.memory)
 
     def teacher_inputs(self, motion: torch.Tensor) -> torch.Tensor:
         """[ones, step_1 .. step_T] for steps [B, T, G]: [B, T + 1, G]."""
@@ -293,9 +350,9 @@ class LanguageToMotion(nn.Module):
 
     def initial_state(self, words: torch.Tensor, word_lengths: torch.Tensor, max_steps: int = 300) -> DecoderState:
         """The decoder's first state; with a duration head it carries the predicted lengths."""
-        context = self.encoder(words, word_lengths)
-        total = self.predicted_steps(context, max_steps) if self.duration is not None else None
-        return self.decoder.initial_state(context, total)
+        encoding = self.encode(words, word_lengths)
+        total = self.predicted_steps(encoding.context, max_steps) if self.duration is not None else None
+        return self.decoder.initial_state(encoding.context, total, encoding.memory)
 
 
 def parameter_report(model: LanguageToMotion) -> dict[str, int]:
@@ -312,6 +369,8 @@ def parameter_report(model: LanguageToMotion) -> dict[str, int]:
         "head": count(model.decoder.head),
         "duration_head": count(model.duration) if model.duration is not None else 0,
     }
+    if model.decoder.attention is not None:
+        report["attention"] = count(model.decoder.attention)
     report["embedding_and_head"] = report["embedding"] + report["head"]
     report["total"] = sum(v for k, v in report.items() if k != "embedding_and_head")
     return report

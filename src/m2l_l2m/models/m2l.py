@@ -6,10 +6,13 @@ Plain ``torch.nn``; nothing here knows about Lightning.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from typing import NamedTuple
 
 import torch
 from torch import nn
-from torch.nn.utils.rnn import pack_padded_sequence
+from torch.nn.utils.rnn import pack_padded_sequence, pad_packed_sequence
+
+from m2l_l2m.models.attention import ATTENTION_KINDS, Attention, Memory, length_mask
 
 
 @dataclass(frozen=True)
@@ -24,6 +27,13 @@ class M2LConfig:
     decoder_units: int = 128
     embedding_size: int = 64
     dropout: float = 0.4
+    attention: bool = False  # the paper has none: its future work
+    attention_kind: str = "luong"  # or "bahdanau"
+
+    def __post_init__(self) -> None:
+        if self.attention_kind not in ATTENTION_KINDS:
+            raise ValueError(f"model.net.attention_kind must be one of {', '.join(ATTENTION_KINDS)}, "
+                             f"got {self.attention_kind!r}")  # fmt: skip
 
     @property
     def context_size(self) -> int:
@@ -57,6 +67,14 @@ class MotionEncoder(nn.Module):
         _, h_n = self.rnn(packed)  # [layers * 2, B, units], layer-major, forward before backward
         return torch.cat([h_n[-2], h_n[-1]], dim=-1)
 
+    def encode(self, motion: torch.Tensor, lengths: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """The context c [B, 2*units], the top layer's outputs at every step [B, T, 2*units] (zeros
+        after each end) and their mask [B, T] (True at real steps), for attention."""
+        packed = pack_padded_sequence(motion, lengths.cpu(), batch_first=True, enforce_sorted=False)
+        outputs, h_n = self.rnn(packed)
+        memory, _ = pad_packed_sequence(outputs, batch_first=True, total_length=motion.shape[1])
+        return torch.cat([h_n[-2], h_n[-1]], dim=-1), memory, length_mask(lengths.to(memory.device), memory.shape[1])
+
 
 class WordDecoder(nn.Module):
     """Stacked GRU over [embedding of word t-1; c] (+ the layer below), softmax over all layers' outputs."""
@@ -71,22 +89,47 @@ class WordDecoder(nn.Module):
             for i in range(cfg.decoder_layers)
         )
         self.dropout = nn.Dropout(cfg.dropout)
-        self.output = nn.Linear(cfg.decoder_layers * cfg.decoder_units, cfg.vocab_size)
+        # with attention the output layer also reads the attended encoder outputs (Luong's
+        # "attentional hidden state"), queried with the top layer's state
+        self.attention = Attention(cfg.decoder_units, cfg.context_size, cfg.attention_kind) if cfg.attention else None
+        self.output = nn.Linear(
+            cfg.decoder_layers * cfg.decoder_units + (cfg.context_size if cfg.attention else 0), cfg.vocab_size
+        )
 
     def initial_state(self, batch: int, device: torch.device) -> torch.Tensor:
         """[layers, B, units] zeros."""
         return torch.zeros(self.cfg.decoder_layers, batch, self.cfg.decoder_units, device=device)
 
+    def memory(self, values: torch.Tensor, mask: torch.Tensor) -> Memory:
+        """The attention's memory of encoder outputs [B, T, C] with mask [B, T]."""
+        assert self.attention is not None
+        return Memory(self.attention.keys(values), values, mask)
+
     def forward(
-        self, words: torch.Tensor, context: torch.Tensor, state: torch.Tensor | None = None
-    ) -> tuple[torch.Tensor, torch.Tensor]:
+        self, words: torch.Tensor, context: torch.Tensor, state: torch.Tensor | None = None,
+        memory: Memory | None = None,
+    ) -> tuple[torch.Tensor, torch.Tensor]:  # fmt: skip
         """Logits for the next word after each input word.
 
         :param words: [B, L] input ids (SOS w_1 ... for teacher forcing, or [B, 1] when decoding).
         :param context: [B, C] context vectors.
         :param state: [layers, B, units] hidden states, zeros when None.
+        :param memory: the encoder outputs to attend to (needed with attention).
         :return: (logits [B, L, V], new state [layers, B, units]).
         """
+        outputs, states = self._layers(words, context, state)
+        if self.attention is not None:
+            if memory is None:
+                raise ValueError("a decoder with attention needs the encoder's outputs (memory)")
+            attended, _ = self.attention(outputs[-1], memory.keys, memory.values, memory.mask)
+            outputs.append(attended)
+        logits = self.output(torch.cat(outputs, dim=-1))
+        return logits, states
+
+    def _layers(
+        self, words: torch.Tensor, context: torch.Tensor, state: torch.Tensor | None
+    ) -> tuple[list[torch.Tensor], torch.Tensor]:
+        """Each layer's outputs [B, L, units] (after dropout) and the new state [layers, B, units]."""
         b, steps = words.shape
         if state is None:
             state = self.initial_state(b, words.device)
@@ -100,8 +143,7 @@ class WordDecoder(nn.Module):
             below = self.dropout(out)
             outputs.append(below)
             states.append(h)
-        logits = self.output(torch.cat(outputs, dim=-1))
-        return logits, torch.cat(states, dim=0)
+        return outputs, torch.cat(states, dim=0)
 
 
 class MotionToLanguage(nn.Module):
@@ -115,19 +157,33 @@ class MotionToLanguage(nn.Module):
 
     def forward(self, motion: torch.Tensor, motion_lengths: torch.Tensor, words_in: torch.Tensor) -> torch.Tensor:
         """Teacher-forced logits [B, L, V] for ``words_in`` [B, L] (SOS w_1 ... w_{L-1})."""
-        context = self.encoder(motion, motion_lengths)
-        logits, _ = self.decoder(words_in, context)
-        return logits
+        if self.decoder.attention is None:
+            return self.decoder(words_in, self.encoder(motion, motion_lengths))[0]
+        context, values, mask = self.encoder.encode(motion, motion_lengths)
+        return self.decoder(words_in, context, memory=self.decoder.memory(values, mask))[0]
 
-    def step(
-        self, tokens: torch.Tensor, state: tuple[torch.Tensor, torch.Tensor, list[torch.Tensor]]
-    ) -> tuple[torch.Tensor, tuple[torch.Tensor, torch.Tensor, list[torch.Tensor]]]:
+    @torch.no_grad()
+    def attention_weights(
+        self, motion: torch.Tensor, motion_lengths: torch.Tensor, words_in: torch.Tensor
+    ) -> torch.Tensor:
+        """Where the decoder looks while reading ``words_in`` [B, L] (SOS w_1 ...): weights [B, L, T]
+        over the motion's steps, zero after each motion's end (row t: while predicting word t+1).
+
+        :raises ValueError: for a model without attention.
+        """
+        if self.decoder.attention is None:
+            raise ValueError("this model has no attention (model.net.attention=false)")
+        context, values, mask = self.encoder.encode(motion, motion_lengths)
+        memory = self.decoder.memory(values, mask)
+        outputs, _ = self.decoder._layers(words_in, context, None)
+        return self.decoder.attention(outputs[-1], memory.keys, memory.values, memory.mask)[1]
+
+    def step(self, tokens: torch.Tensor, state: DecodingState) -> tuple[torch.Tensor, DecodingState]:
         """One decoding step (inference: no dropout): log-probabilities [N, V] of the word after ``tokens`` [N].
 
-        :param state: from :meth:`initial_state`: (hidden [layers, N, units], context projections
-            [layers, N, 3*units], per-layer word projections [V, 3*units]).
+        :param state: from :meth:`initial_state`.
         """
-        hidden, context_proj, word_proj = state
+        hidden, context_proj, word_proj, memory = state
         units = self.cfg.decoder_units
         new_hidden, below = [], None
         for i, layer in enumerate(self.decoder.layers):
@@ -143,19 +199,28 @@ class MotionToLanguage(nn.Module):
             h = n + z * (h - n)  # (1 - z) * n + z * h
             new_hidden.append(h)
             below = h
-        logits = self.decoder.output(torch.cat(new_hidden, dim=-1))
-        return torch.log_softmax(logits.float(), dim=-1), (torch.stack(new_hidden), context_proj, word_proj)
+        features = new_hidden
+        if memory is not None:
+            attended, _ = self.decoder.attention(below, memory.keys, memory.values, memory.mask)
+            features = [*new_hidden, attended]
+        logits = self.decoder.output(torch.cat(features, dim=-1))
+        new_state = DecodingState(torch.stack(new_hidden), context_proj, word_proj, memory)
+        return torch.log_softmax(logits.float(), dim=-1), new_state
 
-    def initial_state(
-        self, motion: torch.Tensor, motion_lengths: torch.Tensor
-    ) -> tuple[torch.Tensor, torch.Tensor, list[torch.Tensor]]:
+    def initial_state(self, motion: torch.Tensor, motion_lengths: torch.Tensor) -> DecodingState:
         """Decoding state after encoding.
 
         The input projection of a GRU layer splits into parts for the word embedding, the context
         and the layer below; the first two are computed once here (per vocabulary word and per
-        motion) instead of at every step, which makes beam decoding about a third cheaper.
+        motion) instead of at every step, which makes beam decoding about a third cheaper. With
+        attention the memory's keys are computed once here too.
         """
-        context = self.encoder(motion, motion_lengths)
+        memory = None
+        if self.decoder.attention is None:
+            context = self.encoder(motion, motion_lengths)
+        else:
+            context, values, mask = self.encoder.encode(motion, motion_lengths)
+            memory = self.decoder.memory(values, mask)
         e, c = self.cfg.embedding_size, self.cfg.context_size
         embedding = self.decoder.embedding.weight
         word_proj, context_proj = [], []
@@ -164,15 +229,29 @@ class MotionToLanguage(nn.Module):
             word_proj.append(torch.addmm(layer.bias_ih_l0, embedding, w[:, :e].t()))
             context_proj.append(context @ w[:, e : e + c].t())
         hidden = self.decoder.initial_state(motion.shape[0], motion.device)
-        return hidden, torch.stack(context_proj), word_proj
+        return DecodingState(hidden, torch.stack(context_proj), word_proj, memory)
 
 
-def reorder_state(
-    state: tuple[torch.Tensor, torch.Tensor, list[torch.Tensor]], index: torch.Tensor
-) -> tuple[torch.Tensor, torch.Tensor, list[torch.Tensor]]:
-    """Select rows ``index`` [N'] of a decoding state (rows are dimension 1; word projections are shared)."""
-    hidden, context_proj, word_proj = state
-    return hidden.index_select(1, index), context_proj.index_select(1, index), word_proj
+class DecodingState(NamedTuple):
+    """The beam search's state of the motion-to-language decoder.
+
+    :ivar hidden: [layers, N, units]; :ivar context_proj: [layers, N, 3*units], the context's share of
+    each layer's input projection; :ivar word_proj: per layer [V, 3*units], shared by all rows;
+    :ivar memory: the attention's memory, rows [N, ...], or None without attention.
+    """
+
+    hidden: torch.Tensor
+    context_proj: torch.Tensor
+    word_proj: list[torch.Tensor]
+    memory: Memory | None = None
+
+
+def reorder_state(state: DecodingState, index: torch.Tensor) -> DecodingState:
+    """Select rows ``index`` [N'] of a decoding state (hidden and context rows are dimension 1, the
+    attention memory's dimension 0; word projections are shared)."""
+    memory = state.memory.select(index) if state.memory is not None else None
+    return DecodingState(state.hidden.index_select(1, index), state.context_proj.index_select(1, index),
+                         state.word_proj, memory)  # fmt: skip
 
 
 def masked_cross_entropy(logits: torch.Tensor, targets: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
@@ -206,6 +285,8 @@ def parameter_report(model: MotionToLanguage) -> dict[str, int]:
         "embedding": count(model.decoder.embedding),
         "output": count(model.decoder.output),
     }
+    if model.decoder.attention is not None:
+        report["attention"] = count(model.decoder.attention)
     report["total"] = sum(report.values())
     report["without_embedding_and_output"] = report["encoder"] + report["decoder_rnn"]
     report["second_gru_bias"] = extra_bias

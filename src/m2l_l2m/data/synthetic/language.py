@@ -214,3 +214,26 @@ def semantic_accuracy(
         out[key] = float(np.mean(hits)) if hits else None
         out[f"{key}_named"] = len(hits)
     return out
+
+
+def confusion(
+    descriptions: Sequence[str], truths: Sequence[Mapping[str, str | int | None]], key: str
+) -> dict[str, dict[str, int]]:
+    """What descriptions name for one attribute, against the truth: ``{true value: {named value:
+    count}}``, where ``"(none)"`` counts the descriptions that name no value. Motions for which the
+    attribute does not apply (the side of a walk) are left out. Rows and columns in sorted order.
+
+    >>> confusion(["a person walks backwards", "a person walks"], [{"direction": "forward"}] * 2, "direction")
+    {'forward': {'(none)': 1, 'backward': 1}}
+    """
+    if key not in ATTRIBUTES:
+        raise ValueError(f"attribute must be one of {', '.join(ATTRIBUTES)}, got {key!r}")
+    table: dict[str, dict[str, int]] = {}
+    for description, truth in zip(descriptions, truths, strict=True):
+        if truth.get(key) is None:
+            continue
+        named = attributes(description)[key]
+        row = table.setdefault(str(truth[key]), {})
+        column = "(none)" if named is None else str(named)
+        row[column] = row.get(column, 0) + 1
+    return {t: dict(sorted(row.items())) for t, row in sorted(table.items())}

@@ -1,0 +1,136 @@
+"""Attention (model.net.attention): masking, step-by-step = teacher forcing, batched beam search =
+per-example search, the parameter report, and training a few batches on the tiny corpus."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from m2l_l2m.data.text import EOS_ID
+from m2l_l2m.decoding.describe import beam_describe
+from m2l_l2m.models.attention import Attention, length_mask
+from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage, parameter_report
+
+KINDS = ["luong", "bahdanau"]
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_padded_memory_steps_change_nothing_and_get_no_weight(kind: str) -> None:
+    torch.manual_seed(0)
+    attention = Attention(6, 8, kind)
+    memory, lengths = torch.randn(2, 5, 8), torch.tensor([3, 5])
+    mask = length_mask(lengths, 5)
+    query = torch.randn(2, 4, 6)
+    context, weights = attention(query, attention.keys(memory), memory, mask)
+    assert context.shape == (2, 4, 8) and weights.shape == (2, 4, 5)
+    assert torch.all(weights[0, :, 3:] == 0) and torch.allclose(weights.sum(-1), torch.ones(2, 4))
+    changed = memory.clone()
+    changed[0, 3:] = 1e3 * torch.randn(2, 8)
+    again, _ = attention(query, attention.keys(changed), changed, mask)
+    torch.testing.assert_close(again, context)
+    one, one_weights = attention(query[:, 1], attention.keys(memory), memory, mask)  # a single decoding step
+    torch.testing.assert_close(one, context[:, 1])
+    torch.testing.assert_close(one_weights, weights[:, 1])
+    with pytest.raises(ValueError, match="attention kind"):
+        Attention(6, 8, "dot-product-ish")
+
+
+def _model(kind: str, seed: int = 0, vocab: int = 20) -> MotionToLanguage:
+    torch.manual_seed(seed)
+    cfg = M2LConfig(vocab_size=vocab, encoder_units=8, decoder_units=16, embedding_size=8, attention=True,
+                    attention_kind=kind)  # fmt: skip
+    model = MotionToLanguage(cfg).eval()
+    with torch.no_grad():
+        model.decoder.output.bias[EOS_ID] += 1.5  # so that hypotheses end inside max_length
+    return model
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_motion_padding_changes_no_logit_and_steps_equal_teacher_forcing(kind: str) -> None:
+    model = _model(kind)
+    motion, lengths = torch.randn(3, 7, 45), torch.tensor([7, 4, 2])
+    words = torch.randint(4, 20, (3, 5))
+    full = torch.log_softmax(model(motion, lengths, words), -1)
+    padded = motion.clone()
+    padded[1, 4:], padded[2, 2:] = 99.0, -99.0
+    torch.testing.assert_close(torch.log_softmax(model(padded, lengths, words), -1), full)
+    state = model.initial_state(motion, lengths)
+    for t in range(5):
+        lp, state = model.step(words[:, t], state)
+        torch.testing.assert_close(lp, full[:, t], atol=1e-5, rtol=1e-5)
+
+
+@pytest.mark.parametrize("kind", KINDS)
+@pytest.mark.parametrize("seed", [0, 1])
+def test_batched_beam_search_with_attention_equals_per_example(kind: str, seed: int) -> None:
+    model = _model(kind, seed, vocab=12)
+    g = torch.Generator().manual_seed(seed)
+    lengths = torch.randint(2, 9, (4,), generator=g)
+    motion = torch.randn(4, int(lengths.max()), 45, generator=g)
+    a = beam_describe(model, motion, lengths, width=4, max_length=8)
+    b = beam_describe(model, motion, lengths, width=4, max_length=8, reference=True)
+    assert torch.equal(a.tokens, b.tokens) and torch.equal(a.lengths, b.lengths)
+    torch.testing.assert_close(a.scores, b.scores, atol=1e-5, rtol=1e-5)
+
+
+def test_parameter_report_lists_the_attention() -> None:
+    plain = parameter_report(MotionToLanguage(M2LConfig(vocab_size=1344)))
+    luong = parameter_report(MotionToLanguage(M2LConfig(vocab_size=1344, attention=True)))
+    additive = parameter_report(MotionToLanguage(M2LConfig(vocab_size=1344, attention=True, attention_kind="bahdanau")))
+    assert "attention" not in plain
+    assert luong["attention"] == 128 * 128  # W: context (2 x 64) -> decoder units (128)
+    assert additive["attention"] == 128 * 128 + (128 * 128 + 128) + 128  # W_m, W_q and its bias, v
+    assert luong["output"] == plain["output"] + 128 * 1344  # the output layer also reads the attended context
+    assert luong["total"] == plain["total"] + luong["attention"] + 128 * 1344
+    with pytest.raises(ValueError, match="attention_kind"):
+        M2LConfig(vocab_size=10, attention=True, attention_kind="cosine")
+
+
+def _l2m(kind: str, seed: int = 0):  # noqa: ANN202
+    from m2l_l2m.models.l2m import L2MConfig, LanguageToMotion
+
+    torch.manual_seed(seed)
+    cfg = L2MConfig(vocab_size=12, decoder_units=16, encoder_units=8, components=3, attention=True,
+                    attention_kind=kind)  # fmt: skip
+    model = LanguageToMotion(cfg)
+    with torch.no_grad():
+        model.decoder.head.linear.bias[-1] = 1.0  # mostly active, sometimes ends
+    return model.eval()
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_language_to_motion_attention_ignores_padded_words_and_steps_equal_teacher_forcing(kind: str) -> None:
+    model = _l2m(kind)
+    words, lengths = torch.randint(4, 12, (3, 6)), torch.tensor([6, 3, 2])
+    motion = torch.randn(3, 5, 45)
+    full = model(words, lengths, motion)
+    padded = words.clone()
+    padded[1, 3:], padded[2, 2:] = 5, 7
+    again = model(padded, lengths, motion)
+    torch.testing.assert_close(again.means, full.means)
+    torch.testing.assert_close(again.log_weights, full.log_weights)
+    state = model.initial_state(words, lengths)
+    step_input = model.start_frames(3, motion.device)
+    for t in range(5):
+        params, state = model.decoder.step(step_input, state)
+        torch.testing.assert_close(params.means, full.means[:, t], atol=1e-5, rtol=1e-5)
+        step_input = motion[:, t]
+    from m2l_l2m.models.l2m import parameter_report as l2m_parameter_report
+
+    report = l2m_parameter_report(model)
+    assert report["attention"] == sum(p.numel() for p in model.decoder.attention.parameters()) > 0
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_batched_sampling_beam_with_attention_equals_per_example(kind: str) -> None:
+    from m2l_l2m.decoding.generate import beam_generate
+
+    model = _l2m(kind, seed=1)
+    g = torch.Generator().manual_seed(7)
+    words, lengths = torch.randint(4, 12, (3, 5), generator=g), torch.tensor([5, 3, 4])
+    a = beam_generate(model, words, lengths, width=3, samples=4, max_length=10, seed=1)
+    b = beam_generate(model, words, lengths, width=3, samples=4, max_length=10, seed=1, reference=True)
+    assert torch.equal(a.lengths, b.lengths)
+    torch.testing.assert_close(a.scores, b.scores, atol=1e-4, rtol=1e-5)
+    steps = min(a.frames.shape[2], b.frames.shape[2])
+    torch.testing.assert_close(a.frames[:, :, :steps], b.frames[:, :, :steps], atol=1e-5, rtol=1e-5)
