@@ -87,10 +87,22 @@ def test_config_mistakes_get_one_line_saying_what_to_pass(shared: dict, tmp_path
 def test_two_runs_started_together_on_a_fresh_output_root_share_one_corpus(tmp_path: Path) -> None:
     root = tmp_path / "out"
     env = {**os.environ, "WANDB_MODE": "offline"}
-    runs = [subprocess.Popen([str(BIN / "m2l-train"), *SETTINGS, "trainer.max_epochs=1", f"paths.output_root={root}",
-                              f"hydra.run.dir={tmp_path / name}"], stdout=subprocess.DEVNULL,
-                             stderr=subprocess.PIPE, text=True, env=env)  # fmt: skip
-            for name in ("a", "b")]
+    runs = [
+        subprocess.Popen(
+            [
+                str(BIN / "m2l-train"),
+                *SETTINGS,
+                "trainer.max_epochs=1",
+                f"paths.output_root={root}",
+                f"hydra.run.dir={tmp_path / name}",
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=env,
+        )  # fmt: skip
+        for name in ("a", "b")
+    ]
     errors = [p.communicate()[1] for p in runs]
     assert [p.returncode for p in runs] == [0, 0], errors
     releases = [p for p in (root / "data").iterdir() if p.is_dir()]

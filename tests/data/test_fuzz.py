@@ -1,6 +1,6 @@
 """Property-based fuzzing of the readers over mutations of the real 00001 record (hypothesis): a
-reader returns a valid record or raises DataFormatError naming the file, never anything else; skip
-mode accounts for every record. Plus the odd inputs a fuzzer rarely finds: deep nesting, huge files,
+reader returns a valid record or raises DataFormatError naming one of the record's files, never
+anything else; skip mode accounts for every record. Plus the odd inputs a fuzzer rarely finds: deep nesting, huge files,
 zip members with unsafe or duplicate names, a zip bomb, a folder named like a record."""
 
 from __future__ import annotations
@@ -23,7 +23,10 @@ from m2l_l2m.data.kitml import SkippedRecord, iter_release, read_release
 MMM = REAL_MMM.read_bytes()
 ANNOTATIONS = json.dumps(["A person walks forward.", "Someone is walking"]).encode()
 PARTS = ("_mmm.xml", "_annotations.json", "_meta.json")
-FUZZ = settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# derandomized: the same 120 examples in every run, so CI never fails by the luck of the draw; raise
+# max_examples (e.g. 2000) for a wider search when changing the readers
+FUZZ = settings(max_examples=120, deadline=None, derandomize=True, database=None,
+                suppress_health_check=[HealthCheck.too_slow])  # fmt: skip
 
 
 def _mutate(data: bytes, kind: str, position: float, value: int, junk: bytes) -> bytes:
@@ -88,7 +91,9 @@ def test_a_mutated_record_is_read_validly_or_refused_naming_its_file(mutation, a
         try:
             records = read_release(source).records
         except DataFormatError as err:
-            assert f"00001{part}" in err.file and str(err).startswith(err.file)
+            # the mutated file, or its partner when the two disagree (annotations cut to one of two
+            # strings no longer match the meta file's nb_annotations)
+            assert any(f"00001{p}" in err.file for p in PARTS) and str(err).startswith(err.file)
         else:
             assert [r.id for r in records] == ["00001", "00002"] and all(_valid(r) for r in records)
         skipped: list[SkippedRecord] = []

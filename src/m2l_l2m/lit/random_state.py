@@ -21,8 +21,13 @@ def capture_random_state() -> dict[str, Any]:
     return {
         "torch": torch.get_rng_state(),
         "cuda": [s for s in torch.cuda.get_rng_state_all()] if torch.cuda.is_available() else [],
-        "numpy": {"kind": kind, "keys": [int(k) for k in keys], "position": int(position),
-                  "has_gauss": int(has_gauss), "cached_gaussian": float(cached)},  # fmt: skip
+        "numpy": {
+            "kind": kind,
+            "keys": [int(k) for k in keys],
+            "position": int(position),
+            "has_gauss": int(has_gauss),
+            "cached_gaussian": float(cached),
+        },  # fmt: skip
         "python": {"version": version, "internal": list(internal), "gauss": gauss},
     }
 
