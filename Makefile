@@ -19,7 +19,7 @@ help: ## list the targets
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	@$(BIN)/python -c "import torch" 2>/dev/null || $(BIN)/pip install $(TORCH_SPEC)
-	$(BIN)/pip install -e ".[dev]"
+	$(BIN)/pip install -e ".[dev,demo]"
 	@touch $(STAMP)
 
 setup: $(STAMP) ## create .venv and install the package with its dev tools (quick when done)

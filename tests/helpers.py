@@ -10,6 +10,8 @@ import sys
 import zipfile
 from pathlib import Path
 
+import tool_fork
+
 FIXTURES = Path(__file__).parent / "fixtures"
 REAL_MMM = FIXTURES / "00001_mmm.xml"
 MMM_40_JOINTS = FIXTURES / "test_mmm_40joints.xml"
@@ -46,10 +48,25 @@ def zip_folder(folder: Path, zip_path: Path, top: str = "2016-10-10") -> Path:
 BIN = Path(sys.executable).parent  # the environment's console scripts (m2l, m2l-train, m2l-eval)
 
 
-def run_tool(tool: str, *args: str, check: bool = True) -> subprocess.CompletedProcess:
-    """Run one of the package's console scripts as a user would, wandb offline."""
+def run_tool(tool: str, *args: str, check: bool = True, forked: bool = True) -> subprocess.CompletedProcess:
+    """Run one of the package's console scripts as a user would, wandb offline: forked from a process
+    that imported it once (:mod:`tool_fork`), or a plain subprocess with ``forked=False`` (joblib's
+    loky workers hang at the end of a sweep run from a forked multiprocessing child)."""
     env = {**os.environ, "WANDB_MODE": "offline", "WANDB_SILENT": "true", "WANDB_DISABLE_GIT": "true"}
-    result = subprocess.run([str(BIN / tool), *args], capture_output=True, text=True, env=env)
+    if forked and tool_fork.enabled():
+        result = tool_fork.run_forked(tool, list(args), env)
+    else:
+        result = subprocess.run([str(BIN / tool), *args], capture_output=True, text=True, env=env)
     if check and result.returncode != 0:
         raise AssertionError(f"{tool} failed ({result.returncode}):\n{result.stdout[-3000:]}\n{result.stderr[-3000:]}")
     return result
+
+
+def start_tool(tool: str, *args: str, forked: bool = True):  # noqa: ANN201
+    """Start a console script in the background, wandb offline: a :class:`tool_fork.ForkedRun`, or a
+    ``subprocess.Popen`` (stdout discarded, stderr piped) with ``forked=False``."""
+    env = {**os.environ, "WANDB_MODE": "offline", "WANDB_SILENT": "true", "WANDB_DISABLE_GIT": "true"}
+    if forked and tool_fork.enabled():
+        return tool_fork.ForkedRun(tool, list(args), env)
+    return subprocess.Popen([str(BIN / tool), *args], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            env=env)  # fmt: skip

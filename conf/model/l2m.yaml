@@ -21,6 +21,7 @@ net:
   progress_input: false   # feed the decoder t/L and (L-t)/L: L the true length (training) or the predicted one
   attention: false        # true: the head also reads the words, attended with the top decoder state (not in the paper)
   attention_kind: luong   # luong (multiplicative) | bahdanau (additive)
+  compile: false          # true: the LN-GRU steps through torch.compile (same results; README "Benchmarks")
 optim:                    # NAdam; the paper clips gradients at 25 (trainer.gradient_clip_val)
   lr: 1.0e-3
   betas: [0.9, 0.999]

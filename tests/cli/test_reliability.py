@@ -5,16 +5,14 @@ started together on a fresh output root share one corpus and cache; config mista
 from __future__ import annotations
 
 import json
-import os
 import signal
-import subprocess
 import time
 from pathlib import Path
 
 import pytest
 import torch
-from helpers import BIN
 from helpers import run_tool as _run
+from helpers import start_tool
 
 SETTINGS = ["experiment=smoke", "trainer.max_epochs=3", "trainer.limit_train_batches=4", "trainer.limit_val_batches=2",
             "logger=none"]  # fmt: skip
@@ -45,9 +43,7 @@ def test_killed_run_resumes_to_the_uninterrupted_result(task: str, kill: signal.
                                                         tmp_path: Path) -> None:  # fmt: skip
     common = [*SETTINGS, f"task={task}", f"paths.output_root={shared['root'] / 'out'}"]
     killed = tmp_path / "killed"
-    env = {**os.environ, "WANDB_MODE": "offline"}
-    process = subprocess.Popen([str(BIN / "m2l-train"), *common, f"hydra.run.dir={killed}"],
-                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)  # fmt: skip
+    process = start_tool("m2l-train", *common, f"hydra.run.dir={killed}")
     last = killed / "checkpoints" / "last.ckpt"
     deadline = time.monotonic() + 120
     while not last.is_file() and process.poll() is None and time.monotonic() < deadline:
@@ -86,23 +82,8 @@ def test_config_mistakes_get_one_line_saying_what_to_pass(shared: dict, tmp_path
 
 def test_two_runs_started_together_on_a_fresh_output_root_share_one_corpus(tmp_path: Path) -> None:
     root = tmp_path / "out"
-    env = {**os.environ, "WANDB_MODE": "offline"}
-    runs = [
-        subprocess.Popen(
-            [
-                str(BIN / "m2l-train"),
-                *SETTINGS,
-                "trainer.max_epochs=1",
-                f"paths.output_root={root}",
-                f"hydra.run.dir={tmp_path / name}",
-            ],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.PIPE,
-            text=True,
-            env=env,
-        )  # fmt: skip
-        for name in ("a", "b")
-    ]
+    runs = [start_tool("m2l-train", *SETTINGS, "trainer.max_epochs=1", f"paths.output_root={root}",
+                       f"hydra.run.dir={tmp_path / name}") for name in ("a", "b")]  # fmt: skip
     errors = [p.communicate()[1] for p in runs]
     assert [p.returncode for p in runs] == [0, 0], errors
     releases = [p for p in (root / "data").iterdir() if p.is_dir()]

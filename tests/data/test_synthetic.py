@@ -191,3 +191,19 @@ def test_bad_arguments_and_non_empty_folder(tmp_path: Path):
     assert (tmp_path / "full" / "keep.txt").read_text() == "mine"
     out = generate_release("tiny", 0, tmp_path / "full", force=True)
     assert not (out / "keep.txt").exists()
+
+
+def test_preset_lengths_are_the_generated_motions_lengths_without_drawing_them():
+    from m2l_l2m.data.mmm import parse_mmm
+    from m2l_l2m.data.synthetic.release import PRESETS, generate_record, motion_frames_of, motion_ids, preset_lengths
+
+    preset = PRESETS["tiny"]
+    ids = motion_ids(preset, 0)
+    for index in range(4):
+        mmm = generate_record(preset, 0, index, ids[index])[0]
+        assert parse_mmm(mmm.data).num_frames == motion_frames_of(preset, 0, index)[1]
+    lengths = preset_lengths("tiny", 0)
+    frames = {motion_frames_of(preset, 0, i)[1] for i in range(preset.motions)}
+    assert {f for f, _ in lengths} <= frames and all(2 <= w <= 30 for _, w in lengths)
+    assert len(lengths) > preset.motions  # about 2.2 annotations per annotated motion
+    assert preset_lengths("tiny", 0) == lengths

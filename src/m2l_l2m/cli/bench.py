@@ -1,4 +1,5 @@
-"""``m2l bench decode``: batched beam decoding against the per-example implementation."""
+"""``m2l bench decode|generate``: beam decoding and generation, with FLOPs against the matmul peak
+(:mod:`m2l_l2m.perf.flops`); ``m2l bench train`` is :mod:`m2l_l2m.perf.train_bench`."""
 
 from __future__ import annotations
 
@@ -11,6 +12,30 @@ import torch
 
 from m2l_l2m.decoding.describe import beam_describe
 from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage
+from m2l_l2m.perf.flops import count_flops, efficiency, matmul_peak_gflops
+
+
+def _timed(fn, repeats: int) -> tuple[Any, float]:  # noqa: ANN001
+    """(the last result, the median seconds) of ``repeats`` runs of ``fn``."""
+    times, result = [], None
+    for _ in range(max(1, repeats)):
+        started = time.perf_counter()
+        result = fn()
+        times.append(time.perf_counter() - started)
+    return result, statistics.median(times)
+
+
+def _same_tokens(a: torch.Tensor, b: torch.Tensor) -> bool:
+    """Equal token histories [..., L] once both are padded (with PAD, 0) to the same length."""
+    steps = max(a.shape[-1], b.shape[-1])
+    pad = lambda t: torch.nn.functional.pad(t, (0, steps - t.shape[-1]))  # noqa: E731
+    return bool(torch.equal(pad(a), pad(b)))
+
+
+def _same(a, b) -> bool:  # noqa: ANN001
+    """Identical hypotheses: the same tokens, lengths and end flags, scores within float noise."""
+    return bool(torch.equal(a.tokens, b.tokens) and torch.equal(a.lengths, b.lengths)
+                and torch.equal(a.finished, b.finished) and torch.allclose(a.scores, b.scores, atol=1e-4))  # fmt: skip
 
 
 def bench_decode(
@@ -23,43 +48,87 @@ def bench_decode(
     threads: int | None = None,
     seed: int = 0,
     repeats: int = 5,
+    ckpt: str | None = None,
+    motions: str | None = None,
+    limit: int = 512,
 ) -> dict[str, Any]:
-    """Descriptions per second of both implementations on the same random paper-size model and motions.
+    """Descriptions per second of the lean batched search, the plain batched search (every row at
+    every step) and the per-example implementation, with the FLOPs of a lean run and the matmul peak.
 
-    :param steps: motion length at 10 Hz (70: a typical 7 s KIT-ML motion).
+    Without ``ckpt``: a random paper-size model on random motions of ``steps`` steps (hypotheses
+    rarely end, so every search runs ``max_length`` steps). With ``ckpt``: that motion-to-language
+    checkpoint on the motions of ``motions`` (an MMM file, or a release folder or zip; at most
+    ``limit``), in batches of ``batch``, where hypotheses end as the model decides.
+
     :param repeats: batched runs; the median time counts (the per-example run is long enough once).
     """
     if threads:
         torch.set_num_threads(threads)
     torch.manual_seed(seed)
-    model = MotionToLanguage(M2LConfig(vocab_size=vocab_size)).eval()
-    motion = torch.randn(batch, steps, 45)
-    lengths = torch.full((batch,), steps)
-    beam_describe(model, motion[:4], lengths[:4], beam, max_length)  # warm-up
-    times = []
-    for _ in range(max(1, repeats)):
-        started = time.perf_counter()
-        batched = beam_describe(model, motion, lengths, beam, max_length)
-        times.append(time.perf_counter() - started)
-    batched_s = statistics.median(times)
-    n_ref = min(reference_items, batch)
+    if ckpt is None:
+        model = MotionToLanguage(M2LConfig(vocab_size=vocab_size)).eval()
+        batches = [(torch.randn(batch, steps, 45), torch.full((batch,), steps))]
+    else:
+        model, batches = _checkpoint_batches(ckpt, motions, batch, limit)
+    n = sum(int(m.shape[0]) for m, _ in batches)
+    beam_describe(model, *(x[:4] for x in batches[0]), beam, max_length)  # warm-up
+
+    def run(lean: bool) -> list:
+        return [beam_describe(model, m, lengths, beam, max_length, lean=lean) for m, lengths in batches]
+
+    lean, lean_s = _timed(lambda: run(True), repeats)
+    plain, plain_s = _timed(lambda: run(False), repeats)
+    motion, lengths = batches[0]
+    n_ref = min(reference_items, int(motion.shape[0]))
     started = time.perf_counter()
     reference = beam_describe(model, motion[:n_ref], lengths[:n_ref], beam, max_length, reference=True)
     reference_s = time.perf_counter() - started
-    same = bool(torch.equal(batched.tokens[:n_ref], reference.tokens))
-    items, ref_items = batch / batched_s, n_ref / reference_s
+    peak = matmul_peak_gflops()
+    _, flops = count_flops(lambda: run(True))
+    items, ref_items = n / lean_s, n_ref / reference_s
     return {
         "items_per_s": round(items, 1),
+        "plain_items_per_s": round(n / plain_s, 1),
+        "lean_speedup": round(plain_s / lean_s, 2),
         "reference_items_per_s": round(ref_items, 2),
         "ratio": round(items / ref_items, 1),
+        "items_per_s_per_peak_gflops": round(items / peak, 2),
+        **efficiency(flops, lean_s, peak),
+        "flops_per_item": int(flops / n),
         "beam": beam,
         "batch": batch,
+        "items": n,
+        "model": ckpt or "random paper-size",
         "threads": torch.get_num_threads(),
-        "motion_steps": steps,
+        "motion_steps": steps if ckpt is None else round(float(sum(x.sum() for _, x in batches)) / n, 1),
         "max_length": max_length,
-        "decoded_steps": int(batched.tokens.shape[-1]),
-        "same_hypotheses": same,
+        "decoded_steps": max(int(r.tokens.shape[-1]) for r in lean),
+        "mean_words": round(float(sum(r.lengths[:, 0].sum() for r in lean)) / n, 1),
+        "same_hypotheses": all(_same(a, b) for a, b in zip(lean, plain))
+        and _same_tokens(lean[0].tokens[:n_ref], reference.tokens),
     }
+
+
+def _checkpoint_batches(ckpt: str, motions: str | None, batch: int, limit: int):  # noqa: ANN202
+    """The checkpoint's model and its inputs of ``motions`` (preprocessed as ``m2l describe`` does)."""
+    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.data.inputs import iter_motion_inputs, model_input
+    from m2l_l2m.data.motion import pad_motions
+
+    if motions is None:
+        raise ValueError("--ckpt needs --motions: an MMM file, or a KIT-ML release folder or zip")
+    module = load_module(resolve_checkpoint_path(ckpt), "m2l")
+    config = module.hparams.data_state["data_config"]
+    factor, offset = int(config.get("downsample_factor", 10)), int(config.get("eval_offset", 0))
+    features = []
+    for item in iter_motion_inputs(motions, on_error="skip"):
+        features.append(torch.from_numpy(model_input(item, module.hparams.data_state["joints"], module.norm,
+                                                     factor, offset)))  # fmt: skip
+        if len(features) >= limit:
+            break
+    if not features:
+        raise ValueError(f"{motions}: no motion could be read")
+    return module.model.eval(), [pad_motions(features[i : i + batch]) for i in range(0, len(features), batch)]
 
 
 def print_bench(result: dict[str, Any], as_json: bool) -> None:
@@ -67,11 +136,16 @@ def print_bench(result: dict[str, Any], as_json: bool) -> None:
         print(json.dumps(result))
         return
     print(
-        f"batched beam search (W={result['beam']}, batch {result['batch']}, {result['threads']} threads, "
-        f"motions of {result['motion_steps']} steps, {result['decoded_steps']} decoding steps): "
-        f"{result['items_per_s']:.1f} descriptions/s\n"
-        f"per-example implementation: {result['reference_items_per_s']:.2f} descriptions/s\n"
-        f"ratio: {result['ratio']:.1f}x; identical hypotheses: {result['same_hypotheses']}"
+        f"batched beam search of {result['model']} (W={result['beam']}, batch {result['batch']}, "
+        f"{result['items']} motions of {result['motion_steps']} steps, {result['threads']} threads, at most "
+        f"{result['decoded_steps']} decoding steps, {result['mean_words']} words in the best): "
+        f"{result['items_per_s']:.1f} descriptions/s lean, {result['plain_items_per_s']:.1f} plain "
+        f"({result['lean_speedup']:.2f}x)\n"
+        f"per-example implementation: {result['reference_items_per_s']:.2f} descriptions/s "
+        f"(batched lean {result['ratio']:.1f}x); identical hypotheses: {result['same_hypotheses']}\n"
+        f"{result['flops_per_item'] / 1e6:.1f} MFLOP per description; {result['achieved_gflops']:.1f} GFLOP/s "
+        f"against a matmul peak of {result['peak_gflops']:.1f} ({result['peak_fraction']:.0%}); "
+        f"{result['items_per_s_per_peak_gflops']:.2f} descriptions/s per GFLOP/s of peak"
     )
 
 
@@ -84,6 +158,7 @@ def bench_generate(
     vocab_size: int = 1344,
     threads: int | None = None,
     seed: int = 0,
+    compile_cells: bool = False,
 ) -> dict[str, Any]:
     """Motions per second of batched sampling beam generation (paper-size model, random weights)
     against the per-example implementation; every motion runs ``steps`` steps (the flag is kept on).
@@ -106,17 +181,35 @@ def bench_generate(
     started = time.perf_counter()
     beam_generate(model, words, lengths, beam, samples, steps, seed=seed)
     batched_s = time.perf_counter() - started
+    peak = matmul_peak_gflops()
+    _, flops = count_flops(lambda: beam_generate(model, words, lengths, beam, samples, steps, seed=seed))
     n_ref = min(reference_items, batch)
     started = time.perf_counter()
     beam_generate(model, words[:n_ref], lengths[:n_ref], beam, samples, steps, seed=seed, reference=True)
     reference_s = time.perf_counter() - started
     items, ref_items = batch / batched_s, n_ref / reference_s
     fused_s, plain_s = _bench_ln_gru_training_step(steps)
+    compiled = {}
+    if compile_cells:  # the same search with the compiled LN-GRU step, compiled first
+        from m2l_l2m.perf.train_bench import _set_compiled
+
+        _set_compiled(model, True)
+        started = time.perf_counter()
+        beam_generate(model, words, lengths, beam, samples, 3, seed=seed)
+        compile_s = time.perf_counter() - started
+        started = time.perf_counter()
+        beam_generate(model, words, lengths, beam, samples, steps, seed=seed)
+        compiled_s = time.perf_counter() - started
+        _set_compiled(model, False)
+        compiled = {"compiled_items_per_s": round(batch / compiled_s, 2), "compile_s": round(compile_s, 1),
+                    "compile_speedup": round(batched_s / compiled_s, 2)}  # fmt: skip
     return {
         "items_per_s": round(items, 2),
         "reference_items_per_s": round(ref_items, 3),
         "ratio": round(items / ref_items, 1),
         "frames_per_s": round(items * steps, 1),
+        **efficiency(flops, batched_s, peak),
+        "flops_per_item": int(flops / batch),
         "beam": beam,
         "samples": samples,
         "batch": batch,
@@ -125,6 +218,7 @@ def bench_generate(
         "ln_gru_train_step_s": round(fused_s, 3),
         "plain_ln_gru_train_step_s": round(plain_s, 3),
         "ln_gru_speedup": round(plain_s / fused_s, 2),
+        **compiled,
     }
 
 
@@ -179,7 +273,15 @@ def print_generate_bench(result: dict[str, Any], as_json: bool) -> None:
         f"{result['threads']} threads, {result['motion_steps']} steps): {result['items_per_s']:.2f} motions/s, "
         f"{result['frames_per_s']:.0f} frames/s\n"
         f"per-example implementation: {result['reference_items_per_s']:.3f} motions/s; ratio {result['ratio']:.1f}x\n"
+        f"{result['flops_per_item'] / 1e9:.2f} GFLOP per motion; {result['achieved_gflops']:.1f} GFLOP/s against a "
+        f"matmul peak of {result['peak_gflops']:.1f} ({result['peak_fraction']:.0%})\n"
         f"layer-normalised GRU training step (400 units, {result['motion_steps']} steps, batch 64): fused "
         f"{result['ln_gru_train_step_s']:.3f} s, plain {result['plain_ln_gru_train_step_s']:.3f} s "
         f"({result['ln_gru_speedup']:.2f}x)"
+        + (
+            f"\ncompiled LN-GRU step: {result['compiled_items_per_s']:.2f} motions/s ({result['compile_speedup']:.2f}x "
+            f"eager; compiling took {result['compile_s']:.0f} s)"
+            if "compile_speedup" in result
+            else ""
+        )
     )

@@ -1,8 +1,10 @@
-"""``m2l bench decode|generate``: benchmarks that print figures (the timing code is in :mod:`m2l_l2m.cli.bench`)."""
+"""``m2l bench decode|generate|train``: benchmarks that print figures (the timing code is in
+:mod:`m2l_l2m.cli.bench` and :mod:`m2l_l2m.perf.train_bench`)."""
 
 from __future__ import annotations
 
 import argparse
+import json
 
 
 def cmd_bench_decode(args: argparse.Namespace) -> int:
@@ -10,7 +12,8 @@ def cmd_bench_decode(args: argparse.Namespace) -> int:
 
     result = bench_decode(
         batch=args.batch, beam=args.beam, steps=args.steps, max_length=args.max_length,
-        reference_items=args.reference_items, threads=args.threads,
+        reference_items=args.reference_items, threads=args.threads, repeats=args.repeats, ckpt=args.ckpt,
+        motions=args.motions, limit=args.limit,
     )  # fmt: skip
     print_bench(result, args.json)
     return 0
@@ -20,23 +23,40 @@ def cmd_bench_generate(args: argparse.Namespace) -> int:
     from m2l_l2m.cli.bench import bench_generate, print_generate_bench
 
     result = bench_generate(batch=args.batch, beam=args.beam, samples=args.samples, steps=args.steps,
-                            reference_items=args.reference_items, threads=args.threads)  # fmt: skip
+                            reference_items=args.reference_items, threads=args.threads,
+                            compile_cells=args.compile)  # fmt: skip
     print_generate_bench(result, args.json)
+    return 0
+
+
+def cmd_bench_train(args: argparse.Namespace) -> int:
+    from m2l_l2m.perf.train_bench import bench_train, print_train_bench
+
+    result = bench_train(task=args.task, batch=args.batch, batches=args.batches, compile_cells=args.compile,
+                         threads=args.threads)  # fmt: skip
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print_train_bench(result)
     return 0
 
 
 def add_commands(commands: argparse._SubParsersAction) -> None:
     """Add the ``bench`` group to the ``m2l`` parser."""
-    bench = commands.add_parser("bench", help="benchmarks that print figures").add_subparsers(
-        dest="bench_command", required=True
-    )
-    decode = bench.add_parser("decode", help="batched beam decoding vs the per-example implementation")
+    bench = commands.add_parser(
+        "bench", help="benchmarks that print figures, with FLOPs against this machine's matmul peak"
+    ).add_subparsers(dest="bench_command", required=True)
+    decode = bench.add_parser("decode", help="beam decoding: lean, plain and per-example searches")
     decode.add_argument("--json", action="store_true")
     decode.add_argument("--batch", type=int, default=128)
     decode.add_argument("--beam", type=int, default=5)
-    decode.add_argument("--steps", type=int, default=70, help="motion length at 10 Hz")
+    decode.add_argument("--steps", type=int, default=70, help="motion length at 10 Hz (random model)")
     decode.add_argument("--max-length", type=int, default=30, help="words per description")
     decode.add_argument("--reference-items", type=int, default=8, help="motions for the per-example run")
+    decode.add_argument("--repeats", type=int, default=5, help="timed runs of each batched search (median)")
+    decode.add_argument("--ckpt", default=None, help="a trained m2l checkpoint or run folder instead of random weights")
+    decode.add_argument("--motions", default=None, help="with --ckpt: an MMM file, or a release folder or zip")
+    decode.add_argument("--limit", type=int, default=512, help="with --ckpt: at most this many motions")
     decode.add_argument("--threads", type=int, default=None)
     decode.set_defaults(func=cmd_bench_decode)
     generate = bench.add_parser("generate", help="batched sampling beam generation vs per-example; LN-GRU step")
@@ -46,5 +66,14 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     generate.add_argument("--samples", type=int, default=10)
     generate.add_argument("--steps", type=int, default=70, help="motion length at 10 Hz")
     generate.add_argument("--reference-items", type=int, default=2)
+    generate.add_argument("--compile", action="store_true", help="also time the torch.compile'd LN-GRU steps")
     generate.add_argument("--threads", type=int, default=None)
     generate.set_defaults(func=cmd_bench_generate)
+    train = bench.add_parser("train", help="full training steps at paper size on KIT-ML-like lengths")
+    train.add_argument("--task", choices=("m2l", "l2m"), default="l2m")
+    train.add_argument("--json", action="store_true")
+    train.add_argument("--batch", type=int, default=64)
+    train.add_argument("--batches", type=int, default=4, help="timed batches per batching scheme")
+    train.add_argument("--compile", action="store_true", help="l2m: the LN-GRU steps through torch.compile")
+    train.add_argument("--threads", type=int, default=None)
+    train.set_defaults(func=cmd_bench_train)

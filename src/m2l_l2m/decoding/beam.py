@@ -77,19 +77,23 @@ def beam_search(
     eos_id: int,
     pad_id: int = 0,
     length_penalty: float = 0.0,
+    lean: bool = True,
 ) -> BeamResult:
     """Batched beam search: all B inputs and W beams advance together as B*W rows.
 
     :param state: the decoding state of the B inputs (rows in input order); it is expanded to
         B*W rows here and reordered by index after each step.
     :param length_penalty: alpha of :func:`length_normalised` for the final ranking (0: off, as the paper).
+    :param lean: less work for the same result: the first step runs once per input (its W rows are
+        identical), and finished hypotheses leave the model's batch (their rows only carry PAD at no
+        cost from then on; fairseq prunes whole finished inputs). ``False`` runs every row at every
+        step (for tests and benchmarks).
     """
     if width < 1 or max_length < 1:
         raise ValueError(f"width and max_length must be positive, got {width} and {max_length}")
     device = _device_of(state)
     b, w = batch_size, width
     rows = torch.arange(b, device=device).repeat_interleave(w)
-    state = reorder(state, rows)
     scores = torch.full((b, w), float("-inf"), device=device)
     scores[:, 0] = 0.0  # all beams start equal: expand only the first at step one
     last = torch.full((b * w,), sos_id, dtype=torch.long, device=device)
@@ -102,12 +106,25 @@ def beam_search(
     # each row is cut to its top W before the per-input top W of W*W (same result as W*V, less work).
     frozen = torch.full((w,), float("-inf"), device=device)
     frozen[0] = 0.0
-    for _ in range(max_length):
-        log_probs, state = step(last, state)
+    held = None  # the rows (of B*W) whose state is held, in order; None: all of them
+    for t in range(max_length):
+        if t == 0 and lean:  # the W rows of an input are identical at the start: one step per input
+            log_probs, state = step(last[::w], state)
+            log_probs = log_probs.repeat_interleave(w, dim=0)
+            state = reorder(state, rows)
+        else:
+            if t == 0:
+                state = reorder(state, rows)
+            log_probs, state = step(last if held is None else last[held], state)
         if log_probs.shape[-1] < w:
             raise ValueError(f"beam width {w} exceeds the vocabulary ({log_probs.shape[-1]} tokens)")
         log_probs[:, list(banned)] = float("-inf")
         row_lp, row_tokens = log_probs.topk(w, dim=1)
+        if held is not None:  # rows that left the batch are finished: they offer PAD at no cost
+            row_lp = frozen.expand(b * w, w).clone().index_copy_(0, held, row_lp)
+            row_tokens = torch.full((b * w, w), pad_id, dtype=torch.long, device=device).index_copy_(
+                0, held, row_tokens
+            )
         if bool(finished.any()):
             row_lp = torch.where(finished[:, None], frozen, row_lp)
             row_tokens = row_tokens.masked_fill(finished[:, None], pad_id)
@@ -115,7 +132,6 @@ def beam_search(
         scores, flat = candidates.topk(w, dim=1)
         parent = (offsets + torch.div(flat, w, rounding_mode="floor")).reshape(-1)
         last = row_tokens.reshape(b, w * w).gather(1, flat).reshape(-1)
-        state = reorder(state, parent)
         parent_finished = finished[parent]
         parents.append(parent)
         choices.append(last)
@@ -123,6 +139,20 @@ def beam_search(
         finished = parent_finished | (last == eos_id)
         if bool(finished.all()):
             break
+        if not lean or (held is None and not bool(finished.any())):
+            state = reorder(state, parent)
+            continue
+        # lean: a finished row is never expanded again, so its state is not needed; a live row's
+        # parent was live, so it is among the rows held
+        live = torch.nonzero(~finished).reshape(-1)
+        if held is None:
+            source = parent[live]
+        else:
+            position = torch.full((b * w,), -1, dtype=torch.long, device=device)
+            position[held] = torch.arange(held.shape[0], device=device)
+            source = position[parent[live]]
+        state = reorder(state, source)
+        held = live
     tokens = _backtrack(parents, choices)
     result = BeamResult(
         tokens=tokens.reshape(b, w, -1),

@@ -28,13 +28,15 @@ def beam_describe(
     max_length: int = 40,
     length_penalty: float = 0.0,
     reference: bool = False,
+    lean: bool = True,
 ) -> BeamResult:
-    """Beam search for a batch of motions [B, T, F] with lengths [B] (``reference``: per example)."""
-    search = beam_search_reference if reference else beam_search
+    """Beam search for a batch of motions [B, T, F] with lengths [B] (``reference``: per example;
+    ``lean``: see :func:`~m2l_l2m.decoding.beam.beam_search`, the same result)."""
     state = model.initial_state(motion, motion_lengths)
-    return search(
-        model.step, reorder_state, state, motion.shape[0], width, max_length, SOS_ID, EOS_ID, PAD_ID, length_penalty
-    )
+    args = (model.step, reorder_state, state, motion.shape[0], width, max_length, SOS_ID, EOS_ID, PAD_ID)
+    if reference:
+        return beam_search_reference(*args, length_penalty)
+    return beam_search(*args, length_penalty, lean=lean)
 
 
 def to_descriptions(result: BeamResult, vocab: Vocabulary) -> list[list[Description]]:

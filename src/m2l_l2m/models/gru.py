@@ -13,12 +13,52 @@ from torch import nn
 from torch.nn import functional as F
 
 
-class LayerNormGRUCell(nn.Module):
-    """One layer-normalised GRU layer in one direction; weights fused over the three gates (r, z, n)."""
+def ln_gru_step(
+    gi: torch.Tensor, h: torch.Tensor, weight_hh: torch.Tensor, ln_weight: torch.Tensor, ln_bias: torch.Tensor,
+    eps: float,
+) -> torch.Tensor:  # fmt: skip
+    """One layer-normalised GRU step: projected inputs ``gi`` [N, 3H], state ``h`` [N, H], recurrent
+    weights [3H, H] and the recurrent layer norms' [3, H] scale and shift -> the next state [N, H]."""
+    hidden = h.shape[-1]
+    gh = h @ weight_hh.t()
+    gh = F.layer_norm(gh.reshape(-1, 3, hidden), (hidden,), eps=eps)
+    gh = torch.addcmul(ln_bias, gh, ln_weight).reshape(-1, 3 * hidden)
+    i_r, i_z, i_n = gi.chunk(3, -1)
+    h_r, h_z, h_n = gh.chunk(3, -1)
+    r = torch.sigmoid(i_r + h_r)
+    z = torch.sigmoid(i_z + h_z)
+    n = torch.tanh(i_n + r * h_n)
+    return n + z * (h - n)
 
-    def __init__(self, input_size: int, hidden_size: int, eps: float = 1e-5) -> None:
+
+_COMPILED_STEP = None
+
+
+def compiled_ln_gru_step():  # noqa: ANN201
+    """:func:`ln_gru_step` through ``torch.compile`` (inductor: the layer norm and the gates fused
+    into one kernel around the matmul), shared by all cells (the weights are arguments).
+
+    The first call compiles for its shapes (seconds to a minute on a CPU, with the system's C++
+    compiler); a second shape compiles once more, for any size (torch's automatic dynamic shapes).
+    Shapes fixed from the start matter: compiled for dynamic shapes at once, the step ran 1.2x
+    slower than eager in training and 2x in generation on the 2-core machine (README "Benchmarks").
+    """
+    global _COMPILED_STEP
+    if _COMPILED_STEP is None:
+        _COMPILED_STEP = torch.compile(ln_gru_step)
+    return _COMPILED_STEP
+
+
+class LayerNormGRUCell(nn.Module):
+    """One layer-normalised GRU layer in one direction; weights fused over the three gates (r, z, n).
+
+    :param compiled: run the recurrent step through :func:`compiled_ln_gru_step` (``model.net.compile``).
+    """
+
+    def __init__(self, input_size: int, hidden_size: int, eps: float = 1e-5, compiled: bool = False) -> None:
         super().__init__()
         self.input_size, self.hidden_size, self.eps = input_size, hidden_size, eps
+        self.compiled = compiled
         self.weight_ih = nn.Parameter(torch.empty(3 * hidden_size, input_size))
         self.weight_hh = nn.Parameter(torch.empty(3 * hidden_size, hidden_size))
         self.ln_ih_weight = nn.Parameter(torch.ones(3, hidden_size))
@@ -41,13 +81,8 @@ class LayerNormGRUCell(nn.Module):
 
     def step(self, gi: torch.Tensor, h: torch.Tensor) -> torch.Tensor:
         """One step from projected inputs ``gi`` [N, 3H] and state ``h`` [N, H] to the next state [N, H]."""
-        gh = self._norm(h @ self.weight_hh.t(), self.ln_hh_weight, self.ln_hh_bias)
-        i_r, i_z, i_n = gi.chunk(3, -1)
-        h_r, h_z, h_n = gh.chunk(3, -1)
-        r = torch.sigmoid(i_r + h_r)
-        z = torch.sigmoid(i_z + h_z)
-        n = torch.tanh(i_n + r * h_n)
-        return n + z * (h - n)
+        step = compiled_ln_gru_step() if self.compiled else ln_gru_step
+        return step(gi, h, self.weight_hh, self.ln_hh_weight, self.ln_hh_bias, self.eps)
 
     def forward(
         self, x: torch.Tensor, h0: torch.Tensor | None = None, lengths: torch.Tensor | None = None
@@ -86,14 +121,16 @@ def reverse_padded(x: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
 class LayerNormBiGRU(nn.Module):
     """Stacked bidirectional layer-normalised GRU; both directions' outputs concatenated between layers."""
 
-    def __init__(self, input_size: int, hidden_size: int, num_layers: int = 2, dropout: float = 0.0) -> None:
+    def __init__(
+        self, input_size: int, hidden_size: int, num_layers: int = 2, dropout: float = 0.0, compiled: bool = False
+    ) -> None:
         super().__init__()
         self.forward_cells = nn.ModuleList()
         self.backward_cells = nn.ModuleList()
         for i in range(num_layers):
             size = input_size if i == 0 else 2 * hidden_size
-            self.forward_cells.append(LayerNormGRUCell(size, hidden_size))
-            self.backward_cells.append(LayerNormGRUCell(size, hidden_size))
+            self.forward_cells.append(LayerNormGRUCell(size, hidden_size, compiled=compiled))
+            self.backward_cells.append(LayerNormGRUCell(size, hidden_size, compiled=compiled))
         self.dropout = nn.Dropout(dropout)
 
     def forward(self, x: torch.Tensor, lengths: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:

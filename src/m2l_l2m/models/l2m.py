@@ -40,6 +40,7 @@ class L2MConfig:
     progress_input: bool = False  # feed the decoder t / L and (L - t) / L (L: the true or predicted length)
     attention: bool = False  # the decoder's head also reads the words, attended with its top state (not in the paper)
     attention_kind: str = "luong"  # or "bahdanau"
+    compile: bool = False  # the LN-GRU steps through torch.compile (models/gru.py); same results
 
     def __post_init__(self) -> None:
         if self.reduction < 1:
@@ -91,7 +92,7 @@ class SentenceEncoder(nn.Module):
         super().__init__()
         self.embedding = nn.Embedding(cfg.vocab_size, cfg.embedding_size)
         self.dropout = nn.Dropout(cfg.dropout)
-        self.rnn = LayerNormBiGRU(cfg.embedding_size, cfg.encoder_units, cfg.encoder_layers, cfg.dropout)
+        self.rnn = LayerNormBiGRU(cfg.embedding_size, cfg.encoder_units, cfg.encoder_layers, cfg.dropout, cfg.compile)
 
     def forward(self, words: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
         """[B, L] ids with true lengths [B] -> context [B, 2*units]."""
@@ -193,7 +194,7 @@ class MotionDecoder(nn.Module):
         self.previous = PreviousStepInput(cfg)
         step_input = cfg.frame_input_size + cfg.context_size
         self.layers = nn.ModuleList(
-            LayerNormGRUCell(step_input + (cfg.decoder_units if i > 0 else 0), cfg.decoder_units)
+            LayerNormGRUCell(step_input + (cfg.decoder_units if i > 0 else 0), cfg.decoder_units, compiled=cfg.compile)
             for i in range(cfg.decoder_layers)
         )
         self.dropout = nn.Dropout(cfg.dropout)

@@ -48,7 +48,7 @@ class _Canvas:
 
     def __init__(self, spec: MotionSpec, rng: np.random.Generator, rest: tuple[float, float], action: float):
         self.spec, self.rng = spec, rng
-        self.n = int(round((rest[0] + action + rest[1]) * FPS))
+        self.n = motion_frames(rest, action)
         t = np.arange(self.n) / FPS
         self.tau = t - rest[0]
         self.action = action
@@ -86,6 +86,11 @@ def _envelope(tau: np.ndarray, action: float, ramp: float) -> np.ndarray:
     fall = np.clip((action - tau) / ramp, 0, 1)
     x = np.minimum(rise, fall)
     return x * x * (3 - 2 * x)
+
+
+def motion_frames(rest: tuple[float, float], action: float) -> int:
+    """Frames of a motion with rest poses of ``rest`` seconds before and after ``action`` seconds."""
+    return int(round((rest[0] + action + rest[1]) * FPS))
 
 
 def action_duration(spec: MotionSpec, rng: np.random.Generator) -> float:

@@ -17,9 +17,10 @@ import numpy as np
 from filelock import FileLock
 
 from m2l_l2m.data.mmm import format_mmm
-from m2l_l2m.data.synthetic.animate import animate
+from m2l_l2m.data.synthetic.animate import action_duration, animate, motion_frames
 from m2l_l2m.data.synthetic.language import describe
 from m2l_l2m.data.synthetic.spec import MotionSpec
+from m2l_l2m.data.text import tokenize
 
 GENERATOR_VERSION = 2
 SIGNIFICANT_DIGITS = 6  # as the release files
@@ -209,3 +210,32 @@ def ensure_release(preset: str, seed: int, root: str | Path = "outputs/data", wo
         if out.is_dir() and any(out.iterdir()):
             return out
         return generate_release(preset, seed, out, workers=n_workers)
+
+
+def motion_frames_of(preset: Preset, seed: int, index: int) -> tuple[MotionSpec, int]:
+    """What motion number ``index`` shows and its length in 100 Hz frames, without drawing it."""
+    rng = record_rng(seed, index)
+    spec = MotionSpec.sample(rng, p_long=preset.p_long)
+    action = action_duration(spec, rng)
+    return spec, motion_frames((float(rng.uniform(0.4, 1.0)), float(rng.uniform(0.4, 1.0))), action)
+
+
+def preset_lengths(preset: str, seed: int = 0) -> list[tuple[int, int]]:
+    """(motion frames at 100 Hz, words) of every annotation of a corpus like the preset's, without
+    drawing the motions (a second for ``kit``, against a minute to generate it): for benchmarks that
+    need the corpus's length distribution.
+
+    The motions' lengths are the generated ones exactly; how many annotations each has follows the
+    preset's distribution, and their sentences come from the same grammar, drawn from a stream of
+    their own (so they are not the generated corpus's sentences).
+    """
+    p = check_arguments(preset, seed)
+    out = []
+    for index in range(p.motions):
+        spec, frames = motion_frames_of(p, seed, index)
+        words_rng = np.random.default_rng([seed, 2, index])
+        if words_rng.random() < p.p_unannotated:
+            continue
+        for _ in range(1 + int(words_rng.choice(4, p=p.annotation_counts))):
+            out.append((frames, len(tokenize(describe(spec, words_rng)))))
+    return out

@@ -1,0 +1,1 @@
+"""The interactive demo page: ``m2l demo`` (Gradio, the ``demo`` extra)."""

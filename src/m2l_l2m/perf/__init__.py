@@ -1,0 +1,1 @@
+"""Measuring speed against the machine: FLOP counts of what ran and the matmul peak."""

@@ -1,0 +1,66 @@
+"""The benchmarks print their figures with FLOP counts against a measured matmul peak."""
+
+import json
+
+import pytest
+import torch
+
+from m2l_l2m.cli.main import main
+from m2l_l2m.perf.flops import count_flops, efficiency, matmul_peak_gflops
+
+
+def test_flop_count_of_known_products_and_layer_norm():
+    a, b = torch.randn(3, 5), torch.randn(5, 7)
+    _, flops = count_flops(lambda: a @ b)
+    assert flops == 2 * 3 * 5 * 7
+    gru = torch.nn.GRU(4, 6, batch_first=True)
+    _, flops = count_flops(lambda: gru(torch.randn(2, 3, 4)))
+    assert flops == 2 * 2 * 3 * (4 * 18 + 6 * 18)  # input and recurrent products of 3 gates per step
+    _, flops = count_flops(lambda: torch.nn.functional.layer_norm(torch.randn(4, 10), (10,)))
+    assert flops == 5 * 40
+
+
+def test_efficiency_keys_and_peak():
+    assert efficiency(2_000_000_000, 0.5, 8.0) == {
+        "flops": 2_000_000_000,
+        "achieved_gflops": 4.0,
+        "peak_gflops": 8.0,
+        "peak_fraction": 0.5,
+    }
+    assert matmul_peak_gflops(size=128, repeats=2) > 0
+
+
+def test_bench_decode_reports_lean_plain_and_flops(capsys):
+    assert main(["bench", "decode", "--json", "--batch", "6", "--steps", "5", "--max-length", "4",
+                 "--reference-items", "2", "--repeats", "1"]) == 0  # fmt: skip
+    result = json.loads(capsys.readouterr().out)
+    assert result["same_hypotheses"] is True and result["items"] == 6
+    for key in (
+        "items_per_s",
+        "plain_items_per_s",
+        "lean_speedup",
+        "flops",
+        "achieved_gflops",
+        "peak_gflops",
+        "peak_fraction",
+        "items_per_s_per_peak_gflops",
+    ):
+        assert result[key] > 0, key
+    # per description: the encoder, then 4 steps of the decoder's products (the first once per input)
+    assert result["flops_per_item"] > 4 * 2 * 256 * 1344
+
+
+def test_bench_decode_on_a_checkpoint_needs_motions(capsys):
+    assert main(["bench", "decode", "--ckpt", "x.ckpt"]) == 2
+    assert "--ckpt needs --motions" in capsys.readouterr().err
+
+
+def test_bench_train_m2l_reports_both_batchings_and_the_epoch_projection(capsys):
+    assert main(["bench", "train", "--task", "m2l", "--json", "--batch", "4", "--batches", "1"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    for scheme in ("random", "bucketed"):
+        r = result[scheme]
+        assert r["samples_per_s"] > 0 and r["flops"] > 0 and 0 < r["peak_fraction"] < 1
+        assert r["kitml_epoch_s"] == pytest.approx(49496 / r["samples_per_s"], rel=0.01)
+        assert r["paper_100_epochs_h"] == pytest.approx(r["kitml_epoch_s"] * 100 / 3600, abs=0.06)
+    assert result["bucketed"]["padding_fraction"] < result["random"]["padding_fraction"]
