@@ -50,8 +50,7 @@ BIN = Path(sys.executable).parent  # the environment's console scripts (m2l, m2l
 
 def run_tool(tool: str, *args: str, check: bool = True, forked: bool = True) -> subprocess.CompletedProcess:
     """Run one of the package's console scripts as a user would, wandb offline: forked from a process
-    that imported it once (:mod:`tool_fork`), or a plain subprocess with ``forked=False`` (joblib's
-    loky workers hang at the end of a sweep run from a forked multiprocessing child)."""
+    that imported it once (:mod:`tool_fork`), or a plain subprocess with ``forked=False``."""
     env = {**os.environ, "WANDB_MODE": "offline", "WANDB_SILENT": "true", "WANDB_DISABLE_GIT": "true"}
     if forked and tool_fork.enabled():
         result = tool_fork.run_forked(tool, list(args), env)

@@ -3,7 +3,8 @@
 Starting ``m2l-train`` imports torch, Lightning and Hydra, about 7-9 s on the 2-core machine, which
 was most of the suite's time. Here a multiprocessing fork server imports the entry points once; each
 call forks a fresh process from it that runs one command as its console script would (argv, its own
-environment and working folder, stdout and stderr to files, atexit handlers run at the end) and
+environment and working folder, stdout and stderr to files, threads joined and atexit handlers run at the
+end, as the interpreter does) and
 exits with the command's code. The server does no torch work before it forks, so no thread pool is
 copied into the children. ``M2L_TEST_FORK=0`` runs every command as a plain subprocess instead;
 ``tests/cli/test_cli_main.py::test_console_script_is_installed`` always does.
@@ -18,6 +19,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import threading
 import traceback
 from pathlib import Path
 
@@ -67,7 +69,10 @@ def _run_entry_point(tool: str, args: list[str], env: dict[str, str], cwd: str, 
         traceback.print_exc()
         code = 1
     try:
-        atexit._run_exitfuncs()  # multiprocessing children skip them; a real process runs them
+        # what the interpreter does at exit, in its order (multiprocessing children skip it): join
+        # the non-daemon threads and run their exit hooks (loky stops its workers there), then atexit
+        threading._shutdown()
+        atexit._run_exitfuncs()
     finally:
         sys.stdout.flush()
         sys.stderr.flush()

@@ -14,8 +14,9 @@ import torch
 from helpers import run_tool as _run
 from helpers import start_tool
 
+# resumption is the subject, not the pictures (they leave the random stream alone, so nothing else changes)
 SETTINGS = ["experiment=smoke", "trainer.max_epochs=3", "trainer.limit_train_batches=4", "trainer.limit_val_batches=2",
-            "logger=none"]  # fmt: skip
+            "logger=none", "callbacks.generated_motions=null", "callbacks.tsne=null"]  # fmt: skip
 
 
 def _metrics(run: Path) -> dict[str, float]:

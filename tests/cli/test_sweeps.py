@@ -8,7 +8,8 @@ import yaml
 from helpers import BIN
 from helpers import run_tool as _run
 
-SMOKE = ["experiment=smoke", "logger=csv"]
+# the sweeps are the subject here, not the pictures: no t-SNE (nor generated-motion plots)
+SMOKE = ["experiment=smoke", "logger=csv", "callbacks.tsne=null", "callbacks.generated_motions=null"]
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +51,7 @@ def test_submitit_local_launcher_runs_the_smoke_experiment(output_root: Path, tm
 def test_joblib_launcher_runs_jobs_in_parallel_processes(output_root: Path, tmp_path: Path):
     sweep = tmp_path / "joblib"
     _run("m2l-train", "-m", *SMOKE, "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "model.optim.lr=1e-3,3e-3",
-         f"paths.output_root={output_root}", f"hydra.sweep.dir={sweep}", forked=False)  # fmt: skip
+         f"paths.output_root={output_root}", f"hydra.sweep.dir={sweep}")  # fmt: skip
     assert _jobs(sweep) == ["0", "1"]
     for job in "01":
         assert json.loads((sweep / job / "metrics.json").read_text())["status"] == "finished"
