@@ -217,16 +217,19 @@ def test_multirun_gives_one_job_folder_with_metrics_per_value(smoke_run, tmp_pat
 
 
 @pytest.mark.parametrize("task", ["m2l", "l2m"])
-def test_bf16_autocast_trains_both_directions_with_finite_losses(task: str, smoke_run, l2m_run, tmp_path: Path):
+def test_bf16_autocast_trains_both_directions_with_finite_losses(task: str, smoke_run, tmp_path: Path):
     """What `trainer=gpu trainer.precision=bf16-mixed` does on a GPU, checked with CPU autocast: the
-    same run as the float32 smoke run, with finite losses close to its own but not equal to them."""
+    same run in float32 and in bf16 autocast; finite losses, close to each other but not equal."""
     extra = [f"roundtrip.m2l_ckpt={smoke_run['run']}"] if task == "l2m" else []
-    _run("m2l-train", "experiment=smoke", f"task={task}", "trainer.precision=bf16-mixed", "logger=none",
-         "callbacks.tsne=null", "callbacks.generated_motions=null", *extra, f"paths.output_root={smoke_run['out']}",
-         f"hydra.run.dir={tmp_path}")  # fmt: skip
-    metrics = json.loads((tmp_path / "metrics.json").read_text())["metrics"]
-    losses = {k: v for k, v in metrics.items() if "loss" in k}
+    runs = {}
+    for precision in ("32-true", "bf16-mixed"):
+        run = tmp_path / precision
+        _run("m2l-train", "experiment=smoke", f"task={task}", f"trainer.precision={precision}", "logger=none",
+             "callbacks.tsne=null", "callbacks.generated_motions=null", *extra,
+             f"paths.output_root={smoke_run['out']}", f"hydra.run.dir={run}")  # fmt: skip
+        runs[precision] = json.loads((run / "metrics.json").read_text())["metrics"]
+    bf16, float32 = runs["bf16-mixed"], runs["32-true"]
+    losses = {k: v for k, v in bf16.items() if "loss" in k}
     assert losses and all(math.isfinite(v) for v in losses.values()), losses
-    float32 = json.loads(((smoke_run["run"] if task == "m2l" else l2m_run) / "metrics.json").read_text())["metrics"]
-    assert metrics["val/loss"] != float32["val/loss"]  # autocast was on
-    assert metrics["val/loss"] == pytest.approx(float32["val/loss"], rel=0.02)
+    assert bf16["val/loss"] != float32["val/loss"]  # autocast was on
+    assert bf16["val/loss"] == pytest.approx(float32["val/loss"], rel=0.02)

@@ -70,12 +70,13 @@ def test_ddp_sim_validation_bleu_equals_single_process_bleu(trained, tiny_releas
     ddp = _validate(checkpoint, _datamodule(tiny_release, cache, bucket), devices=2, strategy="ddp_spawn")
     ranks = [f"val/bleu_rank{k}" for k in (1, 2, 3)]
     assert single[ranks[0]] > 0.05  # a model that says something: the equality is not 0 == 0
-    assert ddp[ranks[0]] == pytest.approx(single[ranks[0]], abs=1e-6)
-    # Lower ranks hold near-ties between hypotheses: the ranks' batches differ from the single
-    # process's (length buckets per shard), so the last bits of the scores differ and a tie can flip
-    # (a fresh-clone CI run measured rank 2 at 0.7093 against 0.7105). Rank 1, held to 1e-6 above,
-    # still catches a motion counted twice, which is what this test guards against.
-    for key in ranks[1:]:
+    # The ranks' batches differ from the single process's (shards, length buckets per shard), so the
+    # last bits of the scores differ (a product's rounding depends on how many rows it has, and the
+    # lean beam search changes that as hypotheses finish) and a near-tie between hypotheses can flip:
+    # a fresh-clone CI run measured rank 2 at 0.7093 against 0.7105, a full local run rank 1 at
+    # 0.9163 against 0.9171. A motion counted twice or left out is what this test guards against:
+    # the validation loss, a mean over every target word, catches it at 1e-5.
+    for key in ranks:
         assert ddp[key] == pytest.approx(single[key], abs=5e-3), key
     assert ddp["val/loss"] == pytest.approx(single["val/loss"], rel=1e-5)
 
