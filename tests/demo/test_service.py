@@ -31,7 +31,7 @@ def test_generate_names_unknown_words_and_refuses_empty_or_unknown_sentences(dem
     for sentence in ("", "   ", "!!!"):
         empty = demo_service.generate(sentence)
         assert empty.motions == [] and "Type a sentence" in empty.message
-    unknown = demo_service.generate("zorblat quux")
+    unknown = demo_service.generate("zorblat quux zorblat")
     assert unknown.motions == [] and "None of the words" in unknown.message and "zorblat" in unknown.message
 
 

@@ -120,8 +120,8 @@ class DemoService:
         tokens = tokenize(sentence or "")
         if not tokens:
             return GenerateAnswer("Type a sentence first, e.g. “a person walks forward slowly”.")
-        unknown = self.l2m.vocab.unknown(tokens)
-        if len(unknown) == len(tokens):
+        unknown = list(dict.fromkeys(self.l2m.vocab.unknown(tokens)))  # each once, in order
+        if set(tokens) <= set(unknown):
             return GenerateAnswer(f"None of the words are in the model's vocabulary ({', '.join(unknown)}); "
                                   "try one of the examples.", unknown)  # fmt: skip
         width = int(min(max(int(width), 1), MAX_WIDTH))
