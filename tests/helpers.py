@@ -69,3 +69,27 @@ def start_tool(tool: str, *args: str, forked: bool = True):  # noqa: ANN201
         return tool_fork.ForkedRun(tool, list(args), env)
     return subprocess.Popen([str(BIN / tool), *args], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
                             env=env)  # fmt: skip
+
+
+def assert_sampled_beams_agree(a, b) -> None:  # noqa: ANN001
+    """Two sampling beam results (batched and per example) agree: the same lengths, scores within
+    float noise, and the same frames over the steps both have."""
+    import torch
+
+    assert torch.equal(a.lengths, b.lengths)
+    torch.testing.assert_close(a.scores, b.scores, atol=1e-4, rtol=1e-5)
+    steps = min(a.frames.shape[2], b.frames.shape[2])
+    torch.testing.assert_close(a.frames[:, :, :steps], b.frames[:, :, :steps], atol=1e-5, rtol=1e-5)
+
+
+def assert_steps_follow_teacher_forcing(model, words, lengths, motion, full, steps: int, rtol: float) -> None:  # noqa: ANN001
+    """Decoding step by step from the recorded previous frames gives the teacher-forced means
+    ``full`` (of ``model(words, lengths, motion)``) for the first ``steps`` steps."""
+    import torch
+
+    state = model.initial_state(words, lengths)
+    frame = model.start_frames(motion.shape[0], motion.device)
+    for t in range(steps):
+        params, state = model.decoder.step(frame, state)
+        torch.testing.assert_close(params.means, full.means[:, t], atol=1e-5, rtol=rtol)
+        frame = motion[:, t]

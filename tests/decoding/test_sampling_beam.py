@@ -1,4 +1,5 @@
 import torch
+from helpers import assert_sampled_beams_agree
 
 from m2l_l2m.data.mmm import format_mmm, parse_mmm
 from m2l_l2m.decoding.generate import beam_generate, to_mmm
@@ -23,11 +24,8 @@ def test_batched_equals_per_example_and_is_seeded():
     words, lengths = _words()
     a = beam_generate(model, words, lengths, width=3, samples=4, max_length=12, seed=1)
     b = beam_generate(model, words, lengths, width=3, samples=4, max_length=12, seed=1, reference=True)
-    assert torch.equal(a.lengths, b.lengths)
-    torch.testing.assert_close(a.scores, b.scores, atol=1e-4, rtol=1e-5)
-    steps = min(a.frames.shape[2], b.frames.shape[2])
-    torch.testing.assert_close(a.frames[:, :, :steps], b.frames[:, :, :steps], atol=1e-5, rtol=1e-5)
-    assert int(a.lengths.max()) <= steps
+    assert_sampled_beams_agree(a, b)
+    assert int(a.lengths.max()) <= min(a.frames.shape[2], b.frames.shape[2])
     assert a.finished.any()  # some hypotheses ended by sampling the flag off
     again = beam_generate(model, words, lengths, width=3, samples=4, max_length=12, seed=1)
     assert torch.equal(a.frames, again.frames)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import pytest
 import torch
+from helpers import assert_sampled_beams_agree, assert_steps_follow_teacher_forcing
 
 from m2l_l2m.data.text import EOS_ID
 from m2l_l2m.decoding.describe import beam_describe
@@ -109,12 +110,7 @@ def test_language_to_motion_attention_ignores_padded_words_and_steps_equal_teach
     again = model(padded, lengths, motion)
     torch.testing.assert_close(again.means, full.means)
     torch.testing.assert_close(again.log_weights, full.log_weights)
-    state = model.initial_state(words, lengths)
-    step_input = model.start_frames(3, motion.device)
-    for t in range(5):
-        params, state = model.decoder.step(step_input, state)
-        torch.testing.assert_close(params.means, full.means[:, t], atol=1e-5, rtol=1e-5)
-        step_input = motion[:, t]
+    assert_steps_follow_teacher_forcing(model, words, lengths, motion, full, steps=5, rtol=1e-5)
     from m2l_l2m.models.l2m import parameter_report as l2m_parameter_report
 
     report = l2m_parameter_report(model)
@@ -130,7 +126,4 @@ def test_batched_sampling_beam_with_attention_equals_per_example(kind: str) -> N
     words, lengths = torch.randint(4, 12, (3, 5), generator=g), torch.tensor([5, 3, 4])
     a = beam_generate(model, words, lengths, width=3, samples=4, max_length=10, seed=1)
     b = beam_generate(model, words, lengths, width=3, samples=4, max_length=10, seed=1, reference=True)
-    assert torch.equal(a.lengths, b.lengths)
-    torch.testing.assert_close(a.scores, b.scores, atol=1e-4, rtol=1e-5)
-    steps = min(a.frames.shape[2], b.frames.shape[2])
-    torch.testing.assert_close(a.frames[:, :, :steps], b.frames[:, :, :steps], atol=1e-5, rtol=1e-5)
+    assert_sampled_beams_agree(a, b)

@@ -1,5 +1,6 @@
 import pytest
 import torch
+from helpers import assert_steps_follow_teacher_forcing
 
 from m2l_l2m.models.gru import LayerNormBiGRU, LayerNormGRUCell, reverse_padded
 from m2l_l2m.models.l2m import PAPER_PARAMETERS, L2MConfig, LanguageToMotion, parameter_report
@@ -136,9 +137,4 @@ def test_teacher_forcing_equals_stepwise_decoding():
     words, lengths = torch.randint(4, 15, (2, 4)), torch.tensor([4, 2])
     motion = torch.randn(2, 5, 45)
     full = model(words, lengths, motion)
-    state = model.initial_state(words, lengths)
-    frame = model.start_frames(2, motion.device)
-    for t in range(3):
-        params, state = model.decoder.step(frame, state)
-        torch.testing.assert_close(params.means, full.means[:, t], atol=1e-5, rtol=1e-4)
-        frame = motion[:, t]
+    assert_steps_follow_teacher_forcing(model, words, lengths, motion, full, steps=3, rtol=1e-4)

@@ -112,6 +112,7 @@ def cmd_analyze_attention(args: argparse.Namespace) -> int:
 
     from m2l_l2m.analysis.attention import attention_map, plot_attention
     from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.data.inputs import checkpoint_downsampling
     from m2l_l2m.data.motion import downsample, pad_motions
 
     ckpt = resolve_checkpoint_path(args.ckpt)
@@ -120,7 +121,7 @@ def cmd_analyze_attention(args: argparse.Namespace) -> int:
         raise ValueError(f"{ckpt} was trained without attention (model.net.attention=false): nothing to draw")
     state = module.hparams.data_state
     config = state["data_config"]
-    factor, offset = int(config.get("downsample_factor", 10)), int(config.get("eval_offset", 0))
+    factor, offset = checkpoint_downsampling(config)
     if re.fullmatch(r"\d{5}", args.input) and not Path(args.input).exists():
         from m2l_l2m.cli.evaluate import datamodule_for
 

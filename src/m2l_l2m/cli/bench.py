@@ -112,18 +112,17 @@ def bench_decode(
 def _checkpoint_batches(ckpt: str, motions: str | None, batch: int, limit: int):  # noqa: ANN202
     """The checkpoint's model and its inputs of ``motions`` (preprocessed as ``m2l describe`` does)."""
     from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
-    from m2l_l2m.data.inputs import iter_motion_inputs, model_input
+    from m2l_l2m.data.inputs import checkpoint_downsampling, iter_motion_inputs, model_input
     from m2l_l2m.data.motion import pad_motions
 
     if motions is None:
         raise ValueError("--ckpt needs --motions: an MMM file, or a KIT-ML release folder or zip")
     module = load_module(resolve_checkpoint_path(ckpt), "m2l")
-    config = module.hparams.data_state["data_config"]
-    factor, offset = int(config.get("downsample_factor", 10)), int(config.get("eval_offset", 0))
+    state = module.hparams.data_state
+    factor, offset = checkpoint_downsampling(state["data_config"])
     features = []
     for item in iter_motion_inputs(motions, on_error="skip"):
-        features.append(torch.from_numpy(model_input(item, module.hparams.data_state["joints"], module.norm,
-                                                     factor, offset)))  # fmt: skip
+        features.append(torch.from_numpy(model_input(item, state["joints"], module.norm, factor, offset)))
         if len(features) >= limit:
             break
     if not features:
@@ -191,16 +190,16 @@ def bench_generate(
     fused_s, plain_s = _bench_ln_gru_training_step(steps)
     compiled = {}
     if compile_cells:  # the same search with the compiled LN-GRU step, compiled first
-        from m2l_l2m.perf.train_bench import _set_compiled
+        from m2l_l2m.models.gru import set_compiled
 
-        _set_compiled(model, True)
+        set_compiled(model, True)
         started = time.perf_counter()
         beam_generate(model, words, lengths, beam, samples, 3, seed=seed)
         compile_s = time.perf_counter() - started
         started = time.perf_counter()
         beam_generate(model, words, lengths, beam, samples, steps, seed=seed)
         compiled_s = time.perf_counter() - started
-        _set_compiled(model, False)
+        set_compiled(model, False)
         compiled = {"compiled_items_per_s": round(batch / compiled_s, 2), "compile_s": round(compile_s, 1),
                     "compile_speedup": round(batched_s / compiled_s, 2)}  # fmt: skip
     return {

@@ -66,14 +66,14 @@ def cmd_describe(args: argparse.Namespace) -> int:
 
     from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
     from m2l_l2m.data.errors import DataFormatError
-    from m2l_l2m.data.inputs import iter_motion_inputs, model_input
+    from m2l_l2m.data.inputs import checkpoint_downsampling, iter_motion_inputs, model_input
     from m2l_l2m.data.kitml import SkippedRecord
     from m2l_l2m.data.motion import pad_motions
 
     module = load_module(resolve_checkpoint_path(args.ckpt), "m2l")
     state = module.hparams.data_state
     config = state["data_config"]
-    factor, offset = int(config.get("downsample_factor", 10)), int(config.get("eval_offset", 0))
+    factor, offset = checkpoint_downsampling(config)
     longest = float(config.get("max_duration", 30.0))
     skipped: list[SkippedRecord] = []
     inputs = iter_motion_inputs(args.input, ids=args.id or None, on_error=args.on_error, skipped=skipped)

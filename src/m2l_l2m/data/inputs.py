@@ -113,6 +113,12 @@ def iter_motion_inputs(
             yield MotionInput(motion_id, file, motion, _annotations(source, motion_id))
 
 
+def checkpoint_downsampling(data_config: dict) -> tuple[int, int]:
+    """(factor, offset) of the down-sampling a checkpoint's model reads at inference, from the data
+    config it carries (``data_state["data_config"]``): its ``downsample_factor`` and ``eval_offset``."""
+    return int(data_config.get("downsample_factor", 10)), int(data_config.get("eval_offset", 0))
+
+
 def model_input(item: MotionInput, joints: Sequence[str], norm: NormStats, factor: int, offset: int) -> np.ndarray:
     """[T', J] float32 z-scores of the named joints, down-sampled as in training (frames
     ``offset, offset + factor, ...`` of a 100 Hz motion; another frame rate is sampled at the same

@@ -174,7 +174,7 @@ class DemoService:
     ) -> DescribeAnswer:
         """Ranked descriptions of an uploaded MMM file, or of a motion of the corpus (with its annotations)."""
         from m2l_l2m.analysis.render import clip_from_mmm, render_animation
-        from m2l_l2m.data.inputs import iter_motion_inputs, model_input, read_motion_file
+        from m2l_l2m.data.inputs import checkpoint_downsampling, iter_motion_inputs, model_input, read_motion_file
         from m2l_l2m.data.motion import pad_motions
 
         started = time.perf_counter()
@@ -194,9 +194,7 @@ class DemoService:
             else:
                 return DescribeAnswer("Upload an MMM motion file (.xml) or pick a motion of the corpus.")
             state = self.m2l.hparams.data_state
-            config = state["data_config"]
-            features = model_input(item, state["joints"], self.m2l.norm, int(config.get("downsample_factor", 10)),
-                                   int(config.get("eval_offset", 0)))  # fmt: skip
+            features = model_input(item, state["joints"], self.m2l.norm, *checkpoint_downsampling(state["data_config"]))
         except (DataFormatError, ValueError, FileNotFoundError, OSError) as err:
             return DescribeAnswer(f"Cannot read this motion: {_short(err)}")
         width = int(min(max(int(width), 1), MAX_WIDTH))

@@ -110,6 +110,13 @@ class LayerNormGRUCell(nn.Module):
         return torch.stack(outputs, 1), h
 
 
+def set_compiled(module: nn.Module, compiled: bool) -> None:
+    """Switch every :class:`LayerNormGRUCell` inside ``module`` to the compiled or the eager step."""
+    for cell in module.modules():
+        if isinstance(cell, LayerNormGRUCell):
+            cell.compiled = compiled
+
+
 def reverse_padded(x: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
     """Reverse each sequence of [B, T, F] within its own length (the padding stays at the end)."""
     steps = x.shape[1]

@@ -17,6 +17,7 @@ import torch
 from m2l_l2m.data.joints import KITML_JOINTS
 from m2l_l2m.data.synthetic.release import preset_lengths
 from m2l_l2m.data.text import EOS_ID, PAD_ID, SOS_ID, SPECIAL_TOKENS
+from m2l_l2m.models.gru import set_compiled
 from m2l_l2m.perf.flops import count_flops, efficiency, matmul_peak_gflops
 
 KITML_TRAIN_SAMPLES = round(6187 * 10 * 0.8)  # annotations x down-sampling offsets x training share
@@ -37,15 +38,6 @@ def _module(task: str, vocab_size: int):  # noqa: ANN202
     from m2l_l2m.lit.l2m_module import L2MModule
 
     return L2MModule(data_state)
-
-
-def _set_compiled(module: torch.nn.Module, compiled: bool) -> None:
-    """Switch every layer-normalised GRU cell of ``module`` to the compiled or the eager step."""
-    from m2l_l2m.models.gru import LayerNormGRUCell
-
-    for cell in module.modules():
-        if isinstance(cell, LayerNormGRUCell):
-            cell.compiled = compiled
 
 
 def length_batches(
@@ -120,7 +112,7 @@ def bench_train(
                for scheme in ("random", "bucketed")}  # fmt: skip
     flops = {scheme: [count_flops(lambda: train_step(b))[1] for b in bs] for scheme, bs in schemes.items()}  # noqa: B023
     for compiled in (False, True) if compile_cells else (False,):
-        _set_compiled(module, compiled)
+        set_compiled(module, compiled)
         if compiled:  # compile before anything is timed: the first calls of each shape pay for it
             started = time.perf_counter()
             for b in (schemes["random"][0], schemes["bucketed"][0]):
