@@ -207,3 +207,33 @@ def test_preset_lengths_are_the_generated_motions_lengths_without_drawing_them()
     assert {f for f, _ in lengths} <= frames and all(2 <= w <= 30 for _, w in lengths)
     assert len(lengths) > preset.motions  # about 2.2 annotations per annotated motion
     assert preset_lengths("tiny", 0) == lengths
+
+
+def _joint_summary(kind: str, direction: str, seed: int) -> tuple[np.ndarray, float]:
+    """Per joint the mean and standard deviation of one generated motion's angles (no root), and how
+    far its root turned (rad)."""
+    rng = np.random.default_rng(seed)
+    subject = MotionSpec.sample(rng).subject
+    m = animate(MotionSpec(kind, None, direction, str(rng.choice(["slow", "normal", "fast"])),
+                           1 if kind == "jump" else None, subject), rng)  # fmt: skip
+    q = m.joint_angles
+    return np.concatenate([q.mean(0), q.std(0)]), float(m.root_rotation[-1, 2] - m.root_rotation[0, 2])
+
+
+@pytest.mark.parametrize(
+    ("kind", "directions"),
+    [("walk", ("left", "right")), ("jog", ("left", "right")), ("jump", ("forward", "backward")), ("walk", ("circle",))],
+)
+def test_directions_are_told_apart_by_the_joint_angles_alone(kind, directions):
+    """Generator version 3: a sidestep leads with the leg on its side and leans into it, a jump
+    backwards keeps the arms low and leans back, a circle leans inwards: a classifier of the joint
+    angles alone (no root) names the direction (for circles: the sense of turning) of held-out motions."""
+    from sklearn.linear_model import LogisticRegression
+
+    rows = [(*_joint_summary(kind, d, 1000 * i + j), d) for i in range(120 // len(directions))
+            for j, d in enumerate(directions)]  # fmt: skip
+    x = np.stack([summary for summary, _, _ in rows])
+    y = np.array([d if len(directions) > 1 else ("left" if turned > 0 else "right") for _, turned, d in rows])
+    assert len(set(y)) == 2  # circles of both senses were drawn
+    clf = LogisticRegression(max_iter=5000).fit(x[:80], y[:80])
+    assert (clf.predict(x[80:]) == y[80:]).mean() >= 0.9

@@ -170,10 +170,14 @@ def recorded_motions(dm: MotionLanguageDataModule, split: str, offsets: tuple[in
     return motions, [k for k in kinds for _ in offsets]
 
 
-def train_kind_judge(dm: MotionLanguageDataModule) -> KindJudge:
-    """The independent judge: a random forest on the training split's recorded motions (2 offsets)."""
+def train_kind_judge(dm: MotionLanguageDataModule, columns: int | None = None) -> KindJudge:
+    """The independent judge: a random forest on the training split's recorded motions (2 offsets).
+
+    :param columns: only the first ``columns`` features (the joints of a model with a root block,
+        so that it judges the joint angles alone); None: all.
+    """
     motions, kinds = recorded_motions(dm, "train", offsets=(0, 5))
-    return KindJudge().fit(motions, kinds)
+    return KindJudge().fit([m[:, :columns] for m in motions], kinds)
 
 
 def diagnosis_markdown(d: dict[str, Any], title: str = "") -> str:

@@ -85,7 +85,7 @@ def cmd_analyze_generation(args: argparse.Namespace) -> int:
     task = bar.add_task("sentences", total=args.max_sentences)
     with bar:
         result = diagnose(module, dm, args.split, args.max_sentences, progress=lambda n: bar.update(task, completed=n))
-    paths = plot_diagnosis(result, out, module.hparams.data_state["joints"])
+    paths = plot_diagnosis(result, out, module.layout.names)
     result.pop("_examples")
     result["checkpoint"] = str(ckpt)
     markdown = diagnosis_markdown(result, title=str(ckpt))
@@ -137,7 +137,7 @@ def cmd_analyze_attention(args: argparse.Namespace) -> int:
         if len(items) != 1:
             raise ValueError(f"{args.input} holds {len(items)} motions: pick one with --id")
         name = items[0].id
-        features = torch.from_numpy(model_input(items[0], state["joints"], module.norm, factor, offset))
+        features = torch.from_numpy(model_input(items[0], module.layout, module.norm, factor, offset))
     motion, _ = pad_motions([torch.as_tensor(features)])
     result = attention_map(module, motion[0])
     out = Path(args.out or f"outputs/analysis/attention/attention_{name}.png")

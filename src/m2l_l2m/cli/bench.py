@@ -122,7 +122,7 @@ def _checkpoint_batches(ckpt: str, motions: str | None, batch: int, limit: int):
     factor, offset = checkpoint_downsampling(state["data_config"])
     features = []
     for item in iter_motion_inputs(motions, on_error="skip"):
-        features.append(torch.from_numpy(model_input(item, state["joints"], module.norm, factor, offset)))
+        features.append(torch.from_numpy(model_input(item, module.layout, module.norm, factor, offset)))
         if len(features) >= limit:
             break
     if not features:

@@ -188,13 +188,14 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     """Round trip (paper tables 3 and 4): generate W motions per sentence, describe each with a
     frozen motion-to-language checkpoint, corpus BLEU per rank against the source motion's references."""
     from m2l_l2m.data.synthetic import attributes, semantic_accuracy
-    from m2l_l2m.lit.l2m_module import load_roundtrip_describer
+    from m2l_l2m.lit.l2m_module import check_judge, judge_input, load_roundtrip_describer
 
     if not cfg.roundtrip.m2l_ckpt:
         raise CheckpointError("evaluating a language-to-motion checkpoint needs roundtrip.m2l_ckpt=<an m2l checkpoint>")
     device = _device(cfg.device)
     describer = load_roundtrip_describer(resolve_checkpoint_path(cfg.roundtrip.m2l_ckpt), device)
     module = load_module(cfg.ckpt_path, "l2m", device)
+    check_judge(module.layout, describer.layout)
     state = module.hparams.data_state
     dm = datamodule_for(state["data_config"], OmegaConf.to_container(cfg.data), cfg.batch_size)
     check_vocabulary(state["vocab"], dm.vocab.words, cfg.ckpt_path)
@@ -206,7 +207,12 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     results.update(m2l_checkpoint=str(cfg.roundtrip.m2l_ckpt), roundtrip_bleu={}, m2l_bleu={}, relative={})
     semantic: dict[str, Any] = {}
     judge = train_kind_judge(dm) if synthetic_kinds(corpus, corpus.splits["train"]) else None
+    # with a root block, also a judge of the joint angles alone: comparable with a model without one
+    joints = len(module.layout.joints)
+    joint_judge = train_kind_judge(dm, joints) if judge is not None and module.layout.has_root else None
     results.update(kind_fidelity={}, generated_vs_recorded={})
+    if joint_judge is not None:
+        results["kind_fidelity_joints"] = {}
     lines = []
     for split in cfg.splits:
         bleu, m2l_bleu = RankedBleu(width), RankedBleu(describer.decoding["width"])
@@ -231,11 +237,15 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
                                          "roundtrip": described}))  # fmt: skip
         if judge is not None and len(kinds) == len(generated):
             results["kind_fidelity"][split] = kind_fidelity(judge, generated, kinds)
+            if joint_judge is not None:
+                only_joints = [[m[:, :joints] for m in motions] for motions in generated]
+                results["kind_fidelity_joints"][split] = kind_fidelity(joint_judge, only_joints, kinds)
             recorded, recorded_kinds = recorded_motions(dm, split)
             rank1 = [motions[0] for motions in generated]
             results["generated_vs_recorded"][split] = compare_by_kind(rank1, kinds, recorded, recorded_kinds)
         for batch in dm.eval_dataloader(split, "motions"):
-            ranked = describer.describe(batch.motion.to(device), batch.motion_lengths.to(device))
+            motion = judge_input(batch.motion, module.layout, module.norm, describer.layout, describer.norm)
+            ranked = describer.describe(motion.to(device), batch.motion_lengths.to(device))
             m2l_bleu.update([[d.text for d in r] for r in ranked], batch.references)
         results["roundtrip_bleu"][split] = bleu.compute()
         results["m2l_bleu"][split] = m2l_bleu.compute()
@@ -258,6 +268,10 @@ def fidelity_markdown(results: dict[str, Any]) -> list[str]:
     for split, f in results["kind_fidelity"].items():
         common = ", ".join(f"{k} {v}" for k, v in list(f["predicted"].items())[:3])
         out.append(f"| {split.capitalize()} | {_pct(f['rank1'])} | {_pct(f['any'])} | {f['n']} | {common} |")
+    for split, f in results.get("kind_fidelity_joints", {}).items():
+        common = ", ".join(f"{k} {v}" for k, v in list(f["predicted"].items())[:3])
+        out.append(f"| {split.capitalize()}, joint angles only | {_pct(f['rank1'])} | {_pct(f['any'])} | {f['n']} "
+                   f"| {common} |")  # fmt: skip
     out.append("")
     for split, table in results.get("generated_vs_recorded", {}).items():
         out += [f"### Rank-1 generated vs recorded motions per kind ({split}; ratio generated / recorded)", "",

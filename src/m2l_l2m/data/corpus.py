@@ -25,6 +25,7 @@ from m2l_l2m.data.errors import DataFormatError
 from m2l_l2m.data.joints import KITML_JOINTS
 from m2l_l2m.data.kitml import OnError, ReleaseSource, SkippedRecord, iter_release
 from m2l_l2m.data.motion import NormStats
+from m2l_l2m.data.root import motion_columns
 from m2l_l2m.data.split import SPLITS, read_split_lists, split_by_motion
 from m2l_l2m.data.stats import MotionSummary, before_after, passes_filter
 from m2l_l2m.data.text import Vocabulary, normalize
@@ -46,6 +47,8 @@ class CorpusConfig:
     :ivar split_ids: a folder with published ``train``/``val``/``test`` ID lists, used instead.
     :ivar min_word_count: training-split words seen fewer times map to UNK.
     :ivar on_error: ``raise`` at the first bad record, or ``skip`` it and count it.
+    :ivar root_features: append the root-motion block (:mod:`m2l_l2m.data.root`) to each motion's
+        joint angles; a motion without a root trajectory is then a bad record.
     """
 
     path: str
@@ -57,6 +60,7 @@ class CorpusConfig:
     min_word_count: int = 1
     on_error: OnError = "raise"
     joints: tuple[str, ...] = KITML_JOINTS
+    root_features: bool = False
 
 
 @dataclass
@@ -64,7 +68,8 @@ class PreparedCorpus:
     """The filtered, split and normalised corpus.
 
     :ivar motion_ids: kept motions, sorted, length N.
-    :ivar joints: N tensors [T_i, J] float32, z-scored, at the release's 100 Hz.
+    :ivar joints: N tensors [T_i, F] float32, z-scored, at the release's 100 Hz: the J joint angles,
+        then with ``root_features`` the 4 root columns (F = J + 4).
     :ivar annotations: N lists of normalised annotation strings (tokens joined by spaces).
     :ivar splits: split name -> indices into the lists above.
     :ivar vocab: built from the training annotations.
@@ -199,8 +204,16 @@ def build_corpus(config: CorpusConfig, progress: bool = False) -> PreparedCorpus
                     raise err
                 skipped.append(SkippedRecord(record.id, err.file, str(err)))
                 continue
+            try:
+                columns = motion_columns(record.motion, config.joints, config.root_features,
+                                         source=f"{record.mmm_file}: record {record.id}")  # fmt: skip
+            except DataFormatError as err:
+                if config.on_error == "raise":
+                    raise
+                skipped.append(SkippedRecord(record.id, err.file, str(err)))
+                continue
             kept_ids.append(record.id)
-            raw_joints.append(record.motion.select_joints(config.joints))
+            raw_joints.append(columns)
             annotations.append([normalize(a) for a in record.annotations])
             metas.append(record.meta)
     finally:

@@ -13,6 +13,7 @@ from torch.utils.data import DataLoader, Dataset, DistributedSampler
 from m2l_l2m.data.corpus import CorpusConfig, PreparedCorpus, cache_file, prepare_corpus
 from m2l_l2m.data.datasets import AnnotationDataset, Collator, LengthBucketBatchSampler, MotionDataset
 from m2l_l2m.data.motion import NormStats, downsampled_length
+from m2l_l2m.data.root import ROOT_FEATURES
 from m2l_l2m.data.sharding import EvalShardSampler, world
 from m2l_l2m.data.split import SPLITS
 from m2l_l2m.data.text import Vocabulary
@@ -33,6 +34,8 @@ class MotionLanguageDataModule(L.LightningDataModule):
 
     :param source: ``kitml`` (read ``path``) or ``synthetic`` (generate ``preset`` with ``seed``
         under ``data_root`` on first use, then reuse it).
+    :param root_features: each motion's 44 joint angles are followed by the root block of
+        :mod:`m2l_l2m.data.root` (velocity in the body frame, yaw rate), z-scored like the joints.
     :param pad_to: ``batch`` (each batch's longest), ``dataset`` (the corpus's longest, as the
         paper: 300 steps at 10 Hz) or a number of steps.
     """
@@ -55,6 +58,7 @@ class MotionLanguageDataModule(L.LightningDataModule):
         downsample_factor: int = 10,
         train_offsets: Sequence[int] | None = None,
         eval_offset: int = 0,
+        root_features: bool = False,
         pad_to: str | int = "batch",
         batch_size: int = 128,
         eval_batch_size: int | None = None,
@@ -103,6 +107,7 @@ class MotionLanguageDataModule(L.LightningDataModule):
             split_ids=split_ids,
             min_word_count=min_word_count,
             on_error=on_error,
+            root_features=bool(root_features),
         )
         self.corpus: PreparedCorpus | None = None
 
@@ -156,6 +161,7 @@ class MotionLanguageDataModule(L.LightningDataModule):
 
     @property
     def num_joints(self) -> int:
+        """F: the motion feature columns (the joints, and the root block with ``root_features``)."""
         return int(self._require().joints[0].shape[1])
 
     def max_motion_steps(self) -> int:
@@ -228,4 +234,5 @@ class MotionLanguageDataModule(L.LightningDataModule):
             "norm": c.norm.to_dict(),
             "data_config": {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.hparams.items()},
             "joints": list(CorpusConfig.__dataclass_fields__["joints"].default),
+            "root_features": list(ROOT_FEATURES) if self._corpus_fields["root_features"] else [],
         }

@@ -14,6 +14,7 @@ from m2l_l2m.data.errors import DataFormatError
 from m2l_l2m.data.kitml import MAX_FILE_BYTES, PART_SUFFIXES, OnError, ReleaseSource, SkippedRecord
 from m2l_l2m.data.mmm import MMMMotion, parse_mmm
 from m2l_l2m.data.motion import NormStats, downsample
+from m2l_l2m.data.root import MotionLayout, motion_columns
 
 MAX_MMM_BYTES = MAX_FILE_BYTES["mmm"]
 """The largest MMM file read (KIT-ML's longest motions are a few MB); larger ones are refused unread."""
@@ -119,23 +120,29 @@ def checkpoint_downsampling(data_config: dict) -> tuple[int, int]:
     return int(data_config.get("downsample_factor", 10)), int(data_config.get("eval_offset", 0))
 
 
-def model_input(item: MotionInput, joints: Sequence[str], norm: NormStats, factor: int, offset: int) -> np.ndarray:
-    """[T', J] float32 z-scores of the named joints, down-sampled as in training (frames
-    ``offset, offset + factor, ...`` of a 100 Hz motion; another frame rate is sampled at the same
-    instants, the nearest frame to each).
+def model_input(item: MotionInput, layout: MotionLayout, norm: NormStats, factor: int, offset: int) -> np.ndarray:
+    """[T', F] float32 z-scores of the layout's columns (the named joints, then the root block when
+    the model reads one), down-sampled as in training (frames ``offset, offset + factor, ...`` of a
+    100 Hz motion; another frame rate is sampled at the same instants, the nearest frame to each).
 
-    :raises DataFormatError: naming the file when it lacks joints the model reads.
+    :raises DataFormatError: naming the file when it lacks joints the model reads, or the root
+        trajectory a model trained with ``data.root_features=true`` reads.
     """
-    missing = item.motion.missing_joints(joints)
+    missing = item.motion.missing_joints(layout.joints)
     if missing:
         raise DataFormatError(
             item.file, "JointOrder", f"lacks {len(missing)} joint(s) the model reads: {', '.join(missing)}"
         )
-    angles = item.motion.select_joints(joints)
+    columns = motion_columns(item.motion, layout.joints, layout.has_root, source=item.file)
     rate = item.motion.frame_rate
     if abs(rate - RECORDED_RATE_HZ) < 0.5:
-        sampled = downsample(angles, factor, offset)
+        sampled = downsample(columns, factor, offset)
     else:
         instants = np.arange(offset / RECORDED_RATE_HZ, item.motion.duration, factor / RECORDED_RATE_HZ)
-        sampled = angles[np.minimum(np.round(instants * rate).astype(int), len(angles) - 1)]
+        sampled = columns[np.minimum(np.round(instants * rate).astype(int), len(columns) - 1)]
     return norm.normalize(sampled)
+
+
+def checkpoint_model_input(item: MotionInput, data_state: dict, norm: NormStats) -> np.ndarray:
+    """:func:`model_input` as the checkpoint with ``data_state`` (its columns and down-sampling) reads it."""
+    return model_input(item, MotionLayout.of(data_state), norm, *checkpoint_downsampling(data_state["data_config"]))

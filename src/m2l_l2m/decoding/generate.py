@@ -9,6 +9,7 @@ import torch
 
 from m2l_l2m.data.mmm import MMMMotion
 from m2l_l2m.data.motion import NormStats
+from m2l_l2m.data.root import MotionLayout, integrate_root
 from m2l_l2m.decoding.beam import SampledBeamResult, sampling_beam_search, sampling_beam_search_reference
 from m2l_l2m.models.l2m import DecoderState, LanguageToMotion
 from m2l_l2m.models.mdn import flag_log_likelihood, joint_log_likelihood, sample_frames, tempered
@@ -110,29 +111,48 @@ def rank_per_frame(result: SampledBeamResult) -> SampledBeamResult:
 
 
 def to_radians(frames: torch.Tensor, length: int, norm: NormStats) -> np.ndarray:
-    """The active part of one generated motion [T, F] (z-scores + flag) as joint angles [length, J]."""
+    """The active part of one generated motion [T, F+1] (z-scores + flag) in physical units
+    [length, F]: joint angles in radians, then any root columns in m/s and rad/s."""
     return np.asarray(norm.denormalize(frames[:length, :-1].detach().cpu().numpy()), dtype=np.float32)
 
 
 def to_mmm(
-    joints_10hz: np.ndarray, joint_names: Sequence[str], source_rate: float = 10.0, rate: float = 100.0
+    features_10hz: np.ndarray,
+    layout: MotionLayout | Sequence[str],
+    source_rate: float = 10.0,
+    rate: float = 100.0,
 ) -> MMMMotion:
-    """An MMM motion at ``rate`` Hz, linearly interpolated from [T, J] angles at ``source_rate`` Hz.
+    """An MMM motion at ``rate`` Hz, linearly interpolated from [T, F] features at ``source_rate`` Hz.
 
-    The root stays at the origin (the model generates joint angles only).
+    :param layout: the model's columns, or bare joint names (F = J). With a root block the root
+        trajectory is its integral (:func:`~m2l_l2m.data.root.integrate_root`), starting at the
+        origin facing +y; without one the root stays at the origin (zeros: "no trajectory").
     """
-    steps = joints_10hz.shape[0]
+    if not isinstance(layout, MotionLayout):
+        layout = MotionLayout(tuple(layout))
+    steps = features_10hz.shape[0]
     if steps == 0:
         raise ValueError("cannot export an empty motion")
+    if features_10hz.shape[1] != layout.width:
+        raise ValueError(f"expected {layout.width} feature columns ({len(layout.joints)} joints"
+                         f"{' + root' if layout.has_root else ''}), got {features_10hz.shape[1]}")  # fmt: skip
     t_src = np.arange(steps) / source_rate
     t_out = np.round(np.arange(int(round((steps - 1) * rate / source_rate)) + 1) / rate, 6)
-    angles = np.stack([np.interp(t_out, t_src, joints_10hz[:, j]) for j in range(joints_10hz.shape[1])], 1)
+
+    def resample(columns: np.ndarray) -> np.ndarray:
+        return np.stack([np.interp(t_out, t_src, columns[:, j]) for j in range(columns.shape[1])], 1)
+
     n = len(t_out)
+    root = layout.root_part(features_10hz)
+    if root is None:
+        position, rotation = np.zeros((n, 3)), np.zeros((n, 3))
+    else:
+        position, rotation = (resample(x) for x in integrate_root(root, source_rate))
     return MMMMotion(
-        joint_names=list(joint_names),
-        joint_angles=angles.astype(np.float32),
+        joint_names=list(layout.joints),
+        joint_angles=resample(layout.joint_part(features_10hz)).astype(np.float32),
         timesteps=t_out,
-        root_position=np.zeros((n, 3)),
-        root_rotation=np.zeros((n, 3)),
+        root_position=position,
+        root_rotation=rotation,
         name="generated",
     )

@@ -75,6 +75,10 @@ class DemoService:
     ) -> None:
         if l2m_module is None and m2l_module is None:
             raise ValueError("the demo needs at least one checkpoint (--l2m or --m2l)")
+        if l2m_module is not None and m2l_module is not None:
+            from m2l_l2m.lit.l2m_module import check_judge
+
+            check_judge(l2m_module.layout, m2l_module.layout)  # the round-trip descriptions need it
         self.l2m, self.m2l, self.fps = l2m_module, m2l_module, fps
         self.workdir = Path(workdir) if workdir else Path(tempfile.mkdtemp(prefix="m2l-demo-"))
         self.workdir.mkdir(parents=True, exist_ok=True)
@@ -135,11 +139,11 @@ class DemoService:
             else:
                 result, descriptions = self.l2m.generate(ids, lengths, **settings), [None] * width
         folder = self._answer_folder("generate")
-        joints = self.l2m.hparams.data_state["joints"]
+        layout = self.l2m.layout
         motions, jobs = [], []
         for k in range(result.frames.shape[1]):
             frames = max(int(result.lengths[0, k]), 1)
-            motion = to_mmm(to_radians(result.frames[0, k], frames, self.l2m.norm), joints)
+            motion = to_mmm(to_radians(result.frames[0, k], frames, self.l2m.norm), layout)
             mmm = folder / f"rank{k + 1}_mmm.xml"
             write_mmm(motion, mmm)
             ranked = RankedMotion(k + 1, float(result.scores[0, k]), frames / 10, mmm, folder / f"rank{k + 1}.gif",
@@ -174,7 +178,7 @@ class DemoService:
     ) -> DescribeAnswer:
         """Ranked descriptions of an uploaded MMM file, or of a motion of the corpus (with its annotations)."""
         from m2l_l2m.analysis.render import clip_from_mmm, render_animation
-        from m2l_l2m.data.inputs import checkpoint_downsampling, iter_motion_inputs, model_input, read_motion_file
+        from m2l_l2m.data.inputs import checkpoint_model_input, iter_motion_inputs, read_motion_file
         from m2l_l2m.data.motion import pad_motions
 
         started = time.perf_counter()
@@ -194,7 +198,7 @@ class DemoService:
             else:
                 return DescribeAnswer("Upload an MMM motion file (.xml) or pick a motion of the corpus.")
             state = self.m2l.hparams.data_state
-            features = model_input(item, state["joints"], self.m2l.norm, *checkpoint_downsampling(state["data_config"]))
+            features = checkpoint_model_input(item, state, self.m2l.norm)
         except (DataFormatError, ValueError, FileNotFoundError, OSError) as err:
             return DescribeAnswer(f"Cannot read this motion: {_short(err)}")
         width = int(min(max(int(width), 1), MAX_WIDTH))

@@ -9,6 +9,7 @@ import torch
 from lightning.pytorch.trainer.states import TrainerFn
 
 from m2l_l2m.data.motion import NormStats
+from m2l_l2m.data.root import MotionLayout
 from m2l_l2m.data.text import Vocabulary
 
 CHECKPOINT_KEY = "m2l_l2m"
@@ -25,7 +26,8 @@ class SequenceModule(L.LightningModule):
     def _init_common(self, data_state: dict[str, Any], optim: dict[str, Any] | None) -> None:
         self.vocab = Vocabulary(data_state["vocab"])
         self.norm = NormStats.from_dict(data_state["norm"])
-        self.motion_features = len(data_state["joints"]) + 1
+        self.layout = MotionLayout.of(data_state)
+        self.motion_features = self.layout.width + 1
         self.optim = {"lr": 1e-3, "betas": (0.9, 0.999), "weight_decay": 0.0, **(optim or {})}
         for key, positive in (("lr", True), ("weight_decay", False)):
             value = self.optim[key]

@@ -168,12 +168,13 @@ class GeneratedMotionPlots(Callback):
         n = min(self.sentences, len(batch))
         device = pl_module.device
         result = pl_module.generate(batch.words[:n].to(device), batch.word_lengths[:n].to(device))
-        joints = pl_module.hparams.data_state["joints"]
+        layout = pl_module.layout
+        joints = layout.joints
         paths, strips, captions = [], [], []
         for i in range(n):
-            ranked = [to_radians(result.frames[i, k], max(1, int(result.lengths[i, k])), pl_module.norm)
-                      for k in range(result.frames.shape[1])]  # fmt: skip
-            recorded = to_radians(batch.motion[i], int(batch.motion_lengths[i]), pl_module.norm)
+            ranked = [layout.joint_part(to_radians(result.frames[i, k], max(1, int(result.lengths[i, k])),
+                                                   pl_module.norm)) for k in range(result.frames.shape[1])]  # fmt: skip
+            recorded = layout.joint_part(to_radians(batch.motion[i], int(batch.motion_lengths[i]), pl_module.norm))
             caption = f'"{batch.texts[i]}" (motion {batch.motion_ids[i]}, {tag})'
             plots = _run_dir(trainer, self.dirpath) / "plots"
             paths.append(plot_trajectories(ranked, joints, plots / f"trajectories_{tag}_{i}.png", title=caption,

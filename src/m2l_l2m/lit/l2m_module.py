@@ -12,6 +12,7 @@ from torchmetrics import MeanMetric
 from m2l_l2m.checkpoints import load_module, load_plain_checkpoint, resolve_checkpoint_path
 from m2l_l2m.data.datasets import MotionLanguageBatch
 from m2l_l2m.data.motion import NormStats
+from m2l_l2m.data.root import MotionLayout
 from m2l_l2m.decoding.beam import SampledBeamResult
 from m2l_l2m.decoding.generate import beam_generate
 from m2l_l2m.lit.base import SequenceModule
@@ -100,6 +101,7 @@ class L2MModule(SequenceModule):
         if roundtrip_m2l_ckpt:
             # kept out of the module tree: not trained, not saved in this checkpoint
             object.__setattr__(self, "_describer", load_roundtrip_describer(roundtrip_m2l_ckpt))
+            check_judge(self.layout, self._describer.layout)  # before training, not at the first round trip
         self._rt_seen = 0
 
     def parameter_report(self) -> dict[str, int]:
@@ -260,7 +262,7 @@ class L2MModule(SequenceModule):
         b, w, steps, features = result.frames.shape
         frames = result.frames.reshape(b * w, steps, features)
         lengths = result.lengths.reshape(-1).clamp(min=1)
-        frames = _renormalise(frames, self.norm, describer.norm)
+        frames = judge_input(frames, self.layout, self.norm, describer.layout, describer.norm)
         described = describer.describe(frames, lengths)
         return result, [[described[i * w + k][0] for k in range(w)] for i in range(b)]
 
@@ -274,6 +276,33 @@ def _sample_once(params: MixtureParams, steps: int) -> torch.Tensor:
     noise = torch.cat([torch.rand(b * steps, 1, 2, device=flat.means.device),
                        torch.randn(b * steps, 1, j, device=flat.means.device)], dim=-1)  # fmt: skip
     return sample_frames(flat, noise)[:, 0, :-1].reshape(b, steps, j)
+
+
+def check_judge(layout: MotionLayout, judge_layout: MotionLayout) -> None:
+    """:raises ValueError: when a judge with ``judge_layout`` reads columns that a generator with
+    ``layout`` does not write (a root block, other joints)."""
+    if judge_layout.joints != layout.joints:
+        raise ValueError("the round trip's motion-to-language checkpoint reads other joints than this model writes")
+    if judge_layout.has_root and not layout.has_root:
+        raise ValueError("the round trip's motion-to-language checkpoint was trained with data.root_features=true, "
+                         "this language-to-motion model without: train both the same way")  # fmt: skip
+
+
+def judge_input(
+    frames: torch.Tensor, layout: MotionLayout, norm: NormStats, judge_layout: MotionLayout, judge_norm: NormStats
+) -> torch.Tensor:
+    """Generated frames [N, T, F+1] (z-scores under ``norm`` + flag) as the round trip's judge reads
+    them: [N, T, F'+1] under ``judge_norm``. A root block the judge does not read is dropped.
+
+    :raises ValueError: when the judge reads columns that the generator does not write (a root block,
+        other joints).
+    """
+    check_judge(layout, judge_layout)
+    if layout.has_root and not judge_layout.has_root:
+        keep = len(layout.joints)
+        frames = torch.cat([frames[..., :keep], frames[..., -1:]], dim=-1)
+        norm = NormStats(norm.mean[:keep], norm.std[:keep])
+    return _renormalise(frames, norm, judge_norm)
 
 
 def _renormalise(frames: torch.Tensor, source: NormStats, target: NormStats) -> torch.Tensor:

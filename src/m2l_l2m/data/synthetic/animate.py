@@ -4,6 +4,9 @@ Each kind drives a few coordinated joints with smooth periodic or bump-shaped si
 action window; a rest pose comes before and after, blended in and out. Per subject the amplitude,
 tempo, a static pose offset and a smooth per-joint wander vary. Root position (mm) and rotation
 (rad, yaw in the last component) follow the movement: gaits travel, jumps rise, squats sink.
+Where the direction is named, the joint angles carry it too, as in real recordings (generator
+version 3): a sidestep leads with the leg on its side and leans into it, a circle leans inwards, a
+jump backwards keeps the arms low and leans back.
 """
 
 from __future__ import annotations
@@ -174,11 +177,17 @@ def _gait(c: _Canvas) -> None:
     phi = 2 * np.pi * freq * np.clip(c.tau, 0, None)
     sideways = direction in ("left", "right")
     back = -1.0 if direction == "backward" else 1.0
+    lead = "L" if direction == "left" else "R"
     for side, shift in (("L", 0.0), ("R", np.pi)):
         ph = phi + shift
         swing = np.sin(ph)
         if sideways:
-            c.add(f"{side}Hy", env * a * 0.25 * swing)
+            # the leading leg steps out first and further, the trailing one follows it in (Hy > 0 moves
+            # the left foot outwards, Hy < 0 the right one): the joint angles carry the direction
+            outward = 1.0 if side == "L" else -1.0
+            leading = side == lead
+            step = np.clip(np.sin(phi if leading else phi - 2 * np.pi / 3), 0, None)
+            c.add(f"{side}Hy", env * a * outward * (0.35 if leading else 0.12) * step)
             c.add(f"{side}Hx", env * a * -0.1 * (1 + swing) / 2)
         else:
             c.add(f"{side}Hx", env * a * -p["hip"] * swing * back * (0.7 if back < 0 else 1.0))
@@ -193,14 +202,18 @@ def _gait(c: _Canvas) -> None:
     speed = 1000.0 * p["stride"] * c.spec.subject.height / 1.75 * freq * env
     if sideways:
         c.velocity[:, 1] = 0.35 * speed * (1 if direction == "left" else -1)
+        c.add("BTy", env * 0.07 * (-1 if direction == "left" else 1))  # BTy < 0 leans the torso to the left
     else:
         c.velocity[:, 0] = speed * back * (0.6 if back < 0 else 1.0)
     if direction == "circle":
         progress = np.cumsum(env) / max(env.sum(), 1.0)
         laps = max(1.0, round(c.action * freq / 6.0))
-        c.heading = c.heading + 2 * np.pi * laps * progress * (1 if c.rng.random() < 0.5 else -1)
+        sense = 1 if c.rng.random() < 0.5 else -1  # 1: counter-clockwise, turning left all the way
+        c.heading = c.heading + 2 * np.pi * laps * progress * sense
         for side, sign in (("L", 1), ("R", -1)):
-            c.add(f"{side}Hz", env * 0.08 * sign)
+            inner = (side == "L") == (sense > 0)
+            c.add(f"{side}Hz", env * (0.12 if inner else 0.04) * sign)
+        c.add("BTy", env * -0.08 * sense)  # the body leans into the circle
     c.height_offset += env * (p["bob"] * np.cos(2 * phi) - 100.0 * p["knee0"])
 
 
@@ -312,13 +325,16 @@ def _bow(c: _Canvas) -> None:
 def _jump(c: _Canvas) -> None:
     crouch = c.reps(lambda f: np.exp(-(((f - 0.25) / 0.1) ** 2)) + 0.7 * np.exp(-(((f - 0.85) / 0.08) ** 2)))
     air = c.reps(lambda f: np.clip(np.sin(np.pi * (f - 0.4) / 0.35), 0, None) * ((f > 0.4) & (f < 0.75)))
+    forward = c.spec.direction == "forward"
     for s in ("L", "R"):
         c.add(f"{s}Hx", -0.9 * crouch * c.amp)
         c.add(f"{s}Kx", -1.3 * crouch * c.amp - 0.1 * air)
         c.add(f"{s}Ax", 0.4 * crouch - 0.3 * air)
-        c.add(f"{s}Sx", 0.5 * crouch - 1.6 * air)
+        # forwards the arms swing far ahead; backwards they stay low and the torso leans back
+        c.add(f"{s}Sx", 0.5 * crouch - (1.6 if forward else 0.7) * air)
+    c.add("BTx", 0.2 * crouch if forward else -0.2 * air)
     c.height_offset += 280.0 * air * c.amp - 250.0 * crouch
-    sign = 1.0 if c.spec.direction == "forward" else -0.6
+    sign = 1.0 if forward else -0.6
     c.velocity[:, 0] = sign * 1500.0 * air
 
 

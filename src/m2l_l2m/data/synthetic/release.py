@@ -22,7 +22,7 @@ from m2l_l2m.data.synthetic.language import describe
 from m2l_l2m.data.synthetic.spec import MotionSpec
 from m2l_l2m.data.text import tokenize
 
-GENERATOR_VERSION = 2
+GENERATOR_VERSION = 3  # 2: root along the body's forward axis; 3: directions carried by the joint angles too
 SIGNIFICANT_DIGITS = 6  # as the release files
 ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
