@@ -59,10 +59,11 @@ def test_a_record_without_a_root_is_named_or_skipped(tmp_path: Path):
     (tmp_path / "rootless.xml").write_text(format_mmm(rootless))
     write_record(folder, "00002", tmp_path / "rootless.xml", ["a person walks"])
     config = CorpusConfig(path=str(folder), split_fractions=(1.0, 0.0, 0.0), root_features=True)
-    with pytest.raises(DataFormatError, match=r"00002_mmm\.xml: record 00002: MotionFrames: has no <RootPosition>"):
+    with pytest.raises(DataFormatError, match=r"00002_mmm\.xml: record 00002 MotionFrames: has no <RootPosition>"):
         build_corpus(config)
     corpus = build_corpus(CorpusConfig(**{**config.__dict__, "on_error": "skip"}))
     assert corpus.motion_ids == ["00001"] and [s.id for s in corpus.skipped] == ["00002"]
+    assert corpus.skipped[0].file.endswith("00002_mmm.xml")  # the file alone, the record in the message
 
 
 def test_both_directions_train_and_the_round_trip_reads_the_generated_root(dm, tmp_path: Path):

@@ -208,8 +208,8 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     semantic: dict[str, Any] = {}
     judge = train_kind_judge(dm) if synthetic_kinds(corpus, corpus.splits["train"]) else None
     # with a root block, also a judge of the joint angles alone: comparable with a model without one
-    joints = len(module.layout.joints)
-    joint_judge = train_kind_judge(dm, joints) if judge is not None and module.layout.has_root else None
+    n_joints = len(module.layout.joints)
+    joint_judge = train_kind_judge(dm, n_joints) if judge is not None and module.layout.has_root else None
     results.update(kind_fidelity={}, generated_vs_recorded={})
     if joint_judge is not None:
         results["kind_fidelity_joints"] = {}
@@ -238,7 +238,7 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
         if judge is not None and len(kinds) == len(generated):
             results["kind_fidelity"][split] = kind_fidelity(judge, generated, kinds)
             if joint_judge is not None:
-                only_joints = [[m[:, :joints] for m in motions] for motions in generated]
+                only_joints = [[m[:, :n_joints] for m in motions] for motions in generated]
                 results["kind_fidelity_joints"][split] = kind_fidelity(joint_judge, only_joints, kinds)
             recorded, recorded_kinds = recorded_motions(dm, split)
             rank1 = [motions[0] for motions in generated]
@@ -265,13 +265,10 @@ def fidelity_markdown(results: dict[str, Any]) -> list[str]:
     out = ["## Kind fidelity (independent judge: a random forest on recorded training motions)", "",
            "| split | rank 1 | any of W | sentences | most often predicted (rank 1) |",
            "|---|---:|---:|---:|---|"]  # fmt: skip
-    for split, f in results["kind_fidelity"].items():
-        common = ", ".join(f"{k} {v}" for k, v in list(f["predicted"].items())[:3])
-        out.append(f"| {split.capitalize()} | {_pct(f['rank1'])} | {_pct(f['any'])} | {f['n']} | {common} |")
-    for split, f in results.get("kind_fidelity_joints", {}).items():
-        common = ", ".join(f"{k} {v}" for k, v in list(f["predicted"].items())[:3])
-        out.append(f"| {split.capitalize()}, joint angles only | {_pct(f['rank1'])} | {_pct(f['any'])} | {f['n']} "
-                   f"| {common} |")  # fmt: skip
+    for key, label in (("kind_fidelity", ""), ("kind_fidelity_joints", ", joint angles only")):
+        for split, f in results.get(key, {}).items():
+            common = ", ".join(f"{k} {v}" for k, v in list(f["predicted"].items())[:3])
+            out.append(f"| {split.capitalize()}{label} | {_pct(f['rank1'])} | {_pct(f['any'])} | {f['n']} | {common} |")
     out.append("")
     for split, table in results.get("generated_vs_recorded", {}).items():
         out += [f"### Rank-1 generated vs recorded motions per kind ({split}; ratio generated / recorded)", "",

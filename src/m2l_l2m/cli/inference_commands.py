@@ -41,11 +41,10 @@ def cmd_generate(args: argparse.Namespace) -> int:
         result, descriptions = module.generate(ids, lengths, **settings), None
     out = Path(args.out or f"outputs/generated/{time.strftime('%Y-%m-%d_%H-%M-%S')}")
     out.mkdir(parents=True, exist_ok=True)
-    layout = module.layout
     motions, titles = [], []
     for k in range(result.frames.shape[1]):
         length = int(result.lengths[0, k])
-        motion = to_mmm(to_radians(result.frames[0, k], max(length, 1), module.norm), layout)
+        motion = to_mmm(to_radians(result.frames[0, k], max(length, 1), module.norm), module.layout)
         path = out / f"rank{k + 1}_mmm.xml"
         write_mmm(motion, path)
         score = float(result.scores[0, k])

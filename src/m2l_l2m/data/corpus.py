@@ -23,7 +23,7 @@ from filelock import FileLock
 
 from m2l_l2m.data.errors import DataFormatError
 from m2l_l2m.data.joints import KITML_JOINTS
-from m2l_l2m.data.kitml import OnError, ReleaseSource, SkippedRecord, iter_release
+from m2l_l2m.data.kitml import OnError, Record, ReleaseSource, SkippedRecord, iter_release
 from m2l_l2m.data.motion import NormStats
 from m2l_l2m.data.root import motion_columns
 from m2l_l2m.data.split import SPLITS, read_split_lists, split_by_motion
@@ -193,20 +193,8 @@ def build_corpus(config: CorpusConfig, progress: bool = False) -> PreparedCorpus
             summaries.append(summary)
             if not passes_filter(summary, config.max_duration, config.min_annotations):
                 continue
-            missing = record.motion.missing_joints(config.joints)
-            if missing:
-                err = DataFormatError(
-                    record.mmm_file,
-                    f"record {record.id} JointOrder",
-                    f"lacks {len(missing)} joint(s): {', '.join(missing)}",
-                )
-                if config.on_error == "raise":
-                    raise err
-                skipped.append(SkippedRecord(record.id, err.file, str(err)))
-                continue
             try:
-                columns = motion_columns(record.motion, config.joints, config.root_features,
-                                         source=f"{record.mmm_file}: record {record.id}")  # fmt: skip
+                columns = _record_columns(record, config)
             except DataFormatError as err:
                 if config.on_error == "raise":
                     raise
@@ -242,6 +230,19 @@ def build_corpus(config: CorpusConfig, progress: bool = False) -> PreparedCorpus
         skipped=skipped,
         dropped_by_split_lists=dropped,
     )
+
+
+def _record_columns(record: Record, config: CorpusConfig) -> np.ndarray:
+    """[T, F] float32 of a record's motion: its joints' angles, then the root block with ``root_features``.
+
+    :raises DataFormatError: naming the file and the record when joints or the root trajectory are missing.
+    """
+    missing = record.motion.missing_joints(config.joints)
+    if missing:
+        raise DataFormatError(record.mmm_file, f"record {record.id} JointOrder",
+                              f"lacks {len(missing)} joint(s): {', '.join(missing)}")  # fmt: skip
+    return motion_columns(record.motion, config.joints, config.root_features, source=record.mmm_file,
+                          where=f"record {record.id} MotionFrames")  # fmt: skip
 
 
 def _split(motion_ids: Sequence[str], config: CorpusConfig) -> tuple[dict[str, list[str]], int]:

@@ -52,15 +52,17 @@ def centred_rate(values: np.ndarray, rate: float, window_s: float = WINDOW_S) ->
     return (values[ahead] - values[behind]) / span
 
 
-def root_velocity_features(motion: MMMMotion, source: str = "", window_s: float = WINDOW_S) -> np.ndarray:
+def root_velocity_features(
+    motion: MMMMotion, source: str = "", where: str = "MotionFrames", window_s: float = WINDOW_S
+) -> np.ndarray:
     """[T, 4] float32 :data:`ROOT_FEATURES` of every frame of a motion.
 
-    :raises DataFormatError: naming ``source`` when the motion has no root position or rotation.
+    :raises DataFormatError: naming ``source`` and ``where`` when the motion has no root position or rotation.
     """
     if motion.root_position is None or motion.root_rotation is None:
         lacking = " and ".join(n for n, v in (("<RootPosition>", motion.root_position),
                                               ("<RootRotation>", motion.root_rotation)) if v is None)  # fmt: skip
-        raise DataFormatError(source, "MotionFrames", f"has no {lacking}, which data.root_features=true reads")
+        raise DataFormatError(source, where, f"has no {lacking}, which data.root_features=true reads")
     rate = motion.frame_rate
     position_m = np.asarray(motion.root_position, dtype=np.float64) / 1000.0
     yaw = np.unwrap(np.asarray(motion.root_rotation, dtype=np.float64)[:, 2])
@@ -135,12 +137,15 @@ class MotionLayout:
         return features[..., len(self.joints) : self.width] if self.root else None
 
 
-def motion_columns(motion: MMMMotion, joints: Sequence[str], root: bool, source: str = "") -> np.ndarray:
+def motion_columns(
+    motion: MMMMotion, joints: Sequence[str], root: bool, source: str = "", where: str = "MotionFrames"
+) -> np.ndarray:
     """[T, F] float32 of every frame: the named joints' angles, then (``root``) the root block.
 
-    :raises DataFormatError: naming ``source`` when ``root`` and the motion has no root trajectory.
+    :raises DataFormatError: naming ``source`` and ``where`` when ``root`` and the motion has no root
+        trajectory.
     """
     angles = motion.select_joints(joints)
     if not root:
         return angles
-    return np.concatenate([angles, root_velocity_features(motion, source)], axis=1)
+    return np.concatenate([angles, root_velocity_features(motion, source, where)], axis=1)
