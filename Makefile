@@ -24,9 +24,11 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP) ## create .venv and install the package with its dev tools (quick when done)
 
-train: setup ## both directions on the embedded synthetic corpus: train, evaluate (outputs/make_train/)
+train: setup ## both directions on the embedded synthetic corpus (and the root-block describer): train, evaluate (outputs/make_train/)
 	WANDB_MODE=$${WANDB_MODE:-offline} $(BIN)/m2l-train experiment=synthetic_m2l hydra.run.dir=$(RUN_DIR)/m2l
 	$(BIN)/m2l-eval ckpt_path=$(RUN_DIR)/m2l hydra.run.dir=$(RUN_DIR)/m2l/eval
+	WANDB_MODE=$${WANDB_MODE:-offline} $(BIN)/m2l-train experiment=synthetic_root_m2l hydra.run.dir=$(RUN_DIR)/m2l_root
+	$(BIN)/m2l-eval ckpt_path=$(RUN_DIR)/m2l_root hydra.run.dir=$(RUN_DIR)/m2l_root/eval
 	WANDB_MODE=$${WANDB_MODE:-offline} $(BIN)/m2l-train experiment=synthetic_l2m roundtrip.m2l_ckpt=$(RUN_DIR)/m2l hydra.run.dir=$(RUN_DIR)/l2m
 	$(BIN)/m2l-eval ckpt_path=$(RUN_DIR)/l2m roundtrip.m2l_ckpt=$(RUN_DIR)/m2l hydra.run.dir=$(RUN_DIR)/l2m/eval
 

@@ -25,6 +25,10 @@ decoding:                # motion to language; null: the checkpoint's own settin
   width: null
   max_length: null
   length_penalty: null
+bootstrap:               # motion to language: intervals of rank-1 BLEU and its ratio to the nearest neighbour
+  resamples: 1000        # resamples of the split's motions (percentile bootstrap)
+  level: 0.95
+  seed: 0
 data:                    # overrides of the checkpoint's data config (null: keep), e.g. a moved release
   path: null
   data_root: null

@@ -61,6 +61,7 @@ def test_bench_train_m2l_reports_both_batchings_and_the_epoch_projection(capsys)
     for scheme in ("random", "bucketed"):
         r = result[scheme]
         assert r["samples_per_s"] > 0 and r["flops"] > 0 and 0 < r["peak_fraction"] < 1
-        assert r["kitml_epoch_s"] == pytest.approx(49496 / r["samples_per_s"], rel=0.01)
+        per_s = r["samples_per_s"]  # rounded to 0.1: the bounds of what it was before rounding
+        assert 49496 / (per_s + 0.05) - 0.05 <= r["kitml_epoch_s"] <= 49496 / (per_s - 0.05) + 0.05
         assert r["paper_100_epochs_h"] == pytest.approx(r["kitml_epoch_s"] * 100 / 3600, abs=0.06)
     assert result["bucketed"]["padding_fraction"] < result["random"]["padding_fraction"]

@@ -52,6 +52,11 @@ def test_smoke_evaluation_writes_the_tables(smoke_run):
         assert all(0.0 <= v <= 1.0 for v in results["bleu"][split])
         assert set(results["baselines"][split]) == {"most_frequent_sentence", "nearest_neighbour"}
         assert 0.0 <= results["semantic_accuracy"][split]["kind"] <= 1.0
+        sure = results["uncertainty"][split]
+        interval = sure["bleu_rank1"]
+        assert interval["value"] == pytest.approx(results["bleu"][split][0], abs=1e-6)
+        assert 0.0 <= interval["low"] <= interval["high"] <= 1.0 and sure["resamples"] == 1000
+        assert sure["reference_agreement"]["rows"] > 0
     lines = [json.loads(line) for line in (out / "hypotheses.jsonl").read_text().splitlines()]
     assert {line["split"] for line in lines} == {"train", "test"}
     for line in lines:

@@ -21,6 +21,7 @@ from m2l_l2m.data.motion import downsample
 from m2l_l2m.decoding.generate import ranked_joints
 from m2l_l2m.metrics.baselines import most_frequent_sentence, nearest_neighbour_descriptions
 from m2l_l2m.metrics.bleu import RankedBleu, corpus_bleu
+from m2l_l2m.metrics.bleu_intervals import bleu_interval, paired_ratio_interval, reference_agreement
 from m2l_l2m.metrics.kind_judge import kind_fidelity
 
 log = logging.getLogger("m2l_l2m.eval")
@@ -72,6 +73,7 @@ def evaluate_m2l(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     train_motions = [downsample(corpus.joints[i], dm.factor, dm.eval_offset) for i in train_idx]
     constant = most_frequent_sentence(train_annotations)
     results: dict[str, Any] = {"task": "m2l", "checkpoint": str(cfg.ckpt_path), "bleu": {}, "baselines": {}}
+    results["uncertainty"] = {}
     semantic: dict[str, Any] = {}
     confusions: dict[str, Any] = {}
     lines = []
@@ -98,6 +100,7 @@ def evaluate_m2l(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
             "most_frequent_sentence": corpus_bleu([constant] * len(ids), refs),
             "nearest_neighbour": corpus_bleu(neighbours, refs),
         }
+        results["uncertainty"][split] = bleu_uncertainty(rank1, neighbours, refs, cfg.bootstrap)
         truths = [corpus.meta[i].get("synthetic") for i in indices]
         if truths and all(t is not None for t in truths):
             from m2l_l2m.data.synthetic import ATTRIBUTES, confusion, semantic_accuracy
@@ -109,6 +112,56 @@ def evaluate_m2l(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     results["confusion"] = confusions
     write_outputs(out_dir, results, results_markdown(results, width), "hypotheses.jsonl", lines)
     return results
+
+
+def bleu_uncertainty(
+    rank1: list[str], neighbours: list[str], references: list[list[str]], bootstrap: DictConfig
+) -> dict[str, Any]:
+    """Rank-1 BLEU and its ratio to the nearest neighbour with bootstrap intervals over the split's
+    motions, and the references' agreement with each other (``m2l_l2m.metrics.bleu_intervals``)."""
+    if not rank1:
+        return {}
+    options = {"resamples": bootstrap.resamples, "level": bootstrap.level, "seed": bootstrap.seed}
+    has_baseline = corpus_bleu(neighbours, references) > 0
+    ratio = paired_ratio_interval(rank1, neighbours, references, **options) if has_baseline else None
+    return {
+        "level": bootstrap.level,
+        "resamples": bootstrap.resamples,
+        "bleu_rank1": bleu_interval(rank1, references, **options).as_dict(),
+        "vs_nearest_neighbour": ratio.as_dict() if ratio else None,
+        "reference_agreement": reference_agreement(references, rank1),
+    }
+
+
+def uncertainty_markdown(uncertainty: dict[str, dict[str, Any]]) -> list[str]:
+    """The bootstrap intervals and the reference agreement, one row per split."""
+    rows = {split: u for split, u in uncertainty.items() if u}
+    if not rows:
+        return []
+    first = next(iter(rows.values()))
+    level, resamples = 100 * first["level"], first["resamples"]
+    out = [
+        f"## How sure: rank 1 ({level:g} % percentile bootstrap over the split's motions, {resamples} resamples)",
+        "",
+        "| split | BLEU-4 rank 1 | interval | x nearest neighbour | interval | references' agreement | "
+        "rank 1 on the same references | rows |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for split, u in rows.items():
+        b, r, a = u["bleu_rank1"], u["vs_nearest_neighbour"], u["reference_agreement"]
+        ratio = f"{r['value']:.2f}x | {r['low']:.2f}-{r['high']:.2f}x" if r else "n/a | n/a"
+        out.append(
+            f"| {split.capitalize()} | {b['value']:.4f} | {b['low']:.4f}-{b['high']:.4f} | {ratio} | "
+            f"{a['references']:.4f} | {a['hypotheses']:.4f} | {a['rows']} |"
+        )
+    out += [
+        "",
+        "References' agreement: each reference of a motion with two or more, scored (corpus BLEU-4) against that "
+        "motion's other references: how well the annotators describe like each other. The next column scores "
+        "the rank-1 description against exactly the same reference sets.",
+        "",
+    ]
+    return out
 
 
 def write_outputs(out_dir: Path, results: dict[str, Any], markdown: str, listing: str, lines: list[str]) -> None:
@@ -135,6 +188,7 @@ def results_markdown(results: dict[str, Any], width: int) -> str:
     out += ["", f'Most frequent training sentence: "{results["baselines"].get("most_frequent_sentence_text", "")}".']
     out += ["Nearest neighbour: the first annotation of the training motion with the closest per-joint mean and "
             "standard deviation (leave-one-out on the training split).", ""]  # fmt: skip
+    out += uncertainty_markdown(results.get("uncertainty") or {})
     if results.get("semantic_accuracy"):
         out += semantic_table(
             results["semantic_accuracy"],
@@ -296,6 +350,7 @@ def roundtrip_markdown(results: dict[str, Any], width: int) -> str:
            "## Relative to the best motion-to-language BLEU (table 4)", "",
            *rank_table(results["relative"], width, percent=True), "",
            f"Motion to language on the real motions, per rank: {m2l}", ""]  # fmt: skip
+    out += uncertainty_markdown(results.get("uncertainty") or {})
     if results.get("semantic_accuracy"):
         out += semantic_table(
             results["semantic_accuracy"],
