@@ -45,6 +45,13 @@ def zip_folder(folder: Path, zip_path: Path, top: str = "2016-10-10") -> Path:
     return zip_path
 
 
+# m2l-train overrides for tests whose subject is the machinery around a training run (launchers, sweeps,
+# precision), not the model: a small network of either direction, two batches an epoch (a smoke job
+# trains in about a second instead of five)
+SMALL_NET = ["model.net.encoder_layers=1", "model.net.encoder_units=16", "model.net.decoder_layers=1",
+             "model.net.decoder_units=32", "model.net.embedding_size=16", "data.batch_size=16",
+             "trainer.limit_train_batches=2"]  # fmt: skip
+
 BIN = Path(sys.executable).parent  # the environment's console scripts (m2l, m2l-train, m2l-eval)
 
 

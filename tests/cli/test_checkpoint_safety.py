@@ -39,7 +39,7 @@ def test_the_loaders_refuse_a_payload_without_running_it(hostile):
     assert not marker.exists()
 
 
-def test_the_commands_refuse_a_payload_without_running_it(hostile, tmp_path: Path):
+def test_the_commands_refuse_a_payload_without_running_it(hostile, smoke_run, tmp_path: Path):
     path, marker = hostile
     result = run_tool("m2l-eval", f"ckpt_path={path}", f"hydra.run.dir={tmp_path}/eval", check=False)
     assert result.returncode != 0 and "not a plain checkpoint" in result.stderr
@@ -47,9 +47,11 @@ def test_the_commands_refuse_a_payload_without_running_it(hostile, tmp_path: Pat
     assert generated.returncode != 0 and "not a plain checkpoint" in generated.stderr
     described = run_tool("m2l", "describe", str(path), str(REAL_MMM), check=False)
     assert described.returncode == 2 and "not a plain checkpoint" in described.stderr
-    # resuming through Lightning reads the checkpoint through the same loader
-    resumed = run_tool("m2l-train", "experiment=smoke", "logger=none", f"ckpt_path={path}",
-                       f"paths.output_root={tmp_path}/out", f"hydra.run.dir={tmp_path}/train", check=False)  # fmt: skip
+    # resuming through Lightning reads the checkpoint through the same loader (the smoke run's output
+    # root: its tiny corpus is generated already)
+    out = f"paths.output_root={smoke_run['out']}"
+    resumed = run_tool("m2l-train", "experiment=smoke", "logger=none", f"ckpt_path={path}", out,
+                       f"hydra.run.dir={tmp_path}/train", check=False)  # fmt: skip
     assert resumed.returncode != 0 and "not a plain checkpoint" in resumed.stderr + resumed.stdout
     assert not marker.exists()
 

@@ -5,11 +5,13 @@ from pathlib import Path
 
 import pytest
 import yaml
-from helpers import BIN
+from helpers import BIN, SMALL_NET
 from helpers import run_tool as _run
 
-# the sweeps are the subject here, not the pictures: no t-SNE (nor generated-motion plots)
-SMOKE = ["experiment=smoke", "logger=csv", "callbacks.tsne=null", "callbacks.generated_motions=null"]
+# the sweeps are the subject here, not the pictures (no t-SNE, no generated-motion plots) nor the model
+SMOKE = ["experiment=smoke", "logger=csv", "callbacks.tsne=null", "callbacks.generated_motions=null", *SMALL_NET]
+# Optuna sweeps the decoder's width: a small choice of its own
+OPTUNA = [*(o for o in SMOKE if not o.startswith("model.net.decoder_units=")), "model.net.decoder_units=choice(16,32)"]
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +27,7 @@ def _jobs(sweep: Path) -> list[str]:
 
 def test_two_trial_optuna_sweep_finishes_and_summarises(output_root: Path, tmp_path: Path):
     sweep = tmp_path / "optuna"
-    _run("m2l-train", "hparams_search=optuna", *SMOKE, "hydra.sweeper.n_trials=2", f"paths.output_root={output_root}",
+    _run("m2l-train", "hparams_search=optuna", *OPTUNA, "hydra.sweeper.n_trials=2", f"paths.output_root={output_root}",
          f"hydra.sweep.dir={sweep}")  # fmt: skip
     assert _jobs(sweep) == ["0", "1"]
     results = yaml.safe_load((sweep / "optimization_results.yaml").read_text())
@@ -90,11 +92,11 @@ def test_a_killed_sweep_resumes_job_by_job_in_its_folder(output_root: Path, tmp_
     assert (sweep / "0" / "metrics.json").stat().st_mtime_ns == before["0"]  # finished: not trained again
     resumed = json.loads((sweep / "1" / "metrics.json").read_text())
     assert resumed["status"] == "finished" and resumed["epochs"] == 1
-    assert torch.load(sweep / "1" / "checkpoints" / "last.ckpt", weights_only=False)["global_step"] == 4  # not 8
+    assert torch.load(sweep / "1" / "checkpoints" / "last.ckpt", weights_only=False)["global_step"] == 2  # not 4
     _run("m2l-train", *common, "trainer.max_epochs=2", "ckpt_path=last")  # more epochs: each job goes on
     for job in "01":
         assert json.loads((sweep / job / "metrics.json").read_text())["epochs"] == 2
-        assert torch.load(sweep / job / "checkpoints" / "last.ckpt", weights_only=False)["global_step"] == 8
+        assert torch.load(sweep / job / "checkpoints" / "last.ckpt", weights_only=False)["global_step"] == 4
 
 
 def test_ddp_sim_trains_inside_a_multirun(output_root: Path, tmp_path: Path):
@@ -109,8 +111,8 @@ def test_ddp_sim_trains_inside_a_multirun(output_root: Path, tmp_path: Path):
 
 def test_a_failing_optuna_trial_is_marked_failed_and_the_study_goes_on(output_root: Path, tmp_path: Path):
     sweep = tmp_path / "optuna_failing"
-    result = _run("m2l-train", "hparams_search=optuna", *SMOKE, "hydra.sweeper.n_trials=2",
-                  "model.net.dropout=choice(1.5,0.2)", "hydra.sweeper.sampler.seed=1",  # trial 0 draws 1.5
+    result = _run("m2l-train", "hparams_search=optuna", *OPTUNA, "hydra.sweeper.n_trials=2",
+                  "model.net.dropout=choice(1.5,0.2)", "hydra.sweeper.sampler.seed=6",  # trial 0 draws 1.5, trial 1 0.2
                   f"paths.output_root={output_root}", f"hydra.sweep.dir={sweep}")  # fmt: skip
     assert "Failed experiment" in result.stdout + result.stderr
     statuses = [json.loads((sweep / j / "metrics.json").read_text())["status"] for j in "01"]

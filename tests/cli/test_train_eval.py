@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 import torch
+from helpers import SMALL_NET
 from helpers import run_tool as _run
 
 from m2l_l2m.metrics.bleu import corpus_bleu
@@ -207,8 +208,9 @@ def test_tsne_pictures_from_a_tiny_checkpoint(smoke_run, tmp_path: Path):
 
 def test_multirun_gives_one_job_folder_with_metrics_per_value(smoke_run, tmp_path: Path):
     sweep = tmp_path / "sweep"
-    _run("m2l-train", "-m", "experiment=smoke", "logger=[csv,wandb]", "model.optim.lr=1e-3,3e-3",
-         f"paths.output_root={smoke_run['out']}", f"hydra.sweep.dir={sweep}")  # fmt: skip
+    _run("m2l-train", "-m", "experiment=smoke", "logger=[csv,wandb]", "model.optim.lr=1e-3,3e-3", *SMALL_NET,
+         "callbacks.tsne=null", "callbacks.generated_motions=null", f"paths.output_root={smoke_run['out']}",
+         f"hydra.sweep.dir={sweep}")  # fmt: skip
     jobs = sorted(p.name for p in sweep.iterdir() if p.is_dir())
     assert jobs == ["0", "1"]
     for job in jobs:
@@ -230,7 +232,7 @@ def test_bf16_autocast_trains_both_directions_with_finite_losses(task: str, smok
     for precision in ("32-true", "bf16-mixed"):
         run = tmp_path / precision
         _run("m2l-train", "experiment=smoke", f"task={task}", f"trainer.precision={precision}", "logger=none",
-             "callbacks.tsne=null", "callbacks.generated_motions=null", *extra,
+             "callbacks.tsne=null", "callbacks.generated_motions=null", *SMALL_NET, *extra,
              f"paths.output_root={smoke_run['out']}", f"hydra.run.dir={run}")  # fmt: skip
         runs[precision] = json.loads((run / "metrics.json").read_text())["metrics"]
     bf16, float32 = runs["bf16-mixed"], runs["32-true"]

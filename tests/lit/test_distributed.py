@@ -12,6 +12,10 @@ from m2l_l2m.data.datasets import LengthBucketBatchSampler
 from m2l_l2m.data.sharding import EvalShardSampler
 from m2l_l2m.lit.m2l_module import M2LModule
 
+# The ranks are forked, not spawned as `trainer=ddp_sim` does (tests/cli/test_sweeps.py runs that):
+# the reduction across ranks is the subject here, and a spawned pair re-imports torch and Lightning
+# (about 8 s a test, against under 1 s). Lightning gives each forked rank one thread on 2 cores.
+STRATEGY = "ddp_fork"
 NET = {"encoder_units": 16, "decoder_units": 32, "embedding_size": 16, "dropout": 0.0}
 
 
@@ -67,7 +71,7 @@ def one_thread():
 def test_ddp_sim_validation_bleu_equals_single_process_bleu(trained, tiny_release: Path, bucket: bool, one_thread):
     checkpoint, cache = trained
     single = _validate(checkpoint, _datamodule(tiny_release, cache, bucket), devices=1)
-    ddp = _validate(checkpoint, _datamodule(tiny_release, cache, bucket), devices=2, strategy="ddp_spawn")
+    ddp = _validate(checkpoint, _datamodule(tiny_release, cache, bucket), devices=2, strategy=STRATEGY)
     ranks = [f"val/bleu_rank{k}" for k in (1, 2, 3)]
     assert single[ranks[0]] > 0.05  # a model that says something: the equality is not 0 == 0
     # The ranks' batches differ from the single process's (shards, length buckets per shard), so the
