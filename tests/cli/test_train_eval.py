@@ -148,6 +148,11 @@ def test_analyze_generation_writes_tables_and_pictures(l2m_run, tmp_path: Path):
     assert d["split"] == "test" and d["sentences"] > 0
     swap = d["context_swap"]
     assert swap["gap"] == pytest.approx(swap["log_likelihood_per_frame_own"] - swap["log_likelihood_per_frame_swapped"])
+    mirror = d["mirror_swap"]  # the tiny corpus has sentences that name a side or a direction
+    assert mirror["sentences"] > 0 and sum(k["sentences"] for k in mirror["per_kind"].values()) == mirror["sentences"]
+    own, mirrored = mirror["log_likelihood_per_frame_own"], mirror["log_likelihood_per_frame_mirrored"]
+    assert mirror["gap"] == pytest.approx(own - mirrored) and own != mirrored
+    assert "Does it use the side and direction words?" in result.stdout
     assert len(d["error_by_second"]["teacher_forced_rmse"]) == 10
     assert d["error_by_second"]["teacher_forced_rmse"][0] > 0
     kinds = [k for k in d["per_kind"] if k != "all"]

@@ -6,6 +6,8 @@ For a language-to-motion checkpoint on one split:
   frequency of the kind's moving joints (:func:`~m2l_l2m.analysis.motion_stats.compare_by_kind`);
 - the context swap: the teacher-forced log likelihood per active frame with each sentence's own
   context and with another sentence's (if they barely differ, the decoder ignores the sentence);
+- the mirror swap: the same with the sentence's sides and directions swapped ("left" for "right",
+  "backward" for "forward", ...), over the sentences that name one: does the decoder use those words?
 - teacher-forced vs free-running error over time: RMSE of the mixture's most likely mean given the
   recorded past, and of the generated rank-1 motion, against the recorded motion, per second;
 - the independent kind judge (:mod:`m2l_l2m.metrics.kind_judge`) on the generated motions;
@@ -65,6 +67,27 @@ def teacher_forced(model, words, word_lengths, motion, lengths, encoding=None) -
     return {"log_likelihood": log_likelihood, "mode": frames[:, : motion.shape[1], :-1]}
 
 
+# the words whose mirror image names the opposite side or direction
+MIRROR_WORDS = {"left": "right", "right": "left", "forward": "backward", "backward": "forward",
+                "forwards": "backwards", "backwards": "forwards"}  # fmt: skip
+
+
+def mirror_word_ids(words: torch.Tensor, vocabulary: Sequence[str]) -> tuple[torch.Tensor, torch.Tensor]:
+    """Sentences with every side and direction word swapped for its mirror (``MIRROR_WORDS``).
+
+    :param words: [B, L] word ids; :param vocabulary: the words by id.
+    :return: the mirrored [B, L] ids, and [B] bool: the rows that had a word to swap. A word whose
+        mirror is not in the vocabulary stays.
+    """
+    index = {w: i for i, w in enumerate(vocabulary)}
+    mapping = torch.arange(len(vocabulary), device=words.device)
+    for word, mirror in MIRROR_WORDS.items():
+        if word in index and mirror in index:
+            mapping[index[word]] = index[mirror]
+    mirrored = mapping[words]
+    return mirrored, (mirrored != words).any(dim=1)
+
+
 def _rmse_by_second(pairs: Sequence[tuple[np.ndarray, np.ndarray]], seconds: int) -> list[float | None]:
     """Per second of time, the RMSE between predicted and recorded frames over the pairs alive then."""
     sums, counts = np.zeros(seconds), np.zeros(seconds)
@@ -91,6 +114,8 @@ def diagnose(
     model = module.model.eval()
     device = next(model.parameters()).device
     own, swapped, frames_total = 0.0, 0.0, 0
+    mirror: dict[str, dict[str, float]] = {}  # per kind: own and mirrored log likelihood, frames, sentences
+    vocabulary = module.hparams.data_state["vocab"]
     tf_pairs, fr_pairs, generated, kinds, examples = [], [], [], [], {}
     seen = 0
     for batch in dm.eval_dataloader(split, "annotations", shard=False):
@@ -107,6 +132,15 @@ def diagnose(
         own += float(tf["log_likelihood"].sum())
         swapped += float(tf_other["log_likelihood"].sum())
         frames_total += int(lengths.sum())
+        mirrored, named = mirror_word_ids(words, vocabulary)
+        if bool(named.any()):
+            tf_mirror = teacher_forced(model, mirrored, word_lengths, motion, lengths)
+            for i in named.nonzero()[:, 0].tolist():
+                sums = mirror.setdefault(batch_kinds[i], {"own": 0.0, "mirrored": 0.0, "frames": 0, "sentences": 0})
+                sums["own"] += float(tf["log_likelihood"][i])
+                sums["mirrored"] += float(tf_mirror["log_likelihood"][i])
+                sums["frames"] += int(lengths[i])
+                sums["sentences"] += 1
         motions = ranked_joints(module.generate(words, word_lengths))
         for i, kind in enumerate(batch_kinds):
             n = int(lengths[i])
@@ -132,6 +166,7 @@ def diagnose(
             "log_likelihood_per_frame_swapped": swapped / frames_total,
             "gap": (own - swapped) / frames_total,
         },
+        "mirror_swap": _mirror_summary(mirror),
         "error_by_second": {
             "teacher_forced_rmse": _rmse_by_second(tf_pairs, seconds),
             "free_running_rmse": _rmse_by_second(fr_pairs, seconds),
@@ -140,6 +175,22 @@ def diagnose(
         "kind_fidelity": kind_fidelity(judge, generated, kinds),
         "_examples": examples,
     }
+
+
+def _mirror_summary(per_kind: dict[str, dict[str, float]]) -> dict[str, Any]:
+    """Per active frame, own and mirrored log likelihood and their gap: over all sentences that name
+    a side or direction, and per kind (``per_kind``, sorted)."""
+
+    def summary(sums: dict[str, float]) -> dict[str, Any]:
+        frames = sums["frames"]
+        own = sums["own"] / frames if frames else None
+        mirrored = sums["mirrored"] / frames if frames else None
+        gap = None if own is None else own - mirrored
+        return {"sentences": int(sums["sentences"]), "log_likelihood_per_frame_own": own,
+                "log_likelihood_per_frame_mirrored": mirrored, "gap": gap}  # fmt: skip
+
+    total = {key: sum(s[key] for s in per_kind.values()) for key in ("own", "mirrored", "frames", "sentences")}
+    return {**summary(total), "per_kind": {kind: summary(per_kind[kind]) for kind in sorted(per_kind)}}
 
 
 def _other_kind_rows(kinds: Sequence[str]) -> torch.Tensor:
@@ -189,6 +240,7 @@ def diagnosis_markdown(d: dict[str, Any], title: str = "") -> str:
            "| own sentence | another kind's sentence | gap |", "|---:|---:|---:|",
            f"| {cs['log_likelihood_per_frame_own']:.3f} | {cs['log_likelihood_per_frame_swapped']:.3f} | "
            f"{cs['gap']:.3f} |", "",
+           *_mirror_markdown(d.get("mirror_swap")),
            "## Error against the recorded motion over time (RMSE, z units)", "",
            "| second | teacher-forced (mode given the recorded past) | free-running (rank 1) |",
            "|---:|---:|---:|"]  # fmt: skip
@@ -213,6 +265,18 @@ def diagnosis_markdown(d: dict[str, Any], title: str = "") -> str:
         out += ["", f"Kinds within 25 % of recorded: duration {100 * w['duration']:.0f} %, "
                     f"mean |velocity| {100 * w['mean_abs_velocity']:.0f} %."]  # fmt: skip
     return "\n".join(out) + "\n"
+
+
+def _mirror_markdown(m: dict[str, Any] | None) -> list[str]:
+    if not m or not m["sentences"]:
+        return ["No sentence names a side or a direction: no mirror swap.", ""]
+    out = [f"## Does it use the side and direction words? ({m['sentences']} sentences that name one)", "",
+           "| kind | sentences | own sentence | left <-> right, forward <-> backward | gap |",
+           "|---|---:|---:|---:|---:|"]  # fmt: skip
+    for kind, row in [("all", m), *m.get("per_kind", {}).items()]:
+        out.append(f"| {kind} | {row['sentences']} | {row['log_likelihood_per_frame_own']:.3f} | "
+                   f"{row['log_likelihood_per_frame_mirrored']:.3f} | {row['gap']:.3f} |")  # fmt: skip
+    return [*out, ""]
 
 
 def _num(v: float | None) -> str:
