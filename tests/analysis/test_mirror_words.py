@@ -22,9 +22,11 @@ def test_sides_and_directions_are_swapped_and_the_rest_kept():
 
 
 def test_the_summary_is_per_frame_over_all_and_per_kind():
-    summary = _mirror_summary({"wave": {"own": -10.0, "mirrored": -30.0, "frames": 5, "sentences": 1},
-                               "turn": {"own": -20.0, "mirrored": -20.0, "frames": 5, "sentences": 2}})  # fmt: skip
+    wave = {"own": -10.0, "mirrored": -30.0, "frames": 5, "sentences": 1, "context_change": 0.6}
+    turn = {"own": -20.0, "mirrored": -20.0, "frames": 5, "sentences": 2, "context_change": 0.3}
+    summary = _mirror_summary({"wave": wave, "turn": turn})
     assert summary["sentences"] == 3 and summary["gap"] == 2.0  # (-30 + 50) / 10 frames
+    assert summary["context_change"] == 0.3 and summary["per_kind"]["turn"]["context_change"] == 0.15
     assert list(summary["per_kind"]) == ["turn", "wave"]
     assert summary["per_kind"]["wave"]["gap"] == 4.0 and summary["per_kind"]["turn"]["gap"] == 0.0
     assert _mirror_summary({})["gap"] is None

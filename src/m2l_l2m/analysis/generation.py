@@ -134,13 +134,18 @@ def diagnose(
         frames_total += int(lengths.sum())
         mirrored, named = mirror_word_ids(words, vocabulary)
         if bool(named.any()):
-            tf_mirror = teacher_forced(model, mirrored, word_lengths, motion, lengths)
+            mirrored_encoding = model.encode(mirrored, word_lengths)
+            tf_mirror = teacher_forced(model, mirrored, word_lengths, motion, lengths, mirrored_encoding)
+            # how far the mirror moves the context: |c - c'| / |c| per sentence [B]
+            change = (encoding.context - mirrored_encoding.context).norm(dim=-1) / encoding.context.norm(dim=-1)
             for i in named.nonzero()[:, 0].tolist():
-                sums = mirror.setdefault(batch_kinds[i], {"own": 0.0, "mirrored": 0.0, "frames": 0, "sentences": 0})
+                sums = mirror.setdefault(batch_kinds[i], dict.fromkeys(("own", "mirrored", "frames", "sentences",
+                                                                        "context_change"), 0.0))  # fmt: skip
                 sums["own"] += float(tf["log_likelihood"][i])
                 sums["mirrored"] += float(tf_mirror["log_likelihood"][i])
                 sums["frames"] += int(lengths[i])
                 sums["sentences"] += 1
+                sums["context_change"] += float(change[i])
         motions = ranked_joints(module.generate(words, word_lengths))
         for i, kind in enumerate(batch_kinds):
             n = int(lengths[i])
@@ -186,10 +191,12 @@ def _mirror_summary(per_kind: dict[str, dict[str, float]]) -> dict[str, Any]:
         own = sums["own"] / frames if frames else None
         mirrored = sums["mirrored"] / frames if frames else None
         gap = None if own is None else own - mirrored
+        change = sums["context_change"] / sums["sentences"] if sums["sentences"] else None
         return {"sentences": int(sums["sentences"]), "log_likelihood_per_frame_own": own,
-                "log_likelihood_per_frame_mirrored": mirrored, "gap": gap}  # fmt: skip
+                "log_likelihood_per_frame_mirrored": mirrored, "gap": gap, "context_change": change}  # fmt: skip
 
-    total = {key: sum(s[key] for s in per_kind.values()) for key in ("own", "mirrored", "frames", "sentences")}
+    keys = ("own", "mirrored", "frames", "sentences", "context_change")
+    total = {key: sum(s[key] for s in per_kind.values()) for key in keys}
     return {**summary(total), "per_kind": {kind: summary(per_kind[kind]) for kind in sorted(per_kind)}}
 
 
@@ -271,12 +278,13 @@ def _mirror_markdown(m: dict[str, Any] | None) -> list[str]:
     if not m or not m["sentences"]:
         return ["No sentence names a side or a direction: no mirror swap.", ""]
     out = [f"## Does it use the side and direction words? ({m['sentences']} sentences that name one)", "",
-           "| kind | sentences | own sentence | left <-> right, forward <-> backward | gap |",
-           "|---|---:|---:|---:|---:|"]  # fmt: skip
+           "| kind | sentences | own sentence | left <-> right, forward <-> backward | gap | context moved |",
+           "|---|---:|---:|---:|---:|---:|"]  # fmt: skip
     for kind, row in [("all", m), *m.get("per_kind", {}).items()]:
         out.append(f"| {kind} | {row['sentences']} | {row['log_likelihood_per_frame_own']:.3f} | "
-                   f"{row['log_likelihood_per_frame_mirrored']:.3f} | {row['gap']:.3f} |")  # fmt: skip
-    return [*out, ""]
+                   f"{row['log_likelihood_per_frame_mirrored']:.3f} | {row['gap']:.3f} | "
+                   f"{row['context_change']:.3f} |")  # fmt: skip
+    return [*out, "Context moved: the mean of |c - c'| / |c| for the sentence's context c and its mirror's c'.", ""]
 
 
 def _num(v: float | None) -> str:
