@@ -11,12 +11,15 @@ from pathlib import Path
 
 import pytest
 import torch
+from helpers import SMALL_NET, start_tool
 from helpers import run_tool as _run
-from helpers import start_tool
 
 # resumption is the subject, not the pictures (they leave the random stream alone, so nothing else changes)
+# nor the model's size: the small network (2.0-2.5 s from the first checkpoint to the end of a run,
+# against 2.5-2.8 s at smoke size, so a kill after the first checkpoint still lands well before the end)
 SETTINGS = ["experiment=smoke", "trainer.max_epochs=3", "trainer.limit_train_batches=4", "trainer.limit_val_batches=2",
-            "logger=none", "callbacks.generated_motions=null", "callbacks.tsne=null"]  # fmt: skip
+            "logger=none", "callbacks.generated_motions=null", "callbacks.tsne=null",
+            *(o for o in SMALL_NET if o.startswith("model."))]  # fmt: skip
 
 
 def _metrics(run: Path) -> dict[str, float]:
