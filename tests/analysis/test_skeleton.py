@@ -78,3 +78,43 @@ def test_real_fixture_walks_facing_forward_with_its_feet_on_the_floor() -> None:
     # and the toes point where it goes
     toes = p[:, POINT_INDEX["left_toe_tip"], :2] - p[:, POINT_INDEX["left_heel"], :2]
     assert np.mean(toes @ travel > 0) > 0.9
+
+
+def _mirrored_angles(q: np.ndarray, names: list[str]) -> np.ndarray:
+    """The joint angles of the mirror image across the body's sagittal plane (x -> -x): the L and R
+    joints swapped, rotations about y and z (and the midfoot's ``Mrot``) negated, about x kept."""
+    short = [n.removesuffix("_joint") for n in names]
+    out = np.zeros_like(q)
+    for i, name in enumerate(short):
+        partner = {"L": "R", "R": "L"}.get(name[0], "") + name[1:] if name[0] in "LR" else name
+        sign = -1.0 if name[-1] in "yz" or name.endswith("Mrot") else 1.0
+        out[:, short.index(partner)] = sign * q[:, i]
+    return out
+
+
+def test_the_mirrored_angles_give_the_mirror_image_of_the_real_walk() -> None:
+    """The MMM model's two sides mirror each other: swapping sides and negating the y and z rotations
+    mirrors every point of the real 00001 walk (the feet within 3 mm: their markers are not placed
+    symmetrically), and the recording rests with the shoulders' Sy of opposite signs."""
+    motion = read_mmm(FIXTURE)
+    q = np.asarray(motion.joint_angles, dtype=np.float64)
+    points = forward_kinematics(q, motion.joint_names)
+    mirrored = forward_kinematics(_mirrored_angles(q, motion.joint_names), motion.joint_names)
+    other_side = [n.replace("left", "@").replace("right", "left").replace("@", "right") for n in POINT_NAMES]
+    swap = [POINT_NAMES.index(n) for n in other_side]
+    expected = points[:, swap] * np.array([-1.0, 1.0, 1.0])
+    error = np.linalg.norm(mirrored - expected, axis=-1).max(axis=0)  # per point, metres
+    feet = [POINT_INDEX[n] for n in POINT_NAMES if any(k in n for k in ("midfoot", "toe"))]
+    assert error[feet].max() < 0.003
+    assert np.delete(error, feet).max() < 1e-9
+    short = [n.removesuffix("_joint") for n in motion.joint_names]
+    assert q[:, short.index("LSy")].mean() > 0 > q[:, short.index("RSy")].mean()
+
+
+@pytest.mark.xfail(strict=True, reason="known: the synthetic generator gives both shoulders' Sy the same sign "
+                   "(README 'The synthetic corpus'); fixing it is a generator version 4")  # fmt: skip
+def test_the_synthetic_rest_pose_is_mirror_symmetric() -> None:
+    from m2l_l2m.data.synthetic.animate import REST_POSE
+
+    q = np.array([[REST_POSE.get(n, 0.0) for n in KITML_JOINTS_SHORT]])
+    assert np.allclose(_mirrored_angles(q, list(KITML_JOINTS)), q)
