@@ -91,6 +91,10 @@ def test_eval_errors_are_clear(smoke_run, tmp_path: Path):
     torch.save({"state_dict": {}}, tmp_path / "foreign.ckpt")
     foreign = _run("m2l-eval", f"ckpt_path={tmp_path}/foreign.ckpt", f"hydra.run.dir={tmp_path}/e4", check=False)
     assert foreign.returncode != 0 and "not a checkpoint of m2l-train" in foreign.stderr
+    level = _run("m2l-eval", f"ckpt_path={smoke_run['run']}", "bootstrap.level=1.5", f"hydra.run.dir={tmp_path}/e5",
+                 check=False)  # fmt: skip
+    assert level.returncode != 0 and "bootstrap: level must lie in (0, 1), got 1.5" in level.stderr
+    assert not (tmp_path / "e5" / "results.json").exists()
 
 
 def test_train_with_a_missing_kitml_path_is_a_clear_error(tmp_path: Path):

@@ -21,7 +21,12 @@ from m2l_l2m.data.motion import downsample
 from m2l_l2m.decoding.generate import ranked_joints
 from m2l_l2m.metrics.baselines import most_frequent_sentence, nearest_neighbour_descriptions
 from m2l_l2m.metrics.bleu import RankedBleu, corpus_bleu
-from m2l_l2m.metrics.bleu_intervals import bleu_interval, paired_ratio_interval, reference_agreement
+from m2l_l2m.metrics.bleu_intervals import (
+    bleu_interval,
+    check_bootstrap,
+    paired_ratio_interval,
+    reference_agreement,
+)
 from m2l_l2m.metrics.kind_judge import kind_fidelity
 
 log = logging.getLogger("m2l_l2m.eval")
@@ -60,6 +65,10 @@ def check_vocabulary(checkpoint_words: list[str], data_words: list[str], path: s
 
 
 def evaluate_m2l(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
+    try:  # before the decoding, not after it
+        check_bootstrap(cfg.bootstrap.level, cfg.bootstrap.resamples)
+    except ValueError as error:
+        raise ValueError(f"bootstrap: {error}") from None
     device = _device(cfg.device)
     module = load_m2l(cfg.ckpt_path, device)
     state = module.hparams.data_state

@@ -80,7 +80,8 @@ def _interval(value: float, samples: np.ndarray, level: float) -> Interval:
     return Interval(float(value), float(low), float(high))
 
 
-def _check(level: float, resamples: int) -> None:
+def check_bootstrap(level: float, resamples: int) -> None:
+    """Refuse a level outside (0, 1) or a resample count below 1 (before any work is done)."""
     if not 0 < level < 1:
         raise ValueError(f"level must lie in (0, 1), got {level}")
     if resamples < 1:
@@ -95,7 +96,7 @@ def bleu_interval(
     seed: int = 0,
 ) -> Interval:
     """Corpus BLEU-4 with its percentile bootstrap interval over items."""
-    _check(level, resamples)
+    check_bootstrap(level, resamples)
     stats = bleu_statistics(hypotheses, references)
     value = float(bleu_from_statistics(stats.sum(axis=0)))
     samples = bleu_from_statistics(resample_weights(len(stats), resamples, seed) @ stats)
@@ -112,7 +113,7 @@ def paired_ratio_interval(
 ) -> Interval:
     """BLEU(hypotheses) / BLEU(baseline) on the same items, with a paired bootstrap interval (each
     resample draws the same items for both, so what the items share cancels)."""
-    _check(level, resamples)
+    check_bootstrap(level, resamples)
     ours, theirs = bleu_statistics(hypotheses, references), bleu_statistics(baseline, references)
     denominator = float(bleu_from_statistics(theirs.sum(axis=0)))
     if denominator == 0:
