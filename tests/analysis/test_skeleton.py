@@ -81,15 +81,11 @@ def test_real_fixture_walks_facing_forward_with_its_feet_on_the_floor() -> None:
 
 
 def _mirrored_angles(q: np.ndarray, names: list[str]) -> np.ndarray:
-    """The joint angles of the mirror image across the body's sagittal plane (x -> -x): the L and R
-    joints swapped, rotations about y and z (and the midfoot's ``Mrot``) negated, about x kept."""
-    short = [n.removesuffix("_joint") for n in names]
-    out = np.zeros_like(q)
-    for i, name in enumerate(short):
-        partner = {"L": "R", "R": "L"}.get(name[0], "") + name[1:] if name[0] in "LR" else name
-        sign = -1.0 if name[-1] in "yz" or name.endswith("Mrot") else 1.0
-        out[:, short.index(partner)] = sign * q[:, i]
-    return out
+    """The joint angles of the mirror image, by the package's rule (:func:`m2l_l2m.data.mirror.mirror_columns`)."""
+    from m2l_l2m.data.mirror import mirror_columns
+
+    source, sign = mirror_columns(names)
+    return q[:, source] * sign
 
 
 def test_the_mirrored_angles_give_the_mirror_image_of_the_real_walk() -> None:

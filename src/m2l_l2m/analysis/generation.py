@@ -68,12 +68,12 @@ def teacher_forced(model, words, word_lengths, motion, lengths, encoding=None) -
 
 
 # the words whose mirror image names the opposite side or direction
-MIRROR_WORDS = {"left": "right", "right": "left", "forward": "backward", "backward": "forward",
+OPPOSITE_WORDS = {"left": "right", "right": "left", "forward": "backward", "backward": "forward",
                 "forwards": "backwards", "backwards": "forwards"}  # fmt: skip
 
 
 def mirror_word_ids(words: torch.Tensor, vocabulary: Sequence[str]) -> tuple[torch.Tensor, torch.Tensor]:
-    """Sentences with every side and direction word swapped for its mirror (``MIRROR_WORDS``).
+    """Sentences with every side and direction word swapped for its mirror (``OPPOSITE_WORDS``).
 
     :param words: [B, L] word ids; :param vocabulary: the words by id.
     :return: the mirrored [B, L] ids, and [B] bool: the rows that had a word to swap. A word whose
@@ -81,7 +81,7 @@ def mirror_word_ids(words: torch.Tensor, vocabulary: Sequence[str]) -> tuple[tor
     """
     index = {w: i for i, w in enumerate(vocabulary)}
     mapping = torch.arange(len(vocabulary), device=words.device)
-    for word, mirror in MIRROR_WORDS.items():
+    for word, mirror in OPPOSITE_WORDS.items():
         if word in index and mirror in index:
             mapping[index[word]] = index[mirror]
     mirrored = mapping[words]

@@ -12,6 +12,7 @@ from torch.utils.data import DataLoader, Dataset, DistributedSampler
 
 from m2l_l2m.data.corpus import CorpusConfig, PreparedCorpus, cache_file, prepare_corpus
 from m2l_l2m.data.datasets import AnnotationDataset, Collator, LengthBucketBatchSampler, MotionDataset
+from m2l_l2m.data.mirror import NormalisedMirror
 from m2l_l2m.data.motion import NormStats, downsampled_length
 from m2l_l2m.data.root import ROOT_FEATURES
 from m2l_l2m.data.sharding import EvalShardSampler, world
@@ -36,6 +37,8 @@ class MotionLanguageDataModule(L.LightningDataModule):
         under ``data_root`` on first use, then reuse it).
     :param root_features: each motion's 44 joint angles are followed by the root block of
         :mod:`m2l_l2m.data.root` (velocity in the body frame, yaw rate), z-scored like the joints.
+    :param mirror_augment: training also sees every annotation's mirror image (the motion mirrored
+        across the body's sagittal plane, "left" and "right" swapped: :mod:`m2l_l2m.data.mirror`).
     :param pad_to: ``batch`` (each batch's longest), ``dataset`` (the corpus's longest, as the
         paper: 300 steps at 10 Hz) or a number of steps.
     """
@@ -59,6 +62,7 @@ class MotionLanguageDataModule(L.LightningDataModule):
         train_offsets: Sequence[int] | None = None,
         eval_offset: int = 0,
         root_features: bool = False,
+        mirror_augment: bool = False,
         pad_to: str | int = "batch",
         batch_size: int = 128,
         eval_batch_size: int | None = None,
@@ -93,6 +97,7 @@ class MotionLanguageDataModule(L.LightningDataModule):
         self.data_root, self.cache_dir = data_root, cache_dir
         self.factor, self.train_offsets, self.eval_offset = downsample_factor, offsets, eval_offset
         self.pad_to, self.batch_size = pad_to, batch_size
+        self.mirror_augment = bool(mirror_augment)
         self.eval_batch_size = eval_batch_size or batch_size
         self.num_workers, self.bucket_by_length, self.shuffle_seed = (
             num_workers,
@@ -164,6 +169,11 @@ class MotionLanguageDataModule(L.LightningDataModule):
         """F: the motion feature columns (the joints, and the root block with ``root_features``)."""
         return int(self._require().joints[0].shape[1])
 
+    def columns(self) -> list[str]:
+        """The names of the F motion feature columns: the joints, then the root block if any."""
+        joints = CorpusConfig.__dataclass_fields__["joints"].default
+        return [*joints, *(ROOT_FEATURES if self._corpus_fields["root_features"] else ())]
+
     def max_motion_steps(self) -> int:
         """The longest down-sampled motion of the corpus (offset 0 is always the longest)."""
         return max(downsampled_length(j.shape[0], self.factor, 0) for j in self._require().joints)
@@ -181,7 +191,8 @@ class MotionLanguageDataModule(L.LightningDataModule):
             raise ValueError(f"split must be one of {SPLITS}, got {split!r}")
         indices = c.splits[split]
         if view == "train":
-            return AnnotationDataset(c, indices, self.train_offsets, self.factor)
+            mirror = NormalisedMirror.of(self.columns(), c.norm) if self.mirror_augment else None
+            return AnnotationDataset(c, indices, self.train_offsets, self.factor, mirror=mirror)
         if view == "annotations":
             return AnnotationDataset(c, indices, [self.eval_offset], self.factor)
         if view == "motions":

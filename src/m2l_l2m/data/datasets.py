@@ -10,6 +10,7 @@ import torch
 from torch.utils.data import Dataset, Sampler
 
 from m2l_l2m.data.corpus import PreparedCorpus
+from m2l_l2m.data.mirror import NormalisedMirror, mirror_tokens
 from m2l_l2m.data.motion import downsample, downsampled_length, pad_motions, pad_words
 from m2l_l2m.data.sharding import world
 
@@ -57,31 +58,39 @@ class AnnotationDataset(Dataset[Example]):
     """
 
     def __init__(
-        self, corpus: PreparedCorpus, motion_indices: Sequence[int], offsets: Sequence[int], factor: int = 10
-    ) -> None:
-        self.corpus, self.factor = corpus, factor
-        self.items = [(m, a, o) for m in motion_indices for a in range(len(corpus.annotations[m])) for o in offsets]
+        self, corpus: PreparedCorpus, motion_indices: Sequence[int], offsets: Sequence[int], factor: int = 10,
+        mirror: NormalisedMirror | None = None,
+    ) -> None:  # fmt: skip
+        """:param mirror: with it, every item also comes as its mirror image (the motion mirrored,
+        "left" and "right" swapped in the sentence), after all the plain items."""
+        self.corpus, self.factor, self.mirror = corpus, factor, mirror
+        plain = [(m, a, o) for m in motion_indices for a in range(len(corpus.annotations[m])) for o in offsets]
+        self.items = [(*item, False) for item in plain] + ([(*item, True) for item in plain] if mirror else [])
         self._encoded = {
-            m: [corpus.vocab.encode(text.split()) for text in corpus.annotations[m]] for m in motion_indices
-        }
+            (m, mirrored): [corpus.vocab.encode(mirror_tokens(t.split()) if mirrored else t.split())
+                            for t in corpus.annotations[m]]
+            for m in motion_indices for mirrored in ((False, True) if mirror else (False,))
+        }  # fmt: skip
 
     def __len__(self) -> int:
         return len(self.items)
 
     def __getitem__(self, index: int) -> Example:
-        m, a, offset = self.items[index]
+        m, a, offset, mirrored = self.items[index]
         c = self.corpus
+        motion = self.mirror(c.joints[m]) if mirrored else c.joints[m]
+        references = [" ".join(mirror_tokens(r.split())) for r in c.annotations[m]] if mirrored else c.annotations[m]
         return Example(
-            motion=downsample(c.joints[m], self.factor, offset),
-            words=self._encoded[m][a],
+            motion=downsample(motion, self.factor, offset),
+            words=self._encoded[(m, mirrored)][a],
             motion_id=c.motion_ids[m],
-            references=c.annotations[m],
-            text=c.annotations[m][a],
+            references=references,
+            text=references[a],
         )
 
     def motion_lengths(self) -> list[int]:
         """Down-sampled length of every item (for length bucketing)."""
-        return [downsampled_length(self.corpus.joints[m].shape[0], self.factor, o) for m, _, o in self.items]
+        return [downsampled_length(self.corpus.joints[m].shape[0], self.factor, o) for m, _, o, _ in self.items]
 
 
 class MotionDataset(Dataset[Example]):
