@@ -65,7 +65,7 @@ def test_the_training_set_gains_each_annotations_mirror_image(tiny_release: Path
     train, doubled = plain.dataset("train", "train"), mirrored.dataset("train", "train")
     n = len(train)
     assert len(doubled) == 2 * n and len(mirrored.dataset("val", "annotations")) == len(plain.dataset("val"))
-    flip = NormalisedMirror.of(mirrored.columns(), mirrored.norm)
+    flip = NormalisedMirror.of(mirrored.layout.names, mirrored.norm)
     named = [i for i in range(n) if "left" in train[i].text.split()]
     assert named, "the tiny corpus has sentences that say left"
     for i in (0, named[0]):
@@ -74,4 +74,4 @@ def test_the_training_set_gains_each_annotations_mirror_image(tiny_release: Path
         assert b.words == mirrored.vocab.encode(b.text.split()) and b.motion_id == a.motion_id
         torch.testing.assert_close(b.motion, flip(a.motion))  # down-sampling and mirroring commute
     assert "right" in doubled[named[0] + n].text.split()
-    assert mirrored.columns()[-4:] == list(ROOT_FEATURES) and len(mirrored.columns()) == mirrored.num_joints
+    assert mirrored.layout.names[-4:] == ROOT_FEATURES and mirrored.layout.width == mirrored.num_joints

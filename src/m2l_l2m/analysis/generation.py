@@ -27,6 +27,7 @@ import torch
 from m2l_l2m.analysis.figures import pyplot, save_figure
 from m2l_l2m.analysis.motion_stats import RATE_HZ, STAT_NAMES, compare_by_kind
 from m2l_l2m.data.datamodule import MotionLanguageDataModule
+from m2l_l2m.data.mirror import MIRROR_WORDS
 from m2l_l2m.data.motion import downsample
 from m2l_l2m.decoding.generate import ranked_joints
 from m2l_l2m.metrics.kind_judge import KindJudge, kind_fidelity
@@ -67,9 +68,9 @@ def teacher_forced(model, words, word_lengths, motion, lengths, encoding=None) -
     return {"log_likelihood": log_likelihood, "mode": frames[:, : motion.shape[1], :-1]}
 
 
-# the words whose mirror image names the opposite side or direction
-OPPOSITE_WORDS = {"left": "right", "right": "left", "forward": "backward", "backward": "forward",
-                "forwards": "backwards", "backwards": "forwards"}  # fmt: skip
+# the words whose swap names the opposite side or direction: a mirror image's, and forward <-> backward
+OPPOSITE_WORDS = {**MIRROR_WORDS, "forward": "backward", "backward": "forward",
+                  "forwards": "backwards", "backwards": "forwards"}  # fmt: skip
 
 
 def mirror_word_ids(words: torch.Tensor, vocabulary: Sequence[str]) -> tuple[torch.Tensor, torch.Tensor]:

@@ -359,7 +359,6 @@ def roundtrip_markdown(results: dict[str, Any], width: int) -> str:
            "## Relative to the best motion-to-language BLEU (table 4)", "",
            *rank_table(results["relative"], width, percent=True), "",
            f"Motion to language on the real motions, per rank: {m2l}", ""]  # fmt: skip
-    out += uncertainty_markdown(results.get("uncertainty") or {})
     if results.get("semantic_accuracy"):
         out += semantic_table(
             results["semantic_accuracy"],

@@ -14,7 +14,7 @@ from m2l_l2m.data.corpus import CorpusConfig, PreparedCorpus, cache_file, prepar
 from m2l_l2m.data.datasets import AnnotationDataset, Collator, LengthBucketBatchSampler, MotionDataset
 from m2l_l2m.data.mirror import NormalisedMirror
 from m2l_l2m.data.motion import NormStats, downsampled_length
-from m2l_l2m.data.root import ROOT_FEATURES
+from m2l_l2m.data.root import ROOT_FEATURES, MotionLayout
 from m2l_l2m.data.sharding import EvalShardSampler, world
 from m2l_l2m.data.split import SPLITS
 from m2l_l2m.data.text import Vocabulary
@@ -169,10 +169,11 @@ class MotionLanguageDataModule(L.LightningDataModule):
         """F: the motion feature columns (the joints, and the root block with ``root_features``)."""
         return int(self._require().joints[0].shape[1])
 
-    def columns(self) -> list[str]:
-        """The names of the F motion feature columns: the joints, then the root block if any."""
+    @property
+    def layout(self) -> MotionLayout:
+        """The F motion feature columns: the joints, then the root block with ``root_features``."""
         joints = CorpusConfig.__dataclass_fields__["joints"].default
-        return [*joints, *(ROOT_FEATURES if self._corpus_fields["root_features"] else ())]
+        return MotionLayout(tuple(joints), ROOT_FEATURES if self._corpus_fields["root_features"] else ())
 
     def max_motion_steps(self) -> int:
         """The longest down-sampled motion of the corpus (offset 0 is always the longest)."""
@@ -191,7 +192,7 @@ class MotionLanguageDataModule(L.LightningDataModule):
             raise ValueError(f"split must be one of {SPLITS}, got {split!r}")
         indices = c.splits[split]
         if view == "train":
-            mirror = NormalisedMirror.of(self.columns(), c.norm) if self.mirror_augment else None
+            mirror = NormalisedMirror.of(self.layout.names, c.norm) if self.mirror_augment else None
             return AnnotationDataset(c, indices, self.train_offsets, self.factor, mirror=mirror)
         if view == "annotations":
             return AnnotationDataset(c, indices, [self.eval_offset], self.factor)
@@ -244,6 +245,6 @@ class MotionLanguageDataModule(L.LightningDataModule):
             "vocab": c.vocab.words,
             "norm": c.norm.to_dict(),
             "data_config": {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.hparams.items()},
-            "joints": list(CorpusConfig.__dataclass_fields__["joints"].default),
-            "root_features": list(ROOT_FEATURES) if self._corpus_fields["root_features"] else [],
+            "joints": list(self.layout.joints),
+            "root_features": list(self.layout.root),
         }

@@ -66,11 +66,12 @@ class AnnotationDataset(Dataset[Example]):
         self.corpus, self.factor, self.mirror = corpus, factor, mirror
         plain = [(m, a, o) for m in motion_indices for a in range(len(corpus.annotations[m])) for o in offsets]
         self.items = [(*item, False) for item in plain] + ([(*item, True) for item in plain] if mirror else [])
-        self._encoded = {
-            (m, mirrored): [corpus.vocab.encode(mirror_tokens(t.split()) if mirrored else t.split())
-                            for t in corpus.annotations[m]]
-            for m in motion_indices for mirrored in ((False, True) if mirror else (False,))
-        }  # fmt: skip
+        # per (motion, mirrored): its annotations, and their word ids
+        self._texts = {(m, False): corpus.annotations[m] for m in motion_indices}
+        if mirror:
+            self._texts.update({(m, True): [" ".join(mirror_tokens(t.split())) for t in corpus.annotations[m]]
+                                for m in motion_indices})  # fmt: skip
+        self._encoded = {key: [corpus.vocab.encode(t.split()) for t in texts] for key, texts in self._texts.items()}
 
     def __len__(self) -> int:
         return len(self.items)
@@ -78,10 +79,10 @@ class AnnotationDataset(Dataset[Example]):
     def __getitem__(self, index: int) -> Example:
         m, a, offset, mirrored = self.items[index]
         c = self.corpus
-        motion = self.mirror(c.joints[m]) if mirrored else c.joints[m]
-        references = [" ".join(mirror_tokens(r.split())) for r in c.annotations[m]] if mirrored else c.annotations[m]
+        motion = downsample(c.joints[m], self.factor, offset)
+        references = self._texts[(m, mirrored)]
         return Example(
-            motion=downsample(motion, self.factor, offset),
+            motion=self.mirror(motion) if mirrored else motion,
             words=self._encoded[(m, mirrored)][a],
             motion_id=c.motion_ids[m],
             references=references,
