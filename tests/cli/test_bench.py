@@ -35,10 +35,13 @@ def test_bench_decode_reports_lean_plain_and_flops(capsys):
                  "--reference-items", "2", "--repeats", "1"]) == 0  # fmt: skip
     result = json.loads(capsys.readouterr().out)
     assert result["same_hypotheses"] is True and result["items"] == 6
+    assert result["many_same_hypotheses"] is True and result["many_batch"] == 3  # one batch: cut in two
     for key in (
         "items_per_s",
         "plain_items_per_s",
         "lean_speedup",
+        "many_items_per_s",
+        "many_speedup",
         "flops",
         "achieved_gflops",
         "peak_gflops",
@@ -65,3 +68,20 @@ def test_bench_train_m2l_reports_both_batchings_and_the_epoch_projection(capsys)
         assert 49496 / (per_s + 0.05) - 0.05 <= r["kitml_epoch_s"] <= 49496 / (per_s - 0.05) + 0.05
         assert r["paper_100_epochs_h"] == pytest.approx(r["kitml_epoch_s"] * 100 / 3600, abs=0.06)
     assert result["bucketed"]["padding_fraction"] < result["random"]["padding_fraction"]
+
+
+def test_bench_generate_reports_both_likelihoods_and_flops(capsys):
+    assert main(["bench", "generate", "--json", "--batch", "2", "--beam", "2", "--samples", "3", "--steps", "4",
+                 "--reference-items", "1"]) == 0  # fmt: skip
+    result = json.loads(capsys.readouterr().out)
+    assert result["same_motions"] is True and result["mean_frames"] == 4.0 and result["ln_gru_steps"] == 4
+    for key in ("items_per_s", "direct_items_per_s", "likelihood_speedup", "flops", "peak_fraction"):
+        assert result[key] > 0, key
+
+
+def test_bench_generate_on_a_checkpoint_uses_its_sentences(l2m_run, capsys):
+    assert main(["bench", "generate", "--json", "--ckpt", str(l2m_run), "--batch", "3", "--beam", "2",
+                 "--samples", "2", "--steps", "6", "--reference-items", "1"]) == 0  # fmt: skip
+    result = json.loads(capsys.readouterr().out)
+    assert result["batch"] == 3 and result["model"] == str(l2m_run) and result["same_motions"] is True
+    assert 0 <= result["mean_frames"] <= 6  # the smoke model may end its motions at once

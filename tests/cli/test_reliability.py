@@ -86,7 +86,8 @@ def test_config_mistakes_get_one_line_saying_what_to_pass(shared: dict, tmp_path
 
 def test_two_runs_started_together_on_a_fresh_output_root_share_one_corpus(tmp_path: Path) -> None:
     root = tmp_path / "out"
-    runs = [start_tool("m2l-train", *SETTINGS, "trainer.max_epochs=1", f"paths.output_root={root}",
+    runs = [start_tool("m2l-train", *SETTINGS, "trainer.max_epochs=1", "trainer.limit_train_batches=1",
+                       "trainer.limit_val_batches=1", f"paths.output_root={root}",
                        f"hydra.run.dir={tmp_path / name}") for name in ("a", "b")]  # fmt: skip
     errors = [p.communicate()[1] for p in runs]
     assert [p.returncode for p in runs] == [0, 0], errors

@@ -1,3 +1,4 @@
+import pytest
 import torch
 from helpers import assert_sampled_beams_agree
 
@@ -65,3 +66,21 @@ def test_export_to_mmm_at_100_hz_reads_back():
     assert abs(float(motion.joint_angles[5, 0]) - 0.125) < 1e-6  # halfway between 10 Hz frames 0 and 1
     back = parse_mmm(format_mmm(motion))
     assert back.joint_angles.shape == (41, 44) and abs(back.frame_rate - 100.0) < 1e-6
+
+
+def test_the_product_likelihood_generates_what_the_direct_one_does():
+    model = _model(4)
+    with torch.no_grad():
+        model.decoder.head.linear.bias[-1] = 3.0  # longer motions: more steps to agree on
+    words, lengths = _words()
+    a = beam_generate(model, words, lengths, width=3, samples=6, max_length=20, seed=3)
+    b = beam_generate(model, words, lengths, width=3, samples=6, max_length=20, seed=3, likelihood="direct")
+    assert torch.equal(a.frames, b.frames) and torch.equal(a.lengths, b.lengths)
+    torch.testing.assert_close(a.scores, b.scores, atol=1e-4, rtol=1e-5)
+    assert a.finished.any() and int(a.lengths.max()) > 5
+
+
+def test_an_unknown_likelihood_is_refused():
+    words, lengths = _words()
+    with pytest.raises(ValueError, match="likelihood must be one of product, direct"):
+        beam_generate(_model(0), words, lengths, likelihood="fast")

@@ -10,7 +10,8 @@ from typing import Any
 
 import torch
 
-from m2l_l2m.decoding.describe import beam_describe
+from m2l_l2m.data.motion import pad_motions
+from m2l_l2m.decoding.describe import beam_describe, describe_many, merge_beam_results
 from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage
 from m2l_l2m.perf.flops import count_flops, efficiency, matmul_peak_gflops
 
@@ -51,9 +52,12 @@ def bench_decode(
     ckpt: str | None = None,
     motions: str | None = None,
     limit: int = 512,
+    workers: int | None = None,
 ) -> dict[str, Any]:
     """Descriptions per second of the lean batched search, the plain batched search (every row at
-    every step) and the per-example implementation, with the FLOPs of a lean run and the matmul peak.
+    every step) and the per-example implementation, batch by batch in the order given, with the
+    FLOPs of a lean run and the matmul peak; and of :func:`describe_many` (the motions batched by
+    length, ``workers`` batches side by side: how ``m2l describe`` decodes), on the same motions.
 
     Without ``ckpt``: a random paper-size model on random motions of ``steps`` steps (hypotheses
     rarely end, so every search runs ``max_length`` steps). With ``ckpt``: that motion-to-language
@@ -67,10 +71,11 @@ def bench_decode(
     torch.manual_seed(seed)
     if ckpt is None:
         model = MotionToLanguage(M2LConfig(vocab_size=vocab_size)).eval()
-        batches = [(torch.randn(batch, steps, 45), torch.full((batch,), steps))]
+        features = list(torch.randn(batch, steps, 44))
     else:
-        model, batches = _checkpoint_batches(ckpt, motions, batch, limit)
-    n = sum(int(m.shape[0]) for m, _ in batches)
+        model, features = _checkpoint_features(ckpt, motions, limit)
+    batches = [pad_motions(features[i : i + batch]) for i in range(0, len(features), batch)]
+    n = len(features)
     beam_describe(model, *(x[:4] for x in batches[0]), beam, max_length)  # warm-up
 
     def run(lean: bool) -> list:
@@ -78,6 +83,10 @@ def bench_decode(
 
     lean, lean_s = _timed(lambda: run(True), repeats)
     plain, plain_s = _timed(lambda: run(False), repeats)
+    # describe_many with half batches where there is one batch only, so that its workers have work
+    many_batch = batch if len(batches) > 1 else max(1, batch // 2)
+    many, many_s = _timed(lambda: describe_many(model, features, many_batch, beam, max_length, workers=workers),
+                          repeats)  # fmt: skip
     motion, lengths = batches[0]
     n_ref = min(reference_items, int(motion.shape[0]))
     started = time.perf_counter()
@@ -90,6 +99,11 @@ def bench_decode(
         "items_per_s": round(items, 1),
         "plain_items_per_s": round(n / plain_s, 1),
         "lean_speedup": round(plain_s / lean_s, 2),
+        "many_items_per_s": round(n / many_s, 1),
+        "many_speedup": round(lean_s / many_s, 2),
+        "many_batch": many_batch,
+        "many_workers": workers or torch.get_num_threads(),
+        "many_same_hypotheses": _same(merge_beam_results(lean), many),
         "reference_items_per_s": round(ref_items, 2),
         "ratio": round(items / ref_items, 1),
         "items_per_s_per_peak_gflops": round(items / peak, 2),
@@ -109,11 +123,11 @@ def bench_decode(
     }
 
 
-def _checkpoint_batches(ckpt: str, motions: str | None, batch: int, limit: int):  # noqa: ANN202
-    """The checkpoint's model and its inputs of ``motions`` (preprocessed as ``m2l describe`` does)."""
+def _checkpoint_features(ckpt: str, motions: str | None, limit: int):  # noqa: ANN202
+    """The checkpoint's model and its inputs of ``motions`` (preprocessed as ``m2l describe`` does),
+    [T_i, J] each, in the order of the files."""
     from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
     from m2l_l2m.data.inputs import checkpoint_downsampling, iter_motion_inputs, model_input
-    from m2l_l2m.data.motion import pad_motions
 
     if motions is None:
         raise ValueError("--ckpt needs --motions: an MMM file, or a KIT-ML release folder or zip")
@@ -127,7 +141,7 @@ def _checkpoint_batches(ckpt: str, motions: str | None, batch: int, limit: int):
             break
     if not features:
         raise ValueError(f"{motions}: no motion could be read")
-    return module.model.eval(), [pad_motions(features[i : i + batch]) for i in range(0, len(features), batch)]
+    return module.model.eval(), features
 
 
 def print_bench(result: dict[str, Any], as_json: bool) -> None:
@@ -139,13 +153,24 @@ def print_bench(result: dict[str, Any], as_json: bool) -> None:
         f"{result['items']} motions of {result['motion_steps']} steps, {result['threads']} threads, at most "
         f"{result['decoded_steps']} decoding steps, {result['mean_words']} words in the best): "
         f"{result['items_per_s']:.1f} descriptions/s lean, {result['plain_items_per_s']:.1f} plain "
-        f"({result['lean_speedup']:.2f}x)\n"
+        f"({result['lean_speedup']:.2f}x); batched by length, {result['many_workers']} batches of "
+        f"{result['many_batch']} side by side (describe_many): {result['many_items_per_s']:.1f} "
+        f"({result['many_speedup']:.2f}x lean), identical: {result['many_same_hypotheses']}\n"
         f"per-example implementation: {result['reference_items_per_s']:.2f} descriptions/s "
         f"(batched lean {result['ratio']:.1f}x); identical hypotheses: {result['same_hypotheses']}\n"
         f"{result['flops_per_item'] / 1e6:.1f} MFLOP per description; {result['achieved_gflops']:.1f} GFLOP/s "
         f"against a matmul peak of {result['peak_gflops']:.1f} ({result['peak_fraction']:.0%}); "
         f"{result['items_per_s_per_peak_gflops']:.2f} descriptions/s per GFLOP/s of peak"
     )
+
+
+BENCH_SENTENCES = (
+    "a person walks forward", "someone walks backwards slowly", "a person turns left", "a person turns around",
+    "someone waves with the right hand", "a person waves with the left hand", "a person jumps forward",
+    "a man runs in a circle", "the subject kicks with the left leg", "a person stirs with the right hand",
+    "someone wipes a table with the left hand", "a person is pushed", "a man squats down",
+    "a person walks to the left", "someone jogs forwards", "a human jumps backwards",
+)  # fmt: skip
 
 
 def bench_generate(
@@ -158,9 +183,15 @@ def bench_generate(
     threads: int | None = None,
     seed: int = 0,
     compile_cells: bool = False,
+    ckpt: str | None = None,
 ) -> dict[str, Any]:
-    """Motions per second of batched sampling beam generation (paper-size model, random weights)
-    against the per-example implementation; every motion runs ``steps`` steps (the flag is kept on).
+    """Motions per second of batched sampling beam generation against the per-example
+    implementation, and against the same batched search scoring candidates element-wise
+    (``likelihood="direct"``, the search before the batched product; identical motions).
+
+    Without ``ckpt``: a paper-size model with random weights on random sentences; every motion runs
+    ``steps`` frames (the flag is kept on). With ``ckpt``: that language-to-motion checkpoint on
+    ``batch`` sentences of :data:`BENCH_SENTENCES`, at most ``steps`` frames, ending as it decides.
 
     Also times one training step (forward and backward) of a paper-size layer-normalised GRU decoder
     layer over ``steps`` steps against a plain step-by-step, gate-by-gate implementation.
@@ -171,23 +202,36 @@ def bench_generate(
     if threads:
         torch.set_num_threads(threads)
     torch.manual_seed(seed)
-    model = LanguageToMotion(L2MConfig(vocab_size=vocab_size)).eval()
-    with torch.no_grad():
-        model.decoder.head.linear.bias[-1] = 30.0  # always active: every motion is `steps` long
-    words = torch.randint(4, vocab_size, (batch, 8))
-    lengths = torch.full((batch,), 8)
+    if ckpt is None:
+        model = LanguageToMotion(L2MConfig(vocab_size=vocab_size)).eval()
+        with torch.no_grad():
+            model.decoder.head.linear.bias[-1] = 30.0  # always active: every motion is `steps` long
+        words = torch.randint(4, vocab_size, (batch, 8))
+        lengths = torch.full((batch,), 8)
+    else:
+        model, words, lengths = _checkpoint_sentences(ckpt, batch)
+        batch = int(words.shape[0])
     beam_generate(model, words[:2], lengths[:2], beam, samples, 3)  # warm-up
+
+    def generate(**kwargs: Any):  # noqa: ANN202
+        return beam_generate(model, words, lengths, beam, samples, steps, seed=seed, **kwargs)
+
     started = time.perf_counter()
-    beam_generate(model, words, lengths, beam, samples, steps, seed=seed)
+    result = generate()
     batched_s = time.perf_counter() - started
+    started = time.perf_counter()
+    direct = generate(likelihood="direct")
+    direct_s = time.perf_counter() - started
     peak = matmul_peak_gflops()
-    _, flops = count_flops(lambda: beam_generate(model, words, lengths, beam, samples, steps, seed=seed))
+    _, flops = count_flops(generate)
     n_ref = min(reference_items, batch)
     started = time.perf_counter()
     beam_generate(model, words[:n_ref], lengths[:n_ref], beam, samples, steps, seed=seed, reference=True)
     reference_s = time.perf_counter() - started
     items, ref_items = batch / batched_s, n_ref / reference_s
-    fused_s, plain_s = _bench_ln_gru_training_step(steps)
+    frames = float(result.lengths[:, 0].float().sum())  # of the best motions, as motions/s counts them
+    ln_gru_steps = min(steps, 70)
+    fused_s, plain_s = _bench_ln_gru_training_step(ln_gru_steps)
     compiled = {}
     if compile_cells:  # the same search with the compiled LN-GRU step, compiled first
         from m2l_l2m.models.gru import set_compiled
@@ -197,28 +241,46 @@ def bench_generate(
         beam_generate(model, words, lengths, beam, samples, 3, seed=seed)
         compile_s = time.perf_counter() - started
         started = time.perf_counter()
-        beam_generate(model, words, lengths, beam, samples, steps, seed=seed)
+        generate()
         compiled_s = time.perf_counter() - started
         set_compiled(model, False)
         compiled = {"compiled_items_per_s": round(batch / compiled_s, 2), "compile_s": round(compile_s, 1),
                     "compile_speedup": round(batched_s / compiled_s, 2)}  # fmt: skip
     return {
         "items_per_s": round(items, 2),
+        "direct_items_per_s": round(batch / direct_s, 2),
+        "likelihood_speedup": round(direct_s / batched_s, 2),
+        "same_motions": bool(torch.equal(result.frames, direct.frames) and torch.equal(result.lengths, direct.lengths)),
         "reference_items_per_s": round(ref_items, 3),
         "ratio": round(items / ref_items, 1),
-        "frames_per_s": round(items * steps, 1),
+        "frames_per_s": round(frames / batched_s, 1),
         **efficiency(flops, batched_s, peak),
         "flops_per_item": int(flops / batch),
         "beam": beam,
         "samples": samples,
         "batch": batch,
         "threads": torch.get_num_threads(),
+        "model": ckpt or "random paper-size",
         "motion_steps": steps,
+        "mean_frames": round(frames / batch, 1),
+        "ln_gru_steps": ln_gru_steps,
         "ln_gru_train_step_s": round(fused_s, 3),
         "plain_ln_gru_train_step_s": round(plain_s, 3),
         "ln_gru_speedup": round(plain_s / fused_s, 2),
         **compiled,
     }
+
+
+def _checkpoint_sentences(ckpt: str, batch: int):  # noqa: ANN202
+    """The checkpoint's model and ``batch`` of the benchmark's sentences as its word ids [B, L] and lengths [B]."""
+    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.data.motion import pad_words
+    from m2l_l2m.data.text import tokenize
+
+    module = load_module(resolve_checkpoint_path(ckpt), "l2m")
+    sentences = [BENCH_SENTENCES[i % len(BENCH_SENTENCES)] for i in range(batch)]
+    ids, lengths = pad_words([module.vocab.encode(tokenize(s)) for s in sentences])
+    return module.model.eval(), ids, lengths
 
 
 def _bench_ln_gru_training_step(
@@ -268,13 +330,16 @@ def print_generate_bench(result: dict[str, Any], as_json: bool) -> None:
         print(json.dumps(result))
         return
     print(
-        f"batched sampling beam generation (W={result['beam']}, S={result['samples']}, batch {result['batch']}, "
-        f"{result['threads']} threads, {result['motion_steps']} steps): {result['items_per_s']:.2f} motions/s, "
-        f"{result['frames_per_s']:.0f} frames/s\n"
+        f"batched sampling beam generation of {result['model']} (W={result['beam']}, S={result['samples']}, "
+        f"batch {result['batch']}, {result['threads']} threads, at most {result['motion_steps']} frames, "
+        f"{result['mean_frames']} in the best on average): {result['items_per_s']:.2f} motions/s, "
+        f"{result['frames_per_s']:.0f} frames/s; candidates scored element-wise: "
+        f"{result['direct_items_per_s']:.2f} ({result['likelihood_speedup']:.2f}x), the same motions: "
+        f"{result['same_motions']}\n"
         f"per-example implementation: {result['reference_items_per_s']:.3f} motions/s; ratio {result['ratio']:.1f}x\n"
         f"{result['flops_per_item'] / 1e9:.2f} GFLOP per motion; {result['achieved_gflops']:.1f} GFLOP/s against a "
         f"matmul peak of {result['peak_gflops']:.1f} ({result['peak_fraction']:.0%})\n"
-        f"layer-normalised GRU training step (400 units, {result['motion_steps']} steps, batch 64): fused "
+        f"layer-normalised GRU training step (400 units, {result['ln_gru_steps']} steps, batch 64): fused "
         f"{result['ln_gru_train_step_s']:.3f} s, plain {result['plain_ln_gru_train_step_s']:.3f} s "
         f"({result['ln_gru_speedup']:.2f}x)"
         + (

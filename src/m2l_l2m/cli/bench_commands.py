@@ -13,7 +13,7 @@ def cmd_bench_decode(args: argparse.Namespace) -> int:
     result = bench_decode(
         batch=args.batch, beam=args.beam, steps=args.steps, max_length=args.max_length,
         reference_items=args.reference_items, threads=args.threads, repeats=args.repeats, ckpt=args.ckpt,
-        motions=args.motions, limit=args.limit,
+        motions=args.motions, limit=args.limit, workers=args.workers,
     )  # fmt: skip
     print_bench(result, args.json)
     return 0
@@ -24,7 +24,7 @@ def cmd_bench_generate(args: argparse.Namespace) -> int:
 
     result = bench_generate(batch=args.batch, beam=args.beam, samples=args.samples, steps=args.steps,
                             reference_items=args.reference_items, threads=args.threads,
-                            compile_cells=args.compile)  # fmt: skip
+                            compile_cells=args.compile, ckpt=args.ckpt)  # fmt: skip
     print_generate_bench(result, args.json)
     return 0
 
@@ -58,13 +58,17 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     decode.add_argument("--motions", default=None, help="with --ckpt: an MMM file, or a release folder or zip")
     decode.add_argument("--limit", type=int, default=512, help="with --ckpt: at most this many motions")
     decode.add_argument("--threads", type=int, default=None)
+    decode.add_argument("--workers", type=int, default=None,
+                        help="batches decoded side by side by describe_many (default: torch's threads)")  # fmt: skip
     decode.set_defaults(func=cmd_bench_decode)
     generate = bench.add_parser("generate", help="batched sampling beam generation vs per-example; LN-GRU step")
     generate.add_argument("--json", action="store_true")
     generate.add_argument("--batch", type=int, default=16)
     generate.add_argument("--beam", type=int, default=5)
     generate.add_argument("--samples", type=int, default=10)
-    generate.add_argument("--steps", type=int, default=70, help="motion length at 10 Hz")
+    generate.add_argument("--steps", type=int, default=70,
+                          help="frames at 10 Hz (random model: every motion; --ckpt: at most)")  # fmt: skip
+    generate.add_argument("--ckpt", default=None, help="a trained l2m checkpoint or run folder, not random weights")
     generate.add_argument("--reference-items", type=int, default=2)
     generate.add_argument("--compile", action="store_true", help="also time the torch.compile'd LN-GRU steps")
     generate.add_argument("--threads", type=int, default=None)

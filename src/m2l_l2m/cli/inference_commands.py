@@ -60,6 +60,9 @@ def cmd_generate(args: argparse.Namespace) -> int:
     return 0
 
 
+WINDOW_BATCHES = 8  # m2l describe batches the motions of a window of this many batches by length
+
+
 def cmd_describe(args: argparse.Namespace) -> int:
     import torch
 
@@ -67,7 +70,6 @@ def cmd_describe(args: argparse.Namespace) -> int:
     from m2l_l2m.data.errors import DataFormatError
     from m2l_l2m.data.inputs import checkpoint_downsampling, iter_motion_inputs, model_input
     from m2l_l2m.data.kitml import SkippedRecord
-    from m2l_l2m.data.motion import pad_motions
 
     module = load_module(resolve_checkpoint_path(args.ckpt), "m2l")
     state = module.hparams.data_state
@@ -80,8 +82,8 @@ def cmd_describe(args: argparse.Namespace) -> int:
     batch: list[tuple] = []
 
     def flush() -> None:
-        motion, lengths = pad_motions([torch.from_numpy(x) for _, x in batch])
-        ranked = module.describe(motion, lengths, width=args.width, max_length=args.max_length)
+        motions = [torch.from_numpy(x) for _, x in batch]
+        ranked = module.describe_many(motions, args.batch_size, width=args.width, max_length=args.max_length)
         for (item, _), descriptions in zip(batch, ranked):
             results.append(
                 {
@@ -112,7 +114,7 @@ def cmd_describe(args: argparse.Namespace) -> int:
                         f"trained on (at most {longest:g} s); its descriptions may be poor"
                     )
                 batch.append((item, features))
-                if len(batch) == args.batch_size:
+                if len(batch) == args.batch_size * WINDOW_BATCHES:
                     flush()
                 if bar:
                     bar.update(task, advance=1)
@@ -187,7 +189,8 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     describe.add_argument(
         "--max-length", type=int, default=None, help="words per description (default: the checkpoint's)"
     )
-    describe.add_argument("--batch-size", type=int, default=64, help="motions decoded together")
+    describe.add_argument("--batch-size", type=int, default=128,
+                          help=f"motions decoded together (by length, {WINDOW_BATCHES} batches at a time)")  # fmt: skip
     describe.add_argument(
         "--json", action="store_true", help='print [{"id", "file", "descriptions": [{"text", "log_prob"}, ...]}, ...]'
     )

@@ -12,10 +12,17 @@ from m2l_l2m.data.motion import NormStats
 from m2l_l2m.data.root import MotionLayout, integrate_root
 from m2l_l2m.decoding.beam import SampledBeamResult, sampling_beam_search, sampling_beam_search_reference
 from m2l_l2m.models.l2m import DecoderState, LanguageToMotion
-from m2l_l2m.models.mdn import flag_log_likelihood, joint_log_likelihood, sample_frames, tempered
+from m2l_l2m.models.mdn import (
+    flag_log_likelihood,
+    joint_log_likelihood,
+    sample_frames,
+    samples_log_likelihood,
+    tempered,
+)
 from m2l_l2m.models.steps import steps_to_frames
 
 END_MODES = ("flag", "flag_per_hypothesis", "duration")
+LIKELIHOODS = ("product", "direct")
 
 
 @torch.no_grad()
@@ -33,6 +40,7 @@ def beam_generate(
     end: str = "flag",
     sigma_scale: float = 1.0,
     shared_noise: bool = False,
+    likelihood: str = "product",
 ) -> SampledBeamResult:
     """W motions (z-scored frames with the flag, 10 Hz) per sentence [B, L], best first; seeded.
 
@@ -50,9 +58,14 @@ def beam_generate(
         hypothesis and step, as in ancestral sampling) or ``duration`` (at the length the model's
         duration head predicts from the sentence; the flag is not drawn). With either flag the
         search returns the first W hypotheses to end, shorter than ancestral samples.
+    :param likelihood: how the candidates' mixture densities are computed: ``product``
+        (:func:`~m2l_l2m.models.mdn.samples_log_likelihood`, one batched product per step) or
+        ``direct`` (element-wise over samples x components x joints; for tests and benchmarks).
     """
     if end not in END_MODES:
         raise ValueError(f"generation.end must be one of {', '.join(END_MODES)}, got {end!r}")
+    if likelihood not in LIKELIHOODS:
+        raise ValueError(f"likelihood must be one of {', '.join(LIKELIHOODS)}, got {likelihood!r}")
     if end == "duration" and model.duration is None:
         raise ValueError("generation.end=duration needs a model with a duration head (model.net.duration_head=true)")
     cfg = model.cfg
@@ -74,9 +87,11 @@ def beam_generate(
         if end == "duration":
             active = (state.elapsed < state.total).to(candidates.dtype)
             candidates[..., -1] = active[:, None]
-        per_sample = params.unsqueeze(1)
-        joint_ll = joint_log_likelihood(per_sample, candidates[..., :-1])
-        return candidates, joint_ll, flag_log_likelihood(per_sample, candidates[..., -1]), next_state
+        if likelihood == "product":
+            joint_ll = samples_log_likelihood(params, candidates[..., :-1])
+        else:
+            joint_ll = joint_log_likelihood(params.unsqueeze(1), candidates[..., :-1])
+        return candidates, joint_ll, flag_log_likelihood(params.unsqueeze(1), candidates[..., -1]), next_state
 
     search = sampling_beam_search_reference if reference else sampling_beam_search
     steps = -(-max_length // r)

@@ -98,6 +98,29 @@ def joint_log_likelihood(params: MixtureParams, joints: torch.Tensor) -> torch.T
     return torch.logsumexp(params.log_weights + component_log_densities(params, joints), dim=-1)
 
 
+def samples_log_likelihood(params: MixtureParams, samples: torch.Tensor) -> torch.Tensor:
+    """The exact log mixture density of S samples per row, as :func:`joint_log_likelihood` with the
+    parameters broadcast over the samples, with less work: [N, S, J] -> [N, S].
+
+    The Gaussians' quadratic forms expand to sum_j a_kj x_j^2 - 2 a_kj mu_kj x_j + a_kj mu_kj^2
+    (a = 1 / sigma^2): one batched product [N, S, 2J] x [N, 2J, K] instead of element-wise work on
+    [N, S, K, J]. The product is in float64, where the expansion's cancellation (x near mu with a
+    small sigma) costs nothing measurable: closer to the float64 direct sum than the float32 direct
+    sum is (``tests/models/test_mdn.py``).
+
+    :param params: leading shape [N] (means and scales [N, K, J]).
+    """
+    scales, means = params.scales.double(), params.means.double()
+    precision = scales.pow(-2)  # [N, K, J]
+    weights = torch.cat([precision, -2.0 * means * precision], dim=-1).transpose(1, 2)  # [N, 2J, K]
+    x = samples.double()
+    quadratic = torch.bmm(torch.cat([x * x, x], dim=-1), weights)  # [N, S, K]
+    quadratic = quadratic + (means * means * precision).sum(-1).unsqueeze(1)
+    joints = means.shape[-1]
+    constant = params.log_weights.double() - scales.log().sum(-1) - 0.5 * joints * LOG_2PI  # [N, K]
+    return torch.logsumexp(constant.unsqueeze(1) - 0.5 * quadratic, dim=-1).to(samples.dtype)
+
+
 def flag_log_likelihood(params: MixtureParams, flag: torch.Tensor) -> torch.Tensor:
     """log Bernoulli(flag | p) of 0/1 flags [...] (broadcasting, stable for any logit)."""
     logit = params.active_logit
