@@ -21,6 +21,7 @@ generation:              # language to motion; null: the checkpoint's own settin
   end: null
   sigma_scale: null
   shared_noise: null
+  latent_scale: null
 decoding:                # motion to language; null: the checkpoint's own settings
   width: null
   max_length: null

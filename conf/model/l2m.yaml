@@ -22,6 +22,8 @@ net:
   attention: false        # true: the head also reads the words, attended with the top decoder state (not in the paper)
   attention_kind: luong   # luong (multiplicative) | bahdanau (additive)
   compile: false          # true: the LN-GRU steps through torch.compile (same results; README "Benchmarks")
+  latent_size: 0          # > 0: a per-motion latent z (conditional VAE; README "A per-motion latent"); 0: none
+  latent_units: 64        # per direction, the GRU of z's posterior over the recorded motion
 optim:                    # NAdam; the paper clips gradients at 25 (trainer.gradient_clip_val)
   lr: 1.0e-3
   betas: [0.9, 0.999]
@@ -29,6 +31,7 @@ optim:                    # NAdam; the paper clips gradients at 25 (trainer.grad
 loss: surrogate           # surrogate (the paper's L~) | exact (log-sum-exp likelihood of the mixture)
 scheduled_sampling: 0.0   # share of previous steps replaced by the model's own sample (scheduled sampling)
 scheduled_sampling_mode: parallel   # parallel: from a teacher-forced pass | sequential: from the free-running decoder
+kl_weight: 1.0            # with a latent: the weight of KL(posterior || prior) per frame in the training loss
 generation:
   width: 5                # beam width W: 5 ranked motions
   samples: 10             # candidate frames sampled per hypothesis and step, S
@@ -39,6 +42,7 @@ generation:
   shared_noise: false     # one normal per joint and step, shared by the step's r frames (no jitter inside a step)
   length_normalised: false   # rank the W motions by log likelihood per frame (true) or in total (the paper)
   end: flag               # flag: each candidate draws its flag | flag_per_hypothesis: one draw per hypothesis | duration
+  latent_scale: 1.0       # with a latent: its draw from the prior, normals times this (0: the prior's mean)
 roundtrip_m2l_ckpt: ${roundtrip.m2l_ckpt}
 roundtrip_every_n_epochs: ${roundtrip.every_n_epochs}
 roundtrip_max_sentences: ${roundtrip.max_sentences}

@@ -41,10 +41,13 @@ def dm(tiny_release: Path) -> MotionLanguageDataModule:
         {"net": {"attention": True, "attention_kind": "bahdanau", "feed_previous": False, "duration_head": True,
                  "progress_input": True, "reduction": 2}, "scheduled_sampling": 0.3,
          "generation": {**GENERATION, "end": "duration"}},
+        {"net": {"latent_size": 4, "latent_units": 8, "feed_previous": False, "duration_head": True,
+                 "progress_input": True, "reduction": 2}, "scheduled_sampling": 0.3,
+         "scheduled_sampling_mode": "sequential", "generation": {**GENERATION, "end": "duration"}},
     ],
     ids=["reduction", "prenet", "dropout_train_only", "input_noise", "scheduled_sampling", "exact_temperature",
          "duration_progress", "flag_per_hypothesis", "sequential_sampling", "no_feedback",
-         "attention_luong_sequential", "attention_bahdanau_no_feedback"],
+         "attention_luong_sequential", "attention_bahdanau_no_feedback", "latent_sequential"],
 )
 def test_each_remedy_trains_checkpoints_and_generates(dm: MotionLanguageDataModule, tmp_path: Path, options):
     net = {**SMALL_NET, **options.get("net", {})}
@@ -98,3 +101,44 @@ def test_sequential_sampling_with_teacher_inputs_equals_teacher_forcing(dm: Moti
     forced = module.model.decode(context, motion, None, lengths)
     torch.testing.assert_close(stepped.means, forced.means, atol=1e-4, rtol=1e-4)
     torch.testing.assert_close(stepped.active_logit, forced.active_logit, atol=1e-4, rtol=1e-4)
+
+
+def test_a_latent_model_adds_the_kl_to_the_validation_loss_and_draws_one_latent_per_sentence(
+    dm: MotionLanguageDataModule, tmp_path: Path
+):
+    net = {**SMALL_NET, "latent_size": 3, "latent_units": 8}
+    module = L2MModule(dm.checkpoint_state(), net=net, generation=GENERATION, kl_weight=0.5)
+    trainer = L.Trainer(max_epochs=1, limit_train_batches=2, limit_val_batches=2, logger=False,
+                        enable_checkpointing=False, enable_progress_bar=False, default_root_dir=tmp_path)  # fmt: skip
+    trainer.fit(module, datamodule=dm)
+    metrics = trainer.callback_metrics
+    assert float(metrics["val/kl"]) > 0 and torch.isfinite(metrics["train/kl_epoch"])
+    assert float(metrics["val/loss"]) == pytest.approx(
+        float(metrics["val/joint_loss"] + metrics["val/flag_loss"] + metrics["val/kl"]), rel=1e-5
+    )
+    batch = next(iter(dm.eval_dataloader("test", "annotations")))
+    drawn = module.generate(batch.words, batch.word_lengths, seed=3)
+    again = module.generate(batch.words, batch.word_lengths, seed=3)
+    mean = module.generate(batch.words, batch.word_lengths, seed=3, latent_scale=0.0)
+    assert torch.equal(drawn.frames, again.frames)  # seeded, the latent's draw included
+    assert not torch.equal(drawn.frames, mean.frames)  # the draw changes the motion
+    # the diagnostics' teacher forcing reads z at the prior's mean, as generation at latent_scale 0
+    from m2l_l2m.analysis.generation import teacher_forced
+
+    model = module.model.eval()
+    args = (batch.words, batch.word_lengths, batch.motion, batch.motion_lengths)
+    own = teacher_forced(model, *args)["log_likelihood"]
+    encoding = model.encode(batch.words, batch.word_lengths)
+    shifted = model.with_latent(encoding, model.latent_prior(encoding.context).mean + 1.0)
+    assert own.shape == (len(batch),) and bool(torch.isfinite(own).all())
+    assert not torch.allclose(own, teacher_forced(model, *args, encoding=shifted)["log_likelihood"])
+
+
+def test_the_latent_needs_a_model_with_one_and_sane_sizes(dm: MotionLanguageDataModule):
+    plain = L2MModule(dm.checkpoint_state(), net=SMALL_NET).model
+    with pytest.raises(ValueError, match="no latent"):
+        plain.latent_prior(torch.zeros(1, plain.cfg.context_size))
+    with pytest.raises(ValueError, match="latent_size must be >= 0"):
+        L2MModule(dm.checkpoint_state(), net={**SMALL_NET, "latent_size": -1})
+    with pytest.raises(ValueError, match="kl_weight must be >= 0"):
+        L2MModule(dm.checkpoint_state(), net=SMALL_NET, kl_weight=-1.0)

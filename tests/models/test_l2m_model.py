@@ -138,3 +138,17 @@ def test_teacher_forcing_equals_stepwise_decoding():
     motion = torch.randn(2, 5, 45)
     full = model(words, lengths, motion)
     assert_steps_follow_teacher_forcing(model, words, lengths, motion, full, steps=3, rtol=1e-4)
+
+
+def test_gaussian_kl_is_zero_to_itself_and_the_closed_form_otherwise():
+    from m2l_l2m.models.l2m import Gaussian
+
+    q = Gaussian(torch.tensor([[0.0, 1.0]]), torch.tensor([[0.0, 0.5]]))
+    assert float(q.kl_to(q)[0]) == pytest.approx(0.0, abs=1e-7)
+    p = Gaussian(torch.tensor([[1.0]]), torch.tensor([[2.0]]).log())  # N(1, 2) against N(0, 1)
+    unit = Gaussian(torch.zeros(1, 1), torch.zeros(1, 1))
+    expected = 0.5 * (2.0 + 1.0 - 1.0 - torch.log(torch.tensor(2.0)))
+    assert float(p.kl_to(unit)[0]) == pytest.approx(float(expected), rel=1e-6)
+    normal = torch.distributions.Normal
+    torch_kl = torch.distributions.kl_divergence(normal(1.0, 2.0**0.5), normal(0.0, 1.0))
+    assert float(p.kl_to(unit)[0]) == pytest.approx(float(torch_kl), rel=1e-6)

@@ -47,7 +47,8 @@ def teacher_forced(model, words, word_lengths, motion, lengths, encoding=None) -
     """Teacher-forced pass in frame terms.
 
     :param motion: [B, T, F] frames; :param encoding: a SentenceEncoding (the context and, with
-        attention, the words' memory) to use instead of the sentences' own.
+        attention, the words' memory) to use instead of the sentences' own. A model with a latent
+        reads its prior's mean given the (own or other) context.
     :return: ``log_likelihood`` [B] (exact mixture log density of the active joints, summed) and
         ``mode`` [B, T, J] (the most likely component's mean for each frame, given the recorded past).
     """
@@ -55,6 +56,8 @@ def teacher_forced(model, words, word_lengths, motion, lengths, encoding=None) -
     steps, step_lengths = frames_to_steps(motion, lengths, cfg.reduction)
     if encoding is None:
         encoding = model.encode(words, word_lengths)
+    if model.prior is not None:  # a latent: what the sentence alone says, its prior's mean
+        encoding = model.with_latent(encoding, model.latent_prior(encoding.context).mean)
     params: MixtureParams = model.decode(encoding, steps, None, step_lengths)
     n = steps.shape[1]
     mask = frame_joint_mask(lengths, n, cfg.reduction, cfg.joints)

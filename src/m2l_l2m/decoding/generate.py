@@ -41,6 +41,7 @@ def beam_generate(
     sigma_scale: float = 1.0,
     shared_noise: bool = False,
     likelihood: str = "product",
+    latent_scale: float = 1.0,
 ) -> SampledBeamResult:
     """W motions (z-scored frames with the flag, 10 Hz) per sentence [B, L], best first; seeded.
 
@@ -58,6 +59,8 @@ def beam_generate(
         hypothesis and step, as in ancestral sampling) or ``duration`` (at the length the model's
         duration head predicts from the sentence; the flag is not drawn). With either flag the
         search returns the first W hypotheses to end, shorter than ancestral samples.
+    :param latent_scale: a model with a latent: one draw per sentence from its prior, the normals
+        multiplied by this (0: the prior's mean), shared by the sentence's W hypotheses.
     :param likelihood: how the candidates' mixture densities are computed: ``product``
         (:func:`~m2l_l2m.models.mdn.samples_log_likelihood`, one batched product per step) or
         ``direct`` (element-wise over samples x components x joints; for tests and benchmarks).
@@ -95,7 +98,11 @@ def beam_generate(
 
     search = sampling_beam_search_reference if reference else sampling_beam_search
     steps = -(-max_length // r)
-    state = model.initial_state(words, word_lengths, max_steps=steps)
+    latent_normals = None
+    if cfg.latent_size:  # seeded apart from the steps' noise
+        g = torch.Generator().manual_seed(seed * 1_000_003 + 999_983)
+        latent_normals = (torch.randn(words.shape[0], cfg.latent_size, generator=g) * latent_scale).to(words.device)
+    state = model.initial_state(words, word_lengths, max_steps=steps, latent_normals=latent_normals)
     start = model.start_frames(words.shape[0], words.device)
     noise_dims = joint_dims + cfg.inference_dropout_dims
     result = search(propose, DecoderState.index_select, state, start, width, samples, steps, noise_dims, seed)

@@ -70,6 +70,7 @@ class L2MModule(SequenceModule):
         roundtrip_max_sentences: int | None = 64,
         scheduled_sampling: float = 0.0,
         scheduled_sampling_mode: str = "parallel",
+        kl_weight: float = 1.0,
     ) -> None:
         super().__init__()
         if loss not in ("surrogate", "exact"):
@@ -80,7 +81,10 @@ class L2MModule(SequenceModule):
             raise ValueError(
                 f"model.scheduled_sampling_mode must be 'parallel' or 'sequential', got {scheduled_sampling_mode!r}"
             )
+        if kl_weight < 0:
+            raise ValueError(f"model.kl_weight must be >= 0, got {kl_weight}")
         self.scheduled_sampling = scheduled_sampling
+        self.kl_weight = kl_weight
         self.scheduled_sampling_mode = scheduled_sampling_mode
         self.save_hyperparameters()
         self._init_common(data_state, optim)
@@ -89,7 +93,7 @@ class L2MModule(SequenceModule):
         self.loss_kind = loss
         defaults = {"width": 5, "samples": 10, "max_length": 300, "seed": 0, "temperature": 1.0,
                     "length_normalised": False, "end": "flag", "sigma_scale": 1.0,
-                    "shared_noise": False}  # fmt: skip
+                    "shared_noise": False, "latent_scale": 1.0}  # fmt: skip
         self.generation = {**defaults, **(generation or {})}
         self.roundtrip_every = roundtrip_every_n_epochs
         self.roundtrip_max = roundtrip_max_sentences
@@ -97,6 +101,7 @@ class L2MModule(SequenceModule):
         # means over every frame of the split: torchmetrics means weighted by the batch's frame count
         # do not depend on how the split is cut into batches or shared between DDP ranks
         self.val_joint_loss, self.val_flag_loss, self.val_duration_loss = MeanMetric(), MeanMetric(), MeanMetric()
+        self.val_kl = MeanMetric()
         self._describer = None
         if roundtrip_m2l_ckpt:
             # kept out of the module tree: not trained, not saved in this checkpoint
@@ -108,15 +113,26 @@ class L2MModule(SequenceModule):
         return parameter_report(self.model)
 
     # -- steps --------------------------------------------------------------------------------------
-    def _losses(self, batch: MotionLanguageBatch) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor | None]:
-        """(joint loss per active frame, flag loss per step, duration loss or None) of a batch,
-        teacher-forced; the duration loss is the squared error of the predicted log length."""
+    def _losses(
+        self, batch: MotionLanguageBatch
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor | None, torch.Tensor | None]:
+        """(joint loss per active frame, flag loss per step, duration loss or None, latent KL per
+        active frame or None) of a batch, teacher-forced; the duration loss is the squared error of
+        the predicted log length. With a latent the decoder reads z drawn from its posterior given
+        the recorded motion (its mean outside training), and the KL to the sentence's prior is the
+        other half of the evidence bound."""
         cfg = self.model.cfg
         frame_lengths = batch.motion_lengths.to(batch.motion.device)
         motion, step_lengths = frames_to_steps(batch.motion, frame_lengths, cfg.reduction)
         b, steps, features = motion.shape
         targets = torch.cat([motion, motion.new_zeros(b, 1, features)], dim=1)  # + the terminal step
-        encoding = self.model.encode(batch.words, batch.word_lengths)
+        sentence = encoding = self.model.encode(batch.words, batch.word_lengths)
+        kl = None
+        if self.model.posterior is not None:
+            posterior = self.model.posterior(motion, step_lengths)
+            z = posterior.sample(torch.randn_like(posterior.mean)) if self.training else posterior.mean
+            encoding = self.model.with_latent(sentence, z)
+            kl = posterior.kl_to(self.model.latent_prior(sentence.context)).sum() / frame_lengths.sum().clamp(min=1)
         sequential = self.training and self.scheduled_sampling > 0 and self.scheduled_sampling_mode == "sequential"
         if sequential:
             params = self._sequential_sampling(encoding, motion, step_lengths)
@@ -126,7 +142,7 @@ class L2MModule(SequenceModule):
         duration_loss = None
         if self.model.duration is not None:
             log_length = frame_lengths.clamp(min=1).to(encoding.context.dtype).log()
-            duration_loss = ((self.model.predict_log_length(encoding.context) - log_length) ** 2).mean()
+            duration_loss = ((self.model.predict_log_length(sentence.context) - log_length) ** 2).mean()
         t = torch.arange(steps + 1, device=targets.device)[None, :]
         flag_mask = t <= step_lengths[:, None]
         if cfg.reduction == 1:
@@ -134,7 +150,7 @@ class L2MModule(SequenceModule):
         else:
             joint_mask = frame_joint_mask(frame_lengths, steps + 1, cfg.reduction, cfg.joints)
         joint_loss, flag_loss = mdn_loss(params, targets, joint_mask, flag_mask, self.loss_kind, cfg.reduction)
-        return joint_loss, flag_loss, duration_loss
+        return joint_loss, flag_loss, duration_loss, kl
 
     def _sequential_sampling(
         self, encoding: SentenceEncoding, motion: torch.Tensor, step_lengths: torch.Tensor
@@ -181,8 +197,10 @@ class L2MModule(SequenceModule):
         return torch.cat([inputs[:, :1], torch.cat([joints, inputs[:, 1:, -1:]], dim=-1)], dim=1)
 
     def training_step(self, batch: MotionLanguageBatch, batch_idx: int) -> torch.Tensor:
-        joint_loss, flag_loss, duration_loss = self._losses(batch)
+        joint_loss, flag_loss, duration_loss, kl = self._losses(batch)
         loss = joint_loss + flag_loss + (duration_loss if duration_loss is not None else 0.0)
+        if kl is not None:
+            loss = loss + self.kl_weight * kl
         self._check_finite(loss, batch_idx, batch.motion_ids)
         n = len(batch)
         self.log("train/loss", loss, prog_bar=True, batch_size=n, on_step=True, on_epoch=True, sync_dist=True)
@@ -190,6 +208,8 @@ class L2MModule(SequenceModule):
         self.log("train/flag_loss", flag_loss, batch_size=n, on_epoch=True, sync_dist=True)
         if duration_loss is not None:
             self.log("train/duration_loss", duration_loss, batch_size=n, on_epoch=True, sync_dist=True)
+        if kl is not None:
+            self.log("train/kl", kl, batch_size=n, on_epoch=True, sync_dist=True)
         return loss
 
     def _roundtrip_due(self) -> bool:
@@ -198,11 +218,13 @@ class L2MModule(SequenceModule):
     def validation_step(self, batch: MotionLanguageBatch, batch_idx: int, dataloader_idx: int = 0) -> None:
         if dataloader_idx != 0:
             return  # the motions view serves motion to language
-        joint_loss, flag_loss, duration_loss = self._losses(batch)
+        joint_loss, flag_loss, duration_loss, kl = self._losses(batch)
         n = len(batch)
         if duration_loss is not None:
             self.val_duration_loss.update(duration_loss, weight=n)
         frames = batch.motion_lengths.to(joint_loss).sum()
+        if kl is not None:
+            self.val_kl.update(kl, weight=frames)
         self.val_joint_loss.update(joint_loss, weight=frames)  # over active frames
         self.val_flag_loss.update(flag_loss, weight=frames + n)  # active frames and each first inactive one
         if self._roundtrip_due() and (self.roundtrip_max is None or self._rt_seen < self.roundtrip_max):
@@ -215,7 +237,8 @@ class L2MModule(SequenceModule):
         if self.val_joint_loss.update_called:
             # computed from sums over ranks: the same on every rank, which sync_dist's mean keeps
             joint, flag = self.val_joint_loss.compute(), self.val_flag_loss.compute()
-            self.log("val/loss", joint + flag, prog_bar=True, sync_dist=True)
+            kl = self.val_kl.compute() if self.val_kl.update_called else 0.0  # the evidence bound's other half
+            self.log("val/loss", joint + flag + kl, prog_bar=True, sync_dist=True)
             self.log("val/joint_loss", joint, sync_dist=True)
             self.log("val/flag_loss", flag, sync_dist=True)
             self.val_joint_loss.reset()
@@ -223,6 +246,9 @@ class L2MModule(SequenceModule):
         if self.val_duration_loss.update_called:
             self.log("val/duration_loss", self.val_duration_loss.compute(), sync_dist=True)
             self.val_duration_loss.reset()
+        if self.val_kl.update_called:
+            self.log("val/kl", self.val_kl.compute(), sync_dist=True)
+            self.val_kl.reset()
         if not self.rt_bleu.updated:
             return
         for k, value in enumerate(self.rt_bleu.compute(), start=1):  # summed counts: the same on every rank

@@ -9,6 +9,7 @@ from typing import NamedTuple
 import torch
 from torch import nn
 from torch.nn import functional as F
+from torch.nn.utils.rnn import pack_padded_sequence
 
 from m2l_l2m.models.attention import ATTENTION_KINDS, Attention, Memory, length_mask
 from m2l_l2m.models.gru import LayerNormBiGRU, LayerNormGRUCell
@@ -41,6 +42,8 @@ class L2MConfig:
     attention: bool = False  # the decoder's head also reads the words, attended with its top state (not in the paper)
     attention_kind: str = "luong"  # or "bahdanau"
     compile: bool = False  # the LN-GRU steps through torch.compile (models/gru.py); same results
+    latent_size: int = 0  # a per-motion latent z (conditional VAE): 0 none; z shifts the decoder's context
+    latent_units: int = 64  # per direction, the GRU of the latent's posterior over the motion
 
     def __post_init__(self) -> None:
         if self.reduction < 1:
@@ -54,6 +57,9 @@ class L2MConfig:
         if self.attention_kind not in ATTENTION_KINDS:
             raise ValueError(f"model.net.attention_kind must be one of {', '.join(ATTENTION_KINDS)}, "
                              f"got {self.attention_kind!r}")  # fmt: skip
+        if self.latent_size < 0 or self.latent_units < 1:
+            raise ValueError(f"model.net.latent_size must be >= 0 and latent_units >= 1, got {self.latent_size} "
+                             f"and {self.latent_units}")  # fmt: skip
         object.__setattr__(self, "prenet", list(self.prenet))
 
     @property
@@ -286,8 +292,46 @@ class MotionDecoder(nn.Module):
         return self._head(hiddens, state.memory), next_state
 
 
+class Gaussian(NamedTuple):
+    """A diagonal Gaussian: mean and log variance, [B, Z] each."""
+
+    mean: torch.Tensor
+    log_var: torch.Tensor
+
+    def sample(self, normals: torch.Tensor) -> torch.Tensor:
+        """mean + std * normals ([B, Z] standard normals)."""
+        return self.mean + (0.5 * self.log_var).exp() * normals
+
+    def kl_to(self, other: Gaussian) -> torch.Tensor:
+        """KL(self || other) per row, summed over the dimensions: [B]."""
+        log_ratio = self.log_var - other.log_var
+        squared = (self.mean - other.mean) ** 2 / other.log_var.exp()
+        return 0.5 * (log_ratio.exp() + squared - 1 - log_ratio).sum(-1)
+
+
+class MotionPosterior(nn.Module):
+    """q(z | motion): a bidirectional GRU over the motion's steps, its final states -> a Gaussian."""
+
+    def __init__(self, cfg: L2MConfig) -> None:
+        super().__init__()
+        self.rnn = nn.GRU(cfg.step_features, cfg.latent_units, batch_first=True, bidirectional=True)
+        self.out = nn.Linear(2 * cfg.latent_units, 2 * cfg.latent_size)
+
+    def forward(self, steps: torch.Tensor, step_lengths: torch.Tensor) -> Gaussian:
+        """:param steps: [B, T, G] motion steps; :param step_lengths: [B] (>= 1)."""
+        packed = pack_padded_sequence(steps, step_lengths.clamp(min=1).cpu(), batch_first=True, enforce_sorted=False)
+        _, h_n = self.rnn(packed)
+        return Gaussian(*self.out(torch.cat([h_n[-2], h_n[-1]], -1)).chunk(2, -1))
+
+
 class LanguageToMotion(nn.Module):
-    """The language-to-motion model of the paper (figure 2b)."""
+    """The language-to-motion model of the paper (figure 2b).
+
+    With ``latent_size`` > 0 a conditional VAE: a per-motion latent z, inferred from the recorded
+    motion in training (:class:`MotionPosterior`) and drawn from a prior given the sentence in
+    generation, shifts the decoder's context by a learned projection, so that one draw decides
+    what the sentence leaves open (a phase, a side) for the whole motion.
+    """
 
     def __init__(self, cfg: L2MConfig) -> None:
         super().__init__()
@@ -297,6 +341,25 @@ class LanguageToMotion(nn.Module):
         self.duration = (
             nn.Sequential(nn.Linear(cfg.context_size, 64), nn.ReLU(), nn.Linear(64, 1)) if cfg.duration_head else None
         )
+        self.posterior = self.prior = self.latent_to_context = None
+        if cfg.latent_size:
+            self.posterior = MotionPosterior(cfg)
+            self.prior = nn.Sequential(nn.Linear(cfg.context_size, 64), nn.Tanh(), nn.Linear(64, 2 * cfg.latent_size))
+            self.latent_to_context = nn.Linear(cfg.latent_size, cfg.context_size)
+
+    def latent_prior(self, context: torch.Tensor) -> Gaussian:
+        """p(z | sentence) from the context [B, C]."""
+        if self.prior is None:
+            raise ValueError("this model has no latent (model.net.latent_size=0)")
+        return Gaussian(*self.prior(context).chunk(2, -1))
+
+    def with_latent(self, encoding: SentenceEncoding, z: torch.Tensor | None) -> SentenceEncoding:
+        """The encoding whose context the latent z [B, Z] has shifted (unchanged when z is None)."""
+        if z is None:
+            return encoding
+        if self.latent_to_context is None:
+            raise ValueError("this model has no latent (model.net.latent_size=0)")
+        return SentenceEncoding(encoding.context + self.latent_to_context(z), encoding.memory)
 
     def predict_log_length(self, context: torch.Tensor) -> torch.Tensor:
         """Context [B, C] -> the predicted log of each motion's length in 10 Hz frames, [B]."""
@@ -349,10 +412,21 @@ class LanguageToMotion(nn.Module):
         ones = self.start_frames(motion.shape[0], motion.device)[:, None]
         return torch.cat([ones, motion], dim=1)
 
-    def initial_state(self, words: torch.Tensor, word_lengths: torch.Tensor, max_steps: int = 300) -> DecoderState:
-        """The decoder's first state; with a duration head it carries the predicted lengths."""
+    def initial_state(
+        self, words: torch.Tensor, word_lengths: torch.Tensor, max_steps: int = 300,
+        latent_normals: torch.Tensor | None = None,
+    ) -> DecoderState:  # fmt: skip
+        """The decoder's first state; with a duration head it carries the predicted lengths.
+
+        :param latent_normals: [B, Z] standard normals for the latent's draw from its prior (a
+            model with a latent; None: the prior's mean).
+        """
         encoding = self.encode(words, word_lengths)
         total = self.predicted_steps(encoding.context, max_steps) if self.duration is not None else None
+        if self.prior is not None:
+            prior = self.latent_prior(encoding.context)
+            z = prior.mean if latent_normals is None else prior.sample(latent_normals)
+            encoding = self.with_latent(encoding, z)
         return self.decoder.initial_state(encoding.context, total, encoding.memory)
 
 
@@ -370,6 +444,8 @@ def parameter_report(model: LanguageToMotion) -> dict[str, int]:
         "head": count(model.decoder.head),
         "duration_head": count(model.duration) if model.duration is not None else 0,
     }
+    if model.posterior is not None:
+        report["latent"] = count(model.posterior) + count(model.prior) + count(model.latent_to_context)
     if model.decoder.attention is not None:
         report["attention"] = count(model.decoder.attention)
     report["embedding_and_head"] = report["embedding"] + report["head"]

@@ -99,8 +99,8 @@ def bench_train(
         if task == "m2l":
             loss = module._loss(b)
         else:
-            joint, flag, duration = module._losses(b)
-            loss = joint + flag + (duration if duration is not None else 0.0)
+            joint, flag, duration, kl = module._losses(b)
+            loss = joint + flag + (duration if duration is not None else 0.0) + (kl if kl is not None else 0.0)
         loss.backward()
         optimizer.step()
 
