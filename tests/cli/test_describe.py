@@ -37,6 +37,26 @@ def test_one_file_prints_ranked_descriptions_best_first(smoke_run, capsys):
     assert scores == sorted(scores, reverse=True) and all(s < 0 for s in scores)
 
 
+def test_small_batches_by_length_give_the_same_descriptions_in_file_order(smoke_run, tmp_path: Path, capsys):
+    import dataclasses
+
+    from m2l_l2m.data.mmm import read_mmm, write_mmm
+
+    folder = tmp_path / "release"
+    folder.mkdir()
+    walk = read_mmm(REAL_MMM)
+    for motion_id, frames in (("00001", 300), ("00002", 1200), ("00003", 120), ("00004", 700)):
+        cut = {f: getattr(walk, f)[:frames] for f in ("joint_angles", "timesteps", "root_position", "root_rotation")}
+        write_mmm(dataclasses.replace(walk, **cut), folder / f"{motion_id}_mmm.xml")
+    runs = [json.loads(_describe(capsys, str(smoke_run["run"]), str(folder), "--json", "--batch-size", size)[1])
+            for size in ("1", "3", "128")]  # fmt: skip
+    assert [r["id"] for r in runs[0]] == ["00001", "00002", "00003", "00004"]
+    assert runs[0] == runs[1] == runs[2]
+    assert len({json.dumps(r["descriptions"]) for r in runs[0]}) > 1  # the four motions are told apart
+    code, _, err = _describe(capsys, str(smoke_run["run"]), str(folder), "--batch-size", "0")
+    assert code == 2 and "--batch-size must be at least 1, got 0" in err
+
+
 def test_json_for_a_folder_and_a_zip_of_unannotated_motions(smoke_run, tmp_path: Path, capsys):
     folder = _unannotated(tmp_path / "release", ["00001", "00007"])
     _, folder_json, _ = _describe(capsys, str(smoke_run["run"]), str(folder), "--json", "--width", str(WIDTH))

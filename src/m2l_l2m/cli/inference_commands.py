@@ -71,6 +71,8 @@ def cmd_describe(args: argparse.Namespace) -> int:
     from m2l_l2m.data.inputs import checkpoint_downsampling, iter_motion_inputs, model_input
     from m2l_l2m.data.kitml import SkippedRecord
 
+    if args.batch_size < 1:
+        raise ValueError(f"--batch-size must be at least 1, got {args.batch_size}")
     module = load_module(resolve_checkpoint_path(args.ckpt), "m2l")
     state = module.hparams.data_state
     config = state["data_config"]
