@@ -109,7 +109,8 @@ def evaluate_m2l(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
             "most_frequent_sentence": corpus_bleu([constant] * len(ids), refs),
             "nearest_neighbour": corpus_bleu(neighbours, refs),
         }
-        results["uncertainty"][split] = bleu_uncertainty(rank1, neighbours, refs, cfg.bootstrap)
+        nearest = results["baselines"][split]["nearest_neighbour"]
+        results["uncertainty"][split] = bleu_uncertainty(rank1, neighbours, refs, cfg.bootstrap, nearest > 0)
         truths = [corpus.meta[i].get("synthetic") for i in indices]
         if truths and all(t is not None for t in truths):
             from m2l_l2m.data.synthetic import ATTRIBUTES, confusion, semantic_accuracy
@@ -124,14 +125,17 @@ def evaluate_m2l(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
 
 
 def bleu_uncertainty(
-    rank1: list[str], neighbours: list[str], references: list[list[str]], bootstrap: DictConfig
-) -> dict[str, Any]:
+    rank1: list[str], neighbours: list[str], references: list[list[str]], bootstrap: DictConfig,
+    has_baseline: bool,
+) -> dict[str, Any]:  # fmt: skip
     """Rank-1 BLEU and its ratio to the nearest neighbour with bootstrap intervals over the split's
-    motions, and the references' agreement with each other (``m2l_l2m.metrics.bleu_intervals``)."""
+    motions, and the references' agreement with each other (``m2l_l2m.metrics.bleu_intervals``).
+
+    :param has_baseline: the nearest neighbour's BLEU is above 0 (else there is no ratio).
+    """
     if not rank1:
         return {}
     options = {"resamples": bootstrap.resamples, "level": bootstrap.level, "seed": bootstrap.seed}
-    has_baseline = corpus_bleu(neighbours, references) > 0
     ratio = paired_ratio_interval(rank1, neighbours, references, **options) if has_baseline else None
     return {
         "level": bootstrap.level,

@@ -86,11 +86,9 @@ def describe_many(
     else:
         parts = [run(g) for g in groups]
     merged = merge_beam_results(parts)
-    inverse = torch.empty(len(order), dtype=torch.long)
-    inverse[torch.tensor(order)] = torch.arange(len(order))
-    inverse = inverse.to(merged.tokens.device)
-    parts_in_order = (merged.tokens, merged.lengths, merged.scores, merged.finished)
-    return BeamResult(*(t.index_select(0, inverse) for t in parts_in_order))
+    inverse = torch.tensor(order).argsort().to(merged.tokens.device)  # sorted position of each motion
+    fields = (merged.tokens, merged.lengths, merged.scores, merged.finished)
+    return BeamResult(*(t.index_select(0, inverse) for t in fields))
 
 
 def _workers(workers: int | None, device: torch.device) -> int:
@@ -142,10 +140,33 @@ def describe(
     length_penalty: float = 0.0,
 ) -> list[list[Description]]:
     """Ranked descriptions of each motion of a batch (model in eval mode)."""
+    with evaluating(model):
+        result = beam_describe(model, motion, motion_lengths, width, max_length, length_penalty)
+    return to_descriptions(result, vocab)
+
+
+def describe_motions(
+    model: MotionToLanguage,
+    motions: Sequence[torch.Tensor],
+    vocab: Vocabulary,
+    batch_size: int = 128,
+    width: int = 5,
+    max_length: int = 40,
+    length_penalty: float = 0.0,
+) -> list[list[Description]]:
+    """Ranked descriptions of many motions, each [T_i, J] (model in eval mode), through
+    :func:`describe_many`, in the order given."""
+    with evaluating(model):
+        result = describe_many(model, motions, batch_size, width, max_length, length_penalty)
+    return to_descriptions(result, vocab)
+
+
+@contextmanager
+def evaluating(model: torch.nn.Module) -> Iterator[None]:
+    """``model`` in eval mode for the block, its mode restored after it."""
     was_training = model.training
     model.eval()
     try:
-        result = beam_describe(model, motion, motion_lengths, width, max_length, length_penalty)
+        yield
     finally:
         model.train(was_training)
-    return to_descriptions(result, vocab)

@@ -9,7 +9,7 @@ import torch
 from torchmetrics import MeanMetric
 
 from m2l_l2m.data.datasets import MotionLanguageBatch
-from m2l_l2m.decoding.describe import Description, describe, describe_many, to_descriptions
+from m2l_l2m.decoding.describe import Description, describe, describe_motions
 from m2l_l2m.lit.base import SequenceModule
 from m2l_l2m.metrics.bleu import RankedBleu
 from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage, masked_cross_entropy, parameter_report
@@ -119,13 +119,7 @@ class M2LModule(SequenceModule):
         """Ranked descriptions of many motions, each [T_i, J] (z-scored, no flag), in their order:
         batched by length and decoded side by side (:func:`~m2l_l2m.decoding.describe.describe_many`)."""
         settings = {**self.decoding, **{k: v for k, v in overrides.items() if v is not None}}
-        was_training = self.model.training
-        self.model.eval()
-        try:
-            result = describe_many(self.model, motions, batch_size, **settings)
-        finally:
-            self.model.train(was_training)
-        return to_descriptions(result, self.vocab)
+        return describe_motions(self.model, motions, self.vocab, batch_size, **settings)
 
     def parameter_report(self) -> dict[str, int]:
         return parameter_report(self.model)
