@@ -55,6 +55,11 @@ def test_filmstrip_png_has_one_row_per_motion(tmp_path: Path) -> None:
     out = render_filmstrip(clips, tmp_path / "strip.png", frames=4)
     with Image.open(out) as png:
         assert png.size == (960, 510)  # 4 x 2.4 inch columns, 2 x 2.4 + 0.3 inch rows at 100 dpi
+        pixels = np.asarray(png.convert("RGB")).reshape(-1, 3).astype(int)
+    # the bones are drawn in their side's colour (left blue, right red) and the floor grid in grey
+    for colour in ("#1f77b4", "#d62728", "#cccccc"):
+        rgb = np.array([int(colour[k : k + 2], 16) for k in (1, 3, 5)])
+        assert (np.abs(pixels - rgb).max(1) <= 8).sum() > 200, colour
 
 
 def test_bad_requests_are_refused_clearly(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from m2l_l2m.cli.main import main
-from m2l_l2m.perf.flops import count_flops, efficiency, matmul_peak_gflops
+from m2l_l2m.perf.flops import ceiling, count_flops, efficiency, matmul_peak_gflops, products_ceiling
 
 
 def test_flop_count_of_known_products_and_layer_norm():
@@ -18,6 +18,27 @@ def test_flop_count_of_known_products_and_layer_norm():
     assert flops == 2 * 2 * 3 * (4 * 18 + 6 * 18)  # input and recurrent products of 3 gates per step
     _, flops = count_flops(lambda: torch.nn.functional.layer_norm(torch.randn(4, 10), (10,)))
     assert flops == 5 * 40
+
+
+def test_products_ceiling_replays_exactly_the_products_run():
+    a, b, bias = torch.randn(3, 5), torch.randn(7, 5), torch.randn(7)
+    x, y = torch.randn(2, 4, 6), torch.randn(2, 6, 3)
+    gru = torch.nn.GRU(4, 6, batch_first=True)
+
+    def work():  # an addmm with a transposed weight, a bmm, element-wise work (not a product), a GRU
+        torch.nn.functional.linear(a, b, bias).relu()
+        torch.bmm(x, y)
+        gru(torch.randn(2, 3, 4))
+
+    measured = products_ceiling(work, repeats=2)
+    gru_flops = 2 * 2 * 3 * (4 * 18 + 6 * 18)
+    assert measured["products_flops"] == 2 * 3 * 5 * 7 + 2 * 2 * 4 * 6 * 3 + gru_flops == count_flops(work)[1]
+    assert measured["products"] >= 3 and measured["products_s"] > 0
+    big = torch.randn(256, 256)
+    keys = ceiling(lambda: big @ big, items=10, peak_gflops=1.0)
+    assert keys["products"] == 1 and keys["products_flops"] == 2 * 256**3
+    assert keys["ceiling_items_per_s"] == pytest.approx(10 / keys["products_s"], rel=0.05)
+    assert keys["products_peak_fraction"] == pytest.approx(keys["products_gflops"], rel=0.01)  # peak 1 GFLOP/s
 
 
 def test_efficiency_keys_and_peak():
@@ -47,8 +68,12 @@ def test_bench_decode_reports_lean_plain_and_flops(capsys):
         "peak_gflops",
         "peak_fraction",
         "items_per_s_per_peak_gflops",
+        "products_s",
+        "products_peak_fraction",
+        "ceiling_items_per_s",
     ):
         assert result[key] > 0, key
+    assert result["ceiling_items_per_s"] > result["items_per_s"]  # the products alone are faster than all
     # per description: the encoder, then 4 steps of the decoder's products (the first once per input)
     assert result["flops_per_item"] > 4 * 2 * 256 * 1344
 
@@ -64,6 +89,7 @@ def test_bench_train_m2l_reports_both_batchings_and_the_epoch_projection(capsys)
     for scheme in ("random", "bucketed"):
         r = result[scheme]
         assert r["samples_per_s"] > 0 and r["flops"] > 0 and 0 < r["peak_fraction"] < 1
+        assert r["products_flops"] <= r["flops"] and r["ceiling_items_per_s"] > r["samples_per_s"]
         per_s = r["samples_per_s"]  # rounded to 0.1: the bounds of what it was before rounding
         assert 49496 / (per_s + 0.05) - 0.05 <= r["kitml_epoch_s"] <= 49496 / (per_s - 0.05) + 0.05
         assert r["paper_100_epochs_h"] == pytest.approx(r["kitml_epoch_s"] * 100 / 3600, abs=0.06)
@@ -75,7 +101,8 @@ def test_bench_generate_reports_both_likelihoods_and_flops(capsys):
                  "--reference-items", "1"]) == 0  # fmt: skip
     result = json.loads(capsys.readouterr().out)
     assert result["same_motions"] is True and result["mean_frames"] == 4.0 and result["ln_gru_steps"] == 4
-    for key in ("items_per_s", "direct_items_per_s", "likelihood_speedup", "flops", "peak_fraction"):
+    for key in ("items_per_s", "direct_items_per_s", "likelihood_speedup", "flops", "peak_fraction",
+                "ceiling_items_per_s"):
         assert result[key] > 0, key
 
 

@@ -44,3 +44,22 @@ def test_results_markdown_has_the_paper_layout():
         and "| Train | 0.5000 | 0.4000 |" in text
         and "| Test | 0.1000 | 0.2000 |" in text
     )
+
+
+def test_finish_wandb_closes_a_run_and_never_imports_wandb_for_none(monkeypatch: pytest.MonkeyPatch):
+    import sys
+    import types
+
+    from m2l_l2m.cli.hydra_app import finish_wandb
+
+    monkeypatch.delitem(sys.modules, "wandb", raising=False)
+    finish_wandb()  # a csv-only run: wandb was never imported, so there is no run to close
+    assert "wandb" not in sys.modules
+    finished = []
+    fake = types.SimpleNamespace(run=object(), finish=lambda: finished.append(True))
+    monkeypatch.setitem(sys.modules, "wandb", fake)
+    finish_wandb()
+    assert finished == [True]
+    fake.run = None
+    finish_wandb()  # no run open: nothing to finish
+    assert finished == [True]

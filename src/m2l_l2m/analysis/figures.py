@@ -16,11 +16,18 @@ def pyplot() -> Any:
     return plt
 
 
-def save_figure(fig: Any, path: str | Path, title: str = "", dpi: int = 100) -> Path:
-    """Title, tighten, write PNG (making its folder) and close the figure."""
+def save_figure(fig: Any, path: str | Path, title: str = "", dpi: int = 100, margins: dict | None = None) -> Path:
+    """Title, tighten, write PNG (making its folder) and close the figure.
+
+    :param margins: ``subplots_adjust`` arguments in place of ``tight_layout``, for a figure drawn
+        often whose layout is fixed (tight_layout measures every tick label: a third of its time).
+    """
     if title:
         fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
+    if margins is None:
+        fig.tight_layout()
+    else:
+        fig.subplots_adjust(**margins)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=dpi)

@@ -91,6 +91,16 @@ def _bone_colour(child: int) -> str:
 
 
 _BONE_COLOURS = [_bone_colour(child) for _, child in BONES]
+_BONE_ENDS = np.array(BONES)  # [bones, 2] point indices: pose[_BONE_ENDS] is [bones, 2, 3] segments
+
+
+def _floor_grid(centre: np.ndarray, half: float) -> np.ndarray:
+    """[lines, 2, 3] segments of a 0.5 m floor grid (z = 0) covering the square around ``centre``."""
+    low, high = np.floor(centre[:2] - half), np.ceil(centre[:2] + half)
+    xs, ys = np.arange(low[0], high[0] + 0.01, 0.5), np.arange(low[1], high[1] + 0.01, 0.5)
+    along_y = [[[x, low[1], 0.0], [x, high[1], 0.0]] for x in xs]
+    along_x = [[[low[0], y, 0.0], [high[0], y, 0.0]] for y in ys]
+    return np.array(along_y + along_x)
 
 
 def _limits(clip: MotionClip) -> tuple[np.ndarray, float]:
@@ -122,13 +132,9 @@ def _setup_axes(ax, clip: MotionClip, view: tuple[np.ndarray, float] | None = No
     ax.set_box_aspect((1, 1, 1), zoom=1.25)
     ax.view_init(elev=15, azim=60)  # in front of a body facing +y, to its right
     ax.set_axis_off()
-    floor = np.floor(centre[:2] - half), np.ceil(centre[:2] + half)
-    for x in np.arange(floor[0][0], floor[1][0] + 0.01, 0.5):
-        ax.plot([x, x], [floor[0][1], floor[1][1]], [0, 0], color="#cccccc", lw=0.5)
-    for y in np.arange(floor[0][1], floor[1][1] + 0.01, 0.5):
-        ax.plot([floor[0][0], floor[1][0]], [y, y], [0, 0], color="#cccccc", lw=0.5)
-    ax.set_xlim(centre[0] - half, centre[0] + half)  # the grid lines widened the limits
-    ax.set_ylim(centre[1] - half, centre[1] + half)
+    from mpl_toolkits.mplot3d.art3d import Line3DCollection
+
+    ax.add_collection3d(Line3DCollection(_floor_grid(centre, half), colors="#cccccc", linewidths=0.5))
     if clip.title:
         ax.set_title(clip.title, fontsize=9, wrap=True)
 
@@ -137,16 +143,21 @@ class _Figure:
     """The lines of one clip's figure, updated in place for each animation frame."""
 
     def __init__(self, ax, clip: MotionClip) -> None:  # noqa: ANN001
+        from mpl_toolkits.mplot3d.art3d import Line3DCollection
+
         self.clip = clip
-        self.bones = [ax.plot([], [], [], color=c, lw=2.0, solid_capstyle="round")[0] for c in _BONE_COLOURS]
+        # one collection for all bones (and one for the floor): a line artist per bone made drawing
+        # a filmstrip panel 3x slower
+        self.bones = Line3DCollection(np.zeros((len(BONES), 2, 3)), colors=_BONE_COLOURS, linewidths=2.0,
+                                      capstyle="round")  # fmt: skip
+        ax.add_collection3d(self.bones)
         self.trace = ax.plot([], [], [], color="#2ca02c", lw=1.0, alpha=0.8)[0]
         pelvis = clip.positions[:, POINT_INDEX["pelvis"]]
         self.ground_path = pelvis[:, :2]
 
     def draw(self, seconds: float) -> None:
         pose = _pose_at(self.clip, seconds)
-        for line, (a, b) in zip(self.bones, BONES):
-            line.set_data_3d([pose[a, 0], pose[b, 0]], [pose[a, 1], pose[b, 1]], [pose[a, 2], pose[b, 2]])
+        self.bones.set_segments(pose[_BONE_ENDS])
         upto = min(int(round(seconds * self.clip.frame_rate)), len(self.ground_path) - 1) + 1
         path = self.ground_path[:upto]
         self.trace.set_data_3d(path[:, 0], path[:, 1], np.zeros(len(path)))

@@ -55,4 +55,7 @@ def plot_trajectories(
         ax.set_xlabel("time [s]")
     axes[0][0].set_ylabel("angle [rad]")
     axes[0][0].legend(fontsize=6, loc="upper right")
-    return save_figure(fig, path, title, dpi=90)
+    height = 2.3 * rows  # inches: fixed margins of about 0.5 inch at the bottom and 0.65 at the top
+    margins = {"left": 0.06, "right": 0.99, "bottom": 0.5 / height, "top": 1 - 0.65 / height, "wspace": 0.18,
+               "hspace": 0.35}  # fmt: skip
+    return save_figure(fig, path, title, dpi=90, margins=margins)

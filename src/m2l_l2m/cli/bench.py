@@ -13,7 +13,7 @@ import torch
 from m2l_l2m.data.motion import pad_motions
 from m2l_l2m.decoding.describe import beam_describe, describe_many, merge_beam_results
 from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage
-from m2l_l2m.perf.flops import count_flops, efficiency, matmul_peak_gflops
+from m2l_l2m.perf.flops import ceiling, count_flops, efficiency, matmul_peak_gflops
 
 
 def _timed(fn, repeats: int) -> tuple[Any, float]:  # noqa: ANN001
@@ -94,6 +94,7 @@ def bench_decode(
     reference_s = time.perf_counter() - started
     peak = matmul_peak_gflops()
     _, flops = count_flops(lambda: run(True))
+    limit = ceiling(lambda: run(True), n, peak)
     items, ref_items = n / lean_s, n_ref / reference_s
     return {
         "items_per_s": round(items, 1),
@@ -108,6 +109,8 @@ def bench_decode(
         "ratio": round(items / ref_items, 1),
         "items_per_s_per_peak_gflops": round(items / peak, 2),
         **efficiency(flops, lean_s, peak),
+        **limit,
+        "ceiling_items_per_s_per_peak_gflops": round(limit["ceiling_items_per_s"] / peak, 2),
         "flops_per_item": int(flops / n),
         "beam": beam,
         "batch": batch,
@@ -160,8 +163,15 @@ def print_bench(result: dict[str, Any], as_json: bool) -> None:
         f"(batched lean {result['ratio']:.1f}x); identical hypotheses: {result['same_hypotheses']}\n"
         f"{result['flops_per_item'] / 1e6:.1f} MFLOP per description; {result['achieved_gflops']:.1f} GFLOP/s "
         f"against a matmul peak of {result['peak_gflops']:.1f} ({result['peak_fraction']:.0%}); "
-        f"{result['items_per_s_per_peak_gflops']:.2f} descriptions/s per GFLOP/s of peak"
+        f"{result['items_per_s_per_peak_gflops']:.2f} descriptions/s per GFLOP/s of peak\n"
+        f"{_ceiling_line(result, 'descriptions')} ({result['ceiling_items_per_s_per_peak_gflops']:.2f} per GFLOP/s)"
     )
+
+
+def _ceiling_line(result: dict[str, Any], items: str) -> str:
+    return (f"its {result['products']} products alone: {result['products_s']:.3f} s, {result['products_gflops']:.1f} "
+            f"GFLOP/s ({result['products_peak_fraction']:.0%} of peak), at most {result['ceiling_items_per_s']:.1f} "
+            f"{items}/s")  # fmt: skip
 
 
 BENCH_SENTENCES = (
@@ -224,6 +234,7 @@ def bench_generate(
     direct_s = time.perf_counter() - started
     peak = matmul_peak_gflops()
     _, flops = count_flops(generate)
+    limit = ceiling(generate, batch, peak)
     n_ref = min(reference_items, batch)
     started = time.perf_counter()
     beam_generate(model, words[:n_ref], lengths[:n_ref], beam, samples, steps, seed=seed, reference=True)
@@ -255,6 +266,7 @@ def bench_generate(
         "ratio": round(items / ref_items, 1),
         "frames_per_s": round(frames / batched_s, 1),
         **efficiency(flops, batched_s, peak),
+        **limit,
         "flops_per_item": int(flops / batch),
         "beam": beam,
         "samples": samples,
@@ -338,7 +350,8 @@ def print_generate_bench(result: dict[str, Any], as_json: bool) -> None:
         f"{result['same_motions']}\n"
         f"per-example implementation: {result['reference_items_per_s']:.3f} motions/s; ratio {result['ratio']:.1f}x\n"
         f"{result['flops_per_item'] / 1e9:.2f} GFLOP per motion; {result['achieved_gflops']:.1f} GFLOP/s against a "
-        f"matmul peak of {result['peak_gflops']:.1f} ({result['peak_fraction']:.0%})\n"
+        f"matmul peak of {result['peak_gflops']:.1f} ({result['peak_fraction']:.0%}); "
+        f"{_ceiling_line(result, 'motions')}\n"
         f"layer-normalised GRU training step (400 units, {result['ln_gru_steps']} steps, batch 64): fused "
         f"{result['ln_gru_train_step_s']:.3f} s, plain {result['plain_ln_gru_train_step_s']:.3f} s "
         f"({result['ln_gru_speedup']:.2f}x)"

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -68,12 +69,10 @@ def write_json(path: str | Path, payload: Any) -> None:
 
 
 def finish_wandb() -> None:
-    """Close the wandb run, so that each multirun job is a run of its own."""
-    try:
-        import wandb
-    except ImportError:  # pragma: no cover - wandb is a dependency
-        return
-    if wandb.run is not None:
+    """Close the wandb run, so that each multirun job is a run of its own. A process that never
+    imported wandb has no run: importing it here only to find none took 0.6 s a job."""
+    wandb = sys.modules.get("wandb")
+    if wandb is not None and getattr(wandb, "run", None) is not None:
         wandb.finish()
 
 

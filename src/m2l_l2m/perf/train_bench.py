@@ -18,7 +18,7 @@ from m2l_l2m.data.joints import KITML_JOINTS
 from m2l_l2m.data.synthetic.release import preset_lengths
 from m2l_l2m.data.text import EOS_ID, PAD_ID, SOS_ID, SPECIAL_TOKENS
 from m2l_l2m.models.gru import set_compiled
-from m2l_l2m.perf.flops import count_flops, efficiency, matmul_peak_gflops
+from m2l_l2m.perf.flops import ceiling, count_flops, efficiency, matmul_peak_gflops
 
 KITML_TRAIN_SAMPLES = round(6187 * 10 * 0.8)  # annotations x down-sampling offsets x training share
 PAPER_EPOCHS = 100
@@ -111,6 +111,8 @@ def bench_train(
                         for rows in length_batches(all_lengths, batch, scheme == "bucketed", batches, rng)]
                for scheme in ("random", "bucketed")}  # fmt: skip
     flops = {scheme: [count_flops(lambda: train_step(b))[1] for b in bs] for scheme, bs in schemes.items()}  # noqa: B023
+    limits = {scheme: ceiling(lambda bs=bs: [train_step(b) for b in bs], sum(len(b) for b in bs), peak)
+              for scheme, bs in schemes.items()}  # fmt: skip
     for compiled in (False, True) if compile_cells else (False,):
         set_compiled(module, compiled)
         if compiled:  # compile before anything is timed: the first calls of each shape pay for it
@@ -135,6 +137,7 @@ def bench_train(
                 "kitml_epoch_s": round(epoch_s, 1),
                 "paper_100_epochs_h": round(epoch_s * PAPER_EPOCHS / 3600, 1),
                 **efficiency(sum(flops[scheme]), seconds, peak),
+                **limits[scheme],
                 "flops_per_sample": int(sum(flops[scheme]) / samples),
             }
         if compiled:
@@ -160,6 +163,8 @@ def print_train_bench(result: dict[str, Any]) -> None:
                   f"{r['padding_fraction']:.0%}, {r['achieved_gflops']:.1f} GFLOP/s ({r['peak_fraction']:.0%} "
                   f"of peak); KIT-ML epoch "
                   f"({result['kitml_epoch_samples']:,} samples) {r['kitml_epoch_s']:.0f} s, "
-                  f"100 epochs {r['paper_100_epochs_h']:.1f} h")  # fmt: skip
+                  f"100 epochs {r['paper_100_epochs_h']:.1f} h; its products alone "
+                  f"{r['products_gflops']:.1f} GFLOP/s ({r['products_peak_fraction']:.0%}), at most "
+                  f"{r['ceiling_items_per_s']:.1f} samples/s")  # fmt: skip
     if "compile_speedup" in result:
         print(f"  compiled / eager: {result['compile_speedup']}")

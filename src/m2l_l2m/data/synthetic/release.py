@@ -162,13 +162,15 @@ def generate_release(
         if as_zip:
             target = tmp / out.name
             top = out.stem
-            with zipfile.ZipFile(target, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=6) as archive:
+            # deflate level 1: 5x faster to write than the default 6 (0.24 s against 1.27 s for the
+            # 26 MB of `tiny`), for a zip 16 % larger
+            with zipfile.ZipFile(target, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=1) as archive:
                 for done, files in enumerate(iter_records(config, seed, workers), start=1):
                     for f in files:
                         info = zipfile.ZipInfo(f"{top}/{f.name}", date_time=ZIP_DATE)
                         info.compress_type = zipfile.ZIP_DEFLATED
                         info.external_attr = 0o644 << 16
-                        archive.writestr(info, f.data)
+                        archive.writestr(info, f.data, compresslevel=1)
                     if progress:
                         progress(done, total)
             os.replace(target, out)
