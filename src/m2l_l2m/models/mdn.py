@@ -103,21 +103,25 @@ def samples_log_likelihood(params: MixtureParams, samples: torch.Tensor) -> torc
     parameters broadcast over the samples, with less work: [N, S, J] -> [N, S].
 
     The Gaussians' quadratic forms expand to sum_j a_kj x_j^2 - 2 a_kj mu_kj x_j + a_kj mu_kj^2
-    (a = 1 / sigma^2): one batched product [N, S, 2J] x [N, 2J, K] instead of element-wise work on
-    [N, S, K, J]. The product is in float64, where the expansion's cancellation (x near mu with a
-    small sigma) costs nothing measurable: closer to the float64 direct sum than the float32 direct
-    sum is (``tests/models/test_mdn.py``).
+    (a = 1 / sigma^2): two batched products [N, S, J] x [N, J, K] (x^2 against a, x against a mu)
+    instead of element-wise work on [N, S, K, J]. The products are in float64, where the expansion's
+    cancellation (x near mu with a small sigma) costs nothing measurable: closer to the float64
+    direct sum than the float32 direct sum is (``tests/models/test_mdn_samples.py``). The log of
+    the scales is taken in float32 (its rounding, 1e-7 of each term, is far below the float32 result's).
 
     :param params: leading shape [N] (means and scales [N, K, J]).
     """
-    scales, means = params.scales.double(), params.means.double()
-    precision = scales.pow(-2)  # [N, K, J]
-    weights = torch.cat([precision, -2.0 * means * precision], dim=-1).transpose(1, 2)  # [N, 2J, K]
+    means = params.means.double()
+    precision = params.scales.double().pow(-2)  # [N, K, J]
+    weighted_means = means * precision
     x = samples.double()
-    quadratic = torch.bmm(torch.cat([x * x, x], dim=-1), weights)  # [N, S, K]
-    quadratic = quadratic + (means * means * precision).sum(-1).unsqueeze(1)
+    # x^2 . a - 2 x . (a mu), each [N, S, K]
+    quadratic = torch.baddbmm(torch.bmm(x * x, precision.transpose(1, 2)), x, weighted_means.transpose(1, 2),
+                              alpha=-2.0)  # fmt: skip
+    offset = (means * weighted_means).sum(-1)  # sum_j a mu^2: [N, K]
     joints = means.shape[-1]
-    constant = params.log_weights.double() - scales.log().sum(-1) - 0.5 * joints * LOG_2PI  # [N, K]
+    log_scales = params.scales.log().sum(-1, dtype=torch.float64)
+    constant = params.log_weights.double() - log_scales - 0.5 * joints * LOG_2PI - 0.5 * offset  # [N, K]
     return torch.logsumexp(constant.unsqueeze(1) - 0.5 * quadratic, dim=-1).to(samples.dtype)
 
 
