@@ -1,4 +1,4 @@
-"""``m2l analyze tsne|generation|curves``: pictures and tables about trained models and runs."""
+"""``m2l analyze tsne|generation|oracle-gap|attention|curves``: pictures and tables about trained models and runs."""
 
 from __future__ import annotations
 
@@ -96,6 +96,34 @@ def cmd_analyze_generation(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_analyze_oracle_gap(args: argparse.Namespace) -> int:
+    from m2l_l2m.analysis.oracle_gap import oracle_gap_markdown, oracle_gaps
+    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.cli.evaluate import datamodule_for
+    from m2l_l2m.cli.hydra_app import write_json
+    from m2l_l2m.data.motion import downsample
+
+    ckpt = resolve_checkpoint_path(args.ckpt)
+    module = load_module(ckpt)
+    dm = datamodule_for(module.hparams.data_state["data_config"], {}, 64)
+    corpus = dm.corpus
+    indices = corpus.splits[args.split]
+    truths = [corpus.meta[i].get("synthetic") for i in indices]
+    if not truths or any(t is None for t in truths):
+        raise ValueError(f"{ckpt}: m2l analyze oracle-gap needs the synthetic corpus (its motions' true sides and "
+                         "directions)")  # fmt: skip
+    motions = [downsample(corpus.joints[i], dm.factor, dm.eval_offset).numpy() for i in indices]
+    gaps = oracle_gaps(motions, truths, module.layout.names, bins=args.bins, min_motions=args.min_motions)
+    out = Path(args.out or f"outputs/analysis/oracle_gap/{time.strftime('%Y-%m-%d_%H-%M-%S')}")
+    markdown = oracle_gap_markdown(gaps, title=f"{ckpt} ({args.split}, {len(motions)} motions, {args.bins} bins)")
+    write_json(out / "oracle_gap.json", {"checkpoint": str(ckpt), "split": args.split, "bins": args.bins,
+                                         "gaps": gaps})  # fmt: skip
+    (out / "oracle_gap.md").write_text(markdown)
+    print(markdown)
+    print(f"wrote {out / 'oracle_gap.json'} and {out / 'oracle_gap.md'}")
+    return 0
+
+
 def cmd_analyze_curves(args: argparse.Namespace) -> int:
     from m2l_l2m.analysis.curves import CURVES_FILE, plot_curves, read_history
 
@@ -167,6 +195,15 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     generation.add_argument("--width", type=int, default=None, help="beam width (default: the checkpoint's)")
     generation.add_argument("--out", default=None, help="folder (default outputs/analysis/generation/<time>)")
     generation.set_defaults(func=cmd_analyze_generation)
+    oracle = analyze.add_parser(
+        "oracle-gap", help="what a side or direction word could tell about the motion, nats per frame (synthetic)"
+    )
+    oracle.add_argument("ckpt", help="a checkpoint or run folder of either direction: its corpus and features")
+    oracle.add_argument("--split", default="train", choices=["train", "val", "test"])
+    oracle.add_argument("--bins", type=int, default=10, help="bins of progress t / T (default 10)")
+    oracle.add_argument("--min-motions", type=int, default=3, help="motions per word at least (default 3)")
+    oracle.add_argument("--out", default=None, help="folder (default outputs/analysis/oracle_gap/<time>)")
+    oracle.set_defaults(func=cmd_analyze_oracle_gap)
     attention = analyze.add_parser("attention", help="attention weights of an m2l model: words x motion steps (PNG)")
     attention.add_argument("ckpt", help="a motion-to-language checkpoint trained with model.net.attention=true")
     attention.add_argument("input", help="a motion ID of the checkpoint's corpus, an MMM file, or a release (--id)")
