@@ -1,4 +1,5 @@
-"""``m2l analyze tsne|generation|oracle-gap|attention|curves``: pictures and tables about trained models and runs."""
+"""``m2l analyze tsne|generation|oracle-gap|context-probe|attention|curves``: pictures and tables about trained
+models and runs."""
 
 from __future__ import annotations
 
@@ -124,6 +125,37 @@ def cmd_analyze_oracle_gap(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_analyze_context_probe(args: argparse.Namespace) -> int:
+    from m2l_l2m.analysis.context_probe import probe_markdown, probe_words
+    from m2l_l2m.analysis.tsne import context_vectors
+    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.cli.evaluate import datamodule_for
+    from m2l_l2m.cli.hydra_app import write_json
+
+    ckpt = resolve_checkpoint_path(args.ckpt)
+    module = load_module(ckpt)
+    dm = datamodule_for(module.hparams.data_state["data_config"], {}, 64)
+    where = {m: i for i, m in enumerate(dm.corpus.motion_ids)}
+
+    def split_data(split: str):  # noqa: ANN202
+        vectors, ids = context_vectors(module, dm, split)
+        truths = [dm.corpus.meta[where[m]].get("synthetic") for m in ids]
+        if not truths or any(t is None for t in truths):
+            raise ValueError(f"{ckpt}: m2l analyze context-probe needs the synthetic corpus (true sides and "
+                             "directions)")  # fmt: skip
+        return vectors, truths
+
+    probes = probe_words(split_data("train"), split_data(args.split), min_examples=args.min_examples)
+    out = Path(args.out or f"outputs/analysis/context_probe/{time.strftime('%Y-%m-%d_%H-%M-%S')}")
+    markdown = probe_markdown(probes, title=f"{ckpt} ({module.task}, fitted on train, held out: {args.split})")
+    write_json(out / "context_probe.json", {"checkpoint": str(ckpt), "task": module.task, "held_out": args.split,
+                                            "probes": probes})  # fmt: skip
+    (out / "context_probe.md").write_text(markdown)
+    print(markdown)
+    print(f"wrote {out / 'context_probe.json'} and {out / 'context_probe.md'}")
+    return 0
+
+
 def cmd_analyze_curves(args: argparse.Namespace) -> int:
     from m2l_l2m.analysis.curves import CURVES_FILE, plot_curves, read_history
 
@@ -204,6 +236,14 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     oracle.add_argument("--min-motions", type=int, default=3, help="motions per word at least (default 3)")
     oracle.add_argument("--out", default=None, help="folder (default outputs/analysis/oracle_gap/<time>)")
     oracle.set_defaults(func=cmd_analyze_oracle_gap)
+    probe = analyze.add_parser(
+        "context-probe", help="can a side or direction be read linearly from the context vectors? (synthetic)"
+    )
+    probe.add_argument("ckpt", help="a checkpoint or run folder of either direction")
+    probe.add_argument("--split", default="test", choices=["val", "test"], help="held-out split (default test)")
+    probe.add_argument("--min-examples", type=int, default=4, help="examples per word and split at least (default 4)")
+    probe.add_argument("--out", default=None, help="folder (default outputs/analysis/context_probe/<time>)")
+    probe.set_defaults(func=cmd_analyze_context_probe)
     attention = analyze.add_parser("attention", help="attention weights of an m2l model: words x motion steps (PNG)")
     attention.add_argument("ckpt", help="a motion-to-language checkpoint trained with model.net.attention=true")
     attention.add_argument("input", help="a motion ID of the checkpoint's corpus, an MMM file, or a release (--id)")
