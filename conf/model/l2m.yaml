@@ -24,6 +24,7 @@ net:
   compile: false          # true: the LN-GRU steps through torch.compile (same results; README "Benchmarks")
   latent_size: 0          # > 0: a per-motion latent z (conditional VAE; README "A per-motion latent"); 0: none
   latent_units: 64        # per direction, the GRU of z's posterior over the recorded motion
+  context_to_head: false  # true: the mixture head also reads the sentence context, past the GRUs' layer norms (not in the paper)
 optim:                    # NAdam; the paper clips gradients at 25 (trainer.gradient_clip_val)
   lr: 1.0e-3
   betas: [0.9, 0.999]

@@ -44,10 +44,13 @@ def dm(tiny_release: Path) -> MotionLanguageDataModule:
         {"net": {"latent_size": 4, "latent_units": 8, "feed_previous": False, "duration_head": True,
                  "progress_input": True, "reduction": 2}, "scheduled_sampling": 0.3,
          "scheduled_sampling_mode": "sequential", "generation": {**GENERATION, "end": "duration"}},
+        {"net": {"context_to_head": True, "feed_previous": False, "duration_head": True, "progress_input": True,
+                 "reduction": 2}, "generation": {**GENERATION, "end": "duration"}},
     ],
     ids=["reduction", "prenet", "dropout_train_only", "input_noise", "scheduled_sampling", "exact_temperature",
          "duration_progress", "flag_per_hypothesis", "sequential_sampling", "no_feedback",
-         "attention_luong_sequential", "attention_bahdanau_no_feedback", "latent_sequential"],
+         "attention_luong_sequential", "attention_bahdanau_no_feedback", "latent_sequential",
+         "context_to_head"],
 )
 def test_each_remedy_trains_checkpoints_and_generates(dm: MotionLanguageDataModule, tmp_path: Path, options):
     net = {**SMALL_NET, **options.get("net", {})}

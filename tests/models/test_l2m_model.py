@@ -131,9 +131,13 @@ def test_sampling_follows_the_given_noise():
     assert frames[..., -1].eq(1).all()
 
 
-def test_teacher_forcing_equals_stepwise_decoding():
+@pytest.mark.parametrize("context_to_head", [False, True])
+def test_teacher_forcing_equals_stepwise_decoding(context_to_head: bool):
     torch.manual_seed(5)
-    model = LanguageToMotion(L2MConfig(vocab_size=15, decoder_units=16, encoder_units=8, components=3)).eval()
+    model = LanguageToMotion(L2MConfig(vocab_size=15, decoder_units=16, encoder_units=8, components=3,
+                                       context_to_head=context_to_head)).eval()  # fmt: skip
+    read = model.cfg.decoder_layers * model.cfg.decoder_units + (model.cfg.context_size if context_to_head else 0)
+    assert model.decoder.head.linear.in_features == read  # the head reads the context past the GRUs
     words, lengths = torch.randint(4, 15, (2, 4)), torch.tensor([4, 2])
     motion = torch.randn(2, 5, 45)
     full = model(words, lengths, motion)

@@ -128,7 +128,7 @@ def test_inference_dropout_masks_come_from_the_given_normals():
 
 
 @pytest.mark.parametrize("options", [{"reduction": 3}, {"prenet": [16], "prenet_dropout": 0.5},
-                                     {"prenet_dropout": 0.3, "reduction": 2}])  # fmt: skip
+                                     {"prenet_dropout": 0.3, "reduction": 2}, {"context_to_head": True}])  # fmt: skip
 def test_generation_with_remedies_is_seeded_and_batching_free(options):
     model = _model(**options)
     words, lengths = torch.randint(4, 12, (3, 5)), torch.tensor([5, 4, 3])

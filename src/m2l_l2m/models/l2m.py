@@ -44,6 +44,7 @@ class L2MConfig:
     compile: bool = False  # the LN-GRU steps through torch.compile (models/gru.py); same results
     latent_size: int = 0  # a per-motion latent z (conditional VAE): 0 none; z shifts the decoder's context
     latent_units: int = 64  # per direction, the GRU of the latent's posterior over the motion
+    context_to_head: bool = False  # the mixture head also reads the sentence's context, past the GRUs' layer norms
 
     def __post_init__(self) -> None:
         if self.reduction < 1:
@@ -134,12 +135,13 @@ class DecoderState:
     elapsed: torch.Tensor | None = None
     total: torch.Tensor | None = None
     memory: Memory | None = None  # with attention: the sentence's words, rows [N, ...]
+    context: torch.Tensor | None = None  # with context_to_head: the context the head reads, [N, C]
 
     def index_select(self, index: torch.Tensor) -> DecoderState:
         pick = (lambda x: None if x is None else x.index_select(0, index))  # noqa: E731
         memory = self.memory.select(index) if self.memory is not None else None
         return DecoderState(self.hidden.index_select(1, index), self.context_proj.index_select(1, index),
-                            pick(self.elapsed), pick(self.total), memory)  # fmt: skip
+                            pick(self.elapsed), pick(self.total), memory, pick(self.context))  # fmt: skip
 
 
 def progress_features(elapsed: torch.Tensor, total: torch.Tensor) -> torch.Tensor:
@@ -207,7 +209,8 @@ class MotionDecoder(nn.Module):
         # with attention the head also reads the words attended with the top layer's state
         self.attention = Attention(cfg.decoder_units, cfg.context_size, cfg.attention_kind) if cfg.attention else None
         self.head = MixtureDensityHead(
-            cfg.decoder_layers * cfg.decoder_units + (cfg.context_size if cfg.attention else 0),
+            cfg.decoder_layers * cfg.decoder_units + (cfg.context_size if cfg.attention else 0)
+            + (cfg.context_size if cfg.context_to_head else 0),
             cfg.reduction * cfg.joints, cfg.components, cfg.min_scale,
         )  # fmt: skip
 
@@ -216,12 +219,19 @@ class MotionDecoder(nn.Module):
         assert self.attention is not None
         return Memory(self.attention.keys(values), values, mask)
 
-    def _head(self, outputs: list[torch.Tensor], memory: Memory | None) -> MixtureParams:
+    def _head(self, outputs: list[torch.Tensor], memory: Memory | None, context: torch.Tensor | None) -> MixtureParams:
+        """The mixture from the layers' outputs [..., H] each (and the attended words, and with
+        ``context_to_head`` the context [B, C], broadcast over the steps of [B, T, H] outputs)."""
         if self.attention is not None:
             if memory is None:
                 raise ValueError("a decoder with attention needs the sentence's word outputs (memory)")
             attended, _ = self.attention(outputs[-1], memory.keys, memory.values, memory.mask)
             outputs = [*outputs, attended]
+        if self.cfg.context_to_head:
+            if context is None:
+                raise ValueError("a decoder with context_to_head needs the sentence's context")
+            top = outputs[-1]
+            outputs = [*outputs, context if top.dim() == 2 else context[:, None].expand(*top.shape[:2], -1)]
         return self.head(torch.cat(outputs, dim=-1))
 
     def forward(
@@ -249,7 +259,7 @@ class MotionDecoder(nn.Module):
             out, _ = layer(x)
             below = self.dropout(out)
             outputs.append(below)
-        return self._head(outputs, memory)
+        return self._head(outputs, memory, context)
 
     def initial_state(
         self, context: torch.Tensor, total_steps: torch.Tensor | None = None, memory: Memory | None = None
@@ -262,10 +272,11 @@ class MotionDecoder(nn.Module):
         f, c = self.cfg.frame_input_size, self.cfg.context_size
         proj = torch.stack([context @ layer.weight_ih[:, f : f + c].t() for layer in self.layers])
         hidden = context.new_zeros(len(self.layers), context.shape[0], self.cfg.decoder_units)
+        head_context = context if self.cfg.context_to_head else None
         if total_steps is None:
-            return DecoderState(hidden, proj, memory=memory)
+            return DecoderState(hidden, proj, memory=memory, context=head_context)
         elapsed = context.new_zeros(context.shape[0])
-        return DecoderState(hidden, proj, elapsed, total_steps.to(context.dtype), memory)
+        return DecoderState(hidden, proj, elapsed, total_steps.to(context.dtype), memory, head_context)
 
     def step(
         self, frame: torch.Tensor, state: DecoderState, dropout_normals: torch.Tensor | None = None
@@ -288,8 +299,9 @@ class MotionDecoder(nn.Module):
             hiddens.append(h)
             below = h
         elapsed = None if state.elapsed is None else state.elapsed + 1
-        next_state = DecoderState(torch.stack(hiddens), state.context_proj, elapsed, state.total, state.memory)
-        return self._head(hiddens, state.memory), next_state
+        next_state = DecoderState(torch.stack(hiddens), state.context_proj, elapsed, state.total, state.memory,
+                                  state.context)  # fmt: skip
+        return self._head(hiddens, state.memory, state.context), next_state
 
 
 class Gaussian(NamedTuple):
