@@ -33,6 +33,7 @@ loss: surrogate           # surrogate (the paper's L~) | exact (log-sum-exp like
 scheduled_sampling: 0.0   # share of previous steps replaced by the model's own sample (scheduled sampling)
 scheduled_sampling_mode: parallel   # parallel: from a teacher-forced pass | sequential: from the free-running decoder
 kl_weight: 1.0            # with a latent: the weight of KL(posterior || prior) per frame in the training loss
+beta_nll: 0.0             # > 0: each joint dimension's training loss times sigma^(2 beta), no gradient through it (beta-NLL; surrogate only)
 generation:
   width: 5                # beam width W: 5 ranked motions
   samples: 10             # candidate frames sampled per hypothesis and step, S

@@ -145,3 +145,20 @@ def test_the_latent_needs_a_model_with_one_and_sane_sizes(dm: MotionLanguageData
         L2MModule(dm.checkpoint_state(), net={**SMALL_NET, "latent_size": -1})
     with pytest.raises(ValueError, match="kl_weight must be >= 0"):
         L2MModule(dm.checkpoint_state(), net=SMALL_NET, kl_weight=-1.0)
+
+
+def test_beta_nll_changes_the_training_loss_only(dm: MotionLanguageDataModule):
+    torch.manual_seed(0)
+    plain = L2MModule(dm.checkpoint_state(), net=SMALL_NET)
+    beta = L2MModule(dm.checkpoint_state(), net=SMALL_NET, beta_nll=0.5)
+    beta.model.load_state_dict(plain.model.state_dict())
+    batch = next(iter(dm.train_dataloader()))
+    for module in (plain, beta):
+        module.eval()  # no dropout: the two differ only by the loss
+    torch.testing.assert_close(plain._losses(batch)[0], beta._losses(batch)[0])  # validation: the paper's loss
+    beta.training = plain.training = True  # the loss's mode only (dropout stays off: the modules' children)
+    assert not torch.allclose(plain._losses(batch)[0], beta._losses(batch)[0])
+    with pytest.raises(ValueError, match="beta_nll must be in"):
+        L2MModule(dm.checkpoint_state(), net=SMALL_NET, beta_nll=1.5)
+    with pytest.raises(ValueError, match="with model.loss=surrogate"):
+        L2MModule(dm.checkpoint_state(), net=SMALL_NET, loss="exact", beta_nll=0.5)

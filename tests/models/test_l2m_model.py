@@ -1,3 +1,5 @@
+import math
+
 import pytest
 import torch
 from helpers import assert_steps_follow_teacher_forcing
@@ -156,3 +158,22 @@ def test_gaussian_kl_is_zero_to_itself_and_the_closed_form_otherwise():
     normal = torch.distributions.Normal
     torch_kl = torch.distributions.kl_divergence(normal(1.0, 2.0**0.5), normal(0.0, 1.0))
     assert float(p.kl_to(unit)[0]) == pytest.approx(float(torch_kl), rel=1e-6)
+
+
+def test_beta_nll_weights_each_dimension_by_its_scale_without_gradient_through_the_weight():
+    from m2l_l2m.models.mdn import MixtureParams, mdn_loss
+
+    # one component, one joint, one step: -log N(x | mu, sigma) times sigma^(2 beta)
+    mu = torch.tensor([[[[0.5]]]], requires_grad=True)
+    sigma = torch.tensor([[[[2.0]]]], requires_grad=True)
+    params = MixtureParams(torch.zeros(1, 1, 1), mu, sigma, torch.zeros(1, 1))
+    targets, mask = torch.tensor([[[1.5, 1.0]]]), torch.ones(1, 1, dtype=torch.bool)
+    plain, _ = mdn_loss(params, targets, mask, mask)
+    nll = 0.5 * (0.5**2 + math.log(2 * math.pi)) + math.log(2.0)  # z = (1.5 - 0.5) / 2
+    assert float(plain) == pytest.approx(nll)
+    weighted, _ = mdn_loss(params, targets, mask, mask, beta=0.5)
+    assert float(weighted) == pytest.approx(nll * 2.0)  # sigma^(2 * 0.5)
+    (grad_mu,) = torch.autograd.grad(weighted, mu)
+    assert float(grad_mu) == pytest.approx((0.5 - 1.5) / 2.0**2 * 2.0)  # the mean's gradient times sigma
+    with pytest.raises(ValueError, match="needs model.loss=surrogate"):
+        mdn_loss(params, targets, mask, mask, kind="exact", beta=0.5)

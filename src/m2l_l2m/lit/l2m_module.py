@@ -71,6 +71,7 @@ class L2MModule(SequenceModule):
         scheduled_sampling: float = 0.0,
         scheduled_sampling_mode: str = "parallel",
         kl_weight: float = 1.0,
+        beta_nll: float = 0.0,
     ) -> None:
         super().__init__()
         if loss not in ("surrogate", "exact"):
@@ -83,6 +84,10 @@ class L2MModule(SequenceModule):
             )
         if kl_weight < 0:
             raise ValueError(f"model.kl_weight must be >= 0, got {kl_weight}")
+        if not 0.0 <= beta_nll <= 1.0 or (beta_nll and loss != "surrogate"):
+            raise ValueError(f"model.beta_nll must be in [0, 1], with model.loss=surrogate; got {beta_nll} and "
+                             f"{loss!r}")  # fmt: skip
+        self.beta_nll = beta_nll
         self.scheduled_sampling = scheduled_sampling
         self.kl_weight = kl_weight
         self.scheduled_sampling_mode = scheduled_sampling_mode
@@ -149,7 +154,9 @@ class L2MModule(SequenceModule):
             joint_mask = t < step_lengths[:, None]
         else:
             joint_mask = frame_joint_mask(frame_lengths, steps + 1, cfg.reduction, cfg.joints)
-        joint_loss, flag_loss = mdn_loss(params, targets, joint_mask, flag_mask, self.loss_kind, cfg.reduction)
+        # beta-NLL in training only: validation keeps the paper's loss, by which checkpoints are chosen
+        beta = self.beta_nll if self.training else 0.0
+        joint_loss, flag_loss = mdn_loss(params, targets, joint_mask, flag_mask, self.loss_kind, cfg.reduction, beta)
         return joint_loss, flag_loss, duration_loss, kl
 
     def _sequential_sampling(

@@ -59,15 +59,19 @@ class MixtureDensityHead(nn.Module):
 
 
 def component_log_densities(
-    params: MixtureParams, joints: torch.Tensor, dim_mask: torch.Tensor | None = None
+    params: MixtureParams, joints: torch.Tensor, dim_mask: torch.Tensor | None = None, beta: float = 0.0
 ) -> torch.Tensor:
     """log N(x | mu_k, sigma_k) per component: joints [..., J] -> [..., K] (a sum of logs, never a product).
 
     :param dim_mask: [..., J] 0/1: the marginal over the dimensions kept (a diagonal Gaussian's
         marginal drops the others), for steps of several frames that end inside the motion's last step.
+    :param beta: each dimension's term times sigma^(2 beta), the factor without gradient (the
+        beta-NLL of Seitzer et al. 2022): a training loss only; 0 is the log density.
     """
     z = (joints.unsqueeze(-2) - params.means) / params.scales
     per_dim = -0.5 * (z * z + LOG_2PI) - torch.log(params.scales)
+    if beta:
+        per_dim = per_dim * params.scales.detach().pow(2 * beta)
     if dim_mask is not None:
         per_dim = per_dim * dim_mask.unsqueeze(-2).to(per_dim.dtype)
     return per_dim.sum(-1)
@@ -143,6 +147,7 @@ def mdn_loss(
     flag_mask: torch.Tensor,
     kind: str = "surrogate",
     frames_per_step: int = 1,
+    beta: float = 0.0,
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """Mean joint loss over ``joint_mask`` and mean flag cross entropy over ``flag_mask``.
 
@@ -150,10 +155,15 @@ def mdn_loss(
     :param joint_mask: [B, T] bool, or [B, T, J] per dimension (steps of r frames: the joint loss is
         then per real frame, ``frames_per_step`` = r frames of J/r joints each).
     :param kind: ``surrogate`` (the paper's L~: -sum_k alpha_k log N_k) or ``exact`` (-log sum_k alpha_k N_k).
+    :param beta: with ``surrogate``, each dimension's term weighted by sigma^(2 beta) without gradient
+        (beta-NLL, Seitzer et al. 2022: where a broad sigma hedges, the gradient reaching the mean,
+        scaled by 1 / sigma^2, is given back a factor sigma^(2 beta)); 0: the paper's loss.
     :return: (joint loss per active frame, flag loss), scalars.
     """
+    if beta and kind != "surrogate":
+        raise ValueError(f"model.beta_nll needs model.loss=surrogate, got {kind!r}")
     dim_mask = joint_mask if joint_mask.dim() == targets.dim() else None
-    log_densities = component_log_densities(params, targets[..., :-1], dim_mask)
+    log_densities = component_log_densities(params, targets[..., :-1], dim_mask, beta)
     if kind == "surrogate":
         per_step = -(params.log_weights.exp() * log_densities).sum(-1)
     elif kind == "exact":
