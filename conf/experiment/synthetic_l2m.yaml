@@ -3,7 +3,9 @@
 # the paper's 3 x 400 (the layer-normalised GRU runs step by step), two offsets per annotation, and
 # the remedies that made the generated motion follow its sentence (README "Language to motion: what
 # was wrong"): no previous-step input, a duration head and the progress input, steps of 10 frames,
-# 20 components. `experiment=paper_l2m` keeps the paper's model.
+# 20 components; and the beta-NLL weighting of the surrogate loss (README "Levers": beta 0.5 gave
+# the mixture's means back the gradient its broad scales took). `experiment=paper_l2m` keeps the
+# paper's model.
 defaults:
   - override /task: l2m
   - override /data: synthetic
@@ -26,6 +28,7 @@ model:
     feed_previous: false
     duration_head: true
     progress_input: true
+  beta_nll: 0.5
   generation:
     samples: 8
     max_length: 150
