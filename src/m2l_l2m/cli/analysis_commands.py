@@ -97,62 +97,66 @@ def cmd_analyze_generation(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_analyze_oracle_gap(args: argparse.Namespace) -> int:
-    from m2l_l2m.analysis.oracle_gap import oracle_gap_markdown, oracle_gaps
+def _synthetic_checkpoint(path: str, command: str):  # noqa: ANN202
+    """(checkpoint path, module, set-up DataModule of its corpus, truths of the given motion IDs)."""
     from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
     from m2l_l2m.cli.evaluate import datamodule_for
-    from m2l_l2m.cli.hydra_app import write_json
-    from m2l_l2m.data.motion import downsample
 
-    ckpt = resolve_checkpoint_path(args.ckpt)
+    ckpt = resolve_checkpoint_path(path)
     module = load_module(ckpt)
     dm = datamodule_for(module.hparams.data_state["data_config"], {}, 64)
-    corpus = dm.corpus
-    indices = corpus.splits[args.split]
-    truths = [corpus.meta[i].get("synthetic") for i in indices]
-    if not truths or any(t is None for t in truths):
-        raise ValueError(f"{ckpt}: m2l analyze oracle-gap needs the synthetic corpus (its motions' true sides and "
-                         "directions)")  # fmt: skip
-    motions = [downsample(corpus.joints[i], dm.factor, dm.eval_offset).numpy() for i in indices]
+    where = {m: i for i, m in enumerate(dm.corpus.motion_ids)}
+
+    def truths_of(motion_ids: Sequence[str]) -> list[dict]:
+        truths = [dm.corpus.meta[where[m]].get("synthetic") for m in motion_ids]
+        if not truths or any(t is None for t in truths):
+            raise ValueError(f"{ckpt}: m2l analyze {command} needs the synthetic corpus (its motions' true sides "
+                             "and directions)")  # fmt: skip
+        return truths
+
+    return ckpt, module, dm, truths_of
+
+
+def _write_table(out: Path, stem: str, payload: dict, markdown: str) -> None:
+    from m2l_l2m.cli.hydra_app import write_json
+
+    write_json(out / f"{stem}.json", payload)
+    (out / f"{stem}.md").write_text(markdown)
+    print(markdown)
+    print(f"wrote {out / (stem + '.json')} and {out / (stem + '.md')}")
+
+
+def cmd_analyze_oracle_gap(args: argparse.Namespace) -> int:
+    from m2l_l2m.analysis.oracle_gap import oracle_gap_markdown, oracle_gaps
+    from m2l_l2m.data.motion import downsample
+
+    ckpt, module, dm, truths_of = _synthetic_checkpoint(args.ckpt, "oracle-gap")
+    indices = dm.corpus.splits[args.split]
+    truths = truths_of([dm.corpus.motion_ids[i] for i in indices])
+    motions = [downsample(dm.corpus.joints[i], dm.factor, dm.eval_offset).numpy() for i in indices]
     gaps = oracle_gaps(motions, truths, module.layout.names, bins=args.bins, min_motions=args.min_motions)
     out = Path(args.out or f"outputs/analysis/oracle_gap/{time.strftime('%Y-%m-%d_%H-%M-%S')}")
     markdown = oracle_gap_markdown(gaps, title=f"{ckpt} ({args.split}, {len(motions)} motions, {args.bins} bins)")
-    write_json(out / "oracle_gap.json", {"checkpoint": str(ckpt), "split": args.split, "bins": args.bins,
-                                         "gaps": gaps})  # fmt: skip
-    (out / "oracle_gap.md").write_text(markdown)
-    print(markdown)
-    print(f"wrote {out / 'oracle_gap.json'} and {out / 'oracle_gap.md'}")
+    _write_table(out, "oracle_gap", {"checkpoint": str(ckpt), "split": args.split, "bins": args.bins, "gaps": gaps},
+                 markdown)  # fmt: skip
     return 0
 
 
 def cmd_analyze_context_probe(args: argparse.Namespace) -> int:
     from m2l_l2m.analysis.context_probe import probe_markdown, probe_words
     from m2l_l2m.analysis.tsne import context_vectors
-    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
-    from m2l_l2m.cli.evaluate import datamodule_for
-    from m2l_l2m.cli.hydra_app import write_json
 
-    ckpt = resolve_checkpoint_path(args.ckpt)
-    module = load_module(ckpt)
-    dm = datamodule_for(module.hparams.data_state["data_config"], {}, 64)
-    where = {m: i for i, m in enumerate(dm.corpus.motion_ids)}
+    ckpt, module, dm, truths_of = _synthetic_checkpoint(args.ckpt, "context-probe")
 
     def split_data(split: str):  # noqa: ANN202
         vectors, ids = context_vectors(module, dm, split)
-        truths = [dm.corpus.meta[where[m]].get("synthetic") for m in ids]
-        if not truths or any(t is None for t in truths):
-            raise ValueError(f"{ckpt}: m2l analyze context-probe needs the synthetic corpus (true sides and "
-                             "directions)")  # fmt: skip
-        return vectors, truths
+        return vectors, truths_of(ids)
 
     probes = probe_words(split_data("train"), split_data(args.split), min_examples=args.min_examples)
     out = Path(args.out or f"outputs/analysis/context_probe/{time.strftime('%Y-%m-%d_%H-%M-%S')}")
     markdown = probe_markdown(probes, title=f"{ckpt} ({module.task}, fitted on train, held out: {args.split})")
-    write_json(out / "context_probe.json", {"checkpoint": str(ckpt), "task": module.task, "held_out": args.split,
-                                            "probes": probes})  # fmt: skip
-    (out / "context_probe.md").write_text(markdown)
-    print(markdown)
-    print(f"wrote {out / 'context_probe.json'} and {out / 'context_probe.md'}")
+    _write_table(out, "context_probe", {"checkpoint": str(ckpt), "task": module.task, "held_out": args.split,
+                                        "probes": probes}, markdown)  # fmt: skip
     return 0
 
 
