@@ -33,10 +33,12 @@ def test_products_ceiling_replays_exactly_the_products_run():
     measured = products_ceiling(work, repeats=2)
     gru_flops = 2 * 2 * 3 * (4 * 18 + 6 * 18)
     assert measured["products_flops"] == 2 * 3 * 5 * 7 + 2 * 2 * 4 * 6 * 3 + gru_flops == count_flops(work)[1]
+    assert measured["flops"] == measured["products_flops"]  # the same run counted (no layer norm here)
     assert measured["products"] >= 3 and measured["products_s"] > 0
     big = torch.randn(256, 256)
-    keys = ceiling(lambda: big @ big, items=10, peak_gflops=1.0)
+    flops, keys = ceiling(lambda: torch.nn.functional.layer_norm(big @ big, (256,)), items=10, peak_gflops=1.0)
     assert keys["products"] == 1 and keys["products_flops"] == 2 * 256**3
+    assert flops == 2 * 256**3 + 5 * 256**2  # all FLOPs, the layer norm's included
     assert keys["ceiling_items_per_s"] == pytest.approx(10 / keys["products_s"], rel=0.05)
     assert keys["products_peak_fraction"] == pytest.approx(keys["products_gflops"], rel=0.01)  # peak 1 GFLOP/s
 

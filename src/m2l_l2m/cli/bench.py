@@ -13,7 +13,7 @@ import torch
 from m2l_l2m.data.motion import pad_motions
 from m2l_l2m.decoding.describe import beam_describe, describe_many, merge_beam_results
 from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage
-from m2l_l2m.perf.flops import ceiling, count_flops, efficiency, matmul_peak_gflops
+from m2l_l2m.perf.flops import ceiling, efficiency, matmul_peak_gflops
 
 
 def _timed(fn, repeats: int) -> tuple[Any, float]:  # noqa: ANN001
@@ -93,8 +93,7 @@ def bench_decode(
     reference = beam_describe(model, motion[:n_ref], lengths[:n_ref], beam, max_length, reference=True)
     reference_s = time.perf_counter() - started
     peak = matmul_peak_gflops()
-    _, flops = count_flops(lambda: run(True))
-    limit = ceiling(lambda: run(True), n, peak)
+    flops, limit = ceiling(lambda: run(True), n, peak)  # one untimed run: FLOPs and the products alone
     items, ref_items = n / lean_s, n_ref / reference_s
     return {
         "items_per_s": round(items, 1),
@@ -233,8 +232,7 @@ def bench_generate(
     direct = generate(likelihood="direct")
     direct_s = time.perf_counter() - started
     peak = matmul_peak_gflops()
-    _, flops = count_flops(generate)
-    limit = ceiling(generate, batch, peak)
+    flops, limit = ceiling(generate, batch, peak)
     n_ref = min(reference_items, batch)
     started = time.perf_counter()
     beam_generate(model, words[:n_ref], lengths[:n_ref], beam, samples, steps, seed=seed, reference=True)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any, TypeVar
 
 import torch
@@ -66,28 +67,36 @@ _PRODUCTS = (torch.ops.aten.mm.default, torch.ops.aten.addmm.default, torch.ops.
              torch.ops.aten.baddbmm.default)  # fmt: skip
 
 
+@dataclass(frozen=True)
+class _Operand:
+    """A recorded product's tensor argument: enough to make a random one like it."""
+
+    shape: tuple[int, ...]
+    stride: tuple[int, ...]
+    dtype: torch.dtype
+
+    def make(self) -> torch.Tensor:
+        storage = 1 + sum((n - 1) * s for n, s in zip(self.shape, self.stride) if n > 0)
+        return torch.randn(storage, dtype=self.dtype).as_strided(self.shape, self.stride)
+
+
 class _ProductRecorder(TorchDispatchMode):
-    """Records each matrix product dispatched: the op and its arguments' shapes, strides and dtypes."""
+    """Records each matrix product dispatched (the op, its operands as :class:`_Operand`, the other
+    arguments) and its FLOPs, 2 m n k (batched: times the batch)."""
 
     def __init__(self) -> None:
         super().__init__()
         self.calls: list[tuple[Any, tuple, dict]] = []
+        self.flops = 0
 
     def __torch_dispatch__(self, func, types, args=(), kwargs=None):  # noqa: ANN001, ANN204
         kwargs = kwargs or {}
         if func in _PRODUCTS:
-            spec = lambda a: (a.shape, a.stride(), a.dtype) if isinstance(a, torch.Tensor) else a  # noqa: E731
-            self.calls.append((func, tuple(spec(a) for a in args), dict(kwargs)))
+            a, b = args[-2], args[-1]  # (bias,) a, b
+            self.flops += 2 * math.prod(a.shape) * b.shape[-1]
+            spec = lambda x: _Operand(tuple(x.shape), x.stride(), x.dtype) if isinstance(x, torch.Tensor) else x  # noqa: E731
+            self.calls.append((func, tuple(spec(x) for x in args), dict(kwargs)))
         return func(*args, **kwargs)
-
-
-def _operand(spec: tuple, cache: dict) -> torch.Tensor:
-    """A random tensor with the recorded shape, strides and dtype (one per distinct spec)."""
-    if spec not in cache:
-        shape, stride, dtype = spec
-        storage = 1 + sum((n - 1) * s for n, s in zip(shape, stride) if n > 0)
-        cache[spec] = torch.randn(storage, dtype=dtype).as_strided(shape, stride)
-    return cache[spec]
 
 
 def products_ceiling(fn: Callable[[], Any], repeats: int = 3) -> dict[str, float | int]:
@@ -95,26 +104,20 @@ def products_ceiling(fn: Callable[[], Any], repeats: int = 3) -> dict[str, float
     implementation that does the same products, however little else it does.
 
     ``fn`` runs once while its products (``mm``, ``addmm``, ``bmm``, ``baddbmm``, those inside
-    ``nn.GRU`` and the backward's included) are recorded; then the same products, in the same order,
-    with the same shapes, strides and dtypes, on random operands, are timed alone (best of
-    ``repeats``, torch's current thread count).
+    ``nn.GRU`` and the backward's included) are recorded, and its FLOPs are counted as
+    :func:`count_flops` counts them (the same run); then the same products, in the same order, with
+    the same shapes, strides and dtypes, on random operands, are timed alone (best of ``repeats``,
+    torch's current thread count).
 
-    :return: ``products`` (how many), ``products_flops``, ``products_s`` (seconds of them alone).
+    :return: ``flops`` (all counted, layer norms included), ``products`` (how many),
+        ``products_flops``, ``products_s`` (seconds of them alone).
     """
     recorder = _ProductRecorder()
     with recorder:
-        fn()
-    cache: dict = {}
-    calls = [
-        (func, tuple(_operand(a, cache) if isinstance(a, tuple) and len(a) == 3 and isinstance(a[2], torch.dtype)
-                     else a for a in args), kwargs)
-        for func, args, kwargs in recorder.calls
-    ]  # fmt: skip
-    flops = 0
-    for _, args, _ in calls:
-        tensors = [a for a in args if isinstance(a, torch.Tensor)]
-        first, second = tensors[-2], tensors[-1]  # (bias,) a, b
-        flops += 2 * math.prod(first.shape) * second.shape[-1]
+        _, flops = count_flops(fn)
+    made: dict[_Operand, torch.Tensor] = {}
+    operand = lambda x: made.setdefault(x, x.make()) if isinstance(x, _Operand) else x  # noqa: E731
+    calls = [(func, tuple(operand(x) for x in args), kwargs) for func, args, kwargs in recorder.calls]
     best = float("inf")
     with torch.no_grad():
         for _ in range(max(1, repeats) + 1):  # the first run warms up
@@ -122,19 +125,20 @@ def products_ceiling(fn: Callable[[], Any], repeats: int = 3) -> dict[str, float
             for func, args, kwargs in calls:
                 func(*args, **kwargs)
             best = min(best, time.perf_counter() - started)
-    return {"products": len(calls), "products_flops": int(flops), "products_s": best}
+    return {"flops": flops, "products": len(calls), "products_flops": recorder.flops, "products_s": best}
 
 
-def ceiling(fn: Callable[[], Any], items: float, peak_gflops: float) -> dict[str, float | int]:
-    """The benchmark JSON's ceiling keys for ``fn``, which makes ``items`` items: its products alone
-    (:func:`products_ceiling`) as ``products``, ``products_flops``, ``products_s``, ``products_gflops`` and
-    ``products_peak_fraction``, and ``ceiling_items_per_s``: items per second if nothing but the
-    products took time. A target above the ceiling cannot be reached by leaner code around the same
-    products, only by fewer or larger ones."""
+def ceiling(fn: Callable[[], Any], items: float, peak_gflops: float) -> tuple[int, dict[str, float | int]]:
+    """Run ``fn`` (which makes ``items`` items) once to count its FLOPs and time its products alone
+    (:func:`products_ceiling`): (the FLOPs, as :func:`count_flops` gives them; the benchmark JSON's
+    ceiling keys ``products``, ``products_flops``, ``products_s``, ``products_gflops``,
+    ``products_peak_fraction`` and ``ceiling_items_per_s``, items per second if nothing but the
+    products took time). A target above the ceiling cannot be reached by leaner code around the
+    same products, only by fewer or larger ones."""
     measured = products_ceiling(fn)
     seconds = measured["products_s"]
     gflops = measured["products_flops"] / seconds / 1e9
-    return {
+    return measured["flops"], {
         "products": measured["products"],
         "products_flops": measured["products_flops"],
         "products_s": round(seconds, 6),

@@ -18,7 +18,7 @@ from m2l_l2m.data.joints import KITML_JOINTS
 from m2l_l2m.data.synthetic.release import preset_lengths
 from m2l_l2m.data.text import EOS_ID, PAD_ID, SOS_ID, SPECIAL_TOKENS
 from m2l_l2m.models.gru import set_compiled
-from m2l_l2m.perf.flops import ceiling, count_flops, efficiency, matmul_peak_gflops
+from m2l_l2m.perf.flops import ceiling, efficiency, matmul_peak_gflops
 
 KITML_TRAIN_SAMPLES = round(6187 * 10 * 0.8)  # annotations x down-sampling offsets x training share
 PAPER_EPOCHS = 100
@@ -110,9 +110,11 @@ def bench_train(
     schemes = {scheme: [_batch(all_lengths[rows], vocab_size, g)
                         for rows in length_batches(all_lengths, batch, scheme == "bucketed", batches, rng)]
                for scheme in ("random", "bucketed")}  # fmt: skip
-    flops = {scheme: [count_flops(lambda: train_step(b))[1] for b in bs] for scheme, bs in schemes.items()}  # noqa: B023
-    limits = {scheme: ceiling(lambda bs=bs: [train_step(b) for b in bs], sum(len(b) for b in bs), peak)
-              for scheme, bs in schemes.items()}  # fmt: skip
+    # one untimed pass over each scheme's batches: their FLOPs and their products timed alone
+    measured = {scheme: ceiling(lambda bs=bs: [train_step(b) for b in bs], sum(len(b) for b in bs), peak)
+                for scheme, bs in schemes.items()}  # fmt: skip
+    flops = {scheme: f for scheme, (f, _) in measured.items()}
+    limits = {scheme: keys for scheme, (_, keys) in measured.items()}
     for compiled in (False, True) if compile_cells else (False,):
         set_compiled(module, compiled)
         if compiled:  # compile before anything is timed: the first calls of each shape pay for it
@@ -136,9 +138,9 @@ def bench_train(
                 "padding_fraction": round(1 - real / padded, 3),
                 "kitml_epoch_s": round(epoch_s, 1),
                 "paper_100_epochs_h": round(epoch_s * PAPER_EPOCHS / 3600, 1),
-                **efficiency(sum(flops[scheme]), seconds, peak),
+                **efficiency(flops[scheme], seconds, peak),
                 **limits[scheme],
-                "flops_per_sample": int(sum(flops[scheme]) / samples),
+                "flops_per_sample": int(flops[scheme] / samples),
             }
         if compiled:
             out["compiled"] = result
