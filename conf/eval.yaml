@@ -22,6 +22,11 @@ generation:              # language to motion; null: the checkpoint's own settin
   sigma_scale: null
   shared_noise: null
   latent_scale: null
+  strategy: null         # the token model: beam | sample, and its sampling settings
+  top_k: null
+  top_p: null
+  min_length: null
+  length_penalty: null
 decoding:                # motion to language; null: the checkpoint's own settings
   width: null
   max_length: null

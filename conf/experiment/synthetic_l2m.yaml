@@ -1,9 +1,9 @@
 # @package _global_
 # Language to motion on the small synthetic corpus, sized for a 2-core CPU: a smaller decoder than
 # the paper's 3 x 400 (the layer-normalised GRU runs step by step), two offsets per annotation, and
-# the remedies that made the generated motion follow its sentence (README "Language to motion: what
+# the remedies that made the generated motion follow its sentence (docs/ "Language to motion: what
 # was wrong"): no previous-step input, a duration head and the progress input, steps of 10 frames,
-# 20 components; and the beta-NLL weighting of the surrogate loss (README "Levers": beta 0.5 gave
+# 20 components; and the beta-NLL weighting of the surrogate loss (docs/experiments.md "Levers": beta 0.5 gave
 # the mixture's means back the gradient its broad scales took). `experiment=paper_l2m` keeps the
 # paper's model.
 defaults:

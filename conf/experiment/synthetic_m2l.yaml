@@ -15,4 +15,4 @@ model:
   bleu_every_n_epochs: 4
   decoding:
     max_length: 24
-    length_penalty: 0.6   # GNMT alpha: chosen by validation BLEU-1 (README "Decoding levers"; the paper: 0)
+    length_penalty: 0.6   # GNMT alpha: chosen by validation BLEU-1 (docs/experiments.md "Decoding levers"; the paper: 0)

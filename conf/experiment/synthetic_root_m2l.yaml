@@ -1,7 +1,7 @@
 # @package _global_
-# Motion to language that names what the motion is (issue 11): `synthetic_m2l` with the root block
+# Motion to language that names what the motion is: `synthetic_m2l` with the root block
 # (velocity in the body's frame and yaw rate: the direction the paper's 45 features do not always
-# carry) and dropout 0.6 (README "Direction: generator version 3 and the root block"). `make train`
+# carry) and dropout 0.6 (docs/experiments.md "Direction: generator version 3 and the root block"). `make train`
 # trains it beside `synthetic_m2l`, which stays the round trip's judge: language to motion does not
 # generate the root block well yet, and a judge may only read what the generator writes.
 defaults:

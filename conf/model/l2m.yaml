@@ -10,7 +10,7 @@ net:
   dropout: 0.1
   components: 20          # mixture components K
   min_scale: 1.0e-3       # floor of the Gaussian scales (z-score units)
-  # remedies for exposure bias (README "Language to motion: what was wrong"); these values are the paper's model
+  # remedies for exposure bias (docs/experiments.md "Language to motion: what was wrong"); these values are the paper's model
   reduction: 1            # r frames per decoder step (Tacotron); motion lengths become multiples of r
   prenet: []              # ReLU layers over the previous step, e.g. [256, 256] (Tacotron 2)
   prenet_dropout: 0.0     # dropout on the previous step (after each prenet layer, or on the raw step)
@@ -21,8 +21,8 @@ net:
   progress_input: false   # feed the decoder t/L and (L-t)/L: L the true length (training) or the predicted one
   attention: false        # true: the head also reads the words, attended with the top decoder state (not in the paper)
   attention_kind: luong   # luong (multiplicative) | bahdanau (additive)
-  compile: false          # true: the LN-GRU steps through torch.compile (same results; README "Benchmarks")
-  latent_size: 0          # > 0: a per-motion latent z (conditional VAE; README "A per-motion latent"); 0: none
+  compile: false          # true: the LN-GRU steps through torch.compile (same results; docs/benchmarks.md "Benchmarks")
+  latent_size: 0          # > 0: a per-motion latent z (conditional VAE; docs/experiments.md "A per-motion latent"); 0: none
   latent_units: 64        # per direction, the GRU of z's posterior over the recorded motion
   context_to_head: false  # true: the mixture head also reads the sentence context, past the GRUs' layer norms (not in the paper)
 optim:                    # NAdam; the paper clips gradients at 25 (trainer.gradient_clip_val)

@@ -1,7 +1,7 @@
 # Several GPUs (and nodes). Lightning starts one process per device by re-running the command;
 # that works for single runs, and on SLURM (hydra/launcher=submitit_slurm with
 # hydra.launcher.tasks_per_node = trainer.devices) where SLURM starts the processes. It does not
-# work inside a local multirun (Lightning issue 11300): m2l-train refuses that combination and
+# work inside a local multirun (Lightning's bug report #11300): m2l-train refuses that combination and
 # points to trainer=ddp_spawn_gpu or a submitit launcher.
 defaults:
   - default

@@ -30,3 +30,36 @@ def test_moving_joints_and_ratios_by_kind():
     assert out["walk"]["ratio"]["duration"] == 0.75 and out["walk"]["ratio"]["dominant_frequency"] == pytest.approx(2.0)
     assert out["all"]["kinds_within_25pct"] == {"duration": 1.0, "mean_abs_velocity": 0.0}
     assert "run" not in compare_by_kind(generated, ["run", "run"], recorded, ["wave", "wave"])  # no recording of it
+
+
+def test_count_cycles_reads_the_repetitions_of_a_joint():
+    from m2l_l2m.analysis.motion_stats import count_cycles
+
+    t = np.arange(60) / 10.0
+    for cycles in (1, 2, 3, 5):
+        motion = np.zeros((60, 3))
+        motion[:, 1] = -np.cos(2 * np.pi * cycles * t / 6.0) + 0.05 * np.sin(37 * t)  # small wobble
+        assert count_cycles(motion, 1) == cycles
+    assert count_cycles(np.zeros((60, 3)), 1) == 0  # a still joint repeats nothing
+    assert count_cycles(np.zeros((2, 3)), 0) == 0
+
+
+def test_the_cycle_counter_learns_each_kinds_joint_and_crossings():
+    from m2l_l2m.analysis.motion_stats import CycleCounter, count_fidelity
+
+    t = np.arange(40) / 10.0
+
+    def jump(n):  # noqa: ANN001, ANN202
+        m = np.zeros((40, 3))
+        m[:, 0] = -np.cos(2 * np.pi * 2 * n * t / 4.0)  # the most moving joint: two crossings a jump
+        m[:, 1] = 0.5 * -np.cos(2 * np.pi * n * t / 4.0)  # one a jump
+        return m
+
+    recorded = [jump(n) for n in (1, 2, 3, 4)]
+    counter = CycleCounter(candidates=2).fit(recorded, ["jump"] * 4, [1, 2, 3, 4])
+    assert counter.fit_accuracy["jump"] == 1.0
+    assert [counter.count(jump(n), "jump") for n in (1, 3, 5)] == [1, 3, 5]
+    assert counter.count(jump(2), "wave") is None
+    result = count_fidelity(counter, [jump(2), jump(1), jump(3)], [2, 3, None], ["jump"] * 3, recorded,
+                            ["jump"] * 4, [1, 2, 3, 4])  # fmt: skip
+    assert result == {"generated": 0.5, "n": 2, "recorded": 1.0, "n_recorded": 4}

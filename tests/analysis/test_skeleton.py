@@ -108,7 +108,7 @@ def test_the_mirrored_angles_give_the_mirror_image_of_the_real_walk() -> None:
 
 
 @pytest.mark.xfail(strict=True, reason="known: the synthetic generator gives both shoulders' Sy the same sign "
-                   "(README 'The synthetic corpus'); fixing it is a generator version 4")  # fmt: skip
+                   "(docs/data.md 'The synthetic corpus'); fixing it is a generator version 4")  # fmt: skip
 def test_the_synthetic_rest_pose_is_mirror_symmetric() -> None:
     from m2l_l2m.data.synthetic.animate import REST_POSE
 

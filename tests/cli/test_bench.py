@@ -103,8 +103,14 @@ def test_bench_generate_reports_both_likelihoods_and_flops(capsys):
                  "--reference-items", "1"]) == 0  # fmt: skip
     result = json.loads(capsys.readouterr().out)
     assert result["same_motions"] is True and result["mean_frames"] == 4.0 and result["ln_gru_steps"] == 4
-    for key in ("items_per_s", "direct_items_per_s", "likelihood_speedup", "flops", "peak_fraction",
-                "ceiling_items_per_s"):
+    for key in (
+        "items_per_s",
+        "direct_items_per_s",
+        "likelihood_speedup",
+        "flops",
+        "peak_fraction",
+        "ceiling_items_per_s",
+    ):
         assert result[key] > 0, key
 
 

@@ -62,3 +62,15 @@ def test_features_and_errors():
         KindJudge().fit([motion], [])
     with pytest.raises(ValueError, match="2 inputs but 1 kinds"):
         kind_fidelity(KindJudge().fit([motion, motion], ["a", "b"]), [[motion], [motion]], ["a"])
+
+
+def test_rank_spread_is_zero_for_identical_ranks_and_scaled_by_recordings():
+    from m2l_l2m.metrics.kind_judge import kind_features, rank_spread
+
+    a = np.zeros((10, 2))
+    b = np.ones((10, 2))
+    same = rank_spread([[a, a, a]], ["walk"], [a, b], ["walk", "walk"])
+    assert same["ranks"] == 0.0 and same["ratio"] == 0.0
+    distance = float(np.linalg.norm(kind_features(a) - kind_features(b)))
+    apart = rank_spread([[a, b]], ["walk"], [a, b], ["walk", "walk"])
+    assert apart["ranks"] == pytest.approx(distance) and apart["ratio"] == pytest.approx(1.0)

@@ -318,5 +318,5 @@ def plot_diagnosis(d: dict[str, Any], out: Path, joint_names: Sequence[str]) -> 
             ax.grid(alpha=0.3)
         axes[0, 0].legend(fontsize=7, loc="upper right")
         axes[-1, 0].set_xlabel("time [s]")
-        paths.append(save_figure(fig, out / f"trajectories_{kind}.png", f"{kind}: \"{text}\" (z units)"))
+        paths.append(save_figure(fig, out / f"trajectories_{kind}.png", f'{kind}: "{text}" (z units)'))
     return paths

@@ -74,3 +74,75 @@ def compare_by_kind(
                   for n in ("duration", "mean_abs_velocity")}  # fmt: skip
         out["all"] = {"kinds_within_25pct": within}
     return out
+
+
+def count_cycles(motion: np.ndarray, joint: int, hysteresis: float = 0.3) -> int:
+    """How many times a motion [T, J] repeats, read from one joint's curve: the upward crossings of
+    its mean (after a 3-step moving average) with hysteresis, so that a crossing counts only after
+    the curve went ``hysteresis`` of its std below the mean and then as far above it."""
+    x = np.asarray(motion, dtype=np.float64)[:, joint]
+    if x.shape[0] < 3:
+        return 0
+    x = np.convolve(x, np.ones(3) / 3, mode="same")[1:-1]
+    x = x - x.mean()
+    band = hysteresis * (x.std() + 1e-9)
+    cycles, below = 0, False
+    for value in x:
+        if value < -band:
+            below = True
+        elif value > band and below:
+            cycles, below = cycles + 1, False
+    return cycles
+
+
+class CycleCounter:
+    """Reads how often a motion of a kind repeats: per kind, the joint (among its most moving) and
+    the number of mean crossings per repetition that :func:`count_cycles` reads best on recorded
+    motions whose counts are known. Fit on the training split, it is a judge like the kind judge."""
+
+    def __init__(self, candidates: int = 4) -> None:
+        self.candidates = candidates
+        self.rules: dict[str, tuple[int, int]] = {}  # kind -> (joint, crossings per repetition)
+        self.fit_accuracy: dict[str, float] = {}
+
+    def fit(self, motions: Sequence[np.ndarray], kinds: Sequence[str], counts: Sequence[int | None]) -> CycleCounter:
+        for kind in sorted(set(kinds)):
+            same = [m for m, k in zip(motions, kinds) if k == kind]
+            known = [(m, c) for m, k, c in zip(motions, kinds, counts) if k == kind and c is not None]
+            if not known:
+                continue
+            scored = []
+            for joint in moving_joints(same, self.candidates):
+                for per in (1, 2):
+                    hits = np.mean([round(count_cycles(m, joint) / per) == c for m, c in known])
+                    scored.append((float(hits), -per, joint))
+            hits, per, joint = max(scored)
+            self.rules[kind], self.fit_accuracy[kind] = (joint, -per), hits
+        return self
+
+    def count(self, motion: np.ndarray, kind: str) -> int | None:
+        """The repetitions of a motion of ``kind``; None for a kind the counter was not fit on."""
+        if kind not in self.rules:
+            return None
+        joint, per = self.rules[kind]
+        return round(count_cycles(motion, joint) / per)
+
+
+def count_fidelity(
+    counter: CycleCounter, generated: Sequence[np.ndarray], counts: Sequence[int | None], kinds: Sequence[str],
+    recorded: Sequence[np.ndarray], recorded_kinds: Sequence[str], recorded_counts: Sequence[int | None],
+) -> dict[str, float | int]:  # fmt: skip
+    """For the inputs that name a count: how often ``counter`` reads that count from the generated
+    motion, and, as the counter's own ceiling, from the recorded motions whose true count is known.
+
+    :return: ``{"generated": share, "n": inputs with a count, "recorded": share, "n_recorded": ...}``.
+    """
+
+    def share(motions, wanted, of_kinds):  # noqa: ANN001, ANN202
+        hits = [counter.count(m, k) == c for m, c, k in zip(motions, wanted, of_kinds)
+                if c is not None and k in counter.rules]  # fmt: skip
+        return (float(np.mean(hits)) if hits else float("nan")), len(hits)
+
+    generated_share, n = share(generated, counts, kinds)
+    recorded_share, n_recorded = share(recorded, recorded_counts, recorded_kinds)
+    return {"generated": generated_share, "n": n, "recorded": recorded_share, "n_recorded": n_recorded}

@@ -210,8 +210,32 @@ def cmd_analyze_attention(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_compare(args: argparse.Namespace) -> int:
+    from m2l_l2m.analysis.compare import comparison_markdown, load_results
+
+    names = args.names or [Path(f).parent.name if Path(f).name == "eval" else Path(f).name for f in args.folders]
+    if len(names) != len(args.folders):
+        raise ValueError(f"--names gives {len(names)} names for {len(args.folders)} folders")
+    table = comparison_markdown([(n, load_results(f)) for n, f in zip(names, args.folders)], args.split)
+    print(table, end="")
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(table)
+    return 0
+
+
 def add_commands(commands: argparse._SubParsersAction) -> None:
-    """Add the ``analyze`` group to the ``m2l`` parser."""
+    """Add the ``analyze`` and ``compare`` commands to the ``m2l`` parser."""
+    compare = commands.add_parser(
+        "compare", help="language-to-motion models side by side, from their m2l-eval folders",
+        description="One table of the round trip, the judge, speed, durations, counts and the ranks' spread.",
+        epilog="example: m2l compare outputs/make_train/<run>/l2m/eval outputs/make_train/<run>/l2m_tokens/eval",
+    )  # fmt: skip
+    compare.add_argument("folders", nargs="+", help="m2l-eval output folders of language-to-motion checkpoints")
+    compare.add_argument("--names", nargs="+", default=None, help="column names (default: the run folders' names)")
+    compare.add_argument("--split", default="test", help="the split to show (default test)")
+    compare.add_argument("--out", default=None, help="also write the table to this markdown file")
+    compare.set_defaults(func=cmd_compare)
     analyze = commands.add_parser("analyze", help="analysis pictures").add_subparsers(
         dest="analyze_command", required=True
     )

@@ -13,7 +13,7 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 
 from m2l_l2m.analysis.generation import recorded_motions, synthetic_kinds, train_kind_judge
-from m2l_l2m.analysis.motion_stats import compare_by_kind
+from m2l_l2m.analysis.motion_stats import CycleCounter, compare_by_kind, count_fidelity
 from m2l_l2m.checkpoints import CheckpointError, load_module, read_checkpoint_info, resolve_checkpoint_path
 from m2l_l2m.cli.hydra_app import config_dir, require_values, write_json
 from m2l_l2m.data.datamodule import MotionLanguageDataModule
@@ -27,7 +27,7 @@ from m2l_l2m.metrics.bleu_intervals import (
     paired_ratio_interval,
     reference_agreement,
 )
-from m2l_l2m.metrics.kind_judge import kind_fidelity
+from m2l_l2m.metrics.kind_judge import kind_fidelity, rank_spread
 
 log = logging.getLogger("m2l_l2m.eval")
 RANK_NAMES = ("1st", "2nd", "3rd", "4th", "5th", "6th", "7th", "8th", "9th", "10th")
@@ -266,24 +266,27 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     state = module.hparams.data_state
     dm = datamodule_for(state["data_config"], OmegaConf.to_container(cfg.data), cfg.batch_size)
     check_vocabulary(state["vocab"], dm.vocab.words, cfg.ckpt_path)
-    generation = {k: v for k, v in OmegaConf.to_container(cfg.generation).items() if v is not None}
-    module.generation.update(generation)
+    module.configure_generation(**OmegaConf.to_container(cfg.generation))
     width = module.generation["width"]
     corpus = dm.corpus
-    results: dict[str, Any] = {"task": "l2m", "checkpoint": str(cfg.ckpt_path)}
+    results: dict[str, Any] = {"task": "l2m", "model": module.task, "checkpoint": str(cfg.ckpt_path)}
     results.update(m2l_checkpoint=str(cfg.roundtrip.m2l_ckpt), roundtrip_bleu={}, m2l_bleu={}, relative={})
     semantic: dict[str, Any] = {}
     judge = train_kind_judge(dm) if synthetic_kinds(corpus, corpus.splits["train"]) else None
+    counter = None
+    if judge is not None:  # the repetition counter, fit on the recorded training motions
+        train_motions, train_kinds = recorded_motions(dm, "train")
+        counter = CycleCounter().fit(train_motions, train_kinds, synthetic_counts(corpus, "train"))
     # with a root block, also a judge of the joint angles alone: comparable with a model without one
     n_joints = len(module.layout.joints)
     joint_judge = train_kind_judge(dm, n_joints) if judge is not None and module.layout.has_root else None
-    results.update(kind_fidelity={}, generated_vs_recorded={})
+    results.update(kind_fidelity={}, generated_vs_recorded={}, rank_spread={}, count_fidelity={})
     if joint_judge is not None:
         results["kind_fidelity_joints"] = {}
     lines = []
     for split in cfg.splits:
         bleu, m2l_bleu = RankedBleu(width), RankedBleu(describer.decoding["width"])
-        seen, descriptions, truths, generated, kinds = 0, [], [], [], []
+        seen, descriptions, truths, generated, kinds, named_counts = 0, [], [], [], [], []
         for batch in _progress(dm.eval_dataloader(split, "annotations"), f"{split}: round trip"):
             if cfg.max_sentences is not None and seen >= cfg.max_sentences:
                 break
@@ -298,6 +301,7 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
                 if truth is not None:
                     kinds.append(truth["kind"])
                     named = attributes(text)
+                    named_counts.append(named["count"])
                     truths.append({k: named[k] if named[k] is not None else truth.get(k) for k in named})
                 described = [{"text": d.text, "log_prob": d.log_prob} for d in r]
                 lines.append(json.dumps({"id": motion_id, "split": split, "sentence": text, "references": refs,
@@ -310,6 +314,10 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
             recorded, recorded_kinds = recorded_motions(dm, split)
             rank1 = [motions[0] for motions in generated]
             results["generated_vs_recorded"][split] = compare_by_kind(rank1, kinds, recorded, recorded_kinds)
+            results["rank_spread"][split] = rank_spread(generated, kinds, recorded, recorded_kinds)
+            recorded_counts = synthetic_counts(corpus, split)
+            results["count_fidelity"][split] = count_fidelity(counter, rank1, named_counts, kinds, recorded,
+                                                              recorded_kinds, recorded_counts)  # fmt: skip
         for batch in dm.eval_dataloader(split, "motions"):
             motion = judge_input(batch.motion, module.layout, module.norm, describer.layout, describer.norm)
             ranked = describer.describe(motion.to(device), batch.motion_lengths.to(device))
@@ -325,17 +333,36 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     return results
 
 
+def synthetic_counts(corpus, split: str) -> list[int | None]:  # noqa: ANN001 - PreparedCorpus
+    """The true repetition count of each motion of a split (synthetic data; None where it has none)."""
+    return [(corpus.meta[i].get("synthetic") or {}).get("count") for i in corpus.splits[split]]
+
+
 def fidelity_markdown(results: dict[str, Any]) -> list[str]:
     """The independent kind judge, and generated vs recorded duration and speed per kind."""
     if not results.get("kind_fidelity"):
         return []
     out = ["## Kind fidelity (independent judge: a random forest on recorded training motions)", "",
-           "| split | rank 1 | any of W | sentences | most often predicted (rank 1) |",
-           "|---|---:|---:|---:|---|"]  # fmt: skip
+           "| split | rank 1 | any of W | all W | sentences | most often predicted (rank 1) |",
+           "|---|---:|---:|---:|---:|---|"]  # fmt: skip
     for key, label in (("kind_fidelity", ""), ("kind_fidelity_joints", ", joint angles only")):
         for split, f in results.get(key, {}).items():
             common = ", ".join(f"{k} {v}" for k, v in list(f["predicted"].items())[:3])
-            out.append(f"| {split.capitalize()}{label} | {_pct(f['rank1'])} | {_pct(f['any'])} | {f['n']} | {common} |")
+            out.append(f"| {split.capitalize()}{label} | {_pct(f['rank1'])} | {_pct(f['any'])} | "
+                       f"{_pct(f.get('all'))} | {f['n']} | {common} |")  # fmt: skip
+    out.append("")
+    for split, spread in results.get("rank_spread", {}).items():
+        out.append(
+            f"How much the W ranks of a sentence differ ({split}, the judge's features): "
+            f"{spread['ranks']:.2f} against {spread['recorded']:.2f} between two recordings of one kind "
+            f"(ratio {spread['ratio']:.2f})."
+        )
+    for split, c in results.get("count_fidelity", {}).items():
+        out.append(
+            f"Repetitions ({split}): the rank-1 motion repeats as often as its sentence says for "
+            f"{_pct(c['generated'])} of {c['n']} sentences that name a count (the cycle counter reads "
+            f"{_pct(c['recorded'])} of {c['n_recorded']} recorded motions right)."
+        )
     out.append("")
     for split, table in results.get("generated_vs_recorded", {}).items():
         out += [f"### Rank-1 generated vs recorded motions per kind ({split}; ratio generated / recorded)", "",
@@ -386,14 +413,18 @@ def main(cfg: DictConfig) -> None:
         info = read_checkpoint_info(cfg.ckpt_path)
         if info.get("task") == "m2l":
             results = evaluate_m2l(cfg, out_dir)
-        elif info.get("task") == "l2m":
+        elif info.get("task") in ("l2m", "l2m_tokens"):
             results = evaluate_l2m(cfg, out_dir)
+        elif info.get("task") == "tokenizer":
+            from m2l_l2m.cli.evaluate_tokenizer import evaluate_tokenizer
+
+            results = evaluate_tokenizer(cfg, out_dir, _device(cfg.device), datamodule_for)
         else:
             raise CheckpointError(f"{cfg.ckpt_path}: unknown task {info.get('task')!r}")
     except (CheckpointError, FileNotFoundError, ValueError) as err:
         sys.exit(f"m2l-eval: error: {err}")
     print((out_dir / "results.md").read_text())
-    listing = "hypotheses.jsonl" if results["task"] == "m2l" else "roundtrip.jsonl"
+    listing = {"m2l": "hypotheses.jsonl", "tokenizer": "codes.jsonl"}.get(results["task"], "roundtrip.jsonl")
     print(f"results: {out_dir / 'results.json'} (and results.md, {listing})")
 
 

@@ -170,7 +170,9 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     gen.add_argument("sentence")
     gen.add_argument("--out", default=None, help="folder for rank<k>_mmm.xml (default outputs/generated/<time>)")
     gen.add_argument("--width", type=int, default=None, help="beam width (default: the checkpoint's)")
-    gen.add_argument("--max-length", type=int, default=None, help="steps at 10 Hz (default: the checkpoint's)")
+    gen.add_argument("--max-length", type=int, default=None,
+                     help="the mixture-density model: steps at 10 Hz; the token model: tokens of 0.2 s "
+                          "(default: the checkpoint's)")  # fmt: skip
     gen.add_argument("--seed", type=int, default=0)
     gen.add_argument("--render", action="store_true", help="also write ranks.gif: the ranked motions side by side")
     gen.add_argument(

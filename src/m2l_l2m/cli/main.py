@@ -21,9 +21,22 @@ from m2l_l2m.cli import (
 )
 from m2l_l2m.data.errors import DataFormatError
 
+DESCRIPTION = """Motion and language: corpora, trained models on your own input, pictures, sweeps,
+benchmarks and the demo page. Training and evaluation are m2l-train and m2l-eval."""
+
+EXAMPLES = """examples:
+  m2l data stats /data/2016-10-10.zip                       the corpus before and after the paper's filter
+  m2l generate outputs/make_train/<run>/l2m "a person walks forward" --out walk/
+  m2l describe outputs/make_train/<run>/m2l_root motion_mmm.xml
+  m2l render motion_mmm.xml --strip 8 --out strip.png
+  m2l demo                                                  the newest make-train models in a browser page
+
+m2l COMMAND --help tells more about each command."""
+
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="m2l", description=__doc__)
+    parser = argparse.ArgumentParser(prog="m2l", description=DESCRIPTION, epilog=EXAMPLES,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     commands = parser.add_subparsers(dest="command", required=True)
     for group in (data_commands, inference_commands, analysis_commands, sweep_commands, bench_commands, demo_commands):
         group.add_commands(commands)

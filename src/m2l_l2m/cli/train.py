@@ -143,8 +143,10 @@ def fall_back_without_round_trip(cfg: DictConfig) -> None:
         return
     if cfg.get("roundtrip", {}).get("m2l_ckpt"):
         return
-    log.warning("the best checkpoint follows %s, which needs roundtrip.m2l_ckpt; without one it follows val/loss",
-                checkpoint.monitor)
+    log.warning(
+        "the best checkpoint follows %s, which needs roundtrip.m2l_ckpt; without one it follows val/loss",
+        checkpoint.monitor,
+    )
     with open_dict(cfg):
         checkpoint.monitor, checkpoint.mode = "val/loss", "min"
 
@@ -155,7 +157,7 @@ def _multirun() -> bool:
 
 def refuse_relaunching_ddp_in_multirun(trainer: L.Trainer) -> None:
     """Lightning's ``ddp`` starts ranks 1.. by re-running the command line; inside a Hydra multirun
-    that re-runs the whole sweep (Lightning issue 11300). Spawned processes, or processes that
+    that re-runs the whole sweep (Lightning's bug report #11300). Spawned processes, or processes that
     SLURM/torchrun started, are fine."""
     from lightning.pytorch.strategies.launchers import _SubprocessScriptLauncher
 
@@ -173,8 +175,13 @@ def _record_failure(cfg: DictConfig, err: BaseException) -> None:
     """A failed multirun job leaves its error in its folder (metrics.json, status failed)."""
     write_json(
         Path(cfg.paths.output_dir) / "metrics.json",
-        {"task": cfg.task.name, "status": "failed", "error": f"{type(err).__name__}: {err}", "metrics": {},
-         "optimized_metric": cfg.get("optimized_metric")},  # fmt: skip
+        {
+            "task": cfg.task.name,
+            "status": "failed",
+            "error": f"{type(err).__name__}: {err}",
+            "metrics": {},
+            "optimized_metric": cfg.get("optimized_metric"),
+        },  # fmt: skip
     )
 
 

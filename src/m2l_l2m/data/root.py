@@ -1,4 +1,4 @@
-"""The optional root-motion block of input features (``data.root_features``, issue 11): how the body
+"""The optional root-motion block of input features (``data.root_features``): how the body
 travels and turns, which the paper's 44 joint angles do not say (a sidestep to the left and one to
 the right can have the same joint angles; only the root moves).
 

@@ -58,6 +58,29 @@ def _expand(log_probs: torch.Tensor, finished: torch.Tensor, pad_id: int, banned
     return lp
 
 
+def limit_lengths(
+    log_probs: torch.Tensor,
+    t: int,
+    inputs: torch.Tensor,
+    eos_id: int,
+    min_length: int | torch.Tensor = 0,
+    stop_at: torch.Tensor | None = None,
+) -> None:
+    """In place, at step ``t``: EOS refused in the rows [N, V] of inputs ``inputs`` [N] that have not
+    had ``min_length`` tokens (an int, or [B] per input), and the only choice in those that reached
+    ``stop_at`` [B] (its own log-probability kept)."""
+    if isinstance(min_length, torch.Tensor):
+        log_probs[t < min_length[inputs], eos_id] = float("-inf")
+    elif t < min_length:
+        log_probs[:, eos_id] = float("-inf")
+    if stop_at is not None:
+        force = t >= stop_at[inputs]
+        if bool(force.any()):
+            eos = log_probs[force, eos_id]
+            log_probs[force] = float("-inf")
+            log_probs[force, eos_id] = torch.nan_to_num(eos, neginf=-1e4)  # finite even where EOS was refused
+
+
 def _sort(result: BeamResult, length_penalty: float) -> BeamResult:
     """Order each input's hypotheses by (length-normalised) score, best first."""
     ranking = length_normalised(result.scores, result.lengths, length_penalty)
@@ -78,6 +101,8 @@ def beam_search(
     pad_id: int = 0,
     length_penalty: float = 0.0,
     lean: bool = True,
+    min_length: int | torch.Tensor = 0,
+    stop_at: torch.Tensor | None = None,
 ) -> BeamResult:
     """Batched beam search: all B inputs and W beams advance together as B*W rows.
 
@@ -88,6 +113,9 @@ def beam_search(
         identical), and finished hypotheses leave the model's batch (their rows only carry PAD at no
         cost from then on; fairseq prunes whole finished inputs). ``False`` runs every row at every
         step (for tests and benchmarks).
+    :param min_length: EOS is refused at the first ``min_length`` steps (0: never refused); a
+        tensor [B] gives each input its own.
+    :param stop_at: [B] per input the step at which EOS is the only choice (None: ``max_length`` only).
     """
     if width < 1 or max_length < 1:
         raise ValueError(f"width and max_length must be positive, got {width} and {max_length}")
@@ -119,6 +147,8 @@ def beam_search(
         if log_probs.shape[-1] < w:
             raise ValueError(f"beam width {w} exceeds the vocabulary ({log_probs.shape[-1]} tokens)")
         log_probs[:, list(banned)] = float("-inf")
+        inputs = (torch.arange(b * w, device=device) if held is None else held) // w
+        limit_lengths(log_probs, t, inputs, eos_id, min_length, stop_at)
         row_lp, row_tokens = log_probs.topk(w, dim=1)
         if held is not None:  # rows that left the batch are finished: they offer PAD at no cost
             row_lp = frozen.expand(b * w, w).clone().index_copy_(0, held, row_lp)

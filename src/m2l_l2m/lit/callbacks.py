@@ -149,7 +149,7 @@ class GeneratedMotionPlots(Callback):
 
     @torch.no_grad()
     def on_validation_epoch_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
-        if getattr(pl_module, "task", None) != "l2m" or not trainer.is_global_zero:
+        if getattr(pl_module, "task", None) not in ("l2m", "l2m_tokens") or not trainer.is_global_zero:
             return
         if not pl_module.epoch_due(self.every_n_epochs):
             return

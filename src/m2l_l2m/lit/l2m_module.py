@@ -40,7 +40,39 @@ def load_roundtrip_describer(path: str | Path, device: torch.device | str = "cpu
     return module
 
 
-class L2MModule(SequenceModule):
+class RoundTripMixin:
+    """What both language-to-motion modules share: their generated motions described by a frozen
+    motion-to-language module (the round trip). The host has ``generate``, ``layout``, ``norm`` and
+    ``_describer``."""
+
+    def roundtrip(self, words: torch.Tensor, word_lengths: torch.Tensor, describer=None) -> list[list]:  # noqa: ANN001
+        """Generate W motions per sentence and describe each with the frozen motion-to-language model;
+        per sentence, the rank-1 description of each of its W motions, in motion rank order."""
+        return self.generate_and_describe(words, word_lengths, describer)[1]
+
+    def generate_and_describe(
+        self,
+        words: torch.Tensor,
+        word_lengths: torch.Tensor,
+        describer=None,  # noqa: ANN001 - an M2LModule
+        **overrides: Any,
+    ) -> tuple[SampledBeamResult, list[list]]:
+        """:meth:`generate` (with its ``overrides``), and the round trip's rank-1 description of each
+        generated motion."""
+        describer = describer or self._describer
+        if describer is None:
+            raise ValueError("the round trip needs roundtrip.m2l_ckpt: a motion-to-language checkpoint")
+        describer.to(words.device)
+        result = self.generate(words, word_lengths, **overrides)
+        b, w, steps, features = result.frames.shape
+        frames = result.frames.reshape(b * w, steps, features)
+        lengths = result.lengths.reshape(-1).clamp(min=1)
+        frames = judge_input(frames, self.layout, self.norm, describer.layout, describer.norm)
+        described = describer.describe(frames, lengths)
+        return result, [[described[i * w + k][0] for k in range(w)] for i in range(b)]
+
+
+class L2MModule(RoundTripMixin, SequenceModule):
     """Trains :class:`LanguageToMotion`; every ``roundtrip_every_n_epochs`` epochs (with a
     ``roundtrip_m2l_ckpt``) the validation hook generates W motions per validation sentence,
     describes each with the frozen motion-to-language model and logs BLEU per rank (``val/rt_bleu_rankK``).
@@ -263,6 +295,17 @@ class L2MModule(SequenceModule):
         self.rt_bleu.reset()
 
     # -- inference ----------------------------------------------------------------------------------
+    def configure_generation(self, **overrides: Any) -> None:
+        """Change the generation settings (None values leave a setting as it is).
+
+        :raises ValueError: naming a key this model's generation does not have.
+        """
+        given = {k: v for k, v in overrides.items() if v is not None}
+        unknown = sorted(set(given) - set(self.generation))
+        if unknown:
+            raise ValueError(f"unknown generation setting(s) for the mixture-density model: {', '.join(unknown)}")
+        self.generation.update(given)
+
     def generate(self, words: torch.Tensor, word_lengths: torch.Tensor, **overrides: Any) -> SampledBeamResult:
         """W ranked motions per sentence (z-scored, 10 Hz), in eval mode."""
         settings = {**self.generation, **{k: v for k, v in overrides.items() if v is not None}}
@@ -272,32 +315,6 @@ class L2MModule(SequenceModule):
             return beam_generate(self.model, words, word_lengths, **settings)
         finally:
             self.model.train(was_training)
-
-    def roundtrip(self, words: torch.Tensor, word_lengths: torch.Tensor, describer=None) -> list[list]:  # noqa: ANN001
-        """Generate W motions per sentence and describe each with the frozen motion-to-language model;
-        per sentence, the rank-1 description of each of its W motions, in motion rank order."""
-        return self.generate_and_describe(words, word_lengths, describer)[1]
-
-    def generate_and_describe(
-        self,
-        words: torch.Tensor,
-        word_lengths: torch.Tensor,
-        describer=None,  # noqa: ANN001 - an M2LModule
-        **overrides: Any,
-    ) -> tuple[SampledBeamResult, list[list]]:
-        """:meth:`generate` (with its ``overrides``), and the round trip's rank-1 description of each
-        generated motion."""
-        describer = describer or self._describer
-        if describer is None:
-            raise ValueError("the round trip needs roundtrip.m2l_ckpt: a motion-to-language checkpoint")
-        describer.to(words.device)
-        result = self.generate(words, word_lengths, **overrides)
-        b, w, steps, features = result.frames.shape
-        frames = result.frames.reshape(b * w, steps, features)
-        lengths = result.lengths.reshape(-1).clamp(min=1)
-        frames = judge_input(frames, self.layout, self.norm, describer.layout, describer.norm)
-        described = describer.describe(frames, lengths)
-        return result, [[described[i * w + k][0] for k in range(w)] for i in range(b)]
 
 
 def _sample_once(params: MixtureParams, steps: int) -> torch.Tensor:

@@ -51,7 +51,8 @@ def kind_fidelity(judge: KindJudge, ranked_motions: Sequence[Sequence[torch.Tens
 
     :param ranked_motions: per input sentence its W generated motions [T_k, J], best first.
     :param kinds: per input the true kind.
-    :return: ``{"rank1": float, "any": float, "n": int, "per_kind": {kind: rank-1 share}, "predicted": {kind: count}}``.
+    :return: ``{"rank1": float, "any": float, "all": float (all W named right), "n": int,
+        "per_kind": {kind: rank-1 share}, "predicted": {kind: count}}``.
     """
     if len(ranked_motions) != len(kinds):
         raise ValueError(f"{len(ranked_motions)} inputs but {len(kinds)} kinds")
@@ -68,7 +69,35 @@ def kind_fidelity(judge: KindJudge, ranked_motions: Sequence[Sequence[torch.Tens
     return {
         "rank1": float(np.mean(rank1)),
         "any": float(np.mean([k in p for p, k in zip(per_input, kinds)])),
+        "all": float(np.mean([all(q == k for q in p) for p, k in zip(per_input, kinds)])),
         "n": len(kinds),
         "per_kind": per_kind,
         "predicted": dict(sorted(counts.items(), key=lambda kv: -kv[1])),
     }
+
+
+def rank_spread(
+    ranked_motions: Sequence[Sequence[np.ndarray]], kinds: Sequence[str],
+    recorded: Sequence[np.ndarray], recorded_kinds: Sequence[str],
+) -> dict[str, float]:  # fmt: skip
+    """How much the W ranked motions of one input differ, in the judge's features (:func:`kind_features`):
+    the mean distance between two ranks of one input, and the same between two recorded motions of
+    one kind, their ratio (1: the ranks differ as much as two recordings of the kind do; 0: all the
+    same motion).
+
+    :return: ``{"ranks": mean distance, "recorded": mean distance, "ratio": ranks / recorded}``.
+    """
+
+    def mean_pairwise(group: Sequence[np.ndarray]) -> float | None:
+        if len(group) < 2:
+            return None
+        f = np.stack([kind_features(m) for m in group])
+        d = np.linalg.norm(f[:, None] - f[None], axis=-1)
+        return float(d[np.triu_indices(len(group), 1)].mean())
+
+    ranks = [v for motions in ranked_motions if (v := mean_pairwise(motions)) is not None]
+    by_kind = [mean_pairwise([m for m, k in zip(recorded, recorded_kinds) if k == kind]) for kind in set(kinds)]
+    same_kind = [v for v in by_kind if v is not None]
+    a = float(np.mean(ranks)) if ranks else float("nan")
+    b = float(np.mean(same_kind)) if same_kind else float("nan")
+    return {"ranks": a, "recorded": b, "ratio": a / b if b else float("nan")}

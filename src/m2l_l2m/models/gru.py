@@ -41,7 +41,7 @@ def compiled_ln_gru_step():  # noqa: ANN201
     The first call compiles for its shapes (seconds to a minute on a CPU, with the system's C++
     compiler); a second shape compiles once more, for any size (torch's automatic dynamic shapes).
     Shapes fixed from the start matter: compiled for dynamic shapes at once, the step ran 1.2x
-    slower than eager in training and 2x in generation on the 2-core machine (README "Benchmarks").
+    slower than eager in training and 2x in generation on the 2-core machine (docs/benchmarks.md "Benchmarks").
     """
     global _COMPILED_STEP
     if _COMPILED_STEP is None:

@@ -30,7 +30,7 @@ class L2MConfig:
     dropout: float = 0.1
     components: int = 20
     min_scale: float = 1e-3
-    # remedies for exposure bias (issue 10); the defaults are the paper's model
+    # remedies for exposure bias (docs/experiments.md); the defaults are the paper's model
     reduction: int = 1  # r frames per decoder step (Tacotron)
     prenet: list[int] = field(default_factory=list)  # ReLU layers over the previous step (Tacotron 2: [256, 256])
     prenet_dropout: float = 0.0  # dropout on the previous step (after each prenet layer, or on the raw step)
@@ -138,7 +138,7 @@ class DecoderState:
     context: torch.Tensor | None = None  # with context_to_head: the context the head reads, [N, C]
 
     def index_select(self, index: torch.Tensor) -> DecoderState:
-        pick = (lambda x: None if x is None else x.index_select(0, index))  # noqa: E731
+        pick = lambda x: None if x is None else x.index_select(0, index)  # noqa: E731
         memory = self.memory.select(index) if self.memory is not None else None
         return DecoderState(self.hidden.index_select(1, index), self.context_proj.index_select(1, index),
                             pick(self.elapsed), pick(self.total), memory, pick(self.context))  # fmt: skip

@@ -145,6 +145,49 @@ class WordDecoder(nn.Module):
             states.append(h)
         return outputs, torch.cat(states, dim=0)
 
+    def start(self, context: torch.Tensor, memory: Memory | None = None) -> DecodingState:
+        """The search's state of B rows with context [B, C] (and, with attention, their memory).
+
+        The input projection of a GRU layer splits into parts for the token embedding, the context
+        and the layer below; the first two are computed once here (per vocabulary entry and per row)
+        instead of at every step, which makes beam decoding about a third cheaper.
+        """
+        e, c = self.cfg.embedding_size, self.cfg.context_size
+        embedding = self.embedding.weight
+        token_proj, context_proj = [], []
+        for layer in self.layers:
+            w = layer.weight_ih_l0
+            token_proj.append(torch.addmm(layer.bias_ih_l0, embedding, w[:, :e].t()))
+            context_proj.append(context @ w[:, e : e + c].t())
+        hidden = self.initial_state(context.shape[0], context.device)
+        return DecodingState(hidden, torch.stack(context_proj), token_proj, memory)
+
+    def step(self, tokens: torch.Tensor, state: DecodingState) -> tuple[torch.Tensor, DecodingState]:
+        """One step of the search (no dropout): log-probabilities [N, V] of the token after ``tokens`` [N]."""
+        hidden, context_proj, token_proj, memory = state
+        units = self.cfg.decoder_units
+        new_hidden, below = [], None
+        for i, layer in enumerate(self.layers):
+            gi = token_proj[i].index_select(0, tokens) + context_proj[i]
+            if below is not None:
+                gi = gi + below @ layer.weight_ih_l0[:, -units:].t()
+            h = hidden[i]
+            gh = torch.addmm(layer.bias_hh_l0, h, layer.weight_hh_l0.t())
+            r, z, n = gi.chunk(3, dim=-1)
+            hr, hz, hn = gh.chunk(3, dim=-1)
+            r, z = torch.sigmoid(r + hr), torch.sigmoid(z + hz)
+            n = torch.tanh(n + r * hn)
+            h = n + z * (h - n)  # (1 - z) * n + z * h
+            new_hidden.append(h)
+            below = h
+        features = new_hidden
+        if memory is not None:
+            attended, _ = self.attention(below, memory.keys, memory.values, memory.mask)
+            features = [*new_hidden, attended]
+        logits = self.output(torch.cat(features, dim=-1))
+        new_state = DecodingState(torch.stack(new_hidden), context_proj, token_proj, memory)
+        return torch.log_softmax(logits.float(), dim=-1), new_state
+
 
 class MotionToLanguage(nn.Module):
     """The motion-to-language model of the paper (figure 2a)."""
@@ -183,66 +226,27 @@ class MotionToLanguage(nn.Module):
 
         :param state: from :meth:`initial_state`.
         """
-        hidden, context_proj, word_proj, memory = state
-        units = self.cfg.decoder_units
-        new_hidden, below = [], None
-        for i, layer in enumerate(self.decoder.layers):
-            gi = word_proj[i].index_select(0, tokens) + context_proj[i]
-            if below is not None:
-                gi = gi + below @ layer.weight_ih_l0[:, -units:].t()
-            h = hidden[i]
-            gh = torch.addmm(layer.bias_hh_l0, h, layer.weight_hh_l0.t())
-            r, z, n = gi.chunk(3, dim=-1)
-            hr, hz, hn = gh.chunk(3, dim=-1)
-            r, z = torch.sigmoid(r + hr), torch.sigmoid(z + hz)
-            n = torch.tanh(n + r * hn)
-            h = n + z * (h - n)  # (1 - z) * n + z * h
-            new_hidden.append(h)
-            below = h
-        features = new_hidden
-        if memory is not None:
-            attended, _ = self.decoder.attention(below, memory.keys, memory.values, memory.mask)
-            features = [*new_hidden, attended]
-        logits = self.decoder.output(torch.cat(features, dim=-1))
-        new_state = DecodingState(torch.stack(new_hidden), context_proj, word_proj, memory)
-        return torch.log_softmax(logits.float(), dim=-1), new_state
+        return self.decoder.step(tokens, state)
 
     def initial_state(self, motion: torch.Tensor, motion_lengths: torch.Tensor) -> DecodingState:
-        """Decoding state after encoding.
-
-        The input projection of a GRU layer splits into parts for the word embedding, the context
-        and the layer below; the first two are computed once here (per vocabulary word and per
-        motion) instead of at every step, which makes beam decoding about a third cheaper. With
-        attention the memory's keys are computed once here too.
-        """
-        memory = None
+        """Decoding state after encoding ([B] rows)."""
         if self.decoder.attention is None:
-            context = self.encoder(motion, motion_lengths)
-        else:
-            context, values, mask = self.encoder.encode(motion, motion_lengths)
-            memory = self.decoder.memory(values, mask)
-        e, c = self.cfg.embedding_size, self.cfg.context_size
-        embedding = self.decoder.embedding.weight
-        word_proj, context_proj = [], []
-        for layer in self.decoder.layers:
-            w = layer.weight_ih_l0
-            word_proj.append(torch.addmm(layer.bias_ih_l0, embedding, w[:, :e].t()))
-            context_proj.append(context @ w[:, e : e + c].t())
-        hidden = self.decoder.initial_state(motion.shape[0], motion.device)
-        return DecodingState(hidden, torch.stack(context_proj), word_proj, memory)
+            return self.decoder.start(self.encoder(motion, motion_lengths))
+        context, values, mask = self.encoder.encode(motion, motion_lengths)
+        return self.decoder.start(context, self.decoder.memory(values, mask))
 
 
 class DecodingState(NamedTuple):
-    """The beam search's state of the motion-to-language decoder.
+    """The search state of the discrete decoder (:class:`WordDecoder`: words, or motion tokens).
 
     :ivar hidden: [layers, N, units]; :ivar context_proj: [layers, N, 3*units], the context's share of
-    each layer's input projection; :ivar word_proj: per layer [V, 3*units], shared by all rows;
+    each layer's input projection; :ivar token_proj: per layer [V, 3*units], shared by all rows;
     :ivar memory: the attention's memory, rows [N, ...], or None without attention.
     """
 
     hidden: torch.Tensor
     context_proj: torch.Tensor
-    word_proj: list[torch.Tensor]
+    token_proj: list[torch.Tensor]
     memory: Memory | None = None
 
 
@@ -251,7 +255,7 @@ def reorder_state(state: DecodingState, index: torch.Tensor) -> DecodingState:
     attention memory's dimension 0; word projections are shared)."""
     memory = state.memory.select(index) if state.memory is not None else None
     return DecodingState(state.hidden.index_select(1, index), state.context_proj.index_select(1, index),
-                         state.word_proj, memory)  # fmt: skip
+                         state.token_proj, memory)  # fmt: skip
 
 
 def masked_cross_entropy(logits: torch.Tensor, targets: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:

@@ -1,0 +1,21 @@
+# @package _global_
+# Language to motion over motion tokens on the small synthetic corpus, with the root block (the
+# tokenizer's data, so that generated motions travel); needs model.tokenizer_ckpt=<a run of
+# experiment=synthetic_tokenizer>, and its round trip a describer that reads the root block
+# (roundtrip.m2l_ckpt=<a run of experiment=synthetic_root_m2l>).
+defaults:
+  - override /task: l2m_tokens
+  - override /data: synthetic
+  - override /trainer: cpu
+
+data:
+  preset: small
+  batch_size: 64
+  bucket_by_length: true
+  root_features: true
+  train_offsets: [0, 5]
+trainer:
+  max_epochs: 15
+roundtrip:
+  every_n_epochs: 5
+  max_sentences: 32

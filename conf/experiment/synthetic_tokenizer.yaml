@@ -1,0 +1,20 @@
+# @package _global_
+# The motion tokenizer on the small synthetic corpus with the root block (so that generated motions
+# travel), sized for a 2-core CPU.
+defaults:
+  - override /task: tokenizer
+  - override /data: synthetic
+  - override /trainer: cpu
+
+data:
+  preset: small
+  batch_size: 64
+  bucket_by_length: true
+  root_features: true
+  train_offsets: [0, 3, 6]   # three of the ten 10 Hz phases of each 100 Hz recording
+  val_views: [annotations]
+trainer:
+  max_epochs: 10
+callbacks:
+  tsne: null
+  generated_motions: null

@@ -1,0 +1,17 @@
+# The motion tokenizer (a 1-D convolutional VQ-VAE after T2M-GPT), sized for a 2-core CPU.
+_target_: m2l_l2m.lit.tokenizer_module.TokenizerModule
+_convert_: all
+net:
+  codes: 256              # codebook size K (T2M-GPT: 512)
+  code_size: 64           # D (T2M-GPT: 512)
+  width: 128              # convolution channels (T2M-GPT: 512)
+  levels: 1               # down-sampling x 2**levels: x2 at 10 Hz is a code per 0.2 s, as T2M-GPT's x4 at 20 Hz
+  depth: 2                # residual blocks per level, dilations 1, 3
+  decay: 0.99             # EMA of the codebook
+  commitment: 0.02        # weight of the commitment loss (T2M-GPT)
+  dead_after: 20          # training steps without a use before a code is reset to a random encoder output
+optim:
+  lr: 1.0e-3
+  betas: [0.9, 0.999]
+  weight_decay: 0.0
+velocity_weight: 0.5      # smooth-L1 of frame differences beside that of the frames (T2M-GPT)

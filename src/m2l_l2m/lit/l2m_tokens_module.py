@@ -1,0 +1,233 @@
+"""The LightningModule of language to motion over motion tokens: token cross entropy, validation
+round trip; motions come out of the frozen tokenizer's decoder."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import torch
+from torchmetrics import MeanMetric
+
+from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+from m2l_l2m.data.datasets import MotionLanguageBatch
+from m2l_l2m.decoding.beam import SampledBeamResult
+from m2l_l2m.decoding.token_generate import TokenGenerationConfig, search_tokens
+from m2l_l2m.lit.base import SequenceModule
+from m2l_l2m.lit.l2m_module import RoundTripMixin, check_judge, load_roundtrip_describer
+from m2l_l2m.metrics.bleu import RankedBleu
+from m2l_l2m.models.l2m_tokens import (
+    CODE_OFFSET,
+    TokenL2MConfig,
+    TokenLanguageToMotion,
+    code_sequences,
+    tokens_to_codes,
+)
+from m2l_l2m.models.m2l import masked_cross_entropy
+from m2l_l2m.models.tokenizer import MotionTokenizer, TokenizerConfig, Tokens, with_active_flag
+
+
+def load_tokenizer(path: str) -> tuple[dict[str, Any], dict[str, torch.Tensor], dict[str, Any]]:
+    """(sizes, weights, data state) of a tokenizer checkpoint or run folder.
+
+    :raises ValueError: when ``path`` is not a tokenizer checkpoint (naming what it is).
+    """
+    module = load_module(resolve_checkpoint_path(path), "tokenizer")
+    return module.model.cfg.to_dict(), module.model.state_dict(), module.hparams.data_state
+
+
+class L2MTokensModule(RoundTripMixin, SequenceModule):
+    """Trains :class:`TokenLanguageToMotion` on the codes a frozen tokenizer gives each recorded
+    motion; generated tokens become frames through the tokenizer's decoder. The tokenizer's weights
+    are part of this module's checkpoint, which needs nothing else to generate.
+
+    :param tokenizer_ckpt: a tokenizer checkpoint or run folder (trained on the same corpus, with
+        the same motion columns); None when loading a checkpoint of this module.
+    :param tokenizer_net: the tokenizer's sizes (filled in from ``tokenizer_ckpt``).
+    :param generation: :class:`~m2l_l2m.decoding.token_generate.TokenGenerationConfig`'s fields.
+    :param token_noise: share of the teacher-forced input tokens replaced by random codes in
+        training (T2M-GPT's corruption against exposure bias; 0: none).
+    :param head_weight: weight of the heads' squared errors (the posture's, mean over features,
+        with a tokenizer that has a posture; the log count of codes') beside the tokens' cross entropy.
+    """
+
+    task = "l2m_tokens"
+
+    def __init__(
+        self,
+        data_state: dict[str, Any],
+        tokenizer_ckpt: str | None = None,
+        tokenizer_net: dict[str, Any] | None = None,
+        net: dict[str, Any] | None = None,
+        optim: dict[str, Any] | None = None,
+        generation: dict[str, Any] | None = None,
+        token_noise: float = 0.0,
+        head_weight: float = 1.0,
+        roundtrip_m2l_ckpt: str | None = None,
+        roundtrip_every_n_epochs: int = 1,
+        roundtrip_max_sentences: int | None = 64,
+    ) -> None:
+        super().__init__()
+        if not 0.0 <= token_noise < 1.0:
+            raise ValueError(f"model.token_noise must be in [0, 1), got {token_noise}")
+        weights = None
+        if tokenizer_ckpt:
+            tokenizer_net, weights, tokenizer_data = load_tokenizer(tokenizer_ckpt)
+            _check_same_motions(data_state, tokenizer_data, tokenizer_ckpt)
+        if tokenizer_net is None:
+            raise ValueError("the token model needs model.tokenizer_ckpt: a tokenizer checkpoint or run folder")
+        self.generation_config = TokenGenerationConfig.from_dict(generation)  # refused here, not epochs later
+        self.save_hyperparameters(ignore=["tokenizer_ckpt"])
+        self.hparams["tokenizer_net"] = tokenizer_net
+        self.hparams["generation"] = self.generation_config.to_dict()
+        self._init_common(data_state, optim)
+        self.tokenizer = MotionTokenizer(TokenizerConfig(**tokenizer_net))
+        if weights is not None:
+            self.tokenizer.load_state_dict(weights)
+        self.tokenizer.requires_grad_(False)
+        posture = self.tokenizer.cfg.motion_features if self.tokenizer.cfg.posture else 0
+        cfg = TokenL2MConfig(vocab_size=len(self.vocab), codes=self.tokenizer.cfg.codes, posture_features=posture,
+                             **(net or {}))  # fmt: skip
+        self.model = TokenLanguageToMotion(cfg)
+        self.token_noise, self.head_weight = token_noise, head_weight
+        self.roundtrip_every, self.roundtrip_max = roundtrip_every_n_epochs, roundtrip_max_sentences
+        self.rt_bleu = RankedBleu(self.generation_config.width)
+        # means over every target token (and motion) of the split, however it is cut into batches
+        self.val_token_loss, self.val_head_loss = MeanMetric(), MeanMetric()
+        self._describer = None
+        if roundtrip_m2l_ckpt:
+            object.__setattr__(self, "_describer", load_roundtrip_describer(roundtrip_m2l_ckpt))
+            check_judge(self.layout, self._describer.layout)
+        self._rt_seen = 0
+
+    @property
+    def generation(self) -> dict[str, Any]:
+        """The generation settings as a dict (as the mixture-density module's ``generation``)."""
+        return self.generation_config.to_dict()
+
+    def configure_generation(self, **overrides: Any) -> None:
+        """Change the generation settings (None values leave a setting as it is), validated.
+
+        :raises ValueError: naming an unknown key or a bad value.
+        """
+        self.generation_config = self.generation_config.replace(**overrides)
+        self.hparams["generation"] = self.generation_config.to_dict()
+
+    def train(self, mode: bool = True) -> L2MTokensModule:
+        """Train mode for the token model; the tokenizer always stays in eval mode (its codebook's
+        EMA updates happen in training mode only)."""
+        super().train(mode)
+        self.tokenizer.eval()
+        return self
+
+    def parameter_report(self) -> dict[str, int]:
+        count = lambda m: sum(p.numel() for p in m.parameters())  # noqa: E731
+        return {"encoder": count(self.model.encoder), "decoder": count(self.model.decoder),
+                "tokenizer (frozen)": count(self.tokenizer)}  # fmt: skip
+
+    # -- steps --------------------------------------------------------------------------------------
+    def _losses(self, batch: MotionLanguageBatch) -> tuple[torch.Tensor, torch.Tensor | None, torch.Tensor]:
+        """(mean cross entropy per target token, the heads' loss or None, the number of target
+        tokens) of a batch, teacher-forced on the tokens of its recorded motions. The heads' loss is
+        the posture's mean squared error (z units) plus that of the log count of codes."""
+        target = self.tokenizer.encode(batch.motion[..., :-1], batch.motion_lengths.to(batch.motion.device))
+        tokens, lengths = code_sequences(target.codes, target.counts)
+        inputs = tokens[:, :-1]
+        if self.training and self.token_noise > 0:
+            random = torch.randint_like(inputs, CODE_OFFSET, self.model.cfg.token_vocab_size)
+            replace = (torch.rand(inputs.shape, device=inputs.device) < self.token_noise) & (inputs >= CODE_OFFSET)
+            inputs = torch.where(replace, random, inputs)
+        out = self.model(batch.words, batch.word_lengths, inputs)
+        heads = []
+        if out.posture is not None:
+            heads.append(((out.posture - target.posture) ** 2).mean())
+        if out.log_count is not None:
+            heads.append(((out.log_count - target.counts.clamp(min=1).to(out.log_count).log()) ** 2).mean())
+        head_loss = sum(heads) if heads else None
+        return masked_cross_entropy(out.logits, tokens[:, 1:], lengths - 1), head_loss, (lengths - 1).sum()
+
+    def training_step(self, batch: MotionLanguageBatch, batch_idx: int) -> torch.Tensor:
+        token_loss, head_loss, _ = self._losses(batch)
+        loss = token_loss if head_loss is None else token_loss + self.head_weight * head_loss
+        self._check_finite(loss, batch_idx, batch.motion_ids)
+        n = len(batch)
+        self.log("train/loss", loss, prog_bar=True, batch_size=n, on_step=True, on_epoch=True, sync_dist=True)
+        self.log("train/token_loss", token_loss, batch_size=n, on_epoch=True, sync_dist=True)
+        if head_loss is not None:
+            self.log("train/head_loss", head_loss, batch_size=n, on_epoch=True, sync_dist=True)
+        return loss
+
+    def _roundtrip_due(self) -> bool:
+        return self._describer is not None and self.epoch_due(self.roundtrip_every)
+
+    def validation_step(self, batch: MotionLanguageBatch, batch_idx: int, dataloader_idx: int = 0) -> None:
+        if dataloader_idx != 0:
+            return
+        token_loss, head_loss, count = self._losses(batch)
+        self.val_token_loss.update(token_loss, weight=count.to(token_loss))
+        if head_loss is not None:
+            self.val_head_loss.update(head_loss, weight=len(batch))
+        if self._roundtrip_due() and (self.roundtrip_max is None or self._rt_seen < self.roundtrip_max):
+            self._rt_seen += len(batch)
+            ranked = self.roundtrip(batch.words, batch.word_lengths)
+            self.rt_bleu.update([[d.text for d in r] for r in ranked], batch.references)
+
+    def on_validation_epoch_end(self) -> None:
+        self._rt_seen = 0
+        if self.val_token_loss.update_called:
+            token = self.val_token_loss.compute()
+            loss = token
+            if self.val_head_loss.update_called:
+                heads = self.val_head_loss.compute()
+                loss = token + self.head_weight * heads
+                self.log("val/head_loss", heads, sync_dist=True)
+                self.val_head_loss.reset()
+            self.log("val/loss", loss, prog_bar=True, sync_dist=True)
+            self.log("val/token_loss", token, sync_dist=True)
+            self.val_token_loss.reset()
+        if not self.rt_bleu.updated:
+            return
+        for k, value in enumerate(self.rt_bleu.compute(), start=1):
+            self.log(f"val/rt_bleu_rank{k}", value, prog_bar=k == 1, sync_dist=True)
+        self.rt_bleu.reset()
+
+    # -- inference ----------------------------------------------------------------------------------
+    def generate(self, words: torch.Tensor, word_lengths: torch.Tensor, **overrides: Any) -> SampledBeamResult:
+        """W ranked motions per sentence: frames [B, W, T, F+1] (z-scored, 10 Hz, the active flag
+        last), lengths [B, W] in frames, scores [B, W] (the token sequences' log probabilities)."""
+        cfg = self.generation_config.replace(**overrides)
+        was_training = self.model.training
+        self.model.eval()
+        try:
+            with torch.no_grad():
+                result, posture = search_tokens(self.model, words, word_lengths, cfg)
+        finally:
+            self.model.train(was_training)
+        b, w, steps = result.tokens.shape
+        codes, counts = tokens_to_codes(result.tokens.reshape(b * w, steps), result.lengths.reshape(-1),
+                                        result.finished.reshape(-1))  # fmt: skip
+        if posture is not None:
+            posture = posture.repeat_interleave(w, dim=0)
+        frames = self.decode_tokens(Tokens(codes, counts, posture))
+        return SampledBeamResult(
+            frames=frames.reshape(b, w, *frames.shape[1:]),
+            lengths=(counts * self.tokenizer.cfg.stride).reshape(b, w),
+            scores=result.scores,
+            finished=result.finished,
+        )
+
+    def decode_tokens(self, tokens: Tokens) -> torch.Tensor:
+        """Z-scored frames [N, T, F+1] (the flag 1 at each code's frames, 0 after) of N motions' tokens."""
+        return with_active_flag(self.tokenizer.decode(tokens), tokens.counts * self.tokenizer.cfg.stride)
+
+
+def _check_same_motions(data_state: dict[str, Any], tokenizer_data: dict[str, Any], path: str) -> None:
+    """:raises ValueError: when the tokenizer read other motion columns or other normalisation than
+    this model's data (another corpus, or ``data.root_features`` set differently)."""
+    for key, what in (
+        ("joints", "joints"),
+        ("root_features", "root block (data.root_features)"),
+        ("norm", "normalisation"),
+    ):
+        if (data_state.get(key) or None) != (tokenizer_data.get(key) or None):
+            raise ValueError(f"the tokenizer {path} was trained with another {what} than this data: train both on "
+                             "the same corpus with the same data.root_features")  # fmt: skip

@@ -1,0 +1,105 @@
+"""The LightningModule of the motion tokenizer: reconstruction losses, codebook usage."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import torch
+from torchmetrics import MeanMetric
+
+from m2l_l2m.data.datasets import MotionLanguageBatch
+from m2l_l2m.lit.base import SequenceModule
+from m2l_l2m.models.tokenizer import (
+    MotionTokenizer,
+    TokenizerConfig,
+    Tokens,
+    code_lengths,
+    perplexity,
+    reconstruction_loss,
+    step_mask,
+    with_active_flag,
+)
+
+
+class TokenizerModule(SequenceModule):
+    """Trains :class:`MotionTokenizer` on the corpus's motions (the joints and any root block; the
+    active flag is the length, which the tokens carry by their count).
+
+    :param net: sizes and codebook settings (:class:`TokenizerConfig`).
+    :param velocity_weight: weight of the frame-difference loss beside the frames' smooth L1.
+    """
+
+    task = "tokenizer"
+
+    def __init__(
+        self,
+        data_state: dict[str, Any],
+        net: dict[str, Any] | None = None,
+        optim: dict[str, Any] | None = None,
+        velocity_weight: float = 0.5,
+    ) -> None:
+        super().__init__()
+        if velocity_weight < 0:
+            raise ValueError(f"model.velocity_weight must be >= 0, got {velocity_weight}")
+        self.save_hyperparameters()
+        self._init_common(data_state, optim)
+        self.model = MotionTokenizer(TokenizerConfig(motion_features=self.layout.width, **(net or {})))
+        self.velocity_weight = velocity_weight
+        self.val_frame_loss, self.val_velocity_loss = MeanMetric(), MeanMetric()
+        self._val_codes: list[torch.Tensor] = []
+
+    def _losses(self, batch: MotionLanguageBatch) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+        """(frame loss, velocity loss, commitment loss, codes [B, N]) of a batch."""
+        frames, lengths = batch.motion[..., :-1], batch.motion_lengths.to(batch.motion.device)
+        rebuilt, quantized = self.model(frames, lengths)
+        frame_loss, velocity_loss = reconstruction_loss(rebuilt, frames, lengths, self.velocity_weight)
+        return frame_loss, velocity_loss, quantized.commitment, quantized.codes
+
+    def training_step(self, batch: MotionLanguageBatch, batch_idx: int) -> torch.Tensor:
+        frame_loss, velocity_loss, commitment, _ = self._losses(batch)
+        loss = frame_loss + self.velocity_weight * velocity_loss + self.model.cfg.commitment * commitment
+        self._check_finite(loss, batch_idx, batch.motion_ids)
+        n = len(batch)
+        self.log("train/loss", loss, prog_bar=True, batch_size=n, on_step=True, on_epoch=True, sync_dist=True)
+        self.log("train/frame_loss", frame_loss, batch_size=n, on_epoch=True, sync_dist=True)
+        self.log("train/commitment", commitment, batch_size=n, on_epoch=True, sync_dist=True)
+        return loss
+
+    def validation_step(self, batch: MotionLanguageBatch, batch_idx: int, dataloader_idx: int = 0) -> None:
+        if dataloader_idx != 0:
+            return  # the motions view serves motion to language
+        frame_loss, velocity_loss, _, codes = self._losses(batch)
+        frames = batch.motion_lengths.sum().to(frame_loss)
+        self.val_frame_loss.update(frame_loss, weight=frames)
+        self.val_velocity_loss.update(velocity_loss, weight=frames)
+        real = step_mask(code_lengths(batch.motion_lengths, self.model.cfg.stride), codes.shape[1])[:, 0].bool()
+        self._val_codes.append(codes.cpu()[real])
+
+    def on_validation_epoch_end(self) -> None:
+        if not self.val_frame_loss.update_called:
+            return
+        frame, velocity = self.val_frame_loss.compute(), self.val_velocity_loss.compute()
+        self.log("val/loss", frame + self.velocity_weight * velocity, prog_bar=True, sync_dist=True)
+        self.log("val/frame_loss", frame, sync_dist=True)
+        self.log("val/velocity_loss", velocity, sync_dist=True)
+        self.val_frame_loss.reset()
+        self.val_velocity_loss.reset()
+        codes = torch.cat(self._val_codes) if self._val_codes else torch.zeros(0, dtype=torch.long)
+        self._val_codes = []
+        value, used = perplexity(codes[None], torch.tensor([codes.numel()]), self.model.cfg.codes)
+        self.log("val/perplexity", value, sync_dist=True)
+        self.log("val/codes_used", float(used), sync_dist=True)
+
+    # -- inference ----------------------------------------------------------------------------------
+    def encode(self, motion: torch.Tensor, lengths: torch.Tensor) -> Tokens:
+        """The tokens of z-scored motions [B, T, F+1] (the active flag last) with [B] lengths."""
+        return self.model.encode(motion[..., :-1], lengths.to(motion.device))
+
+    def decode(self, tokens: Tokens) -> torch.Tensor:
+        """Z-scored motions [B, N * stride, F+1] (the flag 1 at every frame of a code, 0 after)."""
+        return with_active_flag(self.model.decode(tokens), tokens.counts * self.model.cfg.stride)
+
+    def parameter_report(self) -> dict[str, int]:
+        count = lambda m: sum(p.numel() for p in m.parameters())  # noqa: E731
+        return {"encoder": count(self.model.encoder), "decoder": count(self.model.decoder),
+                "codebook": self.model.codebook.embedding.numel()}  # fmt: skip

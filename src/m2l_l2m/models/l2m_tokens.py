@@ -1,0 +1,155 @@
+"""Language to motion over motion tokens: the paper's layer-normalised sentence encoder and the
+motion-to-language model's discrete decoder (:class:`~m2l_l2m.models.m2l.WordDecoder`) with the
+tokenizer's codes as its vocabulary. Plain ``torch.nn``.
+
+Token ids: ``PAD`` 0, ``SOS`` 1, ``EOS`` 2 (as for words), then code ``c`` is token ``c + 3``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import NamedTuple
+
+import torch
+from torch import nn
+
+from m2l_l2m.data.text import EOS_ID, PAD_ID, SOS_ID
+from m2l_l2m.models.attention import ATTENTION_KINDS
+from m2l_l2m.models.l2m import L2MConfig, SentenceEncoder
+from m2l_l2m.models.m2l import DecodingState, M2LConfig, WordDecoder
+
+CODE_OFFSET = 3
+"""Token id of code 0: after PAD, SOS and EOS."""
+
+
+@dataclass(frozen=True)
+class TokenL2MConfig:
+    """Sizes of the token model (``model.net``): the sentence encoder's are the paper's table 1."""
+
+    vocab_size: int  # words
+    codes: int  # the tokenizer's codebook size
+    encoder_layers: int = 2
+    encoder_units: int = 64  # per direction, layer-normalised
+    embedding_size: int = 64  # words
+    encoder_dropout: float = 0.1
+    decoder_layers: int = 2
+    decoder_units: int = 256
+    token_embedding_size: int = 64
+    decoder_dropout: float = 0.2
+    attention: bool = False  # the decoder's output also reads the attended words
+    attention_kind: str = "luong"
+    posture_features: int = 0  # F of the tokenizer's posture (each motion's mean frame); 0: none
+    posture_units: int = 256  # the hidden layer of the posture head and of the duration head
+    duration_head: bool = True  # predict the motion's log token count from the sentence context
+
+    def __post_init__(self) -> None:
+        if self.attention_kind not in ATTENTION_KINDS:
+            raise ValueError(f"model.net.attention_kind must be one of {', '.join(ATTENTION_KINDS)}, "
+                             f"got {self.attention_kind!r}")  # fmt: skip
+        for name in ("codes", "encoder_units", "decoder_units", "decoder_layers", "encoder_layers"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"model.net.{name} must be positive, got {getattr(self, name)}")
+
+    @property
+    def token_vocab_size(self) -> int:
+        return self.codes + CODE_OFFSET
+
+    def sentence_config(self) -> L2MConfig:
+        """The sentence encoder's sizes, as the mixture-density model's."""
+        return L2MConfig(vocab_size=self.vocab_size, encoder_layers=self.encoder_layers,
+                         encoder_units=self.encoder_units, embedding_size=self.embedding_size,
+                         dropout=self.encoder_dropout)  # fmt: skip
+
+    def decoder_config(self) -> M2LConfig:
+        """The discrete decoder's sizes, as motion to language's with the tokens as vocabulary."""
+        return M2LConfig(vocab_size=self.token_vocab_size, encoder_units=self.encoder_units,
+                         decoder_layers=self.decoder_layers, decoder_units=self.decoder_units,
+                         embedding_size=self.token_embedding_size, dropout=self.decoder_dropout,
+                         attention=self.attention, attention_kind=self.attention_kind)  # fmt: skip
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def code_sequences(codes: torch.Tensor, lengths: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Tokenizer codes [B, N] with [B] counts -> token sequences [B, N + 2] (SOS, codes + 3, EOS,
+    then PAD) and their lengths [B] (SOS and EOS included)."""
+    b, n = codes.shape
+    steps = torch.arange(n + 2, device=codes.device)[None, :]
+    tokens = torch.full((b, n + 2), PAD_ID, dtype=torch.long, device=codes.device)
+    tokens[:, 0] = SOS_ID
+    inner = (steps[:, 1:-1] <= lengths[:, None]).expand(b, n)
+    tokens[:, 1:-1] = torch.where(inner, codes + CODE_OFFSET, tokens[:, 1:-1])
+    tokens.scatter_(1, (lengths + 1)[:, None], EOS_ID)
+    return tokens, lengths + 2
+
+
+def tokens_to_codes(
+    tokens: torch.Tensor, lengths: torch.Tensor, finished: torch.Tensor
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Searched tokens [N, L] (EOS included where ``finished`` [N]) with [N] lengths -> codes [N, L]
+    (0 after each end) and counts [N] (at least 1: an empty motion decodes to one code)."""
+    counts = (lengths - finished.long()).clamp(min=1)
+    real = torch.arange(tokens.shape[1], device=tokens.device)[None, :] < counts[:, None]
+    codes = (tokens - CODE_OFFSET).clamp(min=0) * real
+    return codes, counts
+
+
+class TokenOutputs(NamedTuple):
+    """The token model's teacher-forced outputs.
+
+    :ivar logits: [B, L, V] over the next token.
+    :ivar posture: [B, F] the motion's predicted mean frame, or None.
+    :ivar log_count: [B] the predicted log number of codes, or None.
+    """
+
+    logits: torch.Tensor
+    posture: torch.Tensor | None
+    log_count: torch.Tensor | None
+
+
+def _head(inputs: int, units: int, outputs: int) -> nn.Sequential:
+    """A small MLP from the sentence context."""
+    return nn.Sequential(nn.Linear(inputs, units), nn.ReLU(), nn.Linear(units, outputs))
+
+
+class TokenLanguageToMotion(nn.Module):
+    """Sentence encoder and discrete token decoder."""
+
+    def __init__(self, cfg: TokenL2MConfig) -> None:
+        super().__init__()
+        self.cfg = cfg
+        self.encoder = SentenceEncoder(cfg.sentence_config())
+        self.decoder = WordDecoder(cfg.decoder_config())
+        context = 2 * cfg.encoder_units
+        self.posture = _head(context, cfg.posture_units, cfg.posture_features) if cfg.posture_features else None
+        self.duration = _head(context, cfg.posture_units, 1) if cfg.duration_head else None
+
+    def forward(self, words: torch.Tensor, word_lengths: torch.Tensor, tokens_in: torch.Tensor) -> TokenOutputs:
+        """Teacher-forced outputs for ``tokens_in`` [B, L] (SOS t_1 ... t_{L-1})."""
+        if self.decoder.attention is None:
+            context = self.encoder(words, word_lengths)
+            logits = self.decoder(tokens_in, context)[0]
+        else:
+            context, values, mask = self.encoder.encode(words, word_lengths)
+            logits = self.decoder(tokens_in, context, memory=self.decoder.memory(values, mask))[0]
+        return TokenOutputs(logits, *self.predict(context))
+
+    def predict(self, context: torch.Tensor) -> tuple[torch.Tensor | None, torch.Tensor | None]:
+        """From sentence contexts [B, C]: the motion's mean frame [B, F] and its log token count [B]
+        (each None without its head)."""
+        posture = None if self.posture is None else self.posture(context)
+        log_count = None if self.duration is None else self.duration(context)[:, 0]
+        return posture, log_count
+
+    def initial_state(self, words: torch.Tensor, word_lengths: torch.Tensor) -> tuple[DecodingState, torch.Tensor]:
+        """The search's state of B sentences, and their contexts [B, C]."""
+        if self.decoder.attention is None:
+            context = self.encoder(words, word_lengths)
+            return self.decoder.start(context), context
+        context, values, mask = self.encoder.encode(words, word_lengths)
+        return self.decoder.start(context, self.decoder.memory(values, mask)), context
+
+    def step(self, tokens: torch.Tensor, state: DecodingState) -> tuple[torch.Tensor, DecodingState]:
+        """Log-probabilities [N, V] of the token after ``tokens`` [N]."""
+        return self.decoder.step(tokens, state)

@@ -1,0 +1,156 @@
+"""The token model's searches: the shared beam search, seeded top-k / nucleus sampling, the token
+layout, and the validated generation settings."""
+
+import pytest
+import torch
+
+from m2l_l2m.data.text import EOS_ID, PAD_ID, SOS_ID
+from m2l_l2m.decoding.beam import beam_search_reference
+from m2l_l2m.decoding.token_generate import TokenGenerationConfig, search_tokens
+from m2l_l2m.decoding.token_sampling import sample_search, truncated_distribution
+from m2l_l2m.models.l2m_tokens import (
+    CODE_OFFSET,
+    TokenL2MConfig,
+    TokenLanguageToMotion,
+    code_sequences,
+    tokens_to_codes,
+)
+from m2l_l2m.models.m2l import reorder_state
+
+
+def _model(seed: int = 0, attention: bool = False) -> TokenLanguageToMotion:
+    torch.manual_seed(seed)
+    cfg = TokenL2MConfig(vocab_size=9, codes=6, encoder_units=8, embedding_size=8, decoder_units=16,
+                         token_embedding_size=8, attention=attention, posture_features=3)  # fmt: skip
+    model = TokenLanguageToMotion(cfg)
+    with torch.no_grad():
+        model.decoder.output.bias[EOS_ID] += 1.0  # so that sequences end inside max_length
+    return model.eval()
+
+
+def _sentences(b: int = 3):
+    g = torch.Generator().manual_seed(5)
+    lengths = torch.randint(3, 7, (b,), generator=g)
+    return torch.randint(4, 9, (b, int(lengths.max())), generator=g), lengths
+
+
+@pytest.mark.parametrize("attention", [False, True])
+def test_the_shared_beam_search_equals_the_per_example_search(attention: bool):
+    model = _model(1, attention)
+    words, lengths = _sentences()
+    cfg = TokenGenerationConfig(strategy="beam", width=3, max_length=7, min_length=0, end="eos")
+    batched, _ = search_tokens(model, words, lengths, cfg)
+    state, _ = model.initial_state(words, lengths)
+    single = beam_search_reference(model.step, reorder_state, state, 3, 3, 7, SOS_ID, EOS_ID, PAD_ID)
+    assert torch.equal(batched.tokens, single.tokens)
+    torch.testing.assert_close(batched.scores, single.scores, atol=1e-5, rtol=1e-5)
+
+
+def test_min_length_keeps_eos_away():
+    model = _model(2)
+    with torch.no_grad():
+        model.decoder.output.bias[EOS_ID] += 20.0  # EOS would win at once
+    words, lengths = _sentences()
+    for strategy in ("beam", "sample"):
+        cfg = TokenGenerationConfig(strategy=strategy, width=2, max_length=8, min_length=3, end="eos")
+        result, _ = search_tokens(model, words, lengths, cfg)
+        assert (result.lengths == 4).all()  # three codes, then EOS
+        assert (result.tokens[:, :, :3] >= CODE_OFFSET).all()
+
+
+def _teacher_forced_log_prob(model, words, lengths, tokens, n):  # noqa: ANN001, ANN202
+    inputs = torch.cat([torch.full((1, 1), SOS_ID), tokens[None, : n - 1]], dim=1)
+    logits = model(words, lengths, inputs).logits
+    return torch.log_softmax(logits, -1)[0].gather(1, tokens[None, :n].t()).sum()
+
+
+def test_sampling_is_seeded_ranked_and_scored_by_the_model():
+    model = _model(3)
+    words, lengths = _sentences(2)
+    cfg = TokenGenerationConfig(strategy="sample", width=4, max_length=9, top_p=0.95, seed=7, end="eos")
+    a, _ = search_tokens(model, words, lengths, cfg)
+    b, _ = search_tokens(model, words, lengths, cfg)
+    other, _ = search_tokens(model, words, lengths, cfg.replace(seed=8))
+    assert torch.equal(a.tokens, b.tokens) and torch.equal(a.scores, b.scores)
+    assert not torch.equal(a.tokens, other.tokens)
+    assert (a.scores[:, :-1] >= a.scores[:, 1:]).all()
+    for i in range(2):
+        for k in range(4):
+            n = int(a.lengths[i, k])
+            expected = _teacher_forced_log_prob(model, words[i : i + 1], lengths[i : i + 1], a.tokens[i, k], n)
+            torch.testing.assert_close(a.scores[i, k], expected, atol=1e-4, rtol=1e-4)
+
+
+def test_top_k_one_is_greedy():
+    model = _model(4)
+    words, lengths = _sentences(2)
+    top1 = TokenGenerationConfig(strategy="sample", width=3, max_length=6, top_k=1, top_p=1.0, min_length=0, end="eos")
+    sampled, _ = search_tokens(model, words, lengths, top1)
+    greedy, _ = search_tokens(model, words, lengths, top1.replace(strategy="beam", width=1))
+    for k in range(3):
+        steps = min(sampled.tokens.shape[2], greedy.tokens.shape[2])
+        assert torch.equal(sampled.tokens[:, k, :steps], greedy.tokens[:, 0, :steps])
+
+
+@pytest.mark.parametrize("strategy", ["beam", "sample"])
+def test_the_predicted_duration_bounds_every_motion(strategy: str):
+    model = _model(6)
+    words, lengths = _sentences()
+    with torch.no_grad():
+        model.duration[-1].bias.fill_(torch.tensor(6.0).log().item())  # about 6 codes, whatever the sentence
+        model.duration[-1].weight.zero_()
+    for bias, expected in ((20.0, 5), (-20.0, 7)):  # EOS very likely: refused until 5; never: forced at 7
+        with torch.no_grad():
+            model.decoder.output.bias[EOS_ID] = bias
+        cfg = TokenGenerationConfig(strategy=strategy, width=2, max_length=20, duration_slack=0.15)
+        result, _ = search_tokens(model, words, lengths, cfg)
+        assert (result.lengths == expected + 1).all() and result.finished.all()  # codes, then EOS
+    with pytest.raises(ValueError, match="duration head"):
+        model.duration = None
+        search_tokens(model, words, lengths, TokenGenerationConfig())
+
+
+def test_truncated_distribution_exact_cases():
+    log_probs = torch.tensor([[0.5, 0.3, 0.15, 0.05]]).log()
+    torch.testing.assert_close(truncated_distribution(log_probs, 1.0, 2, 1.0), torch.tensor([[0.625, 0.375, 0, 0]]))
+    torch.testing.assert_close(truncated_distribution(log_probs, 1.0, 0, 0.7), torch.tensor([[0.625, 0.375, 0, 0]]))
+    torch.testing.assert_close(truncated_distribution(log_probs, 1.0, 0, 0.2), torch.tensor([[1.0, 0, 0, 0]]))
+    torch.testing.assert_close(truncated_distribution(log_probs, 1.0, 0, 1.0), torch.tensor([[0.5, 0.3, 0.15, 0.05]]))
+    hot = truncated_distribution(log_probs, 0.5, 0, 1.0)  # p^2 renormalised
+    torch.testing.assert_close(hot, torch.tensor([[0.25, 0.09, 0.0225, 0.0025]]) / 0.365)
+
+
+def test_sample_search_refuses_bad_settings():
+    model = _model(5)
+    words, lengths = _sentences(1)
+    state, _ = model.initial_state(words, lengths)
+    with pytest.raises(ValueError, match="top_p"):
+        sample_search(model.step, reorder_state, state, 1, 2, 5, SOS_ID, EOS_ID, PAD_ID, top_p=0.0)
+
+
+def test_token_layout_round_trips():
+    codes, counts = torch.tensor([[4, 0, 2], [1, 0, 0]]), torch.tensor([3, 1])
+    tokens, lengths = code_sequences(codes, counts)
+    assert tokens.tolist() == [[SOS_ID, 7, 3, 5, EOS_ID], [SOS_ID, 4, EOS_ID, PAD_ID, PAD_ID]]
+    assert lengths.tolist() == [5, 3]
+    searched = tokens[:, 1:]  # as a search writes them: codes, then EOS
+    back, n = tokens_to_codes(searched, lengths - 1, torch.tensor([True, True]))
+    assert n.tolist() == [3, 1] and back[0].tolist() == [4, 0, 2, 0] and back[1, :1].tolist() == [1]
+    unfinished, n = tokens_to_codes(torch.tensor([[5, 6]]), torch.tensor([2]), torch.tensor([False]))
+    assert n.tolist() == [2] and unfinished.tolist() == [[2, 3]]
+
+
+def test_generation_settings_are_checked_when_built():
+    assert TokenGenerationConfig.from_dict({"width": 3, "top_k": None}).width == 3
+    with pytest.raises(ValueError, match="topk"):
+        TokenGenerationConfig.from_dict({"topk": 3})
+    with pytest.raises(ValueError, match="model.generation.strategy"):
+        TokenGenerationConfig(strategy="greedy")
+    with pytest.raises(ValueError, match="model.generation.top_p"):
+        TokenGenerationConfig(top_p=1.5)
+    with pytest.raises(ValueError, match="min_length"):
+        TokenGenerationConfig(min_length=5, max_length=5)
+    with pytest.raises(ValueError, match="model.generation.end"):
+        TokenGenerationConfig(end="flag")
+    with pytest.raises(ValueError, match="model.generation.width"):
+        TokenGenerationConfig().replace(width=0)

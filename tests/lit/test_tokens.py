@@ -1,0 +1,96 @@
+"""The tokenizer and the token model end to end on the tiny corpus, through m2l-train and m2l-eval
+as a user runs them: training, the checkpoint that generates alone, evaluation, and clear errors."""
+
+import json
+from pathlib import Path
+
+import pytest
+import torch
+from helpers import run_tool as _run
+
+from m2l_l2m.checkpoints import load_module
+
+QUIET = ["callbacks.tsne=null", "callbacks.generated_motions=null"]
+
+
+@pytest.fixture(scope="module")
+def tokenizer_run(smoke_run) -> Path:
+    run = smoke_run["root"] / "tokenizer"
+    _run("m2l-train", "experiment=smoke", "task=tokenizer", "data.val_views=[annotations]", *QUIET,
+         f"paths.output_root={smoke_run['out']}", f"hydra.run.dir={run}")  # fmt: skip
+    return run
+
+
+@pytest.fixture(scope="module")
+def tokens_run(smoke_run, tokenizer_run) -> Path:
+    run = smoke_run["root"] / "l2m_tokens"
+    _run("m2l-train", "experiment=smoke", "task=l2m_tokens", f"model.tokenizer_ckpt={tokenizer_run}",
+         f"roundtrip.m2l_ckpt={smoke_run['run']}", "callbacks.tsne=null", f"paths.output_root={smoke_run['out']}",
+         f"hydra.run.dir={run}")  # fmt: skip
+    return run
+
+
+def test_the_tokenizer_trains_and_reports_its_codebook(tokenizer_run):
+    metrics = json.loads((tokenizer_run / "metrics.json").read_text())
+    assert metrics["task"] == "tokenizer"
+    assert metrics["metrics"]["val/loss"] < 1.0
+    assert 1 <= metrics["metrics"]["val/codes_used"] <= 32
+    assert metrics["metrics"]["val/perplexity"] >= 1.0
+    module = load_module(tokenizer_run / "checkpoints" / "last.ckpt", "tokenizer")
+    assert module.model.cfg.codes == 32 and module.model.cfg.posture
+
+
+def test_the_tokenizer_evaluation_writes_reconstruction_and_codebook_tables(smoke_run, tokenizer_run, tmp_path):
+    out = tmp_path / "eval"
+    result = _run("m2l-eval", f"ckpt_path={tokenizer_run}", f"roundtrip.m2l_ckpt={smoke_run['run']}",
+                  "splits=[test]", f"hydra.run.dir={out}")  # fmt: skip
+    results = json.loads((out / "results.json").read_text())
+    r = results["reconstruction"]["test"]
+    assert r["rmse_z"] > 0 and r["position_error_mm"] > 0 and r["root_path_error_mm"] is None  # no root block
+    assert set(r["rmse_degrees"]) == {"torso and head", "left arm", "right arm", "left leg", "right leg"}
+    assert results["codebook"]["test"]["used"] >= 1
+    bleu = results["describer_bleu"]["test"]
+    assert len(bleu["recorded"]) == len(bleu["rebuilt"]) == 5
+    assert "Motion tokenizer: reconstruction" in result.stdout
+    codes = [json.loads(line) for line in (out / "codes.jsonl").read_text().splitlines()]
+    assert codes and all(line["split"] == "test" for line in codes)
+
+
+def test_the_token_model_trains_with_the_round_trip_and_generates_from_its_checkpoint_alone(tokens_run, tmp_path):
+    metrics = json.loads((tokens_run / "metrics.json").read_text())
+    assert metrics["task"] == "l2m_tokens"
+    assert "val/rt_bleu_rank1" in metrics["metrics"] and "val/head_loss" in metrics["metrics"]
+    assert list((tokens_run / "plots").glob("filmstrip_*.png"))  # the generated-motion pictures
+    module = load_module(tokens_run / "checkpoints" / "last.ckpt", "l2m")  # its tokenizer travels inside
+    words = torch.tensor([module.vocab.encode(["a", "person", "walks", "forward"])])
+    result = module.generate(words, torch.tensor([words.shape[1]]))
+    assert result.frames.shape[:2] == (1, 5) and result.frames.shape[-1] == 45
+    assert (result.lengths % 2 == 0).all() and (result.scores[:, :-1] >= result.scores[:, 1:]).all()
+    for k in range(5):
+        n = int(result.lengths[0, k])
+        assert (result.frames[0, k, :n, -1] == 1).all() and (result.frames[0, k, n:] == 0).all()
+    again = module.generate(words, torch.tensor([words.shape[1]]))
+    assert torch.equal(result.frames, again.frames)  # seeded
+
+
+def test_the_token_model_evaluates_like_the_mixture_model(smoke_run, tokens_run, tmp_path):
+    out = tmp_path / "eval"
+    _run("m2l-eval", f"ckpt_path={tokens_run}", f"roundtrip.m2l_ckpt={smoke_run['run']}", "splits=[test]",
+         "generation.strategy=beam", f"hydra.run.dir={out}")  # fmt: skip
+    results = json.loads((out / "results.json").read_text())
+    assert results["task"] == "l2m" and results["model"] == "l2m_tokens"
+    assert len(results["roundtrip_bleu"]["test"]) == 5
+    assert "kind_fidelity" in results
+
+
+def test_token_model_errors_are_clear(smoke_run, tokenizer_run, tmp_path):
+    bad_key = _run("m2l-train", "experiment=smoke", "task=l2m_tokens", f"model.tokenizer_ckpt={tokenizer_run}",
+                   "+model.generation.topk=3", f"hydra.run.dir={tmp_path / 'a'}", check=False)  # fmt: skip
+    assert bad_key.returncode != 0 and "topk" in bad_key.stderr
+    not_a_tokenizer = _run("m2l-train", "experiment=smoke", "task=l2m_tokens",
+                           f"model.tokenizer_ckpt={smoke_run['run']}", f"hydra.run.dir={tmp_path / 'b'}",
+                           check=False)  # fmt: skip
+    assert not_a_tokenizer.returncode != 0 and "tokenizer" in not_a_tokenizer.stderr
+    other_data = _run("m2l-train", "experiment=smoke", "task=l2m_tokens", f"model.tokenizer_ckpt={tokenizer_run}",
+                      "data.root_features=true", f"hydra.run.dir={tmp_path / 'c'}", check=False)  # fmt: skip
+    assert other_data.returncode != 0 and "root_features" in other_data.stderr

@@ -1,0 +1,158 @@
+"""The motion tokenizer: shapes, padding independence, the EMA codebook and dead-code reset, and a
+short training that reconstructs a motion."""
+
+import pytest
+import torch
+
+from m2l_l2m.models.tokenizer import (
+    EMACodebook,
+    MotionTokenizer,
+    TokenizerConfig,
+    code_lengths,
+    perplexity,
+    reconstruction_loss,
+    with_active_flag,
+)
+
+
+def _tokenizer(levels: int = 1, features: int = 6, seed: int = 0, posture: bool = True) -> MotionTokenizer:
+    torch.manual_seed(seed)
+    cfg = TokenizerConfig(motion_features=features, codes=16, code_size=8, width=16, levels=levels, posture=posture)
+    return MotionTokenizer(cfg)
+
+
+@pytest.mark.parametrize("levels", [1, 2])
+def test_shapes_and_code_counts(levels: int):
+    model = _tokenizer(levels).eval()
+    frames, lengths = torch.randn(3, 13, 6), torch.tensor([13, 9, 1])
+    rebuilt, quantized = model(frames, lengths)
+    assert rebuilt.shape == frames.shape
+    stride = 2**levels
+    assert code_lengths(lengths, stride).tolist() == [-(-n // stride) for n in (13, 9, 1)]
+    tokens = model.encode(frames, lengths)
+    codes, counts = tokens.codes, tokens.counts
+    assert codes.shape == (3, -(-13 // stride)) and counts.tolist() == code_lengths(lengths, stride).tolist()
+    assert torch.equal(codes, quantized.codes)
+    assert (rebuilt[1, 9:] == 0).all() and (rebuilt[2, 1:] == 0).all()
+    torch.testing.assert_close(tokens.posture[1], frames[1, :9].mean(0))
+    decoded = model.decode(tokens)
+    assert decoded.shape == (3, codes.shape[1] * stride, 6)
+    assert (decoded[1, counts[1] * stride :] == 0).all()
+
+
+def test_the_posture_is_added_back_and_required():
+    model = _tokenizer().eval()
+    frames = torch.randn(1, 8, 6) + 5.0
+    tokens = model.encode(frames, torch.tensor([8]))
+    shifted = model.decode(tokens._replace(posture=tokens.posture + 1.0))
+    torch.testing.assert_close(shifted - model.decode(tokens), torch.ones(1, 8, 6))
+    with pytest.raises(ValueError, match="posture"):
+        model.decode(tokens._replace(posture=None))
+    plain = _tokenizer(posture=False).eval()
+    assert plain.encode(frames, torch.tensor([8])).posture is None
+
+
+def test_a_motion_gets_the_same_codes_alone_and_in_a_padded_batch():
+    model = _tokenizer(levels=2).eval()
+    g = torch.Generator().manual_seed(1)
+    short = torch.randn(1, 7, 6, generator=g)
+    batch = torch.cat([short, torch.zeros(1, 12, 6)], dim=1)
+    batch = torch.cat([batch, torch.randn(1, 19, 6, generator=g)])
+    alone = model.encode(short, torch.tensor([7]))
+    together = model.encode(batch, torch.tensor([7, 19]))
+    assert alone.counts.item() == together.counts[0].item() == 2
+    assert torch.equal(alone.codes[0], together.codes[0, :2])
+    torch.testing.assert_close(model.decode(alone)[0], model.decode(together)[0, :8], atol=1e-5, rtol=0)
+
+
+def test_ema_codebook_moves_codes_to_the_mean_of_their_outputs():
+    book = EMACodebook(codes=2, size=2, decay=0.5, dead_after=100)
+    book.train()
+    outputs = torch.tensor([[[1.0, 0.0], [1.2, 0.0], [-1.0, 0.0], [-1.2, 0.0]]])
+    book(outputs, torch.tensor([4]))  # the first batch seeds the codebook from its outputs
+    book.embedding.copy_(torch.tensor([[1.0, 0.0], [-1.0, 0.0]]))
+    book.embedding_sum.copy_(book.embedding)
+    book.cluster_size.fill_(1.0)
+    book(outputs, torch.tensor([4]))
+    # counts: EMA 0.5 * 1 + 0.5 * 2 = 1.5; sums 0.5 * 1 + 0.5 * 2.2 = 1.6 -> 1.6 / 1.5 (Laplace smoothing ~1e-5)
+    torch.testing.assert_close(book.embedding, torch.tensor([[1.6 / 1.5, 0.0], [-1.6 / 1.5, 0.0]]), atol=1e-4, rtol=0)
+    quantized = book.eval()(outputs, torch.tensor([4]))
+    assert quantized.codes.tolist() == [[0, 0, 1, 1]]
+
+
+def test_dead_codes_are_reset_to_encoder_outputs():
+    torch.manual_seed(0)
+    book = EMACodebook(codes=4, size=2, decay=0.9, dead_after=2).train()
+    outputs = torch.tensor([[[5.0, 5.0], [5.1, 5.0]]])
+    book(outputs, torch.tensor([2]))
+    book.embedding.copy_(torch.tensor([[5.0, 5.0], [50.0, 50.0], [60.0, 60.0], [70.0, 70.0]]))
+    book.embedding_sum.copy_(book.embedding)
+    book.unused.zero_()
+    book(outputs, torch.tensor([2]))
+    assert book.unused.tolist() == [0, 1, 1, 1]
+    book(outputs, torch.tensor([2]))  # codes 1-3 unused for 2 steps: reset near the outputs
+    assert book.unused.tolist() == [0, 0, 0, 0]
+    assert (book.embedding - torch.tensor([5.05, 5.0])).abs().max() < 0.2
+
+
+def test_padding_never_enters_the_codebook_update():
+    book = EMACodebook(codes=2, size=1, decay=0.5, dead_after=100).train()
+    book(torch.tensor([[[1.0], [3.0]]]), torch.tensor([2]))
+    book.embedding.copy_(torch.tensor([[1.0], [3.0]]))
+    book.embedding_sum.copy_(book.embedding)
+    book.cluster_size.fill_(1.0)
+    book(torch.tensor([[[1.0], [1000.0]]]), torch.tensor([1]))  # the second step is padding
+    torch.testing.assert_close(book.embedding, torch.tensor([[1.0], [3.0]]), atol=1e-4, rtol=0)
+
+
+def test_reconstruction_loss_masks_padding_and_counts_differences():
+    frames = torch.zeros(1, 4, 2)
+    rebuilt = torch.zeros(1, 4, 2)
+    rebuilt[0, 3] = 100.0  # padding: not counted
+    frame_loss, velocity_loss = reconstruction_loss(rebuilt, frames, torch.tensor([3]), 0.5)
+    assert frame_loss.item() == 0.0 and velocity_loss.item() == 0.0
+    rebuilt[0, 1] = 0.5  # smooth L1 of 0.5 is 0.125; 1 of 6 values
+    frame_loss, velocity_loss = reconstruction_loss(rebuilt, frames, torch.tensor([3]), 0.5)
+    assert frame_loss.item() == pytest.approx(0.125 * 2 / 6)
+    assert velocity_loss.item() == pytest.approx(0.125 * 4 / 4)
+
+
+def test_perplexity_and_usage():
+    codes = torch.tensor([[0, 1, 2, 3, 9, 9]])
+    value, used = perplexity(codes, torch.tensor([4]), 16)
+    assert used == 4 and value == pytest.approx(4.0)
+    assert perplexity(torch.tensor([[5, 5, 5]]), torch.tensor([3]), 16) == (pytest.approx(1.0), 1)
+
+
+def test_with_active_flag():
+    flagged = with_active_flag(torch.ones(2, 3, 1), torch.tensor([3, 1]))
+    assert flagged[..., -1].tolist() == [[1, 1, 1], [1, 0, 0]]
+
+
+def test_bad_sizes_are_refused_naming_the_key():
+    with pytest.raises(ValueError, match="model.net.codes"):
+        TokenizerConfig(motion_features=4, codes=0)
+    with pytest.raises(ValueError, match="model.net.decay"):
+        TokenizerConfig(motion_features=4, decay=1.0)
+
+
+def test_a_few_steps_of_training_reconstruct_a_motion():
+    torch.manual_seed(0)
+    t = torch.arange(24, dtype=torch.float32) / 10
+    motion = torch.stack([torch.sin(2 * torch.pi * t * f) for f in (0.5, 1.0, 0.8, 0.3)], dim=1)[None]
+    lengths = torch.tensor([24])
+    model = MotionTokenizer(TokenizerConfig(motion_features=4, codes=32, code_size=8, width=32, dead_after=5))
+    optimiser = torch.optim.Adam(model.parameters(), lr=3e-3)
+    first = None
+    for _ in range(150):
+        rebuilt, quantized = model(motion, lengths)
+        frame_loss, velocity_loss = reconstruction_loss(rebuilt, motion, lengths, 0.5)
+        loss = frame_loss + 0.5 * velocity_loss + 0.02 * quantized.commitment
+        first = first if first is not None else loss.item()
+        optimiser.zero_grad()
+        loss.backward()
+        optimiser.step()
+    model.eval()
+    rebuilt = model.decode(model.encode(motion, lengths))[:, :24]
+    rmse = (rebuilt - motion).pow(2).mean().sqrt().item()
+    assert rmse < 0.15, rmse  # the motion's own std is about 0.7
