@@ -9,6 +9,7 @@ import torch
 from helpers import SMALL_NET
 from helpers import run_tool as _run
 
+from m2l_l2m.data.synthetic import attributes
 from m2l_l2m.metrics.bleu import corpus_bleu
 
 
@@ -141,7 +142,12 @@ def test_l2m_evaluation_writes_tables_3_and_4(smoke_run, l2m_run):
         fidelity = results["kind_fidelity"][split]
         assert fidelity["n"] == len(rows) and 0.0 <= fidelity["rank1"] <= fidelity["any"] <= 1.0
         assert sum(fidelity["predicted"].values()) == len(rows)
+        assert 0.0 <= fidelity["all"] <= fidelity["rank1"]
         assert "all" in results["generated_vs_recorded"][split]
+        spread = results["rank_spread"][split]
+        assert spread["ranks"] >= 0 and spread["ratio"] == pytest.approx(spread["ranks"] / spread["recorded"])
+        counts = results["count_fidelity"][split]
+        assert counts["n"] <= sum(attributes(r["sentence"])["count"] is not None for r in rows)
     assert "Kind fidelity" in result.stdout
 
 

@@ -131,9 +131,9 @@ def test_the_joint_angle_judge_of_a_root_model_is_the_judge_of_a_plain_one(dm, t
     plain.setup()
     motions, _ = recorded_motions(plain, "test")
     assert train_kind_judge(dm, 44).predict(motions) == train_kind_judge(plain).predict(motions)
-    score = {"rank1": 0.25, "any": 0.5, "n": 4, "predicted": {"walk": 3, "run": 1}}
+    score = {"rank1": 0.25, "any": 0.5, "all": 0.0, "n": 4, "predicted": {"walk": 3, "run": 1}}
     table = "\n".join(fidelity_markdown({"kind_fidelity": {"test": score}, "kind_fidelity_joints": {"test": score}}))
-    assert "| Test, joint angles only | 25.0% | 50.0% | 4 | walk 3, run 1 |" in table
+    assert "| Test, joint angles only | 25.0% | 50.0% | 0.0% | 4 | walk 3, run 1 |" in table
 
 
 def test_m2l_eval_judges_a_root_model_with_a_plain_judge(dm, smoke_run, tmp_path: Path):
