@@ -147,8 +147,9 @@ def beam_search(
         if log_probs.shape[-1] < w:
             raise ValueError(f"beam width {w} exceeds the vocabulary ({log_probs.shape[-1]} tokens)")
         log_probs[:, list(banned)] = float("-inf")
-        inputs = (torch.arange(b * w, device=device) if held is None else held) // w
-        limit_lengths(log_probs, t, inputs, eos_id, min_length, stop_at)
+        if stop_at is not None or isinstance(min_length, torch.Tensor) or t < min_length:  # else nothing to limit
+            inputs = (torch.arange(b * w, device=device) if held is None else held) // w
+            limit_lengths(log_probs, t, inputs, eos_id, min_length, stop_at)
         row_lp, row_tokens = log_probs.topk(w, dim=1)
         if held is not None:  # rows that left the batch are finished: they offer PAD at no cost
             row_lp = frozen.expand(b * w, w).clone().index_copy_(0, held, row_lp)
