@@ -1,0 +1,49 @@
+"""m2l compare: language-to-motion evaluations side by side."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from m2l_l2m.analysis.compare import comparison_markdown, load_results, summary_row
+
+
+def _results(bleu: float, judge: float) -> dict:
+    return {
+        "task": "l2m",
+        "roundtrip_bleu": {"test": [bleu, 0.1, 0.1, 0.1, 0.1]},
+        "relative": {"test": [0.9, 0.5, 0.5, 0.5, 0.5]},
+        "semantic_accuracy": {
+            "test": {"kind": 0.5, "side": 0.25, "side_named": 4, "direction": None, "direction_named": 0}
+        },  # fmt: skip
+        "kind_fidelity": {"test": {"rank1": judge, "all": 0.1}},
+        "generated_vs_recorded": {
+            "test": {
+                "walk": {"ratio": {"mean_abs_velocity": 1.2, "duration": 0.5}},
+                "run": {"ratio": {"mean_abs_velocity": 3.0, "duration": 1.0}},
+                "all": {},
+            }
+        },  # fmt: skip
+        "count_fidelity": {"test": {"generated": 0.5, "n": 8}},
+        "rank_spread": {"test": {"ratio": 0.456}},
+    }
+
+
+def test_a_column_per_model_and_a_row_per_measure():
+    row = summary_row(_results(0.25, 0.3), "test")
+    assert row["bleu"] == "0.2500" and row["relative"] == "90.0 %" and row["side"] == "25.0 % (4)"
+    assert row["direction"] == "-" and row["judge_joints"] == "30.0 %"  # no joints-only judge: the judge's
+    assert row["velocity"] == "1 of 2" and row["duration"] == "1 of 2"
+    assert row["count"] == "50.0 % of 8" and row["spread"] == "0.46"
+    table = comparison_markdown([("a", _results(0.25, 0.3)), ("b", _results(0.5, 0.7))])
+    lines = table.splitlines()
+    assert lines[0] == "| test | a | b |" and lines[2] == "| round trip BLEU-4, rank 1 | 0.2500 | 0.5000 |"
+    assert "| independent judge, rank 1 | 30.0 % | 70.0 % |" in lines
+
+
+def test_only_language_to_motion_evaluations_are_compared(tmp_path: Path):
+    with pytest.raises(FileNotFoundError, match="no results.json"):
+        load_results(tmp_path)
+    (tmp_path / "results.json").write_text(json.dumps({"task": "m2l"}))
+    with pytest.raises(ValueError, match="'m2l'"):
+        load_results(tmp_path)
