@@ -1,5 +1,6 @@
 """Shared fixtures: small releases built from the real MMM files, a tiny synthetic corpus, and the
-smoke checkpoints of both directions trained once per session by the command-line tools."""
+smoke checkpoints of both directions, the tokenizer and the token model, each trained once per
+session by the command-line tools when a test asks for it."""
 
 from __future__ import annotations
 
@@ -42,4 +43,22 @@ def l2m_run(smoke_run) -> Path:
     run = smoke_run["root"] / "l2m"
     _run("m2l-train", "experiment=smoke", "task=l2m", f"roundtrip.m2l_ckpt={smoke_run['run']}/checkpoints/last.ckpt",
          f"paths.output_root={smoke_run['out']}", f"hydra.run.dir={run}")  # fmt: skip
+    return run
+
+
+@pytest.fixture(scope="session")
+def tokenizer_run(smoke_run) -> Path:
+    run = smoke_run["root"] / "tokenizer"
+    _run("m2l-train", "experiment=smoke", "task=tokenizer", "data.val_views=[annotations]", "callbacks.tsne=null",
+         "callbacks.generated_motions=null", f"paths.output_root={smoke_run['out']}",
+         f"hydra.run.dir={run}")  # fmt: skip
+    return run
+
+
+@pytest.fixture(scope="session")
+def tokens_run(smoke_run, tokenizer_run) -> Path:
+    run = smoke_run["root"] / "l2m_tokens"
+    _run("m2l-train", "experiment=smoke", "task=l2m_tokens", f"model.tokenizer_ckpt={tokenizer_run}",
+         f"roundtrip.m2l_ckpt={smoke_run['run']}", "callbacks.tsne=null", f"paths.output_root={smoke_run['out']}",
+         f"hydra.run.dir={run}")  # fmt: skip
     return run

@@ -2,32 +2,11 @@
 as a user runs them: training, the checkpoint that generates alone, evaluation, and clear errors."""
 
 import json
-from pathlib import Path
 
-import pytest
 import torch
 from helpers import run_tool as _run
 
 from m2l_l2m.checkpoints import load_module
-
-QUIET = ["callbacks.tsne=null", "callbacks.generated_motions=null"]
-
-
-@pytest.fixture(scope="module")
-def tokenizer_run(smoke_run) -> Path:
-    run = smoke_run["root"] / "tokenizer"
-    _run("m2l-train", "experiment=smoke", "task=tokenizer", "data.val_views=[annotations]", *QUIET,
-         f"paths.output_root={smoke_run['out']}", f"hydra.run.dir={run}")  # fmt: skip
-    return run
-
-
-@pytest.fixture(scope="module")
-def tokens_run(smoke_run, tokenizer_run) -> Path:
-    run = smoke_run["root"] / "l2m_tokens"
-    _run("m2l-train", "experiment=smoke", "task=l2m_tokens", f"model.tokenizer_ckpt={tokenizer_run}",
-         f"roundtrip.m2l_ckpt={smoke_run['run']}", "callbacks.tsne=null", f"paths.output_root={smoke_run['out']}",
-         f"hydra.run.dir={run}")  # fmt: skip
-    return run
 
 
 def test_the_tokenizer_trains_and_reports_its_codebook(tokenizer_run):

@@ -1,5 +1,5 @@
-"""``m2l bench decode|generate|train``: benchmarks that print figures (the timing code is in
-:mod:`m2l_l2m.cli.bench` and :mod:`m2l_l2m.perf.train_bench`)."""
+"""``m2l bench decode|generate|train|demo``: benchmarks that print figures (the timing code is in
+:mod:`m2l_l2m.cli.bench`, :mod:`m2l_l2m.perf.train_bench` and :mod:`m2l_l2m.perf.demo_load`)."""
 
 from __future__ import annotations
 
@@ -39,6 +39,24 @@ def cmd_bench_train(args: argparse.Namespace) -> int:
     else:
         print_train_bench(result)
     return 0
+
+
+def cmd_bench_demo(args: argparse.Namespace) -> int:
+    import tempfile
+    from pathlib import Path
+
+    from m2l_l2m.perf.demo_load import load_demo, print_load_report
+
+    page_args = [*(["--m2l", args.m2l] if args.m2l else []), *(["--l2m", *args.l2m] if args.l2m else []),
+                 "--concurrency", str(args.concurrency), "--max-wait", str(args.max_wait)]  # fmt: skip
+    workdir = Path(args.workdir) if args.workdir else Path(tempfile.mkdtemp(prefix="m2l-demo-load-"))
+    report = load_demo(page_args, workdir, clients=args.clients, calls=args.calls, width=args.width,
+                       bound_mb=args.max_workdir_mb)  # fmt: skip
+    if args.json:
+        print(json.dumps(report.as_dict()))
+    else:
+        print_load_report(report)
+    return 0 if not report.failed and report.alive_after and not report.left_behind else 1
 
 
 def add_commands(commands: argparse._SubParsersAction) -> None:
@@ -81,3 +99,17 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     train.add_argument("--compile", action="store_true", help="l2m: the LN-GRU steps through torch.compile")
     train.add_argument("--threads", type=int, default=None)
     train.set_defaults(func=cmd_bench_train)
+    demo = bench.add_parser("demo", help="the demo page under load: clients at once, its memory and work "
+                            "directory, the time a SIGTERM takes to stop it (example: m2l bench demo --clients 4 "
+                            "--calls 12 --max-workdir-mb 4)")  # fmt: skip
+    demo.add_argument("--json", action="store_true")
+    demo.add_argument("--m2l", default=None, help="as m2l demo (default: the newest make-train run's)")
+    demo.add_argument("--l2m", nargs="+", default=None, help="as m2l demo (default: the newest make-train run's)")
+    demo.add_argument("--clients", type=int, default=4)
+    demo.add_argument("--calls", type=int, default=12, help="generations in all, shared among the clients")
+    demo.add_argument("--width", type=int, default=5, help="motions per generation")
+    demo.add_argument("--max-workdir-mb", type=float, default=4.0)
+    demo.add_argument("--concurrency", type=int, default=1)
+    demo.add_argument("--max-wait", type=float, default=600.0, help="seconds (high: a load test wants answers)")
+    demo.add_argument("--workdir", default=None, help="the page's work directory (default: a temporary folder)")
+    demo.set_defaults(func=cmd_bench_demo)

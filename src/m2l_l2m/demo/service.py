@@ -5,9 +5,12 @@ bad input is a message in it, never an exception (the server stays up)."""
 from __future__ import annotations
 
 import multiprocessing
+import os
 import tempfile
+import threading
 import time
 import zipfile
+from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,20 +19,23 @@ from typing import Any
 import torch
 
 from m2l_l2m.data.errors import DataFormatError
+from m2l_l2m.demo.workdir import MB, AnswerStore
 
 MAX_UPLOAD_BYTES = 16 * 2**20  # a 30 s KIT-ML motion is about 1 MiB of MMM XML
 MAX_WIDTH = 10
 MAX_CORPUS_CHOICES = 200
+ARCHIVE_NAME = "motions_mmm.zip"
 
 
 @dataclass
 class RankedMotion:
-    """One generated motion: its rank, log-likelihood, length, MMM file, animation and round-trip text."""
+    """One generated motion: its rank, log-likelihood, length, MMM file's name in the answer's zip,
+    animation and round-trip text."""
 
     rank: int
     log_likelihood: float
     seconds: float
-    mmm: Path
+    mmm: str
     animation: Path
     description: str | None = None
 
@@ -46,6 +52,7 @@ class GenerateAnswer:
     motions: list[RankedMotion] = field(default_factory=list)
     archive: Path | None = None  # a zip of the MMM files
     seconds: float = 0.0
+    generator: str = ""  # the name of the model that wrote them
 
 
 @dataclass
@@ -58,10 +65,28 @@ class DescribeAnswer:
     seconds: float = 0.0
 
 
-class DemoService:
-    """The two models behind the page (either may be None) and the corpus the m2l model was trained on.
+GENERATOR_LABELS = {"L2MModule": "mixture density", "L2MTokensModule": "motion tokens"}
 
+
+def generator_label(module: Any, run: str | Path | None = None) -> str:
+    """How the page names a language-to-motion model: its kind, and the run it comes from."""
+    kind = GENERATOR_LABELS.get(type(module).__name__, type(module).__name__)
+    return f"{kind} ({Path(run).name})" if run else kind
+
+
+class DemoService:
+    """The models behind the page and the corpus the describer was trained on.
+
+    :param l2m_module: a language-to-motion module, or several by the name the page shows them
+        under (the first is the default); None for none.
+    :param m2l_module: the motion-to-language module of the Describe tab, also the first one tried
+        for the round trip; None for none.
+    :param roundtrip_describers: more motion-to-language modules; each generator's round trip uses the
+        first of ``m2l_module`` and these that reads what it writes (a root-block describer cannot
+        read a generator without the root block).
     :param workdir: where answers' files go (one folder per answer); a temporary folder when None.
+    :param max_workdir_mb: the answers' size limit in MB (None: none); see :class:`AnswerStore`.
+    :param keep_minutes: answers older than this are removed (None: kept).
     """
 
     def __init__(
@@ -72,26 +97,42 @@ class DemoService:
         corpus: str | Path | None = None,
         fps: float = 10.0,
         render_workers: int = 0,
+        roundtrip_describers: Sequence[Any] = (),
+        max_workdir_mb: float | None = None,
+        keep_minutes: float | None = None,
     ) -> None:
-        if l2m_module is None and m2l_module is None:
+        generators = l2m_module if isinstance(l2m_module, Mapping) else (
+            {generator_label(l2m_module): l2m_module} if l2m_module is not None else {})  # fmt: skip
+        if not generators and m2l_module is None:
             raise ValueError("the demo needs at least one checkpoint (--l2m or --m2l)")
-        if l2m_module is not None and m2l_module is not None:
-            from m2l_l2m.lit.l2m_module import check_judge
-
-            check_judge(l2m_module.layout, m2l_module.layout)  # the round-trip descriptions need it
-        self.l2m, self.m2l, self.fps = l2m_module, m2l_module, fps
-        self.workdir = Path(workdir) if workdir else Path(tempfile.mkdtemp(prefix="m2l-demo-"))
-        self.workdir.mkdir(parents=True, exist_ok=True)
+        self.generators: dict[str, Any] = dict(generators)
+        self.default_generator = next(iter(self.generators), None)
+        self.l2m = self.generators.get(self.default_generator) if self.default_generator else None
+        self.m2l, self.fps = m2l_module, fps
+        describers = [d for d in (m2l_module, *roundtrip_describers) if d is not None]
+        self.roundtrip = {name: _first_reader(module, describers) for name, module in self.generators.items()}
+        workdir = Path(workdir) if workdir else Path(tempfile.mkdtemp(prefix="m2l-demo-"))
+        self.store = AnswerStore(
+            workdir,
+            max_bytes=int(max_workdir_mb * MB) if max_workdir_mb is not None else None,
+            keep_seconds=keep_minutes * 60 if keep_minutes is not None else None,
+        )
+        self.workdir = self.store.root
         self.corpus = Path(corpus) if corpus else None
         self._corpus_ids: list[tuple[str, str]] | None = None
-        self._count = 0
         # matplotlib draws one figure at a time per process: W animations render in parallel in
-        # worker processes (spawned once, warmed up at start), or here with render_workers=0
+        # worker processes (spawned once, warmed up at start; each ends itself when this process
+        # is gone), or here with render_workers=0
         self._pool = None
         if render_workers > 0:
-            self._pool = ProcessPoolExecutor(render_workers, mp_context=multiprocessing.get_context("spawn"))
+            self._pool = ProcessPoolExecutor(render_workers, mp_context=multiprocessing.get_context("spawn"),
+                                             initializer=_end_with_parent, initargs=(os.getpid(),))  # fmt: skip
             for future in [self._pool.submit(_warm_up) for _ in range(render_workers)]:
                 future.result()
+
+    def worker_pids(self) -> list[int]:
+        """Process IDs of the render workers (empty without them)."""
+        return list(getattr(self._pool, "_processes", None) or {}) if self._pool is not None else []
 
     def _render(self, jobs: list[tuple[Any, Path]]) -> None:
         """Animate each (clip, path) into its GIF."""
@@ -104,59 +145,73 @@ class DemoService:
         for future in [self._pool.submit(render_animation, [clip], path, self.fps) for clip, path in jobs]:
             future.result()
 
-    def _answer_folder(self, kind: str) -> Path:
-        self._count += 1
-        folder = self.workdir / f"{kind}_{self._count:05d}"
-        folder.mkdir(parents=True, exist_ok=True)
-        return folder
-
     # -- language to motion -------------------------------------------------------------------------
-    def generate(self, sentence: str, width: int = 5, seed: int = 0) -> GenerateAnswer:
-        """W ranked motions of a sentence, each animated, with its round-trip description."""
-        from m2l_l2m.analysis.render import clip_from_mmm
-        from m2l_l2m.data.mmm import write_mmm
+    def generate(
+        self, sentence: str, width: int = 5, seed: int = 0, generator: str | None = None, visitor: str | None = None
+    ) -> GenerateAnswer:
+        """W ranked motions of a sentence by ``generator`` (a name of :attr:`generators`; None: the
+        default), each animated, with its round-trip description. ``visitor`` (the page's session)
+        keeps its download while the visitor stays."""
         from m2l_l2m.data.text import tokenize
-        from m2l_l2m.decoding.generate import to_mmm, to_radians
 
         started = time.perf_counter()
-        if self.l2m is None:
+        if not self.generators:
             return GenerateAnswer("No language-to-motion checkpoint is loaded (start the demo with --l2m).")
+        name = generator or self.default_generator
+        if name not in self.generators:
+            return GenerateAnswer(f"No generator named {name!r}; this page has: {', '.join(self.generators)}.")
+        l2m, describer = self.generators[name], self.roundtrip[name]
         tokens = tokenize(sentence or "")
         if not tokens:
             return GenerateAnswer("Type a sentence first, e.g. “a person walks forward slowly”.")
-        unknown = list(dict.fromkeys(self.l2m.vocab.unknown(tokens)))  # each once, in order
+        unknown = list(dict.fromkeys(l2m.vocab.unknown(tokens)))  # each once, in order
         if set(tokens) <= set(unknown):
             return GenerateAnswer(f"None of the words are in the model's vocabulary ({', '.join(unknown)}); "
                                   "try one of the examples.", unknown)  # fmt: skip
         width = int(min(max(int(width), 1), MAX_WIDTH))
-        ids = torch.tensor([self.l2m.vocab.encode(tokens)])
+        ids = torch.tensor([l2m.vocab.encode(tokens)])
         lengths = torch.tensor([ids.shape[1]])
         settings = {"width": width, "seed": int(seed)}
         with torch.no_grad():
-            if self.m2l is not None:
-                result, described = self.l2m.generate_and_describe(ids, lengths, self.m2l, **settings)
+            if describer is not None:
+                result, described = l2m.generate_and_describe(ids, lengths, describer, **settings)
                 descriptions: list[str | None] = [d.text for d in described[0]]
             else:
-                result, descriptions = self.l2m.generate(ids, lengths, **settings), [None] * width
-        folder = self._answer_folder("generate")
-        layout = self.l2m.layout
+                result, descriptions = l2m.generate(ids, lengths, **settings), [None] * width
+        folder = self.store.new_folder("generate")
+        try:
+            motions, archive = self._write_motions(result, l2m, descriptions, folder)
+        finally:
+            self.store.finish(folder, visitor, keep=(ARCHIVE_NAME,))
+        message = f"not in the vocabulary (read as unknown): {', '.join(unknown)}" if unknown else ""
+        return GenerateAnswer(message, unknown, motions, archive, time.perf_counter() - started, name)
+
+    def _write_motions(
+        self, result: Any, l2m: Any, descriptions: list[str | None], folder: Path
+    ) -> tuple[list[RankedMotion], Path]:
+        """The ranked motions of one sentence as MMM files, GIFs and a zip in ``folder``."""
+        from m2l_l2m.analysis.render import clip_from_mmm
+        from m2l_l2m.data.mmm import write_mmm
+        from m2l_l2m.decoding.generate import to_mmm, to_radians
+
+        layout = l2m.layout
         motions, jobs = [], []
         for k in range(result.frames.shape[1]):
             frames = max(int(result.lengths[0, k]), 1)
-            motion = to_mmm(to_radians(result.frames[0, k], frames, self.l2m.norm), layout)
+            motion = to_mmm(to_radians(result.frames[0, k], frames, l2m.norm), layout)
             mmm = folder / f"rank{k + 1}_mmm.xml"
             write_mmm(motion, mmm)
-            ranked = RankedMotion(k + 1, float(result.scores[0, k]), frames / 10, mmm, folder / f"rank{k + 1}.gif",
-                                  descriptions[k])  # fmt: skip
+            ranked = RankedMotion(k + 1, float(result.scores[0, k]), frames / 10, mmm.name,
+                                  folder / f"rank{k + 1}.gif", descriptions[k])  # fmt: skip
             jobs.append((clip_from_mmm(motion, f"{k + 1}. log p {ranked.log_likelihood:.0f}"), ranked.animation))
             motions.append(ranked)
         self._render(jobs)
-        archive = folder / "motions_mmm.zip"
+        archive = folder / ARCHIVE_NAME
         with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as z:
             for m in motions:
-                z.write(m.mmm, m.mmm.name)
-        message = f"not in the vocabulary (read as unknown): {', '.join(unknown)}" if unknown else ""
-        return GenerateAnswer(message, unknown, motions, archive, time.perf_counter() - started)
+                z.write(folder / m.mmm, m.mmm)
+                (folder / m.mmm).unlink()  # only the zip is offered: 100 Hz XML is 3/5 of an answer's bytes
+        return motions, archive
 
     # -- motion to language -------------------------------------------------------------------------
     def corpus_choices(self) -> list[tuple[str, str]]:
@@ -174,7 +229,7 @@ class DemoService:
         return self._corpus_ids
 
     def describe(
-        self, upload: str | Path | None = None, corpus_id: str | None = None, width: int = 5
+        self, upload: str | Path | None = None, corpus_id: str | None = None, width: int = 5, visitor: str | None = None
     ) -> DescribeAnswer:
         """Ranked descriptions of an uploaded MMM file, or of a motion of the corpus (with its annotations)."""
         from m2l_l2m.analysis.render import clip_from_mmm, render_animation
@@ -205,16 +260,55 @@ class DemoService:
         motion, lengths = pad_motions([torch.from_numpy(features)])  # + the active flag
         with torch.no_grad():
             ranked = self.m2l.describe(motion, lengths, width=width)[0]
-        folder = self._answer_folder("describe")
-        animation = render_animation([clip_from_mmm(item.motion, item.id)], folder / f"{item.id}.gif", fps=self.fps)
+        folder = self.store.new_folder("describe")
+        try:
+            animation = render_animation([clip_from_mmm(item.motion, item.id)], folder / f"{item.id}.gif", fps=self.fps)
+        finally:
+            self.store.finish(folder, visitor)
         return DescribeAnswer("", item.id, [(d.text, d.log_prob) for d in ranked], Path(animation),
                               item.annotations if corpus_id else None, time.perf_counter() - started)  # fmt: skip
 
-    def close(self) -> None:
-        """Stop the render workers."""
-        if self._pool is not None:
-            self._pool.shutdown(cancel_futures=True)
-            self._pool = None
+    def close(self, timeout: float = 1.0) -> None:
+        """Stop the render workers now (a drawing in progress is dropped): SIGTERM, then SIGKILL for
+        any still alive after ``timeout`` seconds."""
+        if self._pool is None:
+            return
+        processes = list((getattr(self._pool, "_processes", None) or {}).values())
+        for process in processes:
+            process.terminate()
+        deadline = time.monotonic() + timeout
+        for process in processes:
+            process.join(max(deadline - time.monotonic(), 0.0))
+            if process.is_alive():
+                process.kill()
+                process.join(1.0)
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        self._pool = None
+
+
+def _first_reader(generator: Any, describers: list[Any]) -> Any:
+    """The first describer that reads what ``generator`` writes, or None."""
+    from m2l_l2m.lit.l2m_module import check_judge
+
+    for describer in describers:
+        try:
+            check_judge(generator.layout, describer.layout)
+        except ValueError:
+            continue
+        return describer
+    return None
+
+
+def _end_with_parent(parent: int, poll_seconds: float = 0.5) -> None:
+    """In a render worker: end it as soon as the demo process ``parent`` is gone (killed, crashed),
+    so that no worker outlives the page."""
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(poll_seconds)
+        os._exit(0)
+
+    threading.Thread(target=watch, name="end-with-parent", daemon=True).start()
 
 
 def _warm_up() -> None:

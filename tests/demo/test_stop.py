@@ -1,0 +1,50 @@
+"""Stopping ``m2l demo``: SIGTERM or Ctrl-C ends the page and every process it started within
+seconds, and its render workers end themselves when the page is killed outright."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("gradio", reason="the demo extra (gradio) is not installed")
+from m2l_l2m.perf.demo_load import alive, free_port, process_tree, start_page  # noqa: E402
+
+STOPPED_WITHIN_S = 5.0
+
+
+def _start_page(smoke_run, l2m_run, tmp_path: Path) -> tuple[subprocess.Popen, set[int]]:
+    """A running ``m2l demo`` (smoke checkpoints) once it answers on its port, and its children."""
+    args = ["--m2l", str(smoke_run["run"]), "--l2m", str(l2m_run), "--workdir", str(tmp_path / "work")]
+    page = start_page(args, free_port(), timeout=180)
+    children = process_tree(page.pid) - {page.pid}
+    assert len(children) >= 2, "the page should have started its two render workers"
+    return page, children
+
+
+@pytest.mark.parametrize("stop", [signal.SIGTERM, signal.SIGINT])
+def test_a_stopped_page_leaves_no_process_behind(smoke_run, l2m_run, tmp_path: Path, stop: int):
+    page, children = _start_page(smoke_run, l2m_run, tmp_path)
+    page.send_signal(stop)
+    started = time.monotonic()
+    try:
+        page.wait(timeout=STOPPED_WITHIN_S + 5)
+    finally:
+        page.kill()
+    while alive(children) and time.monotonic() - started < STOPPED_WITHIN_S:
+        time.sleep(0.1)
+    assert page.returncode == 0, page.stderr.read()[-2000:]
+    assert alive(children) == set(), f"still running {time.monotonic() - started:.1f} s after the signal"
+
+
+def test_render_workers_end_themselves_when_the_page_is_killed(smoke_run, l2m_run, tmp_path: Path):
+    page, children = _start_page(smoke_run, l2m_run, tmp_path)
+    page.kill()  # SIGKILL: no chance to clean up
+    page.wait(10)
+    started = time.monotonic()
+    while alive(children) and time.monotonic() - started < STOPPED_WITHIN_S:
+        time.sleep(0.1)
+    assert alive(children) == set()
