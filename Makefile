@@ -24,17 +24,19 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP) ## create .venv and install the package with its dev tools (quick when done)
 
-train: setup ## both directions on the embedded synthetic corpus, the root-block describer, the tokenizer and the token model: train, evaluate, compare (outputs/make_train/)
+train: setup ## both directions on the embedded synthetic corpus, the root-block describer, the protocol's evaluator, the tokenizer and the token model: train, evaluate, compare (outputs/make_train/)
 	WANDB_MODE=$${WANDB_MODE:-offline} $(BIN)/m2l-train experiment=synthetic_m2l hydra.run.dir=$(RUN_DIR)/m2l
 	$(BIN)/m2l-eval ckpt_path=$(RUN_DIR)/m2l hydra.run.dir=$(RUN_DIR)/m2l/eval
 	WANDB_MODE=$${WANDB_MODE:-offline} $(BIN)/m2l-train experiment=synthetic_root_m2l hydra.run.dir=$(RUN_DIR)/m2l_root
 	$(BIN)/m2l-eval ckpt_path=$(RUN_DIR)/m2l_root hydra.run.dir=$(RUN_DIR)/m2l_root/eval
+	WANDB_MODE=$${WANDB_MODE:-offline} $(BIN)/m2l-train experiment=synthetic_evaluator hydra.run.dir=$(RUN_DIR)/evaluator
+	$(BIN)/m2l-eval ckpt_path=$(RUN_DIR)/evaluator hydra.run.dir=$(RUN_DIR)/evaluator/eval
 	WANDB_MODE=$${WANDB_MODE:-offline} $(BIN)/m2l-train experiment=synthetic_l2m roundtrip.m2l_ckpt=$(RUN_DIR)/m2l hydra.run.dir=$(RUN_DIR)/l2m
-	$(BIN)/m2l-eval ckpt_path=$(RUN_DIR)/l2m roundtrip.m2l_ckpt=$(RUN_DIR)/m2l hydra.run.dir=$(RUN_DIR)/l2m/eval
+	$(BIN)/m2l-eval ckpt_path=$(RUN_DIR)/l2m roundtrip.m2l_ckpt=$(RUN_DIR)/m2l protocol.evaluator=$(RUN_DIR)/evaluator hydra.run.dir=$(RUN_DIR)/l2m/eval
 	WANDB_MODE=$${WANDB_MODE:-offline} $(BIN)/m2l-train experiment=synthetic_tokenizer hydra.run.dir=$(RUN_DIR)/tokenizer
 	$(BIN)/m2l-eval ckpt_path=$(RUN_DIR)/tokenizer roundtrip.m2l_ckpt=$(RUN_DIR)/m2l_root hydra.run.dir=$(RUN_DIR)/tokenizer/eval
 	WANDB_MODE=$${WANDB_MODE:-offline} $(BIN)/m2l-train experiment=synthetic_l2m_tokens model.tokenizer_ckpt=$(RUN_DIR)/tokenizer roundtrip.m2l_ckpt=$(RUN_DIR)/m2l_root hydra.run.dir=$(RUN_DIR)/l2m_tokens
-	$(BIN)/m2l-eval ckpt_path=$(RUN_DIR)/l2m_tokens roundtrip.m2l_ckpt=$(RUN_DIR)/m2l_root hydra.run.dir=$(RUN_DIR)/l2m_tokens/eval
+	$(BIN)/m2l-eval ckpt_path=$(RUN_DIR)/l2m_tokens roundtrip.m2l_ckpt=$(RUN_DIR)/m2l_root protocol.evaluator=$(RUN_DIR)/evaluator hydra.run.dir=$(RUN_DIR)/l2m_tokens/eval
 	$(BIN)/m2l compare $(RUN_DIR)/l2m/eval $(RUN_DIR)/l2m_tokens/eval --names "mixture density (l2m)" "motion tokens (l2m_tokens)" --out $(RUN_DIR)/comparison.md
 
 test: setup ## the default test suite (no slow tests)

@@ -31,6 +31,12 @@ decoding:                # motion to language; null: the checkpoint's own settin
   width: null
   max_length: null
   length_penalty: null
+protocol:                # language to motion: the field's protocol (R-precision, FID, ...; protocol.json)
+  evaluator: null        # a text-motion evaluator checkpoint or run folder (m2l-train experiment=synthetic_evaluator)
+  split: test            # its sentences (must be among `splits`)
+  repeats: 20            # each measure repeated, mean and 95 % interval
+  mm_sentences: 32       # MultiModality: sentences ...
+  mm_generations: 20     # ... and generations of each
 bootstrap:               # motion to language: intervals of rank-1 BLEU and its ratio to the nearest neighbour
   resamples: 1000        # resamples of the split's motions (percentile bootstrap)
   level: 0.95

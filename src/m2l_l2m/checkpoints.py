@@ -66,13 +66,15 @@ def read_checkpoint_info(path: str | Path) -> dict[str, Any]:
     return info
 
 
-_DIRECTIONS = {"m2l": "motion-to-language", "l2m": "language-to-motion", "tokenizer": "motion tokenizer"}
+_DIRECTIONS = {"m2l": "motion-to-language", "l2m": "language-to-motion", "tokenizer": "motion tokenizer",
+               "evaluator": "text-motion evaluator"}  # fmt: skip
 # each checkpoint task: its LightningModule (module, class) and the direction it serves
 _MODULES = {
     "m2l": ("m2l_l2m.lit.m2l_module", "M2LModule", "m2l"),
     "l2m": ("m2l_l2m.lit.l2m_module", "L2MModule", "l2m"),
     "l2m_tokens": ("m2l_l2m.lit.l2m_tokens_module", "L2MTokensModule", "l2m"),
     "tokenizer": ("m2l_l2m.lit.tokenizer_module", "TokenizerModule", "tokenizer"),
+    "evaluator": ("m2l_l2m.lit.evaluator_module", "EvaluatorModule", "evaluator"),
 }
 
 

@@ -47,3 +47,17 @@ def test_only_language_to_motion_evaluations_are_compared(tmp_path: Path):
     (tmp_path / "results.json").write_text(json.dumps({"task": "m2l"}))
     with pytest.raises(ValueError, match="'m2l'"):
         load_results(tmp_path)
+
+
+def test_the_protocol_rows_come_from_an_evaluation_with_an_evaluator():
+    results = _results(0.25, 0.3)
+    assert summary_row(results, "test")["r_precision"] == "-"  # evaluated without protocol.evaluator
+    est = lambda m: {"mean": m, "interval": 0.01}  # noqa: E731
+    results["protocol"] = {"split": "test", "real": {"top1": est(0.5), "top3": est(0.9), "fid": est(0.02)},
+                           "models": {"l2m": {"top1": est(0.25), "top3": est(0.6), "fid": est(1.5),
+                                              "multimodality": est(0.3)}}}  # fmt: skip
+    row = summary_row(results, "test")
+    assert row["r_precision"] == "0.250 / 0.600 (0.500 / 0.900)"
+    assert row["fid"] == "1.500 (0.020)" and row["multimodality"] == "0.300"
+    results["protocol"]["split"] = "train"
+    assert summary_row(results, "test")["fid"] == "-"

@@ -59,12 +59,18 @@ def test_smoke_evaluation_writes_the_tables(smoke_run):
         assert interval["value"] == pytest.approx(results["bleu"][split][0], abs=1e-6)
         assert 0.0 <= interval["low"] <= interval["high"] <= 1.0 and sure["resamples"] == 1000
         assert sure["reference_agreement"]["rows"] > 0
+        captions = results["captions"][split]
+        assert set(captions) == {"bleu1", "bleu4", "rouge_l", "cider"}
+        assert captions["bleu4"] == pytest.approx(results["bleu"][split][0], abs=1e-6)  # the same rank-1 BLEU-4
+        assert captions["bleu1"] >= captions["bleu4"] and 0.0 <= captions["rouge_l"] <= 1.0 and captions["cider"] >= 0
+        assert results["rouge_l"][split] == captions["rouge_l"] and results["cider"][split] == captions["cider"]
     lines = [json.loads(line) for line in (out / "hypotheses.jsonl").read_text().splitlines()]
     assert {line["split"] for line in lines} == {"train", "test"}
     for line in lines:
         scores = [h["log_prob"] for h in line["hypotheses"]]
         assert len(scores) == 5 and scores == sorted(scores, reverse=True) and line["references"]
-    assert (out / "results.md").read_text().startswith("# Motion to language")
+    markdown = (out / "results.md").read_text()
+    assert markdown.startswith("# Motion to language") and "| BLEU@1 | BLEU@4 | ROUGE-L | CIDEr |" in markdown
 
 
 def test_killed_run_resumes_from_last_checkpoint(smoke_run):

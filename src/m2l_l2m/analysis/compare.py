@@ -20,6 +20,9 @@ ROWS: tuple[tuple[str, str], ...] = (
     ("kinds with duration within 25 %", "duration"),
     ("repeats as often as the sentence says", "count"),
     ("spread of the W ranks (1: as two recordings of a kind)", "spread"),
+    ("protocol R@1 / R@3 (recorded motions)", "r_precision"),
+    ("protocol FID (recorded motions vs training)", "fid"),
+    ("protocol MultiModality", "multimodality"),
 )
 
 
@@ -67,6 +70,22 @@ def summary_row(results: dict[str, Any], split: str) -> dict[str, str]:
         "duration": within("duration"),
         "count": f"{pct(count['generated'])} of {count['n']}" if count else "-",
         "spread": f"{spread['ratio']:.2f}" if spread else "-",
+        **protocol_cells(results, split),
+    }
+
+
+def protocol_cells(results: dict[str, Any], split: str) -> dict[str, str]:
+    """The protocol's cells (m2l-eval with ``protocol.evaluator``), "-" where it was not run on ``split``."""
+    protocol = results.get("protocol") or {}
+    if protocol.get("split") != split or not protocol.get("models"):
+        return {"r_precision": "-", "fid": "-", "multimodality": "-"}
+    model, real = next(iter(protocol["models"].values())), protocol["real"]
+    mm = model.get("multimodality")
+    return {
+        "r_precision": f"{model['top1']['mean']:.3f} / {model['top3']['mean']:.3f} "
+        f"({real['top1']['mean']:.3f} / {real['top3']['mean']:.3f})",
+        "fid": f"{model['fid']['mean']:.3f} ({real['fid']['mean']:.3f})",
+        "multimodality": f"{mm['mean']:.3f}" if mm else "-",
     }
 
 

@@ -15,6 +15,14 @@ from omegaconf import DictConfig, OmegaConf
 from m2l_l2m.analysis.generation import recorded_motions, synthetic_kinds, train_kind_judge
 from m2l_l2m.analysis.motion_stats import CycleCounter, compare_by_kind, count_fidelity
 from m2l_l2m.checkpoints import CheckpointError, load_module, read_checkpoint_info, resolve_checkpoint_path
+from m2l_l2m.cli.evaluate_protocol import (
+    ProtocolCollector,
+    load_evaluator,
+    multimodality_groups,
+    protocol_markdown,
+    recorded_embeddings,
+    write_protocol,
+)
 from m2l_l2m.cli.hydra_app import config_dir, require_values, write_json
 from m2l_l2m.data.datamodule import MotionLanguageDataModule
 from m2l_l2m.data.motion import downsample
@@ -27,6 +35,7 @@ from m2l_l2m.metrics.bleu_intervals import (
     paired_ratio_interval,
     reference_agreement,
 )
+from m2l_l2m.metrics.captions import caption_metrics
 from m2l_l2m.metrics.kind_judge import kind_fidelity, rank_spread
 
 log = logging.getLogger("m2l_l2m.eval")
@@ -82,7 +91,9 @@ def evaluate_m2l(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     train_motions = [downsample(corpus.joints[i], dm.factor, dm.eval_offset) for i in train_idx]
     constant = most_frequent_sentence(train_annotations)
     results: dict[str, Any] = {"task": "m2l", "checkpoint": str(cfg.ckpt_path), "bleu": {}, "baselines": {}}
-    results["uncertainty"] = {}
+    results.update(uncertainty={}, captions={}, captions_nearest_neighbour={}, rouge_l={}, cider={})
+    position = {motion_id: k for k, motion_id in enumerate(corpus.motion_ids)}
+    train_position = {index: k for k, index in enumerate(train_idx)}
     semantic: dict[str, Any] = {}
     confusions: dict[str, Any] = {}
     lines = []
@@ -101,14 +112,18 @@ def evaluate_m2l(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
                 line = {"id": motion_id, "split": split, "references": references, "hypotheses": hypotheses}
                 lines.append(json.dumps(line))
         results["bleu"][split] = bleu.compute()
-        indices = [corpus.motion_ids.index(i) for i in ids]
+        indices = [position[i] for i in ids]
         queries = [downsample(corpus.joints[i], dm.factor, dm.eval_offset) for i in indices]
-        exclude = [train_idx.index(i) if split == "train" else None for i in indices]
+        exclude = [train_position[i] if split == "train" else None for i in indices]
         neighbours = nearest_neighbour_descriptions(queries, train_motions, train_annotations, exclude=exclude)
         results["baselines"][split] = {
             "most_frequent_sentence": corpus_bleu([constant] * len(ids), refs),
             "nearest_neighbour": corpus_bleu(neighbours, refs),
         }
+        results["captions"][split] = caption_metrics(rank1, refs)
+        results["captions_nearest_neighbour"][split] = caption_metrics(neighbours, refs)
+        for key in ("rouge_l", "cider"):
+            results[key][split] = results["captions"][split][key]
         nearest = results["baselines"][split]["nearest_neighbour"]
         results["uncertainty"][split] = bleu_uncertainty(rank1, neighbours, refs, cfg.bootstrap, nearest > 0)
         truths = [corpus.meta[i].get("synthetic") for i in indices]
@@ -191,6 +206,23 @@ def rank_table(table: dict[str, list[float]], width: int, percent: bool = False)
     return header + [f"| {s.capitalize()} | " + " | ".join(fmt(v) for v in vals) + " |" for s, vals in table.items()]
 
 
+def captions_markdown(model: dict[str, dict[str, float]], neighbour: dict[str, dict[str, float]]) -> list[str]:
+    """The caption metrics in the layout of TM2T's table (x 100, as the papers print them)."""
+    if not model:
+        return []
+    out = ["## Caption metrics of the rank-1 description (x 100, the TM2T table's layout)", "",
+           "| split | model | BLEU@1 | BLEU@4 | ROUGE-L | CIDEr |", "|---|---|---:|---:|---:|---:|"]  # fmt: skip
+    for split, row in model.items():
+        for name, values in (("this model", row), ("nearest neighbour", neighbour.get(split))):
+            if values:
+                cells = " | ".join(f"{100 * values[k]:.1f}" for k in ("bleu1", "bleu4", "rouge_l", "cider"))
+                out.append(f"| {split.capitalize()} | {name} | {cells} |")
+    out += ["", "BLEU@1 and BLEU@4: corpus BLEU (torchmetrics); ROUGE-L: F-measure against the best reference "
+            "(torchmetrics); CIDEr: CIDEr-D as coco-caption computes it (`m2l_l2m.metrics.captions`), document "
+            "frequencies over the split's references.", ""]  # fmt: skip
+    return out
+
+
 def results_markdown(results: dict[str, Any], width: int) -> str:
     """The paper's table 2 layout (rows Train/Test, columns 1st..5th), then baselines and semantics."""
     out = ["# Motion to language: corpus BLEU-4 per hypothesis rank", "", *rank_table(results["bleu"], width), ""]
@@ -202,6 +234,7 @@ def results_markdown(results: dict[str, Any], width: int) -> str:
     out += ["Nearest neighbour: the first annotation of the training motion with the closest per-joint mean and "
             "standard deviation (leave-one-out on the training split).", ""]  # fmt: skip
     out += uncertainty_markdown(results.get("uncertainty") or {})
+    out += captions_markdown(results.get("captions") or {}, results.get("captions_nearest_neighbour") or {})
     if results.get("semantic_accuracy"):
         out += semantic_table(
             results["semantic_accuracy"],
@@ -269,6 +302,7 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     module.configure_generation(**OmegaConf.to_container(cfg.generation))
     width = module.generation["width"]
     corpus = dm.corpus
+    position = {motion_id: k for k, motion_id in enumerate(corpus.motion_ids)}
     results: dict[str, Any] = {"task": "l2m", "model": module.task, "checkpoint": str(cfg.ckpt_path)}
     results.update(m2l_checkpoint=str(cfg.roundtrip.m2l_ckpt), roundtrip_bleu={}, m2l_bleu={}, relative={})
     semantic: dict[str, Any] = {}
@@ -283,6 +317,7 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     results.update(kind_fidelity={}, generated_vs_recorded={}, rank_spread={}, count_fidelity={})
     if joint_judge is not None:
         results["kind_fidelity_joints"] = {}
+    collector = protocol_collector(cfg, module, device)
     lines = []
     for split in cfg.splits:
         bleu, m2l_bleu = RankedBleu(width), RankedBleu(describer.decoding["width"])
@@ -293,11 +328,13 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
             seen += len(batch)
             words, lengths = batch.words.to(device), batch.word_lengths.to(device)
             result, ranked = module.generate_and_describe(words, lengths, describer=describer)
+            if collector is not None and split == cfg.protocol.split:
+                collector.add(batch, result)
             bleu.update([[d.text for d in r] for r in ranked], batch.references)
             generated += ranked_joints(result)
             for motion_id, text, refs, r in zip(batch.motion_ids, batch.texts, batch.references, ranked):
                 descriptions.append(r[0].text)
-                truth = corpus.meta[corpus.motion_ids.index(motion_id)].get("synthetic")
+                truth = corpus.meta[position[motion_id]].get("synthetic")
                 if truth is not None:
                     kinds.append(truth["kind"])
                     named = attributes(text)
@@ -329,8 +366,34 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
         if truths and len(truths) == len(descriptions):
             semantic[split] = semantic_accuracy(descriptions, truths)
     results["semantic_accuracy"] = semantic
-    write_outputs(out_dir, results, roundtrip_markdown(results, width), "roundtrip.jsonl", lines)
+    markdown = roundtrip_markdown(results, width)
+    if collector is not None:
+        protocol = run_protocol(cfg, collector, module, dm, results["model"])
+        write_protocol(out_dir, protocol)
+        results["protocol"] = protocol
+        markdown += "\n\n" + "\n".join(protocol_markdown(protocol))
+    write_outputs(out_dir, results, markdown, "roundtrip.jsonl", lines)
     return results
+
+
+def protocol_collector(cfg: DictConfig, module: Any, device: torch.device) -> ProtocolCollector | None:
+    """The protocol's collector when ``protocol.evaluator`` is set (its split checked first)."""
+    if not cfg.protocol.evaluator:
+        return None
+    if cfg.protocol.split not in cfg.splits:
+        raise ValueError(f"protocol.split={cfg.protocol.split} is not among splits={list(cfg.splits)}")
+    return ProtocolCollector(load_evaluator(cfg.protocol.evaluator, device), module.layout, module.norm, device)
+
+
+def run_protocol(cfg: DictConfig, collector: ProtocolCollector, module: Any, dm: Any, name: str) -> dict[str, Any]:
+    """The protocol's rows from what the round trip collected, MultiModality's generations, and
+    the recorded training motions for the Real row's FID."""
+    p = cfg.protocol
+    groups = multimodality_groups(collector, module, dm, p.split, p.mm_sentences, p.mm_generations)
+    reference = recorded_embeddings(collector, dm, "train")
+    protocol = collector.rows(name, reference, groups, p.repeats)
+    protocol.update(split=p.split, evaluator=str(p.evaluator))
+    return protocol
 
 
 def synthetic_counts(corpus, split: str) -> list[int | None]:  # noqa: ANN001 - PreparedCorpus
@@ -419,12 +482,18 @@ def main(cfg: DictConfig) -> None:
             from m2l_l2m.cli.evaluate_tokenizer import evaluate_tokenizer
 
             results = evaluate_tokenizer(cfg, out_dir, _device(cfg.device), datamodule_for)
+        elif info.get("task") == "evaluator":
+            from m2l_l2m.cli.evaluate_protocol import evaluate_evaluator
+
+            results = evaluate_evaluator(cfg, out_dir, _device(cfg.device), datamodule_for)
         else:
             raise CheckpointError(f"{cfg.ckpt_path}: unknown task {info.get('task')!r}")
     except (CheckpointError, FileNotFoundError, ValueError) as err:
         sys.exit(f"m2l-eval: error: {err}")
     print((out_dir / "results.md").read_text())
-    listing = {"m2l": "hypotheses.jsonl", "tokenizer": "codes.jsonl"}.get(results["task"], "roundtrip.jsonl")
+    listing = {"m2l": "hypotheses.jsonl", "tokenizer": "codes.jsonl", "evaluator": "evaluator.jsonl"}.get(
+        results["task"], "roundtrip.jsonl"
+    )
     print(f"results: {out_dir / 'results.json'} (and results.md, {listing})")
 
 

@@ -1,0 +1,176 @@
+"""The field's protocol inside ``m2l-eval``: a trained evaluator embeds the sentences, the recorded
+motions and the generated ones (:mod:`m2l_l2m.metrics.protocol`); ``protocol.json`` and a table in
+the layout of the papers (Guo et al., TM2T, T2M-GPT)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+from m2l_l2m.lit.l2m_module import judge_input
+from m2l_l2m.metrics.protocol import BATCH, DIVERSITY_PAIRS, MULTIMODALITY_PAIRS, protocol_row
+
+COLUMNS = (("top1", "R@1 ↑"), ("top2", "R@2 ↑"), ("top3", "R@3 ↑"), ("fid", "FID ↓"), ("mm_dist", "MM-Dist ↓"),
+           ("diversity", "Diversity →"), ("multimodality", "MModality ↑"))  # fmt: skip
+
+
+class ProtocolCollector:
+    """Embeds, batch by batch, what the round trip already has: the sentences, their recorded motions
+    and the rank-1 generated motions; then the rows of the protocol.
+
+    :param evaluator: an :class:`~m2l_l2m.lit.evaluator_module.EvaluatorModule`.
+    :param layout, norm: the generator's motion columns and z-scoring (its data module's).
+    """
+
+    def __init__(self, evaluator: Any, layout: Any, norm: Any, device: torch.device) -> None:
+        self.evaluator, self.layout, self.norm, self.device = evaluator.to(device).eval(), layout, norm, device
+        self.text: list[torch.Tensor] = []
+        self.real: list[torch.Tensor] = []
+        self.generated: list[torch.Tensor] = []
+
+    def _words(self, texts: list[str]) -> tuple[torch.Tensor, torch.Tensor]:
+        """Sentences as the evaluator's word ids [B, L] and lengths [B]."""
+        ids = [self.evaluator.vocab.encode(t.split()) for t in texts]
+        words = torch.zeros(len(ids), max(map(len, ids)), dtype=torch.long)
+        for row, sentence in enumerate(ids):
+            words[row, : len(sentence)] = torch.tensor(sentence)
+        return words.to(self.device), torch.tensor([len(s) for s in ids], device=self.device)
+
+    def embed_motions(self, motion: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
+        """Unit embeddings [N, E] of the generator's motions [N, T, F+1] with [N] lengths."""
+        e = self.evaluator
+        frames = judge_input(motion.float().cpu(), self.layout, self.norm, e.layout, e.norm)
+        with torch.no_grad():
+            return e.embed_motions(frames.to(self.device), lengths.clamp(min=1).to(self.device)).cpu()
+
+    def add(self, batch: Any, result: Any) -> None:
+        """A round-trip batch and the generator's result for it (frames [B, W, T, F+1], lengths [B, W])."""
+        with torch.no_grad():
+            self.text.append(self.evaluator.embed_texts(*self._words(batch.texts)).cpu())
+        self.real.append(self.embed_motions(batch.motion, batch.motion_lengths))
+        self.generated.append(self.embed_motions(result.frames[:, 0], result.lengths[:, 0]))
+
+    def rows(self, name: str, reference: np.ndarray, groups: np.ndarray | None, times: int) -> dict[str, Any]:
+        """The ``real`` row (the sentences' recorded motions; FID against ``reference``, recorded
+        training motions) and the row of the model ``name``."""
+        text, real, generated = (torch.cat(x).numpy() for x in (self.text, self.real, self.generated))
+        if len(text) < BATCH:
+            raise ValueError(f"the protocol needs at least {BATCH} sentences, got {len(text)}")
+        return {
+            "sentences": len(text),
+            "times": times,
+            "real": protocol_row(text, real, reference, times=times),
+            "models": {name: protocol_row(text, generated, real, groups=groups, times=times)},
+        }
+
+
+def recorded_embeddings(collector: ProtocolCollector, dm: Any, split: str, limit: int | None = None) -> np.ndarray:
+    """Embeddings [N, E] of a split's recorded motions (each motion once)."""
+    out = []
+    for batch in dm.eval_dataloader(split, "motions"):
+        out.append(collector.embed_motions(batch.motion, batch.motion_lengths))
+        if limit is not None and sum(len(x) for x in out) >= limit:
+            break
+    return torch.cat(out).numpy()
+
+
+def multimodality_groups(collector: ProtocolCollector, module: Any, dm: Any, split: str, sentences: int,
+                         per_sentence: int) -> np.ndarray:  # fmt: skip
+    """Embeddings [S, G, E] of ``per_sentence`` generations (seeded sampling, two calls of G/2 ranks)
+    for each of the first ``sentences`` sentences of ``split``."""
+    groups: list[torch.Tensor] = []
+    width = max(per_sentence // 2, MULTIMODALITY_PAIRS)
+    for batch in dm.eval_dataloader(split, "annotations"):
+        take = min(sentences - sum(len(g) for g in groups), len(batch))
+        if take <= 0:
+            break
+        words, lengths = batch.words[:take].to(collector.device), batch.word_lengths[:take].to(collector.device)
+        per_call = []
+        for seed in (0, 1):
+            result = module.generate(words, lengths, width=width, seed=seed)
+            b, w = result.lengths.shape
+            flat = collector.embed_motions(result.frames.reshape(b * w, *result.frames.shape[2:]),
+                                           result.lengths.reshape(-1))  # fmt: skip
+            per_call.append(flat.reshape(b, w, -1))
+        groups.append(torch.cat(per_call, dim=1))
+    return torch.cat(groups).numpy()
+
+
+def load_evaluator(path: str, device: torch.device) -> Any:
+    return load_module(resolve_checkpoint_path(path), "evaluator", device)
+
+
+def protocol_markdown(protocol: dict[str, Any]) -> list[str]:
+    """The protocol's table in the papers' layout: a Real row, then each model's."""
+    header = "| | " + " | ".join(label for _, label in COLUMNS) + " |"
+    title = (f"## The text-to-motion protocol ({protocol['split']} split, {protocol['sentences']} sentences, "
+             f"{protocol['times']} repeats, mean ± 95 % interval)")  # fmt: skip
+    out = [title, "", header, "|---|" + "---:|" * len(COLUMNS)]
+    for label, row in (("Real", protocol["real"]), *protocol["models"].items()):
+        cells = [_cell(row.get(key)) for key, _ in COLUMNS]
+        out.append(f"| {label} | " + " | ".join(cells) + " |")
+    out += ["", f"Evaluator: `{protocol['evaluator']}` (trained here on this corpus: not the published KIT-ML "
+            "evaluator, so the numbers are not the papers'). Real: the recorded motions of the same sentences, "
+            "FID against the recorded training motions. Distances between unit-length embeddings "
+            f"(0 to 2). Diversity over {DIVERSITY_PAIRS} pairs; MultiModality over {MULTIMODALITY_PAIRS} pairs "
+            "of one sentence's generations.", ""]  # fmt: skip
+    return out
+
+
+def _cell(value: dict[str, float] | None) -> str:
+    if not value:
+        return "-"
+    return f"{value['mean']:.3f}" + (f" ± {value['interval']:.3f}" if value["interval"] else "")
+
+
+def write_protocol(out_dir: Path, protocol: dict[str, Any]) -> None:
+    (out_dir / "protocol.json").write_text(json.dumps(protocol, indent=2))
+
+
+def evaluate_evaluator(cfg: Any, out_dir: Path, device: torch.device, datamodule_for: Any) -> dict[str, Any]:
+    """``m2l-eval`` on an evaluator checkpoint: the protocol's Real row on each split's recorded
+    pairs (FID against the recorded training motions), and a control row where every sentence is
+    paired with a recorded motion of another sentence, so that the retrieval has a floor to beat."""
+    from omegaconf import OmegaConf
+
+    from m2l_l2m.cli.evaluate import write_outputs
+
+    evaluator = load_evaluator(cfg.ckpt_path, device)
+    state = evaluator.hparams.data_state
+    dm = datamodule_for(state["data_config"], OmegaConf.to_container(cfg.data), cfg.batch_size)
+    collector = ProtocolCollector(evaluator, evaluator.layout, evaluator.norm, device)
+    reference = recorded_embeddings(collector, dm, "train")
+    results: dict[str, Any] = {"task": "evaluator", "checkpoint": str(cfg.ckpt_path), "real": {}, "mismatched": {}}
+    for split in cfg.splits:
+        collector.text, collector.real = [], []
+        for batch in dm.eval_dataloader(split, "annotations"):
+            with torch.no_grad():
+                collector.text.append(evaluator.embed_texts(*collector._words(batch.texts)).cpu())
+            collector.real.append(collector.embed_motions(batch.motion, batch.motion_lengths))
+        text, real = torch.cat(collector.text).numpy(), torch.cat(collector.real).numpy()
+        if len(text) < BATCH:
+            raise ValueError(f"the {split} split has {len(text)} sentences: the protocol needs at least {BATCH}")
+        shuffled = real[np.random.default_rng(0).permutation(len(real))]
+        results["real"][split] = protocol_row(text, real, reference, times=cfg.protocol.repeats)
+        results["mismatched"][split] = protocol_row(text, shuffled, reference, times=cfg.protocol.repeats)
+        results["real"][split]["sentences"] = len(text)
+    write_outputs(out_dir, results, evaluator_markdown(results), "evaluator.jsonl", [])
+    return results
+
+
+def evaluator_markdown(results: dict[str, Any]) -> str:
+    header = "| split | pairs | " + " | ".join(label for _, label in COLUMNS[:-1]) + " |"
+    out = ["# The text-motion evaluator: the protocol on recorded motions", "", header,
+           "|---|---|" + "---:|" * (len(COLUMNS) - 1)]  # fmt: skip
+    for split, row in results["real"].items():
+        for label, values in (("recorded", row), ("mismatched", results["mismatched"][split])):
+            cells = [_cell(values.get(key)) for key, _ in COLUMNS[:-1]]
+            out.append(f"| {split.capitalize()} ({row['sentences']}) | {label} | " + " | ".join(cells) + " |")
+    out += ["", "Recorded: each sentence with its own motion; mismatched: with the motion of another sentence "
+            "(a random permutation). FID against the recorded training motions.", ""]  # fmt: skip
+    return "\n".join(out)
