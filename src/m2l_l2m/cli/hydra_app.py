@@ -15,11 +15,12 @@ from m2l_l2m.analysis.sweep import direction_of  # ${direction_of:...}: Optuna's
 
 
 def config_dir() -> str:
-    """The project's ``conf/`` (``M2L_CONFIG_DIR`` overrides; the package is installed editable)."""
-    path = Path(os.environ.get("M2L_CONFIG_DIR", Path(__file__).resolve().parents[3] / "conf"))
+    """The project's ``conf/``: ``M2L_CONFIG_DIR`` where set, else the package's ``conf`` (in the
+    repository a link to the top-level ``conf/``; in an installed wheel a copy of it)."""
+    path = Path(os.environ.get("M2L_CONFIG_DIR", Path(__file__).resolve().parents[1] / "conf"))
     if not (path / "train.yaml").is_file():
         raise FileNotFoundError(
-            f"no Hydra configs at {path}: install the package editable from the repository (make setup) "
+            f"no Hydra configs at {path}: reinstall the package (make setup, or pip install .) "
             "or set M2L_CONFIG_DIR to the repository's conf/ folder"
         )
     return str(path)
