@@ -22,6 +22,19 @@ def test_stats_on_a_folder_and_a_zip_agree(real_release: Path, tmp_path: Path, c
     assert folder["skipped"] == []
 
 
+def test_stats_of_a_folder_with_no_release_says_what_was_expected(tmp_path: Path, capsys):
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert main(["data", "stats", str(empty)]) == 2
+    err = capsys.readouterr().err
+    assert f"{empty}: no motion record; expected a KIT-ML release" in err
+    humanml = tmp_path / "humanml3d"
+    (humanml / "new_joint_vecs").mkdir(parents=True)
+    (humanml / "texts").mkdir()
+    assert main(["data", "stats", str(humanml), "--json"]) == 2
+    assert "HumanML3D layout" in capsys.readouterr().err
+
+
 def test_stats_table_is_printed(real_release: Path, capsys):
     assert main(["data", "stats", str(real_release)]) == 0
     out = capsys.readouterr().out

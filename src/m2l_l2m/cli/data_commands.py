@@ -8,6 +8,16 @@ import time
 from pathlib import Path
 
 from m2l_l2m.cli.console import console, interactive, progress
+from m2l_l2m.data.errors import DataFormatError
+
+
+def _not_a_release(path: Path) -> DataFormatError:
+    """The error for a folder with no KIT-ML record: what was expected, and what it looks like instead."""
+    expected = "expected a KIT-ML release (NNNNN_mmm.xml motions with NNNNN_annotations.json, in a folder or a zip)"
+    if path.is_dir() and (path / "new_joint_vecs").is_dir() and (path / "texts").is_dir():
+        return DataFormatError(str(path), "", "a folder in the HumanML3D layout (new_joint_vecs/, texts/), which "
+                               f"this version does not read yet; {expected}")  # fmt: skip
+    return DataFormatError(str(path), "", f"no motion record; {expected}")
 
 
 def cmd_data_stats(args: argparse.Namespace) -> int:
@@ -32,6 +42,8 @@ def cmd_data_stats(args: argparse.Namespace) -> int:
     finally:
         if bar:
             bar.stop()
+    if not summaries and not skipped:
+        raise _not_a_release(Path(args.path))
     result = before_after(summaries, args.max_duration, args.min_annotations)
     result["skipped"] = [{"id": s.id, "file": s.file, "reason": s.reason} for s in skipped]
     if args.json:
