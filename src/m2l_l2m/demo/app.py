@@ -57,19 +57,9 @@ def _visitor(request: Any) -> str | None:
     return getattr(request, "session_hash", None) if request is not None else None
 
 
-def build_app(service: DemoService, admission: Admission | None = None, cache_minutes: float = 60.0):  # noqa: ANN201
-    """The page's Blocks; endpoints ``/generate`` (sentence, width, seed[, generator]) and
-    ``/describe`` (file, corpus motion ID, width).
-
-    :param admission: the line of visitors (one answer at a time, two minutes' wait at most when None).
-    :param cache_minutes: uploads older than this are removed from Gradio's cache.
-    """
-    gr = require_gradio()
-    admission = admission or Admission()
-    # the answers' files are served from the work directory, not copied into Gradio's cache: the
-    # service's size and age limits are then the page's whole footprint (uploads aside)
-    gr.set_static_paths([str(service.workdir)])
-    names = list(service.generators)
+def _handlers(gr: Any, service: DemoService, admission: Admission) -> tuple[Any, Any, Any]:
+    """The page's generate, describe and leave functions: each answer waits its turn in ``admission``,
+    its visitor told where they stand."""
 
     def generate(sentence: str, width: float, seed: float, generator: str | None = None,
                  request: gr.Request = None):  # fmt: skip  # noqa: ANN202
@@ -100,7 +90,22 @@ def build_app(service: DemoService, admission: Admission | None = None, cache_mi
 
     for handler in (generate, describe, leave):  # Gradio passes the request by this type, which is local here
         handler.__annotations__["request"] = gr.Request
+    return generate, describe, leave
 
+
+def build_app(service: DemoService, admission: Admission | None = None, cache_minutes: float = 60.0):  # noqa: ANN201
+    """The page's Blocks; endpoints ``/generate`` (sentence, width, seed[, generator]) and
+    ``/describe`` (file, corpus motion ID, width).
+
+    :param admission: the line of visitors (one answer at a time, two minutes' wait at most when None).
+    :param cache_minutes: uploads older than this are removed from Gradio's cache.
+    """
+    gr = require_gradio()
+    # the answers' files are served from the work directory, not copied into Gradio's cache: the
+    # service's size and age limits are then the page's whole footprint (uploads aside)
+    gr.set_static_paths([str(service.workdir)])
+    generate, describe, leave = _handlers(gr, service, admission or Admission())
+    names = list(service.generators)
     choices = service.corpus_choices()
     seconds = int(cache_minutes * 60)
     with gr.Blocks(title="m2l_l2m: human motion and language", analytics_enabled=False,

@@ -125,6 +125,33 @@ def start_page(args: list[str], port: int, timeout: float = 300.0, log: Path | N
     raise RuntimeError(f"m2l demo did not open port {port} within {timeout:.0f} s")
 
 
+def stop_page(page: subprocess.Popen, limit: float = 30.0) -> tuple[float | None, list[int]]:
+    """SIGTERM to the page: (seconds until none of its processes is left, or None; the ones still
+    alive after ``limit`` seconds, which are then killed)."""
+    processes = process_tree(page.pid)
+    page.send_signal(signal.SIGTERM)
+    stopped = time.perf_counter()
+    while alive(processes) and time.perf_counter() - stopped < limit:
+        time.sleep(0.05)
+    left = alive(processes)
+    for pid in left:
+        os.kill(pid, signal.SIGKILL)
+    return (None if left else round(time.perf_counter() - stopped, 2)), sorted(left)
+
+
+def _answers(url: str) -> bool:
+    """Whether the page at ``url`` answers one more generation."""
+    from gradio_client import Client
+
+    try:
+        Client(url, verbose=False, download_files=False, analytics_enabled=False).predict(
+            SENTENCES[0], 1, 0, api_name="/generate"
+        )
+    except Exception:  # noqa: BLE001 - any failure means it does not
+        return False
+    return True
+
+
 def load_demo(
     page_args: list[str], workdir: Path, clients: int = 4, calls: int = 12, width: int = 5,
     bound_mb: float = 4.0, memory_at: tuple[int, ...] = (10, 100),
@@ -174,23 +201,9 @@ def load_demo(
         report.rss_mb[done[0]] = round(tree_rss_mb(page.pid), 1)
         report.workdir_end_mb = round(_dir_mb(workdir), 2)
         report.workdir_max_mb = round(report.workdir_max_mb, 2)
-        try:
-            last = Client(url, verbose=False, download_files=False, analytics_enabled=False)
-            last.predict(SENTENCES[0], 1, 0, api_name="/generate")
-            report.alive_after = page.poll() is None
-        except Exception:  # noqa: BLE001
-            report.alive_after = False
+        report.alive_after = _answers(url) and page.poll() is None
     finally:
-        processes = process_tree(page.pid)
-        page.send_signal(signal.SIGTERM)
-        stopped = time.perf_counter()
-        while alive(processes) and time.perf_counter() - stopped < 30:
-            time.sleep(0.05)
-        left = alive(processes)
-        report.stop_seconds = None if left else round(time.perf_counter() - stopped, 2)
-        report.left_behind = sorted(left)
-        for pid in left:
-            os.kill(pid, signal.SIGKILL)
+        report.stop_seconds, report.left_behind = stop_page(page)
         shutil.rmtree(downloads, ignore_errors=True)
     return report
 
