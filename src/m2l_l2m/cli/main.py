@@ -30,6 +30,8 @@ EXAMPLES = """examples:
   m2l describe outputs/make_train/<run>/m2l_root motion_mmm.xml
   m2l render motion_mmm.xml --strip 8 --out strip.png
   m2l demo                                                  the newest make-train models in a browser page
+  m2l demo --host 0.0.0.0 --max-workdir-mb 300              the page for others: bounded disk, a line of visitors
+  m2l bench demo --clients 4 --calls 12                     the page under load: memory, disk, stop time
 
 m2l COMMAND --help tells more about each command."""
 
