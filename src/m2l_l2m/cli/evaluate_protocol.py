@@ -48,17 +48,26 @@ class ProtocolCollector:
         with torch.no_grad():
             return e.embed_motions(frames.to(self.device), lengths.clamp(min=1).to(self.device)).cpu()
 
-    def add(self, batch: Any, result: Any) -> None:
-        """A round-trip batch and the generator's result for it (frames [B, W, T, F+1], lengths [B, W])."""
+    def add_recorded(self, batch: Any) -> None:
+        """A batch's sentences and their recorded motions."""
         with torch.no_grad():
             self.text.append(self.evaluator.embed_texts(*self._words(batch.texts)).cpu())
         self.real.append(self.embed_motions(batch.motion, batch.motion_lengths))
+
+    def add(self, batch: Any, result: Any) -> None:
+        """A round-trip batch and the generator's result for it (frames [B, W, T, F+1], lengths [B, W]):
+        its sentences, recorded motions and rank-1 generated motions."""
+        self.add_recorded(batch)
         self.generated.append(self.embed_motions(result.frames[:, 0], result.lengths[:, 0]))
+
+    def recorded(self) -> tuple[np.ndarray, np.ndarray]:
+        """Embeddings [N, E] of the sentences and of their recorded motions, so far."""
+        return torch.cat(self.text).numpy(), torch.cat(self.real).numpy()
 
     def rows(self, name: str, reference: np.ndarray, groups: np.ndarray | None, times: int) -> dict[str, Any]:
         """The ``real`` row (the sentences' recorded motions; FID against ``reference``, recorded
         training motions) and the row of the model ``name``."""
-        text, real, generated = (torch.cat(x).numpy() for x in (self.text, self.real, self.generated))
+        (text, real), generated = self.recorded(), torch.cat(self.generated).numpy()
         if len(text) < BATCH:
             raise ValueError(f"the protocol needs at least {BATCH} sentences, got {len(text)}")
         return {
@@ -143,16 +152,13 @@ def evaluate_evaluator(cfg: Any, out_dir: Path, device: torch.device, datamodule
     evaluator = load_evaluator(cfg.ckpt_path, device)
     state = evaluator.hparams.data_state
     dm = datamodule_for(state["data_config"], OmegaConf.to_container(cfg.data), cfg.batch_size)
-    collector = ProtocolCollector(evaluator, evaluator.layout, evaluator.norm, device)
-    reference = recorded_embeddings(collector, dm, "train")
+    reference = recorded_embeddings(ProtocolCollector(evaluator, evaluator.layout, evaluator.norm, device), dm, "train")
     results: dict[str, Any] = {"task": "evaluator", "checkpoint": str(cfg.ckpt_path), "real": {}, "mismatched": {}}
     for split in cfg.splits:
-        collector.text, collector.real = [], []
+        collector = ProtocolCollector(evaluator, evaluator.layout, evaluator.norm, device)
         for batch in dm.eval_dataloader(split, "annotations"):
-            with torch.no_grad():
-                collector.text.append(evaluator.embed_texts(*collector._words(batch.texts)).cpu())
-            collector.real.append(collector.embed_motions(batch.motion, batch.motion_lengths))
-        text, real = torch.cat(collector.text).numpy(), torch.cat(collector.real).numpy()
+            collector.add_recorded(batch)
+        text, real = collector.recorded()
         if len(text) < BATCH:
             raise ValueError(f"the {split} split has {len(text)} sentences: the protocol needs at least {BATCH}")
         shuffled = real[np.random.default_rng(0).permutation(len(real))]
