@@ -1,5 +1,5 @@
-"""Stopping ``m2l demo``: SIGTERM or Ctrl-C ends the page and every process it started within
-seconds, and its render workers end themselves when the page is killed outright."""
+"""Stopping ``m2l demo``: SIGTERM, Ctrl-C or SIGHUP ends the page and every process it started
+within seconds, and its render workers end themselves when the page is killed outright."""
 
 from __future__ import annotations
 
@@ -25,10 +25,22 @@ def _start_page(smoke_run, l2m_run, tmp_path: Path) -> tuple[subprocess.Popen, s
     return page, children
 
 
-@pytest.mark.parametrize("stop", [signal.SIGTERM, signal.SIGINT])
-def test_a_stopped_page_leaves_no_process_behind(smoke_run, l2m_run, tmp_path: Path, stop: int):
+def test_every_stop_signal_sets_the_pages_stop_and_the_handlers_come_back():
+    from m2l_l2m.cli.demo_commands import _stop_signals
+
+    before = signal.getsignal(signal.SIGINT)
+    for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP):
+        with _stop_signals() as stop:
+            assert not stop.is_set()
+            signal.raise_signal(sig)
+            assert stop.wait(1)
+    assert signal.getsignal(signal.SIGINT) is before
+
+
+def test_a_page_stopped_by_sigterm_leaves_no_process_behind(smoke_run, l2m_run, tmp_path: Path):
+    """SIGTERM (a service manager's stop); Ctrl-C and SIGHUP take the same path (the test above)."""
     page, children = _start_page(smoke_run, l2m_run, tmp_path)
-    page.send_signal(stop)
+    page.send_signal(signal.SIGTERM)
     started = time.monotonic()
     try:
         page.wait(timeout=STOPPED_WITHIN_S + 5)
