@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 pytest.importorskip("gradio", reason="the demo extra (gradio) is not installed")
-from m2l_l2m.perf.demo_load import alive, free_port, process_tree, start_page  # noqa: E402
+from m2l_l2m.perf.demo_load import alive, free_port, process_tree, start_page, stop_page  # noqa: E402
 
 STOPPED_WITHIN_S = 5.0
 
@@ -40,16 +40,10 @@ def test_every_stop_signal_sets_the_pages_stop_and_the_handlers_come_back():
 def test_a_page_stopped_by_sigterm_leaves_no_process_behind(smoke_run, l2m_run, tmp_path: Path):
     """SIGTERM (a service manager's stop); Ctrl-C and SIGHUP take the same path (the test above)."""
     page, children = _start_page(smoke_run, l2m_run, tmp_path)
-    page.send_signal(signal.SIGTERM)
-    started = time.monotonic()
-    try:
-        page.wait(timeout=STOPPED_WITHIN_S + 5)
-    finally:
-        page.kill()
-    while alive(children) and time.monotonic() - started < STOPPED_WITHIN_S:
-        time.sleep(0.1)
+    seconds, left = stop_page(page, limit=STOPPED_WITHIN_S)
+    page.wait(5)
     assert page.returncode == 0, page.stderr.read()[-2000:]
-    assert alive(children) == set(), f"still running {time.monotonic() - started:.1f} s after the signal"
+    assert left == [] and seconds is not None and set(alive(children)) == set()
 
 
 def test_render_workers_end_themselves_when_the_page_is_killed(smoke_run, l2m_run, tmp_path: Path):

@@ -12,6 +12,7 @@ import numpy as np
 import torch
 
 from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+from m2l_l2m.data.motion import pad_words
 from m2l_l2m.lit.l2m_module import judge_input
 from m2l_l2m.metrics.protocol import BATCH, DIVERSITY_PAIRS, MULTIMODALITY_PAIRS, protocol_row
 
@@ -35,11 +36,8 @@ class ProtocolCollector:
 
     def _words(self, texts: list[str]) -> tuple[torch.Tensor, torch.Tensor]:
         """Sentences as the evaluator's word ids [B, L] and lengths [B]."""
-        ids = [self.evaluator.vocab.encode(t.split()) for t in texts]
-        words = torch.zeros(len(ids), max(map(len, ids)), dtype=torch.long)
-        for row, sentence in enumerate(ids):
-            words[row, : len(sentence)] = torch.tensor(sentence)
-        return words.to(self.device), torch.tensor([len(s) for s in ids], device=self.device)
+        words, lengths = pad_words([self.evaluator.vocab.encode(t.split()) for t in texts])
+        return words.to(self.device), lengths.to(self.device)
 
     def embed_motions(self, motion: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
         """Unit embeddings [N, E] of the generator's motions [N, T, F+1] with [N] lengths."""

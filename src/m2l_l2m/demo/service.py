@@ -130,10 +130,6 @@ class DemoService:
             for future in [self._pool.submit(_warm_up) for _ in range(render_workers)]:
                 future.result()
 
-    def worker_pids(self) -> list[int]:
-        """Process IDs of the render workers (empty without them)."""
-        return list(getattr(self._pool, "_processes", None) or {}) if self._pool is not None else []
-
     def _render(self, jobs: list[tuple[Any, Path]]) -> None:
         """Animate each (clip, path) into its GIF."""
         from m2l_l2m.analysis.render import render_animation
