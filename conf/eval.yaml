@@ -32,7 +32,9 @@ decoding:                # motion to language; null: the checkpoint's own settin
   max_length: null
   length_penalty: null
 protocol:                # language to motion: the field's protocol (R-precision, FID, ...; protocol.json)
-  evaluator: null        # a text-motion evaluator checkpoint or run folder (m2l-train experiment=synthetic_evaluator)
+  evaluator: null        # a text-motion evaluator checkpoint or run folder (m2l-train experiment=synthetic_evaluator),
+                         # or Guo et al.'s published finest.tar (or its folder) for the literature's numbers
+  word_vectors: null     # with the published evaluator: the folder of our_vab_data.npy and our_vab_words.txt
   split: test            # its sentences (must be among `splits`)
   repeats: 20            # each measure repeated, mean and 95 % interval
   mm_sentences: 32       # MultiModality: sentences ...

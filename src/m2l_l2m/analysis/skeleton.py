@@ -148,6 +148,18 @@ def forward_kinematics(
     :param height: the subject's height in metres (:data:`DEFAULT_HEIGHT_M` when None).
     :return: [T, P, 3] float64 metres, points in :data:`POINT_NAMES` order, z up.
     """
+    return forward_kinematics_frames(joint_angles, joint_names, root_position, root_rotation, height)[0]
+
+
+def forward_kinematics_frames(
+    joint_angles: np.ndarray,
+    joint_names: Sequence[str],
+    root_position: np.ndarray | None = None,
+    root_rotation: np.ndarray | None = None,
+    height: float | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`forward_kinematics`, and each point's frame: ([T, P, 3] metres, [T, P, 3, 3] world
+    rotations after the point's own joints have turned; identity everywhere at zero angles)."""
     angles = np.asarray(joint_angles, dtype=np.float64)
     if angles.ndim != 2 or angles.shape[1] != len(joint_names):
         raise ValueError(f"joint_angles must be [T, {len(joint_names)}], got {list(angles.shape)}")
@@ -179,4 +191,4 @@ def forward_kinematics(
             rot = rot @ _rotation(axis, value)
         positions[:, i] = pos
         frames_rot.append(rot)
-    return positions
+    return positions, np.stack(frames_rot, axis=1)

@@ -12,46 +12,54 @@ from m2l_l2m.data.errors import DataFormatError
 
 
 def _not_a_release(path: Path) -> DataFormatError:
-    """The error for a folder with no KIT-ML record: what was expected, and what it looks like instead."""
-    expected = "expected a KIT-ML release (NNNNN_mmm.xml motions with NNNNN_annotations.json, in a folder or a zip)"
-    if path.is_dir() and (path / "new_joint_vecs").is_dir() and (path / "texts").is_dir():
-        return DataFormatError(str(path), "", "a folder in the HumanML3D layout (new_joint_vecs/, texts/), which "
-                               f"this version does not read yet; {expected}")  # fmt: skip
+    """The error for a path that holds no motion: what was expected."""
+    expected = ("expected a KIT-ML release (NNNNN_mmm.xml motions with NNNNN_annotations.json, in a folder or a zip) "
+                "or a folder in the HumanML3D layout (new_joint_vecs/<id>.npy with texts/<id>.txt)")  # fmt: skip
     return DataFormatError(str(path), "", f"no motion record; {expected}")
 
 
+def _read_summaries(path: str, on_error: str, skipped: list, callback) -> tuple[list, str]:  # noqa: ANN001
+    """Every motion's summary in either layout, and the layout's name."""
+    from m2l_l2m.data.humanml3d import feature_width, frame_rate_of, is_humanml3d, iter_humanml3d
+    from m2l_l2m.data.kitml import iter_release
+    from m2l_l2m.data.stats import MotionSummary
+
+    if is_humanml3d(path):
+        rate = frame_rate_of(feature_width(path))
+        records = iter_humanml3d(path, on_error=on_error, skipped=skipped, progress=callback)
+        summaries = [MotionSummary.of(r.id, r.features.shape[0] / rate, r.annotations) for r in records]
+        return summaries, f"HumanML3D layout, {rate:g} Hz"
+    records = iter_release(path, on_error=on_error, skipped=skipped, progress=callback)
+    return [MotionSummary.of(r.id, r.motion.duration, r.annotations) for r in records], "KIT-ML release"
+
+
 def cmd_data_stats(args: argparse.Namespace) -> int:
-    from m2l_l2m.data.kitml import SkippedRecord, iter_release
-    from m2l_l2m.data.stats import STAT_KEYS, MotionSummary, before_after
+    from m2l_l2m.data.kitml import SkippedRecord
+    from m2l_l2m.data.stats import STAT_KEYS, before_after
 
     skipped: list[SkippedRecord] = []
-    summaries = []
     quiet = args.json or not interactive()
     bar = None if quiet else progress(f"reading {Path(args.path).name}")
     task = bar.add_task("records", total=None) if bar else None
     if bar:
         bar.start()
     try:
-        for record in iter_release(
-            args.path,
-            on_error=args.on_error,
-            skipped=skipped,
-            progress=(lambda d, t: bar.update(task, completed=d, total=t)) if bar else None,
-        ):
-            summaries.append(MotionSummary.of(record.id, record.motion.duration, record.annotations))
+        callback = (lambda d, t: bar.update(task, completed=d, total=t)) if bar else None
+        summaries, layout = _read_summaries(args.path, args.on_error, skipped, callback)
     finally:
         if bar:
             bar.stop()
     if not summaries and not skipped:
         raise _not_a_release(Path(args.path))
     result = before_after(summaries, args.max_duration, args.min_annotations)
+    result["layout"] = layout
     result["skipped"] = [{"id": s.id, "file": s.file, "reason": s.reason} for s in skipped]
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
     from rich.table import Table
 
-    table = Table(title=f"{args.path}", caption=f"filter: duration < {args.max_duration:g} s, "
+    table = Table(title=f"{args.path} ({layout})", caption=f"filter: duration < {args.max_duration:g} s, "
                   f">= {args.min_annotations} annotation(s); words and vocabulary after normalisation")  # fmt: skip
     table.add_column("")
     for key in STAT_KEYS:
@@ -64,6 +72,32 @@ def cmd_data_stats(args: argparse.Namespace) -> int:
         terminal.print(f"[yellow]skipped {len(skipped)} record(s):[/yellow]")
         for s in skipped:
             terminal.print(f"  {s.id}: {s.reason}", markup=False, highlight=False)
+    return 0
+
+
+def cmd_data_export_humanml3d(args: argparse.Namespace) -> int:
+    from m2l_l2m.data.humanml3d_export import export_humanml3d
+    from m2l_l2m.data.synthetic.release import ensure_release
+
+    release = args.release or str(ensure_release(args.preset, args.seed, args.data_root))
+    started = time.perf_counter()
+    bar = progress(f"export {Path(release).name}") if interactive() else None
+    task = bar.add_task("records", total=None) if bar else None
+    if bar:
+        bar.start()
+    try:
+        callback = (lambda d, t: bar.update(task, completed=d, total=t)) if bar else None
+        summary = export_humanml3d(release, args.out, on_error=args.on_error, split_seed=args.split_seed,
+                                   force=args.force, progress=callback)  # fmt: skip
+    finally:
+        if bar:
+            bar.stop()
+    sizes = " / ".join(f"{name} {n}" for name, n in summary.splits.items())
+    seconds = time.perf_counter() - started
+    print(f"wrote {summary.motions} motions ({sizes}) to {summary.out} in {seconds:.1f} s; {summary.without_captions} "
+          f"without annotation and {len(summary.skipped)} bad record(s) passed over")  # fmt: skip
+    for s in summary.skipped:
+        print(f"  {s.id}: {s.reason}")
     return 0
 
 
@@ -121,7 +155,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
         dest="data_command", required=True
     )
     stats = data.add_parser("stats", help="corpus statistics before and after the paper's filter")
-    stats.add_argument("path", help="a KIT-ML release: folder or zip")
+    stats.add_argument("path", help="a KIT-ML release (folder or zip) or a folder in the HumanML3D layout")
     stats.add_argument("--json", action="store_true", help='print {"before": ..., "after": ..., "skipped": ...}')
     stats.add_argument("--on-error", choices=("raise", "skip"), default="raise", help="on a bad record")
     stats.add_argument("--max-duration", type=float, default=30.0, help="seconds; longer motions are dropped")
@@ -139,6 +173,22 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     prepare.add_argument("--split-ids", default=None, help="folder of published train/val/test ID lists")
     prepare.add_argument("--on-error", choices=("raise", "skip"), default="raise")
     prepare.set_defaults(func=cmd_data_prepare)
+
+    export = data.add_parser(
+        "export-humanml3d",
+        help="write a KIT-ML release (or the synthetic corpus) in the HumanML3D layout (Guo et al.'s 251 features)",
+        description="Forward kinematics to KIT-ML's 21 joints at 12.5 Hz, Guo et al.'s feature vectors, captions, "
+        "split lists and Mean/Std. Example: m2l data export-humanml3d /data/2016-10-10.zip --out /data/kit-h3d",
+    )
+    export.add_argument("release", nargs="?", help="a KIT-ML release (default: the synthetic --preset)")
+    export.add_argument("--out", required=True, help="the folder to write")
+    export.add_argument("--preset", default="small", help="synthetic preset when no RELEASE is given")
+    export.add_argument("--seed", type=int, default=0, help="synthetic corpus seed")
+    export.add_argument("--data-root", default="outputs/data")
+    export.add_argument("--split-seed", type=int, default=0, help="seed of the train/val/test split")
+    export.add_argument("--on-error", choices=("raise", "skip"), default="raise")
+    export.add_argument("--force", action="store_true", help="overwrite a non-empty OUT")
+    export.set_defaults(func=cmd_data_export_humanml3d)
 
     synth = data.add_parser("synth", help="write the synthetic corpus in the KIT-ML layout")
     synth.add_argument("--preset", default="small", help=f"one of {', '.join(PRESETS)} (default small)")

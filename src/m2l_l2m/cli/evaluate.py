@@ -317,7 +317,7 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     results.update(kind_fidelity={}, generated_vs_recorded={}, rank_spread={}, count_fidelity={})
     if joint_judge is not None:
         results["kind_fidelity_joints"] = {}
-    collector = protocol_collector(cfg, module, device)
+    collector = protocol_collector(cfg, module, device, dm)
     lines = []
     for split in cfg.splits:
         bleu, m2l_bleu = RankedBleu(width), RankedBleu(describer.decoding["width"])
@@ -376,13 +376,14 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     return results
 
 
-def protocol_collector(cfg: DictConfig, module: Any, device: torch.device) -> ProtocolCollector | None:
+def protocol_collector(cfg: DictConfig, module: Any, device: torch.device, dm: Any = None) -> ProtocolCollector | None:
     """The protocol's collector when ``protocol.evaluator`` is set (its split checked first)."""
     if not cfg.protocol.evaluator:
         return None
     if cfg.protocol.split not in cfg.splits:
         raise ValueError(f"protocol.split={cfg.protocol.split} is not among splits={list(cfg.splits)}")
-    return ProtocolCollector(load_evaluator(cfg.protocol.evaluator, device), module.layout, module.norm, device)
+    judge = load_evaluator(cfg.protocol.evaluator, device, cfg.protocol.get("word_vectors"), dm)
+    return ProtocolCollector(judge, module.layout, module.norm, device)
 
 
 def run_protocol(cfg: DictConfig, collector: ProtocolCollector, module: Any, dm: Any, name: str) -> dict[str, Any]:
@@ -392,7 +393,7 @@ def run_protocol(cfg: DictConfig, collector: ProtocolCollector, module: Any, dm:
     groups = multimodality_groups(collector, module, dm, p.split, p.mm_sentences, p.mm_generations)
     reference = recorded_embeddings(collector, dm, "train")
     protocol = collector.rows(name, reference, groups, p.repeats)
-    protocol.update(split=p.split, evaluator=str(p.evaluator))
+    protocol.update(split=p.split, evaluator=str(p.evaluator), published=not hasattr(collector.evaluator, "hparams"))
     return protocol
 
 

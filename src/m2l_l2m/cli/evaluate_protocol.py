@@ -12,7 +12,6 @@ import numpy as np
 import torch
 
 from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
-from m2l_l2m.data.motion import pad_words
 from m2l_l2m.lit.l2m_module import judge_input
 from m2l_l2m.metrics.protocol import BATCH, DIVERSITY_PAIRS, MULTIMODALITY_PAIRS, protocol_row
 
@@ -24,7 +23,9 @@ class ProtocolCollector:
     """Embeds, batch by batch, what the round trip already has: the sentences, their recorded motions
     and the rank-1 generated motions; then the rows of the protocol.
 
-    :param evaluator: an :class:`~m2l_l2m.lit.evaluator_module.EvaluatorModule`.
+    :param evaluator: an :class:`~m2l_l2m.lit.evaluator_module.EvaluatorModule` or the published
+        evaluator (:class:`~m2l_l2m.metrics.published_judge.PublishedJudge`): ``layout``, ``norm``,
+        ``embed_sentences`` and ``embed_motions``.
     :param layout, norm: the generator's motion columns and z-scoring (its data module's).
     """
 
@@ -33,11 +34,6 @@ class ProtocolCollector:
         self.text: list[torch.Tensor] = []
         self.real: list[torch.Tensor] = []
         self.generated: list[torch.Tensor] = []
-
-    def _words(self, texts: list[str]) -> tuple[torch.Tensor, torch.Tensor]:
-        """Sentences as the evaluator's word ids [B, L] and lengths [B]."""
-        words, lengths = pad_words([self.evaluator.vocab.encode(t.split()) for t in texts])
-        return words.to(self.device), lengths.to(self.device)
 
     def embed_motions(self, motion: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
         """Unit embeddings [N, E] of the generator's motions [N, T, F+1] with [N] lengths."""
@@ -49,7 +45,7 @@ class ProtocolCollector:
     def add_recorded(self, batch: Any) -> None:
         """A batch's sentences and their recorded motions."""
         with torch.no_grad():
-            self.text.append(self.evaluator.embed_texts(*self._words(batch.texts)).cpu())
+            self.text.append(self.evaluator.embed_sentences(list(batch.texts)).cpu())
         self.real.append(self.embed_motions(batch.motion, batch.motion_lengths))
 
     def add(self, batch: Any, result: Any) -> None:
@@ -108,8 +104,19 @@ def multimodality_groups(collector: ProtocolCollector, module: Any, dm: Any, spl
     return torch.cat(groups).numpy()
 
 
-def load_evaluator(path: str, device: torch.device) -> Any:
-    return load_module(resolve_checkpoint_path(path), "evaluator", device)
+def load_evaluator(path: str, device: torch.device, word_vectors: str | None = None, dm: Any = None) -> Any:
+    """The protocol's judge: Guo et al.'s published evaluator where ``path`` is their ``finest.tar``
+    (or a folder holding it; ``word_vectors`` then names their GloVe folder, and the sentences' POS
+    tags come from ``dm``'s corpus where it kept them), else an evaluator trained here."""
+    from m2l_l2m.metrics.published_judge import find_checkpoint, load_published_judge
+
+    if find_checkpoint(path) is None:
+        return load_module(resolve_checkpoint_path(path), "evaluator", device)
+    corpus = getattr(dm, "corpus", None)
+    judge = load_published_judge(path, word_vectors, corpus.norm if corpus is not None else None, device)
+    for meta in corpus.meta if corpus is not None else []:
+        judge.tokens.update({t: tokens.split() for t, tokens in meta.get("tokens", {}).items()})
+    return judge
 
 
 def protocol_markdown(protocol: dict[str, Any]) -> list[str]:
@@ -121,10 +128,15 @@ def protocol_markdown(protocol: dict[str, Any]) -> list[str]:
     for label, row in (("Real", protocol["real"]), *protocol["models"].items()):
         cells = [_cell(row.get(key)) for key, _ in COLUMNS]
         out.append(f"| {label} | " + " | ".join(cells) + " |")
-    out += ["", f"Evaluator: `{protocol['evaluator']}` (trained here on this corpus: not the published KIT-ML "
-            "evaluator, so the numbers are not the papers'). Real: the recorded motions of the same sentences, "
-            "FID against the recorded training motions. Distances between unit-length embeddings "
-            f"(0 to 2). Diversity over {DIVERSITY_PAIRS} pairs; MultiModality over {MULTIMODALITY_PAIRS} pairs "
+    if protocol.get("published"):
+        judge = (f"Evaluator: `{protocol['evaluator']}`, Guo et al.'s published evaluator (Euclidean distances "
+                 "between its embeddings, as in the papers).")  # fmt: skip
+    else:
+        judge = (f"Evaluator: `{protocol['evaluator']}` (trained here on this corpus: not the published KIT-ML "
+                 "evaluator, so the numbers are not the papers'). Distances between unit-length embeddings "
+                 "(0 to 2).")  # fmt: skip
+    out += ["", f"{judge} Real: the recorded motions of the same sentences, FID against the recorded training "
+            f"motions. Diversity over {DIVERSITY_PAIRS} pairs; MultiModality over {MULTIMODALITY_PAIRS} pairs "
             "of one sentence's generations.", ""]  # fmt: skip
     return out
 
@@ -178,3 +190,86 @@ def evaluator_markdown(results: dict[str, Any]) -> str:
     out += ["", "Recorded: each sentence with its own motion; mismatched: with the motion of another sentence "
             "(a random permutation). FID against the recorded training motions.", ""]  # fmt: skip
     return "\n".join(out)
+
+
+def _folder_pairs(path: str, split: str | None) -> tuple[list[str], list[np.ndarray]]:
+    """(sentence, raw features [T, D]) for every caption of a HumanML3D-layout folder (of ``split``
+    where given and the folder has split lists)."""
+    from m2l_l2m.data.humanml3d import is_humanml3d, iter_humanml3d, read_splits
+    from m2l_l2m.data.text import normalize
+
+    if not is_humanml3d(path):
+        raise FileNotFoundError(f"{path}: expected a folder in the HumanML3D layout (new_joint_vecs/, texts/)")
+    lists = read_splits(path) if split else None
+    keep = set(lists[split]) if lists else None
+    texts, motions = [], []
+    for record in iter_humanml3d(path, frame_rate=1.0):  # the frame rate only cuts caption spans
+        if keep is None or record.parent in keep:
+            for text in record.annotations:
+                texts.append(normalize(text))
+                motions.append(record.features)
+    return texts, motions
+
+
+def _embed_folder(collector: ProtocolCollector, texts: list[str], motions: list[np.ndarray],
+                  with_text: bool) -> tuple[np.ndarray | None, np.ndarray]:  # fmt: skip
+    from m2l_l2m.data.motion import pad_motions
+
+    text_out, motion_out = [], []
+    for start in range(0, len(motions), 64):
+        motion, lengths = pad_motions([torch.from_numpy(m) for m in motions[start : start + 64]])
+        motion_out.append(collector.embed_motions(motion, lengths))
+        if with_text:
+            with torch.no_grad():
+                text_out.append(collector.evaluator.embed_sentences(texts[start : start + 64]).cpu())
+    return (torch.cat(text_out).numpy() if with_text else None), torch.cat(motion_out).numpy()
+
+
+def protocol_of_folders(generated: str, real: str, evaluator: Any, evaluator_path: str, split: str = "test",
+                        times: int = 20) -> dict[str, Any]:  # fmt: skip
+    """The protocol for a folder of generated motions (HumanML3D layout: ``new_joint_vecs/<id>.npy``
+    unnormalised, ``texts/<id>.txt`` whose captions are the sentences they were generated from),
+    against the recorded ``split`` of ``real`` (same layout). MultiModality where sentences have 10
+    or more generations each (their largest common number).
+
+    :raises ValueError: when the widths differ from the evaluator's, or there are fewer than 32 sentences.
+    """
+    from m2l_l2m.data.motion import NormStats
+
+    width = evaluator.layout.width
+    raw = NormStats(np.zeros(width, np.float32), np.ones(width, np.float32))  # the files are not z-scored
+    collector = ProtocolCollector(evaluator, evaluator.layout, raw, torch.device("cpu"))
+    gen_texts, gen_motions = _folder_pairs(generated, None)
+    real_texts, real_motions = _folder_pairs(real, split)
+    train_texts, train_motions = _folder_pairs(real, "train")
+    for name, motions in (("generated", gen_motions), ("real", real_motions)):
+        if motions and motions[0].shape[1] != width:
+            raise ValueError(f"the {name} motions have {motions[0].shape[1]} features, the evaluator reads {width}")
+    if min(len(gen_texts), len(real_texts)) < BATCH:
+        raise ValueError(f"the protocol needs at least {BATCH} sentences: {len(gen_texts)} generated, "
+                         f"{len(real_texts)} recorded in {split}")  # fmt: skip
+    gen_text, gen = _embed_folder(collector, gen_texts, gen_motions, True)
+    real_text, recorded = _embed_folder(collector, real_texts, real_motions, True)
+    _, reference = _embed_folder(collector, train_texts, train_motions, False)
+    groups = _generation_groups(gen_texts, gen)
+    return {
+        "sentences": len(gen_texts),
+        "times": times,
+        "split": split,
+        "real": protocol_row(real_text, recorded, reference, times=times),
+        "models": {Path(generated).name: protocol_row(gen_text, gen, recorded, groups=groups, times=times)},
+        "evaluator": evaluator_path,
+        "published": not hasattr(evaluator, "hparams"),
+    }
+
+
+def _generation_groups(texts: list[str], embeddings: np.ndarray) -> np.ndarray | None:
+    """[S, G, E]: the sentences with at least 10 generations, G the smallest such count; else None."""
+    by_text: dict[str, list[int]] = {}
+    for i, t in enumerate(texts):
+        by_text.setdefault(t, []).append(i)
+    many = [rows for rows in by_text.values() if len(rows) >= MULTIMODALITY_PAIRS]
+    if not many:
+        return None
+    count = min(len(rows) for rows in many)
+    return np.stack([embeddings[rows[:count]] for rows in many])

@@ -17,6 +17,7 @@ from m2l_l2m.cli import (
     data_commands,
     demo_commands,
     inference_commands,
+    protocol_commands,
     sweep_commands,
 )
 from m2l_l2m.data.errors import DataFormatError
@@ -29,6 +30,7 @@ EXAMPLES = """examples:
   m2l generate outputs/make_train/<run>/l2m "a person walks forward" --out walk/
   m2l describe outputs/make_train/<run>/m2l_root motion_mmm.xml
   m2l render motion_mmm.xml --strip 8 --out strip.png
+  m2l protocol gen/ --real /data/KIT-ML --evaluator finest.tar --word-vectors glove/   the papers' table for a folder
   m2l demo                                                  the newest make-train models in a browser page
   m2l demo --host 0.0.0.0 --max-workdir-mb 300              the page for others: bounded disk, a line of visitors
   m2l bench demo --clients 4 --calls 12                     the page under load: memory, disk, stop time
@@ -40,7 +42,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="m2l", description=DESCRIPTION, epilog=EXAMPLES,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     commands = parser.add_subparsers(dest="command", required=True)
-    for group in (data_commands, inference_commands, analysis_commands, sweep_commands, bench_commands, demo_commands):
+    groups = (data_commands, inference_commands, analysis_commands, protocol_commands, sweep_commands, bench_commands,
+              demo_commands)  # fmt: skip
+    for group in groups:
         group.add_commands(commands)
     return parser
 

@@ -12,7 +12,7 @@ import json
 import logging
 import os
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -33,6 +33,7 @@ from m2l_l2m.data.text import Vocabulary, normalize
 log = logging.getLogger(__name__)
 
 CACHE_VERSION = 1
+LAYOUTS = ("kitml", "humanml3d")
 
 
 @dataclass(frozen=True)
@@ -49,6 +50,9 @@ class CorpusConfig:
     :ivar on_error: ``raise`` at the first bad record, or ``skip`` it and count it.
     :ivar root_features: append the root-motion block (:mod:`m2l_l2m.data.root`) to each motion's
         joint angles; a motion without a root trajectory is then a bad record.
+    :ivar layout: ``kitml`` (MMM files, :mod:`m2l_l2m.data.kitml`) or ``humanml3d`` (feature
+        vectors and captions, :mod:`m2l_l2m.data.humanml3d`; ``joints`` and ``root_features`` unused).
+    :ivar frame_rate: the HumanML3D layout's frames per second (None: 12.5 for 251 features, 20 for 263).
     """
 
     path: str
@@ -61,6 +65,8 @@ class CorpusConfig:
     on_error: OnError = "raise"
     joints: tuple[str, ...] = KITML_JOINTS
     root_features: bool = False
+    layout: str = "kitml"
+    frame_rate: float | None = None
 
 
 @dataclass
@@ -96,10 +102,16 @@ class PreparedCorpus:
 
 def cache_key(config: CorpusConfig, source: ReleaseSource) -> str:
     """Hash of the config, the release's file listing (names, sizes, mtimes) and the cache format."""
+    if config.layout == "humanml3d":
+        from m2l_l2m.data.humanml3d import fingerprint
+
+        files = fingerprint(config.path)
+    else:
+        files = source.fingerprint()
     payload = {
         "version": CACHE_VERSION,
         "config": {**dataclasses.asdict(config), "path": str(Path(config.path).resolve())},
-        "files": source.fingerprint(),
+        "files": files,
     }
     return hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
@@ -169,14 +181,32 @@ def _load_checked(path: Path) -> PreparedCorpus | None:
         return None
 
 
+@dataclass
+class _Collected:
+    """What reading a release gives, before the split and the statistics."""
+
+    ids: list[str] = field(default_factory=list)
+    parents: dict[str, str] = field(default_factory=dict)
+    columns: list[np.ndarray] = field(default_factory=list)
+    annotations: list[list[str]] = field(default_factory=list)
+    metas: list[dict[str, Any]] = field(default_factory=list)
+    summaries: list[MotionSummary] = field(default_factory=list)
+    skipped: list[SkippedRecord] = field(default_factory=list)
+
+    def add(
+        self, motion_id: str, columns: np.ndarray, annotations: list[str], meta: dict[str, Any], parent: str
+    ) -> None:
+        self.ids.append(motion_id)
+        self.parents[motion_id] = parent
+        self.columns.append(columns)
+        self.annotations.append([normalize(a) for a in annotations])
+        self.metas.append(meta)
+
+
 def build_corpus(config: CorpusConfig, progress: bool = False) -> PreparedCorpus:
     """Read, filter, split and normalise a release (no cache)."""
-    skipped: list[SkippedRecord] = []
-    summaries: list[MotionSummary] = []
-    kept_ids: list[str] = []
-    raw_joints: list[np.ndarray] = []
-    annotations: list[list[str]] = []
-    metas: list[dict[str, Any]] = []
+    if config.layout not in LAYOUTS:
+        raise ValueError(f"data layout must be one of {LAYOUTS}, got {config.layout!r}")
     bar = _progress_bar("reading " + Path(config.path).name) if progress else None
     callback = None
     if bar is not None:
@@ -188,48 +218,80 @@ def build_corpus(config: CorpusConfig, progress: bool = False) -> PreparedCorpus
     try:
         if bar is not None:
             bar.start()
-        for record in iter_release(config.path, on_error=config.on_error, skipped=skipped, progress=callback):
-            summary = MotionSummary.of(record.id, record.motion.duration, record.annotations)
-            summaries.append(summary)
-            if not passes_filter(summary, config.max_duration, config.min_annotations):
-                continue
-            try:
-                columns = _record_columns(record, config)
-            except DataFormatError as err:
-                if config.on_error == "raise":
-                    raise
-                skipped.append(SkippedRecord(record.id, err.file, str(err)))
-                continue
-            kept_ids.append(record.id)
-            raw_joints.append(columns)
-            annotations.append([normalize(a) for a in record.annotations])
-            metas.append(record.meta)
+        read = _collect_humanml3d if config.layout == "humanml3d" else _collect_kitml
+        got = read(config, callback)
     finally:
         if bar is not None:
             bar.stop()
-    if not kept_ids:
-        raise DataFormatError(config.path, "", "no usable motion after filtering (is it a KIT-ML release?)")
-
-    splits_by_id, dropped = _split(kept_ids, config)
-    position = {m: i for i, m in enumerate(kept_ids)}
+    if not got.ids:
+        expected = "a folder in the HumanML3D layout" if config.layout == "humanml3d" else "a KIT-ML release"
+        raise DataFormatError(config.path, "", f"no usable motion after filtering (is it {expected}?)")
+    splits_by_id, dropped = _split(got, config)
+    position = {m: i for i, m in enumerate(got.ids)}
     splits = {name: [position[m] for m in ids] for name, ids in splits_by_id.items()}
-    norm = NormStats.fit(raw_joints[i] for i in splits["train"])
+    norm = _statistics(config, got, splits["train"])
     vocab = Vocabulary.build(
-        (a.split() for i in splits["train"] for a in annotations[i]), min_count=config.min_word_count
+        (a.split() for i in splits["train"] for a in got.annotations[i]), min_count=config.min_word_count
     )
-    joints = [torch.from_numpy(norm.normalize(j)) for j in raw_joints]
     return PreparedCorpus(
-        motion_ids=kept_ids,
-        joints=joints,
-        annotations=annotations,
+        motion_ids=got.ids,
+        joints=[torch.from_numpy(norm.normalize(j)) for j in got.columns],
+        annotations=got.annotations,
         splits=splits,
         vocab=vocab,
         norm=norm,
-        meta=metas,
-        stats=before_after(summaries, config.max_duration, config.min_annotations),
-        skipped=skipped,
+        meta=got.metas,
+        stats=before_after(got.summaries, config.max_duration, config.min_annotations),
+        skipped=got.skipped,
         dropped_by_split_lists=dropped,
     )
+
+
+def _collect_kitml(config: CorpusConfig, callback: Callable[[int, int], None] | None) -> _Collected:
+    got = _Collected()
+    for record in iter_release(config.path, on_error=config.on_error, skipped=got.skipped, progress=callback):
+        summary = MotionSummary.of(record.id, record.motion.duration, record.annotations)
+        got.summaries.append(summary)
+        if not passes_filter(summary, config.max_duration, config.min_annotations):
+            continue
+        try:
+            columns = _record_columns(record, config)
+        except DataFormatError as err:
+            if config.on_error == "raise":
+                raise
+            got.skipped.append(SkippedRecord(record.id, err.file, str(err)))
+            continue
+        got.add(record.id, columns, record.annotations, record.meta, record.id)
+    return got
+
+
+def _collect_humanml3d(config: CorpusConfig, callback: Callable[[int, int], None] | None) -> _Collected:
+    from m2l_l2m.data.humanml3d import feature_width, frame_rate_of, iter_humanml3d
+
+    got = _Collected()
+    rate = frame_rate_of(feature_width(config.path), config.frame_rate)
+    records = iter_humanml3d(config.path, on_error=config.on_error, skipped=got.skipped, progress=callback,
+                             frame_rate=config.frame_rate)  # fmt: skip
+    for record in records:
+        summary = MotionSummary.of(record.id, record.features.shape[0] / rate, record.annotations)
+        got.summaries.append(summary)
+        if passes_filter(summary, config.max_duration, config.min_annotations):
+            tokens = {normalize(c.text): " ".join(c.tokens) for c in record.captions}
+            meta = {"source": record.file, "tokens": tokens}
+            got.add(record.id, record.features, record.annotations, meta, record.parent)
+    return got
+
+
+def _statistics(config: CorpusConfig, got: _Collected, train: Sequence[int]) -> NormStats:
+    """The training motions' statistics; for the HumanML3D layout its ``Mean.npy``/``Std.npy`` when
+    the folder has them, so that z-scores are those every model of the literature reads."""
+    if config.layout == "humanml3d":
+        from m2l_l2m.data.humanml3d import read_statistics
+
+        stats = read_statistics(config.path, got.columns[0].shape[1])
+        if stats is not None:
+            return NormStats(mean=stats[0], std=stats[1])
+    return NormStats.fit(got.columns[i] for i in train)
 
 
 def _record_columns(record: Record, config: CorpusConfig) -> np.ndarray:
@@ -245,17 +307,28 @@ def _record_columns(record: Record, config: CorpusConfig) -> np.ndarray:
                           where=f"record {record.id} MotionFrames")  # fmt: skip
 
 
-def _split(motion_ids: Sequence[str], config: CorpusConfig) -> tuple[dict[str, list[str]], int]:
-    """The split, and how many kept motions a published list does not mention."""
-    if config.split_ids is None:
-        return split_by_motion(motion_ids, config.split_fractions, config.split_seed), 0
-    lists = read_split_lists(config.split_ids)
-    present = set(motion_ids)
-    splits = {name: sorted(set(lists[name]) & present) for name in SPLITS}
+def _split(got: _Collected, config: CorpusConfig) -> tuple[dict[str, list[str]], int]:
+    """The split, and how many kept motions a published list does not mention. A list names a
+    motion by its parent's ID (a HumanML3D caption span goes with its motion); the HumanML3D layout's
+    own ``train.txt``/``val.txt``/``test.txt`` are used unless ``split_ids`` names other lists."""
+    lists = None
+    if config.split_ids is not None:
+        lists = read_split_lists(config.split_ids)
+    elif config.layout == "humanml3d":
+        from m2l_l2m.data.humanml3d import read_splits
+
+        lists = read_splits(config.path)
+    if lists is None:
+        return split_by_motion(got.ids, config.split_fractions, config.split_seed), 0
+    named = {m: name for name in SPLITS for m in lists[name]}
+    splits: dict[str, list[str]] = {name: [] for name in SPLITS}
+    for m in got.ids:
+        if got.parents[m] in named:
+            splits[named[got.parents[m]]].append(m)
     if not splits["train"]:
-        raise ValueError(f"none of the training IDs in {config.split_ids} is in {config.path}")
-    listed = set().union(*map(set, splits.values()))
-    return splits, len(present - listed)
+        raise ValueError(f"none of the training IDs in {config.split_ids or config.path} is in {config.path}")
+    splits = {name: sorted(ids) for name, ids in splits.items()}
+    return splits, len(got.ids) - sum(map(len, splits.values()))
 
 
 def _save(corpus: PreparedCorpus, path: Path) -> None:

@@ -24,6 +24,30 @@ log = logging.getLogger(__name__)
 EvalView = Literal["annotations", "motions"]
 
 
+_SOURCES = ("kitml", "synthetic", "humanml3d")
+
+
+def _check_source(source: str, path: str | None) -> None:
+    """:raises ValueError: for an unknown source or one without its ``path``; FileNotFoundError."""
+    if source not in _SOURCES:
+        raise ValueError(f"data.source must be one of {', '.join(_SOURCES)}, got {source!r}")
+    if source == "synthetic":
+        return
+    what = {
+        "kitml": "the KIT-ML release folder or zip (e.g. data.path=/data/2016-10-10.zip)",
+        "humanml3d": "a folder in the HumanML3D layout (new_joint_vecs/, texts/, train.txt, ...)",
+    }[source]
+    if not path:
+        raise ValueError(f"data={source} needs data.path: {what}")
+    if not Path(path).exists():
+        raise FileNotFoundError(f"data.path does not exist: {path} ({what})")
+    if source == "humanml3d":
+        from m2l_l2m.data.humanml3d import is_humanml3d
+
+        if not is_humanml3d(path):
+            raise FileNotFoundError(f"data.path {path} is not in the HumanML3D layout: expected {what}")
+
+
 class MotionLanguageDataModule(L.LightningDataModule):
     """Padded, down-sampled motions and tokenised sentences from a KIT-ML release or the synthetic corpus.
 
@@ -33,8 +57,10 @@ class MotionLanguageDataModule(L.LightningDataModule):
     ``val_dataloader``/``test_dataloader`` give one loader per entry of ``val_views`` (in order;
     a single view gives a single loader); :meth:`eval_dataloader` gives any split and view.
 
-    :param source: ``kitml`` (read ``path``) or ``synthetic`` (generate ``preset`` with ``seed``
+    :param source: ``kitml`` (read ``path``), ``humanml3d`` (read the HumanML3D-layout folder
+        ``path``: :mod:`m2l_l2m.data.humanml3d`) or ``synthetic`` (generate ``preset`` with ``seed``
         under ``data_root`` on first use, then reuse it).
+    :param frame_rate: frames per second of a HumanML3D-layout folder (None: by its width).
     :param root_features: each motion's 44 joint angles are followed by the root block of
         :mod:`m2l_l2m.data.root` (velocity in the body frame, yaw rate), z-scored like the joints.
     :param mirror_augment: training also sees every annotation's mirror image (the motion mirrored
@@ -45,7 +71,7 @@ class MotionLanguageDataModule(L.LightningDataModule):
 
     def __init__(
         self,
-        source: Literal["kitml", "synthetic"] = "synthetic",
+        source: Literal["kitml", "synthetic", "humanml3d"] = "synthetic",
         path: str | None = None,
         preset: str = "small",
         seed: int = 0,
@@ -70,16 +96,10 @@ class MotionLanguageDataModule(L.LightningDataModule):
         bucket_by_length: bool = False,
         shuffle_seed: int = 0,
         val_views: Sequence[str] = ("annotations", "motions"),
+        frame_rate: float | None = None,
     ) -> None:
         super().__init__()
-        if source not in ("kitml", "synthetic"):
-            raise ValueError(f"data.source must be 'kitml' or 'synthetic', got {source!r}")
-        if source == "kitml" and not path:
-            raise ValueError(
-                "data=kitml needs data.path: the release folder or zip (e.g. data.path=/data/2016-10-10.zip)"
-            )
-        if source == "kitml" and not Path(path).exists():
-            raise FileNotFoundError(f"data.path does not exist: {path} (the KIT-ML release folder or zip)")
+        _check_source(source, path)
         if isinstance(downsample_factor, bool) or not isinstance(downsample_factor, int) or downsample_factor < 1:
             raise ValueError(f"data.downsample_factor must be a whole number >= 1, got {downsample_factor!r}")
         offsets = list(range(downsample_factor)) if train_offsets is None else list(train_offsets)
@@ -113,13 +133,15 @@ class MotionLanguageDataModule(L.LightningDataModule):
             min_word_count=min_word_count,
             on_error=on_error,
             root_features=bool(root_features),
+            layout="humanml3d" if source == "humanml3d" else "kitml",
+            frame_rate=frame_rate,
         )
         self.corpus: PreparedCorpus | None = None
 
     # -- corpus -------------------------------------------------------------------------------------
     def release_path(self) -> Path:
         """The release this module reads (for ``synthetic``, generated here on first call)."""
-        if self.source == "kitml":
+        if self.source in ("kitml", "humanml3d"):
             return Path(self.path)
         from m2l_l2m.data.synthetic import ensure_release
 
@@ -172,6 +194,10 @@ class MotionLanguageDataModule(L.LightningDataModule):
     @property
     def layout(self) -> MotionLayout:
         """The F motion feature columns: the joints, then the root block with ``root_features``."""
+        if self.source == "humanml3d":
+            from m2l_l2m.data.humanml3d_features import feature_names
+
+            return MotionLayout(feature_names(self.num_joints))
         joints = CorpusConfig.__dataclass_fields__["joints"].default
         return MotionLayout(tuple(joints), ROOT_FEATURES if self._corpus_fields["root_features"] else ())
 

@@ -10,6 +10,7 @@ import torch
 from torchmetrics import MeanMetric
 
 from m2l_l2m.data.datasets import MotionLanguageBatch
+from m2l_l2m.data.motion import pad_words
 from m2l_l2m.lit.base import SequenceModule
 from m2l_l2m.metrics.protocol import BATCH, r_precision
 from m2l_l2m.models.evaluator import EvaluatorConfig, TextMotionEvaluator, normalized
@@ -80,6 +81,11 @@ class EvaluatorModule(SequenceModule):
     def embed_texts(self, words: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
         """Unit embeddings [B, E] of word ids [B, L] (this checkpoint's vocabulary) with [B] lengths."""
         return normalized(self.model.text(words, lengths))
+
+    def embed_sentences(self, texts: list[str]) -> torch.Tensor:
+        """Unit embeddings [B, E] of normalised sentences (words outside the vocabulary are UNK)."""
+        words, lengths = pad_words([self.vocab.encode(t.split()) for t in texts])
+        return self.embed_texts(words.to(self.device), lengths.to(self.device))
 
     def embed_motions(self, motion: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
         """Unit embeddings [B, E] of motions [B, T, F+1] (z-scored under this checkpoint's norm, the
