@@ -1,4 +1,6 @@
-# Language to motion (paper section 4.3, table 1). Sizes are the paper's.
+# Language to motion (paper section 4.3, table 1). Sizes are the paper's. The round trip's settings
+# come from the `roundtrip` group (conf/train.yaml); options measured without a gain were retired
+# (docs/models.md "Retired options").
 _target_: m2l_l2m.lit.l2m_module.L2MModule
 _convert_: all
 net:
@@ -12,28 +14,14 @@ net:
   min_scale: 1.0e-3       # floor of the Gaussian scales (z-score units)
   # remedies for exposure bias (docs/experiments.md "Language to motion: what was wrong"); these values are the paper's model
   reduction: 1            # r frames per decoder step (Tacotron); motion lengths become multiples of r
-  prenet: []              # ReLU layers over the previous step, e.g. [256, 256] (Tacotron 2)
-  prenet_dropout: 0.0     # dropout on the previous step (after each prenet layer, or on the raw step)
-  prenet_dropout_at_inference: true   # keep that dropout on while generating (Tacotron 2)
-  input_noise: 0.0        # std of Gaussian noise on the teacher-forced previous joints (z units, training)
   feed_previous: true     # false: the decoder never reads its previous step, only c (and the progress input)
   duration_head: false    # predict the motion's log length from the sentence context (for generation.end=duration)
   progress_input: false   # feed the decoder t/L and (L-t)/L: L the true length (training) or the predicted one
-  attention: false        # true: the head also reads the words, attended with the top decoder state (not in the paper)
-  attention_kind: luong   # luong (multiplicative) | bahdanau (additive)
-  compile: false          # true: the LN-GRU steps through torch.compile (same results; docs/benchmarks.md "Benchmarks")
-  latent_size: 0          # > 0: a per-motion latent z (conditional VAE; docs/experiments.md "A per-motion latent"); 0: none
-  latent_units: 64        # per direction, the GRU of z's posterior over the recorded motion
-  context_to_head: false  # true: the mixture head also reads the sentence context, past the GRUs' layer norms (not in the paper)
 optim:                    # NAdam; the paper clips gradients at 25 (trainer.gradient_clip_val)
   lr: 1.0e-3
   betas: [0.9, 0.999]
   weight_decay: 0.0
-loss: surrogate           # surrogate (the paper's L~) | exact (log-sum-exp likelihood of the mixture)
-scheduled_sampling: 0.0   # share of previous steps replaced by the model's own sample (scheduled sampling)
-scheduled_sampling_mode: parallel   # parallel: from a teacher-forced pass | sequential: from the free-running decoder
-kl_weight: 1.0            # with a latent: the weight of KL(posterior || prior) per frame in the training loss
-beta_nll: 0.0             # > 0: each joint dimension's training loss times sigma^(2 beta), no gradient through it (beta-NLL; surrogate only)
+beta_nll: 0.0             # > 0: each joint dimension's training loss times sigma^(2 beta), no gradient through it (beta-NLL)
 generation:
   width: 5                # beam width W: 5 ranked motions
   samples: 10             # candidate frames sampled per hypothesis and step, S
@@ -43,8 +31,4 @@ generation:
   sigma_scale: 1.0        # multiplies the Gaussians' scales alone at generation (the component draw unchanged)
   shared_noise: false     # one normal per joint and step, shared by the step's r frames (no jitter inside a step)
   length_normalised: false   # rank the W motions by log likelihood per frame (true) or in total (the paper)
-  end: flag               # flag: each candidate draws its flag | flag_per_hypothesis: one draw per hypothesis | duration
-  latent_scale: 1.0       # with a latent: its draw from the prior, normals times this (0: the prior's mean)
-roundtrip_m2l_ckpt: ${roundtrip.m2l_ckpt}
-roundtrip_every_n_epochs: ${roundtrip.every_n_epochs}
-roundtrip_max_sentences: ${roundtrip.max_sentences}
+  end: flag               # flag: each candidate draws its own flag | flag_per_hypothesis: one draw per hypothesis | duration

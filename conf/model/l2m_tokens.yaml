@@ -34,6 +34,3 @@ generation:               # decoding/token_generate.py TokenGenerationConfig: ch
   length_penalty: 0.0     # GNMT alpha for the final ranking (0: total log probability)
   end: duration           # duration: EOS refused before (1 - slack) x the predicted count, forced at (1 + slack) x | eos
   duration_slack: 0.15
-roundtrip_m2l_ckpt: ${roundtrip.m2l_ckpt}
-roundtrip_every_n_epochs: ${roundtrip.every_n_epochs}
-roundtrip_max_sentences: ${roundtrip.max_sentences}

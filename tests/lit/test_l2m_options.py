@@ -25,79 +25,25 @@ def dm(tiny_release: Path) -> MotionLanguageDataModule:
     "options",
     [
         {"net": {"reduction": 3}},
-        {"net": {"prenet": [16, 16], "prenet_dropout": 0.5}},
-        {"net": {"prenet_dropout": 0.5, "prenet_dropout_at_inference": False}},
-        {"net": {"input_noise": 0.2}},
-        {"scheduled_sampling": 0.5},
-        {"loss": "exact", "generation": {**GENERATION, "temperature": 0.7, "length_normalised": True}},
+        {"generation": {**GENERATION, "temperature": 0.7, "length_normalised": True}},
         {
             "net": {"duration_head": True, "progress_input": True, "reduction": 2},
-            "generation": {**GENERATION, "end": "duration"},
-            "scheduled_sampling": 0.2,
+            "generation": {**GENERATION, "end": "duration", "shared_noise": True, "sigma_scale": 0.5},
         },
         {"generation": {**GENERATION, "end": "flag_per_hypothesis"}},
-        {
-            "net": {"reduction": 2, "duration_head": True, "progress_input": True},
-            "scheduled_sampling": 0.5,
-            "scheduled_sampling_mode": "sequential",
-            "generation": {**GENERATION, "end": "duration"},
-        },
         {
             "net": {"feed_previous": False, "duration_head": True, "progress_input": True},
             "generation": {**GENERATION, "end": "duration", "temperature": 0.3},
         },
-        {"net": {"attention": True}, "scheduled_sampling": 0.5, "scheduled_sampling_mode": "sequential"},
-        {
-            "net": {
-                "attention": True,
-                "attention_kind": "bahdanau",
-                "feed_previous": False,
-                "duration_head": True,
-                "progress_input": True,
-                "reduction": 2,
-            },
-            "scheduled_sampling": 0.3,
-            "generation": {**GENERATION, "end": "duration"},
-        },
-        {
-            "net": {
-                "latent_size": 4,
-                "latent_units": 8,
-                "feed_previous": False,
-                "duration_head": True,
-                "progress_input": True,
-                "reduction": 2,
-            },
-            "scheduled_sampling": 0.3,
-            "scheduled_sampling_mode": "sequential",
-            "generation": {**GENERATION, "end": "duration"},
-        },
-        {
-            "net": {
-                "context_to_head": True,
-                "feed_previous": False,
-                "duration_head": True,
-                "progress_input": True,
-                "reduction": 2,
-            },
-            "generation": {**GENERATION, "end": "duration"},
-        },
+        {"beta_nll": 0.5},
     ],
     ids=[
         "reduction",
-        "prenet",
-        "dropout_train_only",
-        "input_noise",
-        "scheduled_sampling",
-        "exact_temperature",
+        "temperature_length_normalised",
         "duration_progress",
         "flag_per_hypothesis",
-        "sequential_sampling",
         "no_feedback",
-        "attention_luong_sequential",
-        "attention_bahdanau_no_feedback",
-        "latent_sequential",
-        "context_to_head",
+        "beta_nll",
     ],
 )
 def test_each_remedy_trains_checkpoints_and_generates(dm: MotionLanguageDataModule, tmp_path: Path, options):
@@ -118,81 +64,30 @@ def test_each_remedy_trains_checkpoints_and_generates(dm: MotionLanguageDataModu
     assert (a.lengths % module.model.cfg.reduction == 0).all()
 
 
-def test_scheduled_sampling_replaces_only_joints_of_real_steps(dm: MotionLanguageDataModule):
-    module = L2MModule(dm.checkpoint_state(), net=SMALL_NET, scheduled_sampling=1.0).train()
-    batch = next(iter(dm.train_dataloader()))
-    lengths = batch.motion_lengths
-    context = module.model.encode(batch.words, batch.word_lengths)
-    inputs = module._scheduled_inputs(context, batch.motion, lengths)
-    teacher = module.model.teacher_inputs(batch.motion)
-    assert inputs.shape == teacher.shape
-    assert torch.equal(inputs[:, 0], teacher[:, 0])  # the start vector of ones
-    assert torch.equal(inputs[..., -1], teacher[..., -1])  # flags stay the true ones
-    short = int(lengths.argmin())
-    n = int(lengths[short])
-    assert not torch.equal(inputs[short, 1 : n + 1, :-1], teacher[short, 1 : n + 1, :-1])  # all replaced
-    assert torch.equal(inputs[short, n + 1 :], teacher[short, n + 1 :])  # padding untouched
-    assert L2MModule(dm.checkpoint_state(), net=SMALL_NET)._scheduled_inputs(context, batch.motion, lengths) is None
-    with pytest.raises(ValueError, match="scheduled_sampling must be in"):
-        L2MModule(dm.checkpoint_state(), net=SMALL_NET, scheduled_sampling=1.5)
-    with pytest.raises(ValueError, match="scheduled_sampling_mode must be"):
-        L2MModule(dm.checkpoint_state(), net=SMALL_NET, scheduled_sampling_mode="sometimes")
-
-
-def test_sequential_sampling_with_teacher_inputs_equals_teacher_forcing(dm: MotionLanguageDataModule):
-    """With no step replaced, the step-by-step pass is the teacher-forced pass (dropout off)."""
-    net = {**SMALL_NET, "dropout": 0.0, "duration_head": True, "progress_input": True, "reduction": 2}
-    module = L2MModule(dm.checkpoint_state(), net=net, scheduled_sampling=1e-9, scheduled_sampling_mode="sequential")
-    batch = next(iter(dm.train_dataloader()))
-    from m2l_l2m.models.steps import frames_to_steps
-
-    motion, lengths = frames_to_steps(batch.motion, batch.motion_lengths, 2)
-    context = module.model.encode(batch.words, batch.word_lengths)
-    stepped = module._sequential_sampling(context, motion, lengths)
-    forced = module.model.decode(context, motion, None, lengths)
-    torch.testing.assert_close(stepped.means, forced.means, atol=1e-4, rtol=1e-4)
-    torch.testing.assert_close(stepped.active_logit, forced.active_logit, atol=1e-4, rtol=1e-4)
-
-
-def test_a_latent_model_adds_the_kl_to_the_validation_loss_and_draws_one_latent_per_sentence(
-    dm: MotionLanguageDataModule, tmp_path: Path
-):
-    net = {**SMALL_NET, "latent_size": 3, "latent_units": 8}
-    module = L2MModule(dm.checkpoint_state(), net=net, generation=GENERATION, kl_weight=0.5)
-    trainer = L.Trainer(max_epochs=1, limit_train_batches=2, limit_val_batches=2, logger=False,
-                        enable_checkpointing=False, enable_progress_bar=False, default_root_dir=tmp_path)  # fmt: skip
-    trainer.fit(module, datamodule=dm)
-    metrics = trainer.callback_metrics
-    assert float(metrics["val/kl"]) > 0 and torch.isfinite(metrics["train/kl_epoch"])
-    assert float(metrics["val/loss"]) == pytest.approx(
-        float(metrics["val/joint_loss"] + metrics["val/flag_loss"] + metrics["val/kl"]), rel=1e-5
-    )
+def test_retired_options_load_at_their_neutral_value_and_are_refused_otherwise(dm: MotionLanguageDataModule):
+    """Checkpoints written before the retirement hold every retired option at the value at which it
+    did nothing: they load, and generate as a model built without them."""
+    torch.manual_seed(0)
+    old = L2MModule(dm.checkpoint_state(), net={**SMALL_NET, "prenet": [], "input_noise": 0.0, "latent_size": 0,
+                                                "attention": False, "compile": False, "context_to_head": False},
+                    generation={**GENERATION, "latent_scale": 1.0}, loss="surrogate", scheduled_sampling=0.0,
+                    scheduled_sampling_mode="parallel", kl_weight=1.0)  # fmt: skip
+    torch.manual_seed(0)
+    new = L2MModule(dm.checkpoint_state(), net=SMALL_NET, generation=GENERATION)
     batch = next(iter(dm.eval_dataloader("test", "annotations")))
-    drawn = module.generate(batch.words, batch.word_lengths, seed=3)
-    again = module.generate(batch.words, batch.word_lengths, seed=3)
-    mean = module.generate(batch.words, batch.word_lengths, seed=3, latent_scale=0.0)
-    assert torch.equal(drawn.frames, again.frames)  # seeded, the latent's draw included
-    assert not torch.equal(drawn.frames, mean.frames)  # the draw changes the motion
-    # the diagnostics' teacher forcing reads z at the prior's mean, as generation at latent_scale 0
-    from m2l_l2m.analysis.generation import teacher_forced
-
-    model = module.model.eval()
-    args = (batch.words, batch.word_lengths, batch.motion, batch.motion_lengths)
-    own = teacher_forced(model, *args)["log_likelihood"]
-    encoding = model.encode(batch.words, batch.word_lengths)
-    shifted = model.with_latent(encoding, model.latent_prior(encoding.context).mean + 1.0)
-    assert own.shape == (len(batch),) and bool(torch.isfinite(own).all())
-    assert not torch.allclose(own, teacher_forced(model, *args, encoding=shifted)["log_likelihood"])
-
-
-def test_the_latent_needs_a_model_with_one_and_sane_sizes(dm: MotionLanguageDataModule):
-    plain = L2MModule(dm.checkpoint_state(), net=SMALL_NET).model
-    with pytest.raises(ValueError, match="no latent"):
-        plain.latent_prior(torch.zeros(1, plain.cfg.context_size))
-    with pytest.raises(ValueError, match="latent_size must be >= 0"):
-        L2MModule(dm.checkpoint_state(), net={**SMALL_NET, "latent_size": -1})
-    with pytest.raises(ValueError, match="kl_weight must be >= 0"):
-        L2MModule(dm.checkpoint_state(), net=SMALL_NET, kl_weight=-1.0)
+    assert torch.equal(old.generate(batch.words, batch.word_lengths).frames,
+                       new.generate(batch.words, batch.word_lengths).frames)  # fmt: skip
+    for options, message in [
+        ({"net": {**SMALL_NET, "prenet": [16]}}, r"model.net.prenet=\[16\] was retired on 2026-12-17"),
+        ({"net": {**SMALL_NET, "latent_size": 4}}, "model.net.latent_size=4 was retired"),
+        ({"net": SMALL_NET, "scheduled_sampling": 0.5}, "model.scheduled_sampling=0.5 was retired"),
+        ({"net": SMALL_NET, "loss": "exact"}, "model.loss='exact' was retired"),
+        ({"net": SMALL_NET, "generation": {"latent_scale": 0.0}}, "model.generation.latent_scale=0.0 was retired"),
+    ]:
+        with pytest.raises(ValueError, match=message):
+            L2MModule(dm.checkpoint_state(), **options)
+    with pytest.raises(TypeError, match="unknown language-to-motion option"):
+        L2MModule(dm.checkpoint_state(), net=SMALL_NET, shceduled_sampling=0.1)
 
 
 def test_beta_nll_changes_the_training_loss_only(dm: MotionLanguageDataModule):
@@ -208,5 +103,3 @@ def test_beta_nll_changes_the_training_loss_only(dm: MotionLanguageDataModule):
     assert not torch.allclose(plain._losses(batch)[0], beta._losses(batch)[0])
     with pytest.raises(ValueError, match="beta_nll must be in"):
         L2MModule(dm.checkpoint_state(), net=SMALL_NET, beta_nll=1.5)
-    with pytest.raises(ValueError, match="with model.loss=surrogate"):
-        L2MModule(dm.checkpoint_state(), net=SMALL_NET, loss="exact", beta_nll=0.5)

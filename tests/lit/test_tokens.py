@@ -30,7 +30,10 @@ def test_the_tokenizer_evaluation_writes_reconstruction_and_codebook_tables(smok
     assert results["codebook"]["test"]["used"] >= 1
     bleu = results["describer_bleu"]["test"]
     assert len(bleu["recorded"]) == len(bleu["rebuilt"]) == 5
-    assert "Motion tokenizer: reconstruction" in result.stdout
+    semantics = results["describer_semantics"]["test"]  # the synthetic corpus: what each keeps
+    assert set(semantics) == {"recorded", "rebuilt"} and semantics["recorded"]["n"] == semantics["rebuilt"]["n"] > 0
+    assert 0.0 <= semantics["rebuilt"]["kind"] <= 1.0
+    assert "Motion tokenizer: reconstruction" in result.stdout and "recorded against reconstructed" in result.stdout
     codes = [json.loads(line) for line in (out / "codes.jsonl").read_text().splitlines()]
     assert codes and all(line["split"] == "test" for line in codes)
 

@@ -1,11 +1,10 @@
-"""Attention (model.net.attention): masking, step-by-step = teacher forcing, batched beam search =
-per-example search, the parameter report, and training a few batches on the tiny corpus."""
+"""Attention of motion to language (model.net.attention): masking, step-by-step = teacher forcing,
+batched beam search = per-example search, and the parameter report."""
 
 from __future__ import annotations
 
 import pytest
 import torch
-from helpers import assert_sampled_beams_agree, assert_steps_follow_teacher_forcing
 
 from m2l_l2m.data.text import EOS_ID
 from m2l_l2m.decoding.describe import beam_describe
@@ -85,45 +84,3 @@ def test_parameter_report_lists_the_attention() -> None:
     assert luong["total"] == plain["total"] + luong["attention"] + 128 * 1344
     with pytest.raises(ValueError, match="attention_kind"):
         M2LConfig(vocab_size=10, attention=True, attention_kind="cosine")
-
-
-def _l2m(kind: str, seed: int = 0):  # noqa: ANN202
-    from m2l_l2m.models.l2m import L2MConfig, LanguageToMotion
-
-    torch.manual_seed(seed)
-    cfg = L2MConfig(vocab_size=12, decoder_units=16, encoder_units=8, components=3, attention=True,
-                    attention_kind=kind)  # fmt: skip
-    model = LanguageToMotion(cfg)
-    with torch.no_grad():
-        model.decoder.head.linear.bias[-1] = 1.0  # mostly active, sometimes ends
-    return model.eval()
-
-
-@pytest.mark.parametrize("kind", KINDS)
-def test_language_to_motion_attention_ignores_padded_words_and_steps_equal_teacher_forcing(kind: str) -> None:
-    model = _l2m(kind)
-    words, lengths = torch.randint(4, 12, (3, 6)), torch.tensor([6, 3, 2])
-    motion = torch.randn(3, 5, 45)
-    full = model(words, lengths, motion)
-    padded = words.clone()
-    padded[1, 3:], padded[2, 2:] = 5, 7
-    again = model(padded, lengths, motion)
-    torch.testing.assert_close(again.means, full.means)
-    torch.testing.assert_close(again.log_weights, full.log_weights)
-    assert_steps_follow_teacher_forcing(model, words, lengths, motion, full, steps=5, rtol=1e-5)
-    from m2l_l2m.models.l2m import parameter_report as l2m_parameter_report
-
-    report = l2m_parameter_report(model)
-    assert report["attention"] == sum(p.numel() for p in model.decoder.attention.parameters()) > 0
-
-
-@pytest.mark.parametrize("kind", KINDS)
-def test_batched_sampling_beam_with_attention_equals_per_example(kind: str) -> None:
-    from m2l_l2m.decoding.generate import beam_generate
-
-    model = _l2m(kind, seed=1)
-    g = torch.Generator().manual_seed(7)
-    words, lengths = torch.randint(4, 12, (3, 5), generator=g), torch.tensor([5, 3, 4])
-    a = beam_generate(model, words, lengths, width=3, samples=4, max_length=10, seed=1)
-    b = beam_generate(model, words, lengths, width=3, samples=4, max_length=10, seed=1, reference=True)
-    assert_sampled_beams_agree(a, b)

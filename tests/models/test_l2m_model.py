@@ -133,31 +133,14 @@ def test_sampling_follows_the_given_noise():
     assert frames[..., -1].eq(1).all()
 
 
-@pytest.mark.parametrize("context_to_head", [False, True])
-def test_teacher_forcing_equals_stepwise_decoding(context_to_head: bool):
+def test_teacher_forcing_equals_stepwise_decoding():
     torch.manual_seed(5)
-    model = LanguageToMotion(L2MConfig(vocab_size=15, decoder_units=16, encoder_units=8, components=3,
-                                       context_to_head=context_to_head)).eval()  # fmt: skip
-    read = model.cfg.decoder_layers * model.cfg.decoder_units + (model.cfg.context_size if context_to_head else 0)
-    assert model.decoder.head.linear.in_features == read  # the head reads the context past the GRUs
+    model = LanguageToMotion(L2MConfig(vocab_size=15, decoder_units=16, encoder_units=8, components=3)).eval()
+    assert model.decoder.head.linear.in_features == model.cfg.decoder_layers * model.cfg.decoder_units
     words, lengths = torch.randint(4, 15, (2, 4)), torch.tensor([4, 2])
     motion = torch.randn(2, 5, 45)
     full = model(words, lengths, motion)
     assert_steps_follow_teacher_forcing(model, words, lengths, motion, full, steps=3, rtol=1e-4)
-
-
-def test_gaussian_kl_is_zero_to_itself_and_the_closed_form_otherwise():
-    from m2l_l2m.models.l2m import Gaussian
-
-    q = Gaussian(torch.tensor([[0.0, 1.0]]), torch.tensor([[0.0, 0.5]]))
-    assert float(q.kl_to(q)[0]) == pytest.approx(0.0, abs=1e-7)
-    p = Gaussian(torch.tensor([[1.0]]), torch.tensor([[2.0]]).log())  # N(1, 2) against N(0, 1)
-    unit = Gaussian(torch.zeros(1, 1), torch.zeros(1, 1))
-    expected = 0.5 * (2.0 + 1.0 - 1.0 - torch.log(torch.tensor(2.0)))
-    assert float(p.kl_to(unit)[0]) == pytest.approx(float(expected), rel=1e-6)
-    normal = torch.distributions.Normal
-    torch_kl = torch.distributions.kl_divergence(normal(1.0, 2.0**0.5), normal(0.0, 1.0))
-    assert float(p.kl_to(unit)[0]) == pytest.approx(float(torch_kl), rel=1e-6)
 
 
 def test_beta_nll_weights_each_dimension_by_its_scale_without_gradient_through_the_weight():

@@ -1,5 +1,5 @@
-"""The exposure-bias remedies of language to motion: steps of r frames, prenet dropout kept at
-inference, input noise, scheduled sampling and the mixture's temperature."""
+"""The exposure-bias remedies of language to motion that stay: steps of r frames, no previous-step
+input, the duration and progress inputs, and the mixture's temperature at generation."""
 
 import pytest
 import torch
@@ -93,8 +93,7 @@ def test_temperature_sharpens_weights_and_scales():
 
 @pytest.mark.parametrize(
     ("options", "match"),
-    [({"reduction": 0}, "reduction must be >= 1"), ({"prenet_dropout": 1.0}, "prenet_dropout must be in"),
-     ({"input_noise": -0.1}, "input_noise must be >= 0")],
+    [({"reduction": 0}, "reduction must be >= 1"), ({"progress_input": True}, "progress_input needs")],
 )  # fmt: skip
 def test_bad_options_are_clear_errors(options, match):
     with pytest.raises(ValueError, match=match):
@@ -108,27 +107,8 @@ def _model(**options) -> LanguageToMotion:
     return LanguageToMotion(cfg).eval()
 
 
-def test_inference_dropout_masks_come_from_the_given_normals():
-    model = _model(prenet=[8, 4], prenet_dropout=0.5)
-    assert model.cfg.inference_dropout_dims == 12 and model.cfg.frame_input_size == 4
-    previous = model.decoder.previous
-    steps = torch.randn(2, 45)
-    normals = torch.randn(2, 12)
-    a, b = previous(steps, normals), previous(steps, normals)
-    assert torch.equal(a, b)  # seeded by the caller, not by torch's RNG
-    off = previous(steps, torch.full((2, 12), -10.0))  # every mask "drop"
-    assert off.abs().sum() == 0
-    keep_all = previous(steps, torch.full((2, 12), 10.0))
-    without = _model(prenet=[8, 4]).decoder.previous
-    without.load_state_dict(previous.state_dict())
-    # all kept: the plain prenet scaled by 1/(1-p) at each of its two layers' outputs
-    h = torch.relu(without.layers[0](steps)) * 2
-    torch.testing.assert_close(keep_all, torch.relu(without.layers[1](h)) * 2)
-    assert _model(prenet_dropout=0.5, prenet_dropout_at_inference=False).cfg.inference_dropout_dims == 0
-
-
-@pytest.mark.parametrize("options", [{"reduction": 3}, {"prenet": [16], "prenet_dropout": 0.5},
-                                     {"prenet_dropout": 0.3, "reduction": 2}, {"context_to_head": True}])  # fmt: skip
+@pytest.mark.parametrize("options", [{"reduction": 3}, {"reduction": 2, "feed_previous": False},
+                                     {"duration_head": True, "progress_input": True, "reduction": 2}])  # fmt: skip
 def test_generation_with_remedies_is_seeded_and_batching_free(options):
     model = _model(**options)
     words, lengths = torch.randint(4, 12, (3, 5)), torch.tensor([5, 4, 3])
@@ -142,13 +122,11 @@ def test_generation_with_remedies_is_seeded_and_batching_free(options):
     assert torch.equal(a.frames, beam_generate(model, words, lengths, width=3, samples=4, max_length=12, seed=1).frames)
 
 
-def test_input_noise_applies_in_training_only():
-    model = _model(input_noise=0.5)
-    steps = torch.zeros(2, 45)
-    assert torch.equal(model.decoder.previous(steps), steps)  # eval
-    model.train()
-    noisy = model.decoder.previous(steps)
-    assert noisy[:, :-1].abs().sum() > 0 and torch.equal(noisy[:, -1], steps[:, -1])  # the flag is kept
+def test_without_feedback_the_previous_step_is_zeros():
+    model = _model(feed_previous=False)
+    steps = torch.randn(2, 45)
+    assert torch.equal(model.decoder.previous(steps), torch.zeros(2, 45))
+    assert torch.equal(_model().decoder.previous(steps), steps)
 
 
 def test_length_normalised_ranking_sorts_by_score_per_frame():

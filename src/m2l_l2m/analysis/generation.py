@@ -46,9 +46,8 @@ def _kind_of(dm: MotionLanguageDataModule, motion_id: str) -> str:
 def teacher_forced(model, words, word_lengths, motion, lengths, encoding=None) -> dict[str, torch.Tensor]:  # noqa: ANN001
     """Teacher-forced pass in frame terms.
 
-    :param motion: [B, T, F] frames; :param encoding: a SentenceEncoding (the context and, with
-        attention, the words' memory) to use instead of the sentences' own. A model with a latent
-        reads its prior's mean given the (own or other) context.
+    :param motion: [B, T, F] frames; :param encoding: a context [B, C] to use instead of the
+        sentences' own.
     :return: ``log_likelihood`` [B] (exact mixture log density of the active joints, summed) and
         ``mode`` [B, T, J] (the most likely component's mean for each frame, given the recorded past).
     """
@@ -56,9 +55,7 @@ def teacher_forced(model, words, word_lengths, motion, lengths, encoding=None) -
     steps, step_lengths = frames_to_steps(motion, lengths, cfg.reduction)
     if encoding is None:
         encoding = model.encode(words, word_lengths)
-    if model.prior is not None:  # a latent: what the sentence alone says, its prior's mean
-        encoding = model.with_latent(encoding, model.latent_prior(encoding.context).mean)
-    params: MixtureParams = model.decode(encoding, steps, None, step_lengths)
+    params: MixtureParams = model.decode(encoding, steps, step_lengths)
     n = steps.shape[1]
     mask = frame_joint_mask(lengths, n, cfg.reduction, cfg.joints)
     first = params.first_steps(n)
@@ -132,7 +129,7 @@ def diagnose(
         encoding = model.encode(words, word_lengths)
         tf = teacher_forced(model, words, word_lengths, motion, lengths, encoding)
         other = torch.as_tensor(_other_kind_rows(batch_kinds), dtype=torch.long, device=device)
-        tf_other = teacher_forced(model, words, word_lengths, motion, lengths, encoding.select(other))
+        tf_other = teacher_forced(model, words, word_lengths, motion, lengths, encoding.index_select(0, other))
         own += float(tf["log_likelihood"].sum())
         swapped += float(tf_other["log_likelihood"].sum())
         frames_total += int(lengths.sum())
@@ -141,7 +138,7 @@ def diagnose(
             mirrored_encoding = model.encode(mirrored, word_lengths)
             tf_mirror = teacher_forced(model, mirrored, word_lengths, motion, lengths, mirrored_encoding)
             # how far the mirror moves the context: |c - c'| / |c| per sentence [B]
-            change = (encoding.context - mirrored_encoding.context).norm(dim=-1) / encoding.context.norm(dim=-1)
+            change = (encoding - mirrored_encoding).norm(dim=-1) / encoding.norm(dim=-1)
             for i in named.nonzero()[:, 0].tolist():
                 sums = mirror.setdefault(batch_kinds[i], dict.fromkeys(("own", "mirrored", "frames", "sentences",
                                                                         "context_change"), 0.0))  # fmt: skip

@@ -7,6 +7,7 @@ import logging
 import math
 import sys
 from pathlib import Path
+from typing import Any
 
 import hydra
 import lightning as L
@@ -82,6 +83,21 @@ def finished_result(cfg: DictConfig, output_dir: Path) -> float | None:
     return math.nan if value is None else float(value)
 
 
+def roundtrip_arguments(cfg: DictConfig) -> dict[str, Any]:
+    """The ``roundtrip`` group's settings as the module's arguments, for a module that has a round
+    trip (the language-to-motion ones); nothing for the others."""
+    import inspect
+
+    from hydra.utils import get_class
+
+    parameters = inspect.signature(get_class(cfg.model._target_).__init__).parameters
+    if "roundtrip_m2l_ckpt" not in parameters or "roundtrip" not in cfg:
+        return {}
+    r = cfg.roundtrip
+    return {"roundtrip_m2l_ckpt": r.m2l_ckpt, "roundtrip_every_n_epochs": r.every_n_epochs,
+            "roundtrip_max_sentences": r.max_sentences}  # fmt: skip
+
+
 def train(cfg: DictConfig) -> float | None:
     """Build data, module, callbacks, loggers and trainer from ``cfg``; fit; return the optimised metric."""
     require_values(cfg)
@@ -94,7 +110,7 @@ def train(cfg: DictConfig) -> float | None:
     datamodule = instantiate(cfg.data)
     datamodule.prepare_data()
     datamodule.setup("fit")
-    module = instantiate(cfg.model, data_state=datamodule.checkpoint_state())
+    module = instantiate(cfg.model, data_state=datamodule.checkpoint_state(), **roundtrip_arguments(cfg))
     if hasattr(module, "parameter_report"):
         log.info("parameters: %s", module.parameter_report())
     loggers = instantiate_group(cfg.get("logger"))

@@ -41,7 +41,6 @@ def beam_generate(
     sigma_scale: float = 1.0,
     shared_noise: bool = False,
     likelihood: str = "product",
-    latent_scale: float = 1.0,
 ) -> SampledBeamResult:
     """W motions (z-scored frames with the flag, 10 Hz) per sentence [B, L], best first; seeded.
 
@@ -59,8 +58,6 @@ def beam_generate(
         hypothesis and step, as in ancestral sampling) or ``duration`` (at the length the model's
         duration head predicts from the sentence; the flag is not drawn). With either flag the
         search returns the first W hypotheses to end, shorter than ancestral samples.
-    :param latent_scale: a model with a latent: one draw per sentence from its prior, the normals
-        multiplied by this (0: the prior's mean), shared by the sentence's W hypotheses.
     :param likelihood: how the candidates' mixture densities are computed: ``product``
         (:func:`~m2l_l2m.models.mdn.samples_log_likelihood`, one batched product per step) or
         ``direct`` (element-wise over samples x components x joints; for tests and benchmarks).
@@ -76,11 +73,8 @@ def beam_generate(
     joint_dims = cfg.step_features + 1  # the noise of sample_frames: 2 uniforms and r*J normals
 
     def propose(last: torch.Tensor, state: DecoderState, noise: torch.Tensor):  # noqa: ANN202
-        # the dropout masks come from the search's noise (sample 0's extra columns): seeded per row
-        dropout_normals = noise[:, 0, joint_dims:] if noise.shape[-1] > joint_dims else None
-        params, next_state = model.decoder.step(last, state, dropout_normals)
+        params, next_state = model.decoder.step(last, state)
         params = tempered(params, temperature, sigma_scale)
-        noise = noise[..., :joint_dims]
         if shared_noise and r > 1:  # the first frame's normals for all r frames of the step
             normals = noise[..., 2 : 2 + cfg.joints].repeat(1, 1, r)
             noise = torch.cat([noise[..., :2], normals], dim=-1)
@@ -98,14 +92,9 @@ def beam_generate(
 
     search = sampling_beam_search_reference if reference else sampling_beam_search
     steps = -(-max_length // r)
-    latent_normals = None
-    if cfg.latent_size:  # seeded apart from the steps' noise
-        g = torch.Generator().manual_seed(seed * 1_000_003 + 999_983)
-        latent_normals = (torch.randn(words.shape[0], cfg.latent_size, generator=g) * latent_scale).to(words.device)
-    state = model.initial_state(words, word_lengths, max_steps=steps, latent_normals=latent_normals)
+    state = model.initial_state(words, word_lengths, max_steps=steps)
     start = model.start_frames(words.shape[0], words.device)
-    noise_dims = joint_dims + cfg.inference_dropout_dims
-    result = search(propose, DecoderState.index_select, state, start, width, samples, steps, noise_dims, seed)
+    result = search(propose, DecoderState.index_select, state, start, width, samples, steps, joint_dims, seed)
     if r > 1:
         frames, lengths = steps_to_frames(result.frames, result.lengths, r)
         result = SampledBeamResult(frames=frames, lengths=lengths, scores=result.scores, finished=result.finished)

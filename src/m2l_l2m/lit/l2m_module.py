@@ -17,8 +17,8 @@ from m2l_l2m.decoding.beam import SampledBeamResult
 from m2l_l2m.decoding.generate import beam_generate
 from m2l_l2m.lit.base import SequenceModule
 from m2l_l2m.metrics.bleu import RankedBleu
-from m2l_l2m.models.l2m import L2MConfig, LanguageToMotion, SentenceEncoding, parameter_report
-from m2l_l2m.models.mdn import MixtureParams, mdn_loss, sample_frames
+from m2l_l2m.models.l2m import L2MConfig, LanguageToMotion, parameter_report
+from m2l_l2m.models.mdn import mdn_loss
 from m2l_l2m.models.steps import frame_joint_mask, frames_to_steps
 
 log = logging.getLogger(__name__)
@@ -72,20 +72,39 @@ class RoundTripMixin:
         return result, [[described[i * w + k][0] for k in range(w)] for i in range(b)]
 
 
-class L2MModule(RoundTripMixin, SequenceModule):
-    """Trains :class:`LanguageToMotion`; every ``roundtrip_every_n_epochs`` epochs (with a
-    ``roundtrip_m2l_ckpt``) the validation hook generates W motions per validation sentence,
-    describes each with the frozen motion-to-language model and logs BLEU per rank (``val/rt_bleu_rankK``).
+RETIRED_MODULE_OPTIONS = {"loss": "surrogate", "scheduled_sampling": 0.0, "scheduled_sampling_mode": "parallel",
+                          "kl_weight": 1.0}  # fmt: skip
+"""``model.*`` options retired on 2026-12-17 (measured without a gain; the last commit that had them:
+f6cd456), with the value at which each did nothing: what older checkpoints hold."""
+RETIRED_GENERATION_OPTIONS = {"latent_scale": 1.0}
 
-    :param loss: ``surrogate`` (the paper's L~) or ``exact`` (log-sum-exp mixture likelihood).
+
+def _drop_retired(options: dict[str, Any], retired: dict[str, Any], prefix: str) -> dict[str, Any]:
+    """``options`` without the retired keys that hold their neutral value.
+
+    :raises ValueError: naming a retired option set to something else.
+    """
+    kept = dict(options)
+    for key in [k for k in kept if k in retired]:
+        value = kept.pop(key)
+        if value != retired[key]:
+            raise ValueError(f"{prefix}{key}={value!r} was retired on 2026-12-17 (measured without a gain; "
+                             "docs/experiments.md); the last commit that has it is f6cd456")  # fmt: skip
+    return kept
+
+
+class L2MModule(RoundTripMixin, SequenceModule):
+    """Trains :class:`LanguageToMotion` with the paper's surrogate loss; every
+    ``roundtrip_every_n_epochs`` epochs (with a ``roundtrip_m2l_ckpt``) the validation hook generates
+    W motions per validation sentence, describes each with the frozen motion-to-language model and
+    logs BLEU per rank (``val/rt_bleu_rankK``).
+
     :param generation: ``width`` W, ``samples`` S per hypothesis and step, ``max_length`` (10 Hz steps),
         ``seed`` and the options of :func:`~m2l_l2m.decoding.generate.beam_generate`
         (``temperature``, ``sigma_scale``, ``shared_noise``, ``length_normalised``, ``end``).
-    :param scheduled_sampling: probability that a teacher-forced previous step is replaced by a
-        sample of the model's own prediction for it; 0 is the paper's pure teacher forcing.
-    :param scheduled_sampling_mode: ``parallel`` (Duckworth et al. 2019: one extra teacher-forced
-        pass without gradients gives the predictions) or ``sequential`` (Bengio et al. 2015: the
-        decoder runs step by step and a replaced input is a sample of its own free-running output).
+    :param beta_nll: > 0: each joint dimension's training loss times sigma^(2 beta) (beta-NLL).
+    :param retired: options of older checkpoints (:data:`RETIRED_MODULE_OPTIONS`), accepted at the
+        value at which they did nothing.
     """
 
     task = "l2m"
@@ -95,50 +114,36 @@ class L2MModule(RoundTripMixin, SequenceModule):
         data_state: dict[str, Any],
         net: dict[str, Any] | None = None,
         optim: dict[str, Any] | None = None,
-        loss: str = "surrogate",
         generation: dict[str, Any] | None = None,
         roundtrip_m2l_ckpt: str | None = None,
         roundtrip_every_n_epochs: int = 1,
         roundtrip_max_sentences: int | None = 64,
-        scheduled_sampling: float = 0.0,
-        scheduled_sampling_mode: str = "parallel",
-        kl_weight: float = 1.0,
         beta_nll: float = 0.0,
+        **retired: Any,
     ) -> None:
         super().__init__()
-        if loss not in ("surrogate", "exact"):
-            raise ValueError(f"model.loss must be 'surrogate' or 'exact', got {loss!r}")
-        if not 0.0 <= scheduled_sampling <= 1.0:
-            raise ValueError(f"model.scheduled_sampling must be in [0, 1], got {scheduled_sampling}")
-        if scheduled_sampling_mode not in ("parallel", "sequential"):
-            raise ValueError(
-                f"model.scheduled_sampling_mode must be 'parallel' or 'sequential', got {scheduled_sampling_mode!r}"
-            )
-        if kl_weight < 0:
-            raise ValueError(f"model.kl_weight must be >= 0, got {kl_weight}")
-        if not 0.0 <= beta_nll <= 1.0 or (beta_nll and loss != "surrogate"):
-            raise ValueError(f"model.beta_nll must be in [0, 1], with model.loss=surrogate; got {beta_nll} and "
-                             f"{loss!r}")  # fmt: skip
+        unknown = sorted(set(retired) - set(RETIRED_MODULE_OPTIONS))
+        if unknown:
+            raise TypeError(f"unknown language-to-motion option(s): {', '.join(unknown)}")
+        _drop_retired(retired, RETIRED_MODULE_OPTIONS, "model.")
+        if not 0.0 <= beta_nll <= 1.0:
+            raise ValueError(f"model.beta_nll must be in [0, 1], got {beta_nll}")
         self.beta_nll = beta_nll
-        self.scheduled_sampling = scheduled_sampling
-        self.kl_weight = kl_weight
-        self.scheduled_sampling_mode = scheduled_sampling_mode
         self.save_hyperparameters()
         self._init_common(data_state, optim)
-        cfg = L2MConfig(vocab_size=len(self.vocab), motion_features=self.motion_features, **(net or {}))
+        cfg = L2MConfig.from_options(len(self.vocab), self.motion_features, **dict(net or {}))
         self.model = LanguageToMotion(cfg)
-        self.loss_kind = loss
         defaults = {"width": 5, "samples": 10, "max_length": 300, "seed": 0, "temperature": 1.0,
                     "length_normalised": False, "end": "flag", "sigma_scale": 1.0,
-                    "shared_noise": False, "latent_scale": 1.0}  # fmt: skip
-        self.generation = {**defaults, **(generation or {})}
+                    "shared_noise": False}  # fmt: skip
+        given = _drop_retired(generation or {}, RETIRED_GENERATION_OPTIONS, "model.generation.")
+        self.generation = {**defaults, **given}
         self.roundtrip_every = roundtrip_every_n_epochs
         self.roundtrip_max = roundtrip_max_sentences
         self.rt_bleu = RankedBleu(self.generation["width"])
         # means over every frame of the split: torchmetrics means weighted by the batch's frame count
         # do not depend on how the split is cut into batches or shared between DDP ranks
         self.val_joint_loss, self.val_flag_loss, self.val_duration_loss = MeanMetric(), MeanMetric(), MeanMetric()
-        self.val_kl = MeanMetric()
         self._describer = None
         if roundtrip_m2l_ckpt:
             # kept out of the module tree: not trained, not saved in this checkpoint
@@ -150,36 +155,20 @@ class L2MModule(RoundTripMixin, SequenceModule):
         return parameter_report(self.model)
 
     # -- steps --------------------------------------------------------------------------------------
-    def _losses(
-        self, batch: MotionLanguageBatch
-    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor | None, torch.Tensor | None]:
-        """(joint loss per active frame, flag loss per step, duration loss or None, latent KL per
-        active frame or None) of a batch, teacher-forced; the duration loss is the squared error of
-        the predicted log length. With a latent the decoder reads z drawn from its posterior given
-        the recorded motion (its mean outside training), and the KL to the sentence's prior is the
-        other half of the evidence bound."""
+    def _losses(self, batch: MotionLanguageBatch) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor | None]:
+        """(joint loss per active frame, flag loss per step, duration loss or None) of a batch,
+        teacher-forced; the duration loss is the squared error of the predicted log length."""
         cfg = self.model.cfg
         frame_lengths = batch.motion_lengths.to(batch.motion.device)
         motion, step_lengths = frames_to_steps(batch.motion, frame_lengths, cfg.reduction)
         b, steps, features = motion.shape
         targets = torch.cat([motion, motion.new_zeros(b, 1, features)], dim=1)  # + the terminal step
-        sentence = encoding = self.model.encode(batch.words, batch.word_lengths)
-        kl = None
-        if self.model.posterior is not None:
-            posterior = self.model.posterior(motion, step_lengths)
-            z = posterior.sample(torch.randn_like(posterior.mean)) if self.training else posterior.mean
-            encoding = self.model.with_latent(sentence, z)
-            kl = posterior.kl_to(self.model.latent_prior(sentence.context)).sum() / frame_lengths.sum().clamp(min=1)
-        sequential = self.training and self.scheduled_sampling > 0 and self.scheduled_sampling_mode == "sequential"
-        if sequential:
-            params = self._sequential_sampling(encoding, motion, step_lengths)
-        else:
-            inputs = self._scheduled_inputs(encoding, motion, step_lengths) if self.training else None
-            params = self.model.decode(encoding, motion, inputs, step_lengths)
+        context = self.model.encode(batch.words, batch.word_lengths)
+        params = self.model.decode(context, motion, step_lengths)
         duration_loss = None
         if self.model.duration is not None:
-            log_length = frame_lengths.clamp(min=1).to(encoding.context.dtype).log()
-            duration_loss = ((self.model.predict_log_length(sentence.context) - log_length) ** 2).mean()
+            log_length = frame_lengths.clamp(min=1).to(context.dtype).log()
+            duration_loss = ((self.model.predict_log_length(context) - log_length) ** 2).mean()
         t = torch.arange(steps + 1, device=targets.device)[None, :]
         flag_mask = t <= step_lengths[:, None]
         if cfg.reduction == 1:
@@ -188,58 +177,12 @@ class L2MModule(RoundTripMixin, SequenceModule):
             joint_mask = frame_joint_mask(frame_lengths, steps + 1, cfg.reduction, cfg.joints)
         # beta-NLL in training only: validation keeps the paper's loss, by which checkpoints are chosen
         beta = self.beta_nll if self.training else 0.0
-        joint_loss, flag_loss = mdn_loss(params, targets, joint_mask, flag_mask, self.loss_kind, cfg.reduction, beta)
-        return joint_loss, flag_loss, duration_loss, kl
-
-    def _sequential_sampling(
-        self, encoding: SentenceEncoding, motion: torch.Tensor, step_lengths: torch.Tensor
-    ) -> MixtureParams:
-        """The decoder run step by step over [B, T, G] steps: each next input is, with probability
-        ``scheduled_sampling``, a sample (no gradient) of the decoder's own output, else the recorded
-        step (flags always the recorded ones). :return: MixtureParams with leading [B, T + 1]."""
-        model, decoder = self.model, self.model.decoder
-        b, steps, _ = motion.shape
-        total = step_lengths if model.duration is not None else None
-        state = decoder.initial_state(encoding.context, total, encoding.memory)
-        step_input = model.start_frames(b, motion.device)
-        outputs = []
-        for t in range(steps + 1):
-            params, state = decoder.step(step_input, state)
-            outputs.append(params)
-            if t == steps:
-                break
-            with torch.no_grad():
-                own = _sample_once(params.unsqueeze(1), 1)[:, 0]  # [B, G-1]
-            replace = torch.rand(b, 1, device=motion.device) < self.scheduled_sampling
-            joints = torch.where(replace, own, motion[:, t, :-1])
-            step_input = torch.cat([joints, motion[:, t, -1:]], dim=-1)
-        stack = lambda name: torch.stack([getattr(o, name) for o in outputs], dim=1)  # noqa: E731
-        return MixtureParams(stack("log_weights"), stack("means"), stack("scales"), stack("active_logit"))
-
-    def _scheduled_inputs(
-        self, encoding: SentenceEncoding, motion: torch.Tensor, step_lengths: torch.Tensor
-    ) -> torch.Tensor | None:
-        """Teacher-forced inputs [B, T+1, G] with a share of the previous steps replaced by samples of
-        the model's own (teacher-forced, no-gradient) prediction for them, from the same context
-        [B, C]; flags stay the true ones."""
-        if self.scheduled_sampling == 0:
-            return None
-        inputs = self.model.teacher_inputs(motion)
-        with torch.no_grad():
-            params = self.model.decode(encoding, motion, None, step_lengths)  # [B, T+1]: output t predicts input t+1
-            b, steps = motion.shape[:2]
-            predicted = _sample_once(params, steps)  # [B, T, G-1] joints for inputs 1..T
-        replace = torch.rand(b, steps, 1, device=motion.device) < self.scheduled_sampling
-        t = torch.arange(steps, device=motion.device)[None, :, None]
-        replace &= t < step_lengths[:, None, None]
-        joints = torch.where(replace, predicted, inputs[:, 1:, :-1])
-        return torch.cat([inputs[:, :1], torch.cat([joints, inputs[:, 1:, -1:]], dim=-1)], dim=1)
+        joint_loss, flag_loss = mdn_loss(params, targets, joint_mask, flag_mask, "surrogate", cfg.reduction, beta)
+        return joint_loss, flag_loss, duration_loss
 
     def training_step(self, batch: MotionLanguageBatch, batch_idx: int) -> torch.Tensor:
-        joint_loss, flag_loss, duration_loss, kl = self._losses(batch)
+        joint_loss, flag_loss, duration_loss = self._losses(batch)
         loss = joint_loss + flag_loss + (duration_loss if duration_loss is not None else 0.0)
-        if kl is not None:
-            loss = loss + self.kl_weight * kl
         self._check_finite(loss, batch_idx, batch.motion_ids)
         n = len(batch)
         self.log("train/loss", loss, prog_bar=True, batch_size=n, on_step=True, on_epoch=True, sync_dist=True)
@@ -247,8 +190,6 @@ class L2MModule(RoundTripMixin, SequenceModule):
         self.log("train/flag_loss", flag_loss, batch_size=n, on_epoch=True, sync_dist=True)
         if duration_loss is not None:
             self.log("train/duration_loss", duration_loss, batch_size=n, on_epoch=True, sync_dist=True)
-        if kl is not None:
-            self.log("train/kl", kl, batch_size=n, on_epoch=True, sync_dist=True)
         return loss
 
     def _roundtrip_due(self) -> bool:
@@ -257,13 +198,11 @@ class L2MModule(RoundTripMixin, SequenceModule):
     def validation_step(self, batch: MotionLanguageBatch, batch_idx: int, dataloader_idx: int = 0) -> None:
         if dataloader_idx != 0:
             return  # the motions view serves motion to language
-        joint_loss, flag_loss, duration_loss, kl = self._losses(batch)
+        joint_loss, flag_loss, duration_loss = self._losses(batch)
         n = len(batch)
         if duration_loss is not None:
             self.val_duration_loss.update(duration_loss, weight=n)
         frames = batch.motion_lengths.to(joint_loss).sum()
-        if kl is not None:
-            self.val_kl.update(kl, weight=frames)
         self.val_joint_loss.update(joint_loss, weight=frames)  # over active frames
         self.val_flag_loss.update(flag_loss, weight=frames + n)  # active frames and each first inactive one
         if self._roundtrip_due() and (self.roundtrip_max is None or self._rt_seen < self.roundtrip_max):
@@ -276,8 +215,7 @@ class L2MModule(RoundTripMixin, SequenceModule):
         if self.val_joint_loss.update_called:
             # computed from sums over ranks: the same on every rank, which sync_dist's mean keeps
             joint, flag = self.val_joint_loss.compute(), self.val_flag_loss.compute()
-            kl = self.val_kl.compute() if self.val_kl.update_called else 0.0  # the evidence bound's other half
-            self.log("val/loss", joint + flag + kl, prog_bar=True, sync_dist=True)
+            self.log("val/loss", joint + flag, prog_bar=True, sync_dist=True)
             self.log("val/joint_loss", joint, sync_dist=True)
             self.log("val/flag_loss", flag, sync_dist=True)
             self.val_joint_loss.reset()
@@ -285,9 +223,6 @@ class L2MModule(RoundTripMixin, SequenceModule):
         if self.val_duration_loss.update_called:
             self.log("val/duration_loss", self.val_duration_loss.compute(), sync_dist=True)
             self.val_duration_loss.reset()
-        if self.val_kl.update_called:
-            self.log("val/kl", self.val_kl.compute(), sync_dist=True)
-            self.val_kl.reset()
         if not self.rt_bleu.updated:
             return
         for k, value in enumerate(self.rt_bleu.compute(), start=1):  # summed counts: the same on every rank
@@ -315,17 +250,6 @@ class L2MModule(RoundTripMixin, SequenceModule):
             return beam_generate(self.model, words, word_lengths, **settings)
         finally:
             self.model.train(was_training)
-
-
-def _sample_once(params: MixtureParams, steps: int) -> torch.Tensor:
-    """One joint sample of each of the first ``steps`` outputs: [B, steps, J] (torch's RNG)."""
-    first = params.first_steps(steps)
-    b, _, k, j = first.means.shape
-    flat = MixtureParams(first.log_weights.reshape(b * steps, k), first.means.reshape(b * steps, k, j),
-                         first.scales.reshape(b * steps, k, j), first.active_logit.reshape(b * steps))  # fmt: skip
-    noise = torch.cat([torch.rand(b * steps, 1, 2, device=flat.means.device),
-                       torch.randn(b * steps, 1, j, device=flat.means.device)], dim=-1)  # fmt: skip
-    return sample_frames(flat, noise)[:, 0, :-1].reshape(b, steps, j)
 
 
 def check_judge(layout: MotionLayout, judge_layout: MotionLayout) -> None:

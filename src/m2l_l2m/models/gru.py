@@ -79,6 +79,16 @@ class LayerNormGRUCell(nn.Module):
         """Normalised input projections of a whole sequence at once: [..., in] -> [..., 3H]."""
         return self._norm(x @ self.weight_ih.t(), self.ln_ih_weight, self.ln_ih_bias)
 
+    def partial_projection(self, x: torch.Tensor, start: int) -> torch.Tensor:
+        """The share of the input projection that input columns ``start .. start + k`` hold, for
+        ``x`` [..., k] (not normalised): a caller that holds parts of the input apart (a context
+        projected once for a whole search) adds the shares and calls :meth:`step_projected`."""
+        return x @ self.weight_ih[:, start : start + x.shape[-1]].t()
+
+    def step_projected(self, projection: torch.Tensor, h: torch.Tensor) -> torch.Tensor:
+        """One step from the summed input projection [N, 3H] (before its layer norm) and state [N, H]."""
+        return self.step(self._norm(projection, self.ln_ih_weight, self.ln_ih_bias), h)
+
     def step(self, gi: torch.Tensor, h: torch.Tensor) -> torch.Tensor:
         """One step from projected inputs ``gi`` [N, 3H] and state ``h`` [N, H] to the next state [N, H]."""
         step = compiled_ln_gru_step() if self.compiled else ln_gru_step
