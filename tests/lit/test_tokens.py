@@ -76,3 +76,13 @@ def test_token_model_errors_are_clear(smoke_run, tokenizer_run, tmp_path):
     other_data = _run("m2l-train", "experiment=smoke", "task=l2m_tokens", f"model.tokenizer_ckpt={tokenizer_run}",
                       "data.root_features=true", f"hydra.run.dir={tmp_path / 'c'}", check=False)  # fmt: skip
     assert other_data.returncode != 0 and "root_features" in other_data.stderr
+
+
+def test_the_token_oracles_split_what_the_posture_and_the_codes_lose(smoke_run, tokens_run):
+    from m2l_l2m.analysis.token_oracles import token_oracles
+
+    result = token_oracles(str(tokens_run), str(smoke_run["run"]), "test")
+    assert set(result) == {"generated", "recorded_posture", "recorded_codes", "recorded"}
+    sizes = {name: a["n"] for name, a in result.items()}
+    assert len(set(sizes.values())) == 1 and sizes["generated"] > 0  # one description per sentence each
+    assert all(0.0 <= a["kind"] <= 1.0 for a in result.values())

@@ -5,10 +5,28 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from m2l_l2m.cli.console import console, interactive, progress
 from m2l_l2m.data.errors import DataFormatError
+
+
+@contextmanager
+def _records_bar(label: str, shown: bool) -> Iterator[Callable[[int, int], None] | None]:
+    """A progress bar of records while the block runs (None where it is not shown): the callback
+    ``(done, total)`` the readers take."""
+    if not shown:
+        yield None
+        return
+    bar = progress(label)
+    task = bar.add_task("records", total=None)
+    bar.start()
+    try:
+        yield lambda done, total: bar.update(task, completed=done, total=total)
+    finally:
+        bar.stop()
 
 
 def _not_a_release(path: Path) -> DataFormatError:
@@ -38,17 +56,8 @@ def cmd_data_stats(args: argparse.Namespace) -> int:
     from m2l_l2m.data.stats import STAT_KEYS, before_after
 
     skipped: list[SkippedRecord] = []
-    quiet = args.json or not interactive()
-    bar = None if quiet else progress(f"reading {Path(args.path).name}")
-    task = bar.add_task("records", total=None) if bar else None
-    if bar:
-        bar.start()
-    try:
-        callback = (lambda d, t: bar.update(task, completed=d, total=t)) if bar else None
+    with _records_bar(f"reading {Path(args.path).name}", not args.json and interactive()) as callback:
         summaries, layout = _read_summaries(args.path, args.on_error, skipped, callback)
-    finally:
-        if bar:
-            bar.stop()
     if not summaries and not skipped:
         raise _not_a_release(Path(args.path))
     result = before_after(summaries, args.max_duration, args.min_annotations)
@@ -81,17 +90,9 @@ def cmd_data_export_humanml3d(args: argparse.Namespace) -> int:
 
     release = args.release or str(ensure_release(args.preset, args.seed, args.data_root))
     started = time.perf_counter()
-    bar = progress(f"export {Path(release).name}") if interactive() else None
-    task = bar.add_task("records", total=None) if bar else None
-    if bar:
-        bar.start()
-    try:
-        callback = (lambda d, t: bar.update(task, completed=d, total=t)) if bar else None
+    with _records_bar(f"export {Path(release).name}", interactive()) as callback:
         summary = export_humanml3d(release, args.out, on_error=args.on_error, split_seed=args.split_seed,
                                    force=args.force, progress=callback)  # fmt: skip
-    finally:
-        if bar:
-            bar.stop()
     sizes = " / ".join(f"{name} {n}" for name, n in summary.splits.items())
     seconds = time.perf_counter() - started
     print(f"wrote {summary.motions} motions ({sizes}) to {summary.out} in {seconds:.1f} s; {summary.without_captions} "
@@ -106,23 +107,9 @@ def cmd_data_synth(args: argparse.Namespace) -> int:
 
     check_arguments(args.preset, args.seed)
     started = time.perf_counter()
-    bar = progress(f"synth {args.preset}") if interactive() else None
-    task = bar.add_task("records", total=None) if bar else None
-    if bar:
-        bar.start()
-    try:
-        out = generate_release(
-            args.preset,
-            args.seed,
-            args.out,
-            as_zip=args.zip,
-            force=args.force,
-            workers=args.workers,
-            progress=(lambda d, t: bar.update(task, completed=d, total=t)) if bar else None,
-        )
-    finally:
-        if bar:
-            bar.stop()
+    with _records_bar(f"synth {args.preset}", interactive()) as callback:
+        out = generate_release(args.preset, args.seed, args.out, as_zip=args.zip, force=args.force,
+                               workers=args.workers, progress=callback)  # fmt: skip
     seconds = time.perf_counter() - started
     size = out.stat().st_size if out.is_file() else sum(p.stat().st_size for p in out.iterdir())
     print(f"wrote {out} ({size / 2**20:.1f} MiB) in {seconds:.1f} s")

@@ -17,6 +17,7 @@ from m2l_l2m.analysis.motion_stats import CycleCounter, compare_by_kind, count_f
 from m2l_l2m.checkpoints import CheckpointError, load_module, read_checkpoint_info, resolve_checkpoint_path
 from m2l_l2m.cli.evaluate_protocol import (
     ProtocolCollector,
+    is_published,
     load_evaluator,
     multimodality_groups,
     protocol_markdown,
@@ -393,7 +394,7 @@ def run_protocol(cfg: DictConfig, collector: ProtocolCollector, module: Any, dm:
     groups = multimodality_groups(collector, module, dm, p.split, p.mm_sentences, p.mm_generations)
     reference = recorded_embeddings(collector, dm, "train")
     protocol = collector.rows(name, reference, groups, p.repeats)
-    protocol.update(split=p.split, evaluator=str(p.evaluator), published=not hasattr(collector.evaluator, "hparams"))
+    protocol.update(split=p.split, evaluator=str(p.evaluator), published=is_published(collector.evaluator))
     return protocol
 
 

@@ -104,6 +104,13 @@ def multimodality_groups(collector: ProtocolCollector, module: Any, dm: Any, spl
     return torch.cat(groups).numpy()
 
 
+def is_published(evaluator: Any) -> bool:
+    """Whether the judge is Guo et al.'s published evaluator (not one trained here)."""
+    from m2l_l2m.metrics.published_judge import PublishedJudge
+
+    return isinstance(evaluator, PublishedJudge)
+
+
 def load_evaluator(path: str, device: torch.device, word_vectors: str | None = None, dm: Any = None) -> Any:
     """The protocol's judge: Guo et al.'s published evaluator where ``path`` is their ``finest.tar``
     (or a folder holding it; ``word_vectors`` then names their GloVe folder, and the sentences' POS
@@ -259,7 +266,7 @@ def protocol_of_folders(generated: str, real: str, evaluator: Any, evaluator_pat
         "real": protocol_row(real_text, recorded, reference, times=times),
         "models": {Path(generated).name: protocol_row(gen_text, gen, recorded, groups=groups, times=times)},
         "evaluator": evaluator_path,
-        "published": not hasattr(evaluator, "hparams"),
+        "published": is_published(evaluator),
     }
 
 

@@ -25,7 +25,6 @@ from pathlib import Path
 import numpy as np
 
 from m2l_l2m.data.errors import DataFormatError
-from m2l_l2m.data.humanml3d_features import KIT_SKELETON, joints_of_width
 from m2l_l2m.data.kitml import OnError, SkippedRecord
 from m2l_l2m.data.split import SPLITS
 
@@ -283,11 +282,3 @@ def fingerprint(path: str | Path) -> list[tuple[str, int, int]]:
         st = f.stat()
         out.append((str(f.relative_to(root)), st.st_size, st.st_mtime_ns))
     return out
-
-
-def layout_summary(path: str | Path) -> str:
-    """One line naming what the folder holds (its width and what it is, for messages)."""
-    width = feature_width(path)
-    joints = joints_of_width(width)
-    kind = "KIT-ML (21 joints)" if joints == KIT_SKELETON.joints else f"{joints} joints" if joints else "unknown"
-    return f"HumanML3D layout, {width} features a frame ({kind})"

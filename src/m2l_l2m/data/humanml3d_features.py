@@ -25,7 +25,6 @@ of that name): it is how a test checks that the blocks agree with each other.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -194,8 +193,3 @@ def group_std(std: np.ndarray, joints: int) -> np.ndarray:
     for a, b in zip(edges[:-1], edges[1:], strict=True):
         out[a:b] = out[a:b].mean()
     return out.astype(np.float32)
-
-
-def select_points(points: np.ndarray, indices: Sequence[int]) -> np.ndarray:
-    """[T, P, ...] -> [T, J, ...] the skeleton's joints among a larger set of points."""
-    return np.asarray(points)[:, list(indices)]

@@ -104,8 +104,6 @@ class PublishedJudge(nn.Module):
         HumanML3D layout's captions); other sentences are read word by word with POS ``OTHER``.
     """
 
-    unit_embeddings = False
-
     def __init__(self, model: PublishedEvaluator, words: WordVectors, norm: NormStats) -> None:
         super().__init__()
         self.model, self.words, self.norm = model, words, norm
