@@ -147,3 +147,11 @@ def test_gpu_trainers_compose(name: str, strategy: str | None):
     cfg = _compose(f"trainer={name}")
     assert cfg.trainer.accelerator == "gpu" and cfg.trainer.get("strategy") == strategy
     assert cfg.trainer.use_distributed_sampler is False  # the DataModule shards its own loaders
+
+
+def test_the_model_and_callback_groups_read_no_other_group():
+    """A group composes on its own: the round trip's settings reach the modules through m2l-train,
+    not through interpolations of the ``roundtrip`` group inside the model or callback groups."""
+    offenders = [str(p.relative_to(CONF)) for group in ("model", "callbacks") for p in (CONF / group).glob("*.yaml")
+                 if "${roundtrip." in p.read_text()]  # fmt: skip
+    assert not offenders

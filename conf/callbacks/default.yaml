@@ -28,7 +28,7 @@ history:                   # history.json every epoch, curves.png at the end (an
 generated_motions:         # language to motion only: ranked generated trajectories vs the recording
   _target_: m2l_l2m.lit.callbacks.GeneratedMotionPlots
   dirpath: ${paths.output_dir}
-  every_n_epochs: ${roundtrip.every_n_epochs}
+  every_n_epochs: null     # null: as often as the round trip (roundtrip.every_n_epochs)
   sentences: 2
 tsne:                      # at the end: t-SNE of the validation context vectors, analysis/*.png
   _target_: m2l_l2m.lit.callbacks.ContextVectorTsne

@@ -107,3 +107,14 @@ def test_drawing_generated_motions_leaves_the_random_stream_alone(dm, tmp_path: 
     GeneratedMotionPlots(every_n_epochs=1, dirpath=str(tmp_path / "p")).on_validation_epoch_end(trainer, module)
     assert len(list((tmp_path / "p" / "plots").glob("trajectories_*.png"))) == 2  # it drew (and iterated a DataLoader)
     assert torch.equal(torch.rand(3), expected)
+
+
+def test_generated_motion_plots_follow_the_round_trip_schedule_by_default():
+    from types import SimpleNamespace
+
+    asked = []
+    module = SimpleNamespace(task="l2m", roundtrip_every=5, epoch_due=lambda every: asked.append(every) or False)
+    trainer = SimpleNamespace(is_global_zero=True)
+    GeneratedMotionPlots().on_validation_epoch_end(trainer, module)
+    GeneratedMotionPlots(every_n_epochs=2).on_validation_epoch_end(trainer, module)
+    assert asked == [5, 2]

@@ -135,14 +135,19 @@ class MetricHistory(Callback):
 
 
 class GeneratedMotionPlots(Callback):
-    """Language to motion: every ``every_n_epochs`` epochs (and the last), the W ranked motions
+    """Language to motion: every ``every_n_epochs`` epochs (None: as often as the module's round
+    trip, ``roundtrip.every_n_epochs``; and the last epoch), the W ranked motions
     generated for the first ``sentences`` validation sentences, joint by joint against the
     recording, in ``<dir>/plots/trajectories_epoch<E>_<k>.png``, and a stick-figure filmstrip of the
     rank-1 motion above the recorded one, ``filmstrip_epoch<E>_<k>.png``; both go to every logger
     that takes images. Does nothing for motion to language."""
 
     def __init__(
-        self, every_n_epochs: int = 5, sentences: int = 2, dirpath: str | None = None, filmstrip_frames: int = 8
+        self,
+        every_n_epochs: int | None = None,
+        sentences: int = 2,
+        dirpath: str | None = None,
+        filmstrip_frames: int = 8,
     ) -> None:
         self.every_n_epochs, self.sentences, self.dirpath = every_n_epochs, sentences, dirpath
         self.filmstrip_frames = filmstrip_frames
@@ -151,7 +156,8 @@ class GeneratedMotionPlots(Callback):
     def on_validation_epoch_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         if getattr(pl_module, "task", None) not in ("l2m", "l2m_tokens") or not trainer.is_global_zero:
             return
-        if not pl_module.epoch_due(self.every_n_epochs):
+        every = self.every_n_epochs if self.every_n_epochs is not None else getattr(pl_module, "roundtrip_every", 5)
+        if not pl_module.epoch_due(every):
             return
         tag = f"epoch{trainer.current_epoch:03d}"
         # a new DataLoader iterator draws its base seed from the global generator: fork it, so
