@@ -190,3 +190,16 @@ def test_m2l_protocol_scores_a_folder_of_generated_motions(tmp_path: Path, capsy
     wide = _feature_folder(tmp_path / "wide", 33, width=263)
     assert main(["protocol", str(wide), *common, "--out", str(tmp_path / "out3")]) == 2
     assert "the generated motions have 263 features, the evaluator reads 251" in capsys.readouterr().err
+
+
+def test_protocol_folders_cut_caption_spans_at_the_layouts_frame_rate(tmp_path: Path):
+    from m2l_l2m.cli.evaluate_protocol import _folder_pairs, _in_split
+
+    folder = _feature_folder(tmp_path / "f", 4, split=True)
+    (folder / "texts" / "00003_0.txt").write_text("a man waves#a/DET#1#2\n")  # 24 + 3 frames at 12.5 Hz
+    pairs = _folder_pairs(str(folder))
+    texts, motions, parents = pairs
+    assert texts[-1] == "a man waves" and parents[-1] == "00003_0"
+    assert motions[-1].shape == (25 - 12, 251)  # frames 12.5 * 1 .. 12.5 * 2, as Guo's loader cuts them
+    train, _ = _in_split(pairs, str(folder), "train")
+    assert train == texts[:2]  # the first half of the motions is listed in train.txt

@@ -199,23 +199,32 @@ def evaluator_markdown(results: dict[str, Any]) -> str:
     return "\n".join(out)
 
 
-def _folder_pairs(path: str, split: str | None) -> tuple[list[str], list[np.ndarray]]:
-    """(sentence, raw features [T, D]) for every caption of a HumanML3D-layout folder (of ``split``
-    where given and the folder has split lists)."""
-    from m2l_l2m.data.humanml3d import is_humanml3d, iter_humanml3d, read_splits
+def _folder_pairs(path: str) -> tuple[list[str], list[np.ndarray], list[str]]:
+    """(sentence, raw features [T, D], the file's motion ID) for every caption of a HumanML3D-layout
+    folder; captioned spans cut at the layout's frame rate."""
+    from m2l_l2m.data.humanml3d import feature_width, frame_rate_of, is_humanml3d, iter_humanml3d
     from m2l_l2m.data.text import normalize
 
     if not is_humanml3d(path):
         raise FileNotFoundError(f"{path}: expected a folder in the HumanML3D layout (new_joint_vecs/, texts/)")
-    lists = read_splits(path) if split else None
+    texts, motions, parents = [], [], []
+    for record in iter_humanml3d(path, frame_rate=frame_rate_of(feature_width(path))):
+        for text in record.annotations:
+            texts.append(normalize(text))
+            motions.append(record.features)
+            parents.append(record.parent)
+    return texts, motions, parents
+
+
+def _in_split(pairs: tuple[list[str], list[np.ndarray], list[str]], path: str, split: str) -> tuple[list, list]:
+    """The (sentences, motions) of ``pairs`` whose motion the folder's ``split`` list names (all
+    of them where the folder has no split lists)."""
+    from m2l_l2m.data.humanml3d import read_splits
+
+    lists = read_splits(path)
     keep = set(lists[split]) if lists else None
-    texts, motions = [], []
-    for record in iter_humanml3d(path, frame_rate=1.0):  # the frame rate only cuts caption spans
-        if keep is None or record.parent in keep:
-            for text in record.annotations:
-                texts.append(normalize(text))
-                motions.append(record.features)
-    return texts, motions
+    chosen = [(t, m) for t, m, p in zip(*pairs, strict=True) if keep is None or p in keep]
+    return [t for t, _ in chosen], [m for _, m in chosen]
 
 
 def _embed_folder(collector: ProtocolCollector, texts: list[str], motions: list[np.ndarray],
@@ -246,9 +255,10 @@ def protocol_of_folders(generated: str, real: str, evaluator: Any, evaluator_pat
     width = evaluator.layout.width
     raw = NormStats(np.zeros(width, np.float32), np.ones(width, np.float32))  # the files are not z-scored
     collector = ProtocolCollector(evaluator, evaluator.layout, raw, torch.device("cpu"))
-    gen_texts, gen_motions = _folder_pairs(generated, None)
-    real_texts, real_motions = _folder_pairs(real, split)
-    train_texts, train_motions = _folder_pairs(real, "train")
+    gen_texts, gen_motions, _ = _folder_pairs(generated)
+    recorded_pairs = _folder_pairs(real)  # read once, then cut into the split and the training motions
+    real_texts, real_motions = _in_split(recorded_pairs, real, split)
+    train_texts, train_motions = _in_split(recorded_pairs, real, "train")
     for name, motions in (("generated", gen_motions), ("real", real_motions)):
         if motions and motions[0].shape[1] != width:
             raise ValueError(f"the {name} motions have {motions[0].shape[1]} features, the evaluator reads {width}")
