@@ -21,7 +21,6 @@ generation:              # language to motion; null: the checkpoint's own settin
   end: null
   sigma_scale: null
   shared_noise: null
-  latent_scale: null
   strategy: null         # the token model: beam | sample, and its sampling settings
   top_k: null
   top_p: null

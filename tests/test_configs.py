@@ -9,6 +9,9 @@ CONF = Path(__file__).resolve().parents[1] / "conf"
 
 
 def _compose(*overrides: str):
+    from m2l_l2m.cli.hydra_app import register_configs
+
+    register_configs()
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
         return compose(config_name="train", overrides=list(overrides))
 

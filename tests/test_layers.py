@@ -8,11 +8,14 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "m2l_l2m"
 BELOW_LIT = ("data", "models", "decoding", "metrics")
+BELOW_CLI = ("evaluation", "perf", "analysis", "lit", "demo")
 FORBIDDEN = {
     "data": ("m2l_l2m.models", "m2l_l2m.lit", "m2l_l2m.cli", "m2l_l2m.demo"),  # the DataModule is Lightning's
     "models": ("m2l_l2m.lit", "m2l_l2m.cli", "m2l_l2m.demo", "lightning", "m2l_l2m.decoding"),
     "decoding": ("m2l_l2m.lit", "m2l_l2m.cli", "m2l_l2m.demo", "lightning"),
     "metrics": ("m2l_l2m.lit", "m2l_l2m.cli", "m2l_l2m.demo"),
+    # the commands parse, call and print: what they call never imports them
+    **{layer: ("m2l_l2m.cli",) for layer in BELOW_CLI},
 }
 
 
@@ -27,7 +30,7 @@ def imported_modules(path: Path) -> set[str]:
     return names
 
 
-@pytest.mark.parametrize("layer", BELOW_LIT)
+@pytest.mark.parametrize("layer", BELOW_LIT + BELOW_CLI)
 def test_a_layer_imports_nothing_above_it(layer: str):
     offenders = []
     for path in sorted((PACKAGE / layer).rglob("*.py")):

@@ -29,7 +29,8 @@ ENTRY_POINTS = {
     "m2l-eval": "m2l_l2m.cli.evaluate:main",
 }  # fmt: skip (pyproject's [project.scripts])
 # not wandb: it makes a media folder when imported, which the first child's exit would delete for all
-_PRELOAD = ["m2l_l2m.cli.train", "m2l_l2m.cli.evaluate", "m2l_l2m.cli.main", "m2l_l2m.lit.l2m_module",
+_PRELOAD = ["m2l_l2m.cli.train", "m2l_l2m.cli.evaluate", "m2l_l2m.evaluation.m2l", "m2l_l2m.evaluation.l2m",
+            "m2l_l2m.cli.main", "m2l_l2m.lit.l2m_module",
             "m2l_l2m.lit.m2l_module"]  # fmt: skip
 _context = None
 

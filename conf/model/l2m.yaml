@@ -1,6 +1,9 @@
 # Language to motion (paper section 4.3, table 1). Sizes are the paper's. The round trip's settings
 # come from the `roundtrip` group (conf/train.yaml); options measured without a gain were retired
 # (docs/models.md "Retired options").
+defaults:
+  - /decoding@generation: mixture   # the schema and defaults: MotionGenerationConfig (decoding/config.py)
+  - _self_
 _target_: m2l_l2m.lit.l2m_module.L2MModule
 _convert_: all
 net:
@@ -22,13 +25,3 @@ optim:                    # NAdam; the paper clips gradients at 25 (trainer.grad
   betas: [0.9, 0.999]
   weight_decay: 0.0
 beta_nll: 0.0             # > 0: each joint dimension's training loss times sigma^(2 beta), no gradient through it (beta-NLL)
-generation:
-  width: 5                # beam width W: 5 ranked motions
-  samples: 10             # candidate frames sampled per hypothesis and step, S
-  max_length: 300         # steps at 10 Hz (30 s)
-  seed: 0
-  temperature: 1.0        # of the mixture at generation: < 1 sharpens (weights^(1/t), scales * t)
-  sigma_scale: 1.0        # multiplies the Gaussians' scales alone at generation (the component draw unchanged)
-  shared_noise: false     # one normal per joint and step, shared by the step's r frames (no jitter inside a step)
-  length_normalised: false   # rank the W motions by log likelihood per frame (true) or in total (the paper)
-  end: flag               # flag: each candidate draws its own flag | flag_per_hypothesis: one draw per hypothesis | duration

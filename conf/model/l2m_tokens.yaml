@@ -1,5 +1,8 @@
 # Language to motion over motion tokens. The sentence encoder's sizes are the paper's (table 1);
 # the decoder is motion to language's, with the tokenizer's codes as its vocabulary.
+defaults:
+  - /decoding@generation: tokens   # the schema and defaults: TokenGenerationConfig (decoding/config.py)
+  - _self_
 _target_: m2l_l2m.lit.l2m_tokens_module.L2MTokensModule
 _convert_: all
 tokenizer_ckpt: ???       # a tokenizer checkpoint or run folder (m2l-train experiment=synthetic_tokenizer)
@@ -22,15 +25,3 @@ optim:
   weight_decay: 0.0
 token_noise: 0.0          # share of teacher-forced input tokens replaced by random codes (T2M-GPT)
 head_weight: 1.0         # the posture and duration heads' squared errors beside the token cross entropy
-generation:               # decoding/token_generate.py TokenGenerationConfig: checked when the module is built
-  strategy: sample        # sample (top-k / nucleus, ranked by log p) | beam (the W most likely)
-  width: 5
-  max_length: 80          # tokens, EOS included (0.2 s each)
-  min_length: 2
-  temperature: 1.0
-  top_k: 0                # 0: no top-k cut
-  top_p: 0.9              # nucleus
-  seed: 0
-  length_penalty: 0.0     # GNMT alpha for the final ranking (0: total log probability)
-  end: duration           # duration: EOS refused before (1 - slack) x the predicted count, forced at (1 + slack) x | eos
-  duration_slack: 0.15

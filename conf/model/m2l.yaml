@@ -1,4 +1,7 @@
 # Motion to language (paper section 4.2, table 1). Sizes are the paper's.
+defaults:
+  - /decoding@decoding: description   # the schema and defaults: DescriptionConfig (decoding/config.py)
+  - _self_
 _target_: m2l_l2m.lit.m2l_module.M2LModule
 _convert_: all
 net:
@@ -14,9 +17,5 @@ optim:                    # NAdam (Adam with Nesterov momentum)
   lr: 1.0e-3
   betas: [0.9, 0.999]
   weight_decay: 0.0
-decoding:
-  width: 5                # beam width W: 5 ranked descriptions
-  max_length: 40          # words, EOS included
-  length_penalty: 0.0     # GNMT alpha for the final ranking; 0 (off) as in the paper
 bleu_every_n_epochs: 1    # validation beam decoding + BLEU every N epochs (and at the last)
 log_examples: 8           # motions with their ranked descriptions in the examples table

@@ -13,8 +13,10 @@ from typing import Any
 import torch
 from lightning.fabric.plugins.io.torch_io import TorchCheckpointIO
 
+from m2l_l2m.errors import M2LError
 
-class CheckpointError(ValueError):
+
+class CheckpointError(M2LError, ValueError):
     """A checkpoint that cannot be used: missing, unreadable, of the other direction, mismatched data."""
 
 

@@ -55,7 +55,7 @@ def test_efficiency_keys_and_peak():
 
 def test_bench_decode_reports_lean_plain_and_flops(capsys):
     assert main(["bench", "decode", "--json", "--batch", "6", "--steps", "5", "--max-length", "4",
-                 "--reference-items", "2", "--repeats", "1"]) == 0  # fmt: skip
+                 "--single-items", "2", "--repeats", "1"]) == 0  # fmt: skip
     result = json.loads(capsys.readouterr().out)
     assert result["same_hypotheses"] is True and result["items"] == 6
     assert result["many_same_hypotheses"] is True and result["many_batch"] == 3  # one batch: cut in two
@@ -65,6 +65,8 @@ def test_bench_decode_reports_lean_plain_and_flops(capsys):
         "lean_speedup",
         "many_items_per_s",
         "many_speedup",
+        "single_items_per_s",
+        "batching_speedup",
         "flops",
         "achieved_gflops",
         "peak_gflops",
@@ -100,12 +102,14 @@ def test_bench_train_m2l_reports_both_batchings_and_the_epoch_projection(capsys)
 
 def test_bench_generate_reports_both_likelihoods_and_flops(capsys):
     assert main(["bench", "generate", "--json", "--batch", "2", "--beam", "2", "--samples", "3", "--steps", "4",
-                 "--reference-items", "1"]) == 0  # fmt: skip
+                 "--single-items", "1"]) == 0  # fmt: skip
     result = json.loads(capsys.readouterr().out)
-    assert result["same_motions"] is True and result["mean_frames"] == 4.0 and result["ln_gru_steps"] == 4
+    assert result["same_likelihoods"] is True and result["mean_frames"] == 4.0 and result["ln_gru_steps"] == 4
     for key in (
         "items_per_s",
-        "direct_items_per_s",
+        "single_items_per_s",
+        "batching_speedup",
+        "direct_likelihood_step_ms",
         "likelihood_speedup",
         "flops",
         "peak_fraction",
@@ -116,7 +120,23 @@ def test_bench_generate_reports_both_likelihoods_and_flops(capsys):
 
 def test_bench_generate_on_a_checkpoint_uses_its_sentences(l2m_run, capsys):
     assert main(["bench", "generate", "--json", "--ckpt", str(l2m_run), "--batch", "3", "--beam", "2",
-                 "--samples", "2", "--steps", "6", "--reference-items", "1"]) == 0  # fmt: skip
+                 "--samples", "2", "--steps", "6", "--single-items", "1"]) == 0  # fmt: skip
     result = json.loads(capsys.readouterr().out)
-    assert result["batch"] == 3 and result["model"] == str(l2m_run) and result["same_motions"] is True
+    assert result["batch"] == 3 and result["model"] == str(l2m_run) and result["same_likelihoods"] is True
     assert 0 <= result["mean_frames"] <= 6  # the smoke model may end its motions at once
+
+
+@pytest.mark.parametrize("task", ["m2l", "l2m"])
+def test_one_benchmark_training_step_of_either_direction_changes_the_weights(task: str):
+    """The step that ``bench train`` times runs for both directions (the language-to-motion one
+    unpacks the module's losses, which changed when its options were retired)."""
+    import numpy as np
+
+    from m2l_l2m.perf.train_bench import _batch, _module, _train_step
+
+    module = _module(task, vocab_size=20).train()
+    batch = _batch(np.array([[5, 4], [3, 3]]), 20, torch.Generator().manual_seed(0))
+    step = _train_step(module, task)
+    before = [p.detach().clone() for p in module.parameters()]
+    step(batch)
+    assert any(not torch.equal(a, p) for a, p in zip(before, module.parameters()))

@@ -7,8 +7,13 @@ import pytest
 import torch
 from helpers import REAL_MMM, run_tool
 
-from m2l_l2m.checkpoints import CheckpointError, SafeCheckpointIO, load_module, load_plain_checkpoint
-from m2l_l2m.cli.evaluate import read_checkpoint_info
+from m2l_l2m.checkpoints import (
+    CheckpointError,
+    SafeCheckpointIO,
+    load_module,
+    load_plain_checkpoint,
+    read_checkpoint_info,
+)
 from m2l_l2m.lit.l2m_module import load_roundtrip_describer
 
 

@@ -1,6 +1,8 @@
 import pytest
 
-from m2l_l2m.cli.evaluate import CheckpointError, check_vocabulary, results_markdown
+from m2l_l2m.checkpoints import CheckpointError
+from m2l_l2m.evaluation.common import check_vocabulary
+from m2l_l2m.evaluation.reports import results_markdown
 from m2l_l2m.metrics.baselines import most_frequent_sentence, nearest_neighbour_descriptions
 from m2l_l2m.metrics.bleu import RankedBleu, corpus_bleu
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from m2l_l2m.cli.evaluate import confusion_markdown
 from m2l_l2m.data.synthetic import ATTRIBUTES, confusion
+from m2l_l2m.evaluation.reports import confusion_markdown
 
 DESCRIPTIONS = [
     "a person walks forward",  # right

@@ -1,9 +1,12 @@
 import pytest
 import torch
+from oracles import beam_search_reference
 
 from m2l_l2m.data.text import EOS_ID, PAD_ID, SOS_ID
-from m2l_l2m.decoding.beam import beam_search, beam_search_reference
+from m2l_l2m.decoding.beam_search import beam_search
+from m2l_l2m.decoding.config import DescriptionConfig
 from m2l_l2m.decoding.describe import beam_describe
+from m2l_l2m.decoding.lean_beam_search import lean_beam_search
 from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage
 
 
@@ -25,8 +28,9 @@ def _inputs(seed: int, b: int = 4):
 def test_batched_equals_per_example(seed: int):
     model = _model(seed)
     motion, lengths = _inputs(seed)
-    a = beam_describe(model, motion, lengths, width=4, max_length=8)
-    b = beam_describe(model, motion, lengths, width=4, max_length=8, reference=True)
+    cfg = DescriptionConfig(width=4, max_length=8)
+    a = beam_describe(model, motion, lengths, cfg)
+    b = beam_describe(model, motion, lengths, cfg, search=beam_search_reference)
     assert torch.equal(a.tokens, b.tokens)
     assert torch.equal(a.lengths, b.lengths)
     torch.testing.assert_close(a.scores, b.scores, atol=1e-5, rtol=1e-5)
@@ -35,7 +39,7 @@ def test_batched_equals_per_example(seed: int):
 def test_width_one_is_greedy():
     model = _model(3)
     motion, lengths = _inputs(3)
-    result = beam_describe(model, motion, lengths, width=1, max_length=10)
+    result = beam_describe(model, motion, lengths, DescriptionConfig(width=1, max_length=10))
     state = model.initial_state(motion, lengths)
     last = torch.full((4,), SOS_ID)
     greedy, done = [], torch.zeros(4, dtype=torch.bool)
@@ -53,7 +57,7 @@ def test_width_one_is_greedy():
 def test_scores_are_teacher_forced_log_likelihoods_sorted_and_ended():
     model = _model(4)
     motion, lengths = _inputs(4)
-    result = beam_describe(model, motion, lengths, width=5, max_length=7)
+    result = beam_describe(model, motion, lengths, DescriptionConfig(width=5, max_length=7))
     assert result.tokens.shape[:2] == (4, 5)
     assert (result.scores[:, :-1] >= result.scores[:, 1:]).all()
     for i in range(4):
@@ -100,6 +104,14 @@ def test_length_penalty_reorders_towards_longer_hypotheses():
     assert penalised.lengths[0, 0] == 2
 
 
-def test_bad_arguments():
+@pytest.mark.parametrize("search", [beam_search, lean_beam_search])
+def test_bad_arguments(search):
     with pytest.raises(ValueError, match="positive"):
-        beam_search(lambda t, s: (t, s), lambda s, i: s, torch.zeros(1), 1, 0, 5, SOS_ID, EOS_ID)
+        search(lambda t, s: (t, s), lambda s, i: s, torch.zeros(1), 1, 0, 5, SOS_ID, EOS_ID)
+
+
+def test_a_bad_decoding_setting_is_refused_naming_the_key():
+    with pytest.raises(ValueError, match="model.decoding.width must be an integer >= 1, got 0"):
+        DescriptionConfig(width=0)
+    with pytest.raises(ValueError, match="unknown model.decoding key.s. widht"):
+        DescriptionConfig.from_dict({"widht": 3})

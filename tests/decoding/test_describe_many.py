@@ -5,6 +5,7 @@ import torch
 
 from m2l_l2m.data.motion import pad_motions
 from m2l_l2m.data.text import EOS_ID, PAD_ID
+from m2l_l2m.decoding.config import DescriptionConfig
 from m2l_l2m.decoding.describe import beam_describe, describe_many, merge_beam_results
 from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage
 
@@ -23,7 +24,10 @@ def _motions(n: int = 37) -> list[torch.Tensor]:
 
 
 def _batch_by_batch(model, motions, batch):  # noqa: ANN001, ANN202
-    parts = [beam_describe(model, *pad_motions(motions[i : i + batch]), 4, 4) for i in range(0, len(motions), batch)]
+    parts = [
+        beam_describe(model, *pad_motions(motions[i : i + batch]), DescriptionConfig(4, 4))
+        for i in range(0, len(motions), batch)
+    ]
     return merge_beam_results(parts)
 
 
@@ -31,7 +35,7 @@ def _batch_by_batch(model, motions, batch):  # noqa: ANN001, ANN202
 def test_describe_many_equals_batch_by_batch_decoding_in_the_given_order(batch: int, workers: int):
     model, motions = _model(), _motions()
     expected = _batch_by_batch(model, motions, 37)  # one batch: no padding difference from sorting
-    got = describe_many(model, motions, batch, 4, 4, workers=workers)
+    got = describe_many(model, motions, batch, DescriptionConfig(4, 4), workers=workers)
     steps = max(expected.tokens.shape[-1], got.tokens.shape[-1])
     pad = lambda t: torch.nn.functional.pad(t, (0, steps - t.shape[-1]), value=PAD_ID)  # noqa: E731
     assert got.tokens.shape[:2] == (37, 4)
@@ -43,14 +47,14 @@ def test_describe_many_equals_batch_by_batch_decoding_in_the_given_order(batch: 
 
 def test_describe_many_restores_the_thread_count():
     before = torch.get_num_threads()
-    describe_many(_model(), _motions(12), 4, 2, 5, workers=2)
+    describe_many(_model(), _motions(12), 4, DescriptionConfig(2, 5), workers=2)
     assert torch.get_num_threads() == before
 
 
 def test_merge_pads_the_shorter_results_with_pad():
     model, motions = _model(), _motions(6)
-    a = beam_describe(model, *pad_motions(motions[:3]), 2, 3)
-    b = beam_describe(model, *pad_motions(motions[3:]), 2, 9)
+    a = beam_describe(model, *pad_motions(motions[:3]), DescriptionConfig(2, 3))
+    b = beam_describe(model, *pad_motions(motions[3:]), DescriptionConfig(2, 9))
     merged = merge_beam_results([a, b])
     assert merged.tokens.shape == (6, 2, max(a.tokens.shape[-1], b.tokens.shape[-1]))
     assert bool((merged.tokens[:3, :, a.tokens.shape[-1] :] == PAD_ID).all())

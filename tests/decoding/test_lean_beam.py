@@ -4,7 +4,8 @@ import pytest
 import torch
 
 from m2l_l2m.data.text import EOS_ID, PAD_ID, SOS_ID
-from m2l_l2m.decoding.beam import beam_search
+from m2l_l2m.decoding.beam_search import beam_search
+from m2l_l2m.decoding.lean_beam_search import lean_beam_search
 from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage, reorder_state
 
 
@@ -26,7 +27,7 @@ def test_lean_and_plain_searches_give_identical_hypotheses(seed: int):
     with torch.no_grad():
         state = model.initial_state(motion, lengths)
         args = (model.step, reorder_state, state, motion.shape[0], width, 12, SOS_ID, EOS_ID, PAD_ID)
-        lean, plain = beam_search(*args, lean=True), beam_search(*args, lean=False)
+        lean, plain = lean_beam_search(*args), beam_search(*args)
     assert torch.equal(lean.tokens, plain.tokens)
     assert torch.equal(lean.lengths, plain.lengths) and torch.equal(lean.finished, plain.finished)
     torch.testing.assert_close(lean.scores, plain.scores, atol=1e-5, rtol=1e-5)
@@ -48,9 +49,9 @@ def test_lean_search_runs_the_first_step_once_per_input_and_drops_finished_hypot
 
     state = torch.tensor([0, 1])
     rows: list[int] = []
-    lean = beam_search(step, reorder, state, 2, 2, 5, SOS_ID, EOS_ID, PAD_ID, lean=True)
+    lean = lean_beam_search(step, reorder, state, 2, 2, 5, SOS_ID, EOS_ID, PAD_ID)
     lean_rows, rows = rows, []
-    plain = beam_search(step, reorder, state, 2, 2, 5, SOS_ID, EOS_ID, PAD_ID, lean=False)
+    plain = beam_search(step, reorder, state, 2, 2, 5, SOS_ID, EOS_ID, PAD_ID)
     assert torch.equal(lean.tokens, plain.tokens) and torch.equal(lean.scores, plain.scores)
     assert rows == [4, 4, 4, 4, 4]  # B*W rows at every step
     # one row per input at the first step; then the live rows: input 0 keeps one hypothesis after

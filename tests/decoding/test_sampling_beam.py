@@ -1,10 +1,14 @@
 import pytest
 import torch
 from helpers import assert_sampled_beams_agree
+from oracles import sampling_beam_search_reference
 
 from m2l_l2m.data.mmm import format_mmm, parse_mmm
+from m2l_l2m.decoding import generate
+from m2l_l2m.decoding.config import MotionGenerationConfig
 from m2l_l2m.decoding.generate import beam_generate, to_mmm
 from m2l_l2m.models.l2m import L2MConfig, LanguageToMotion
+from m2l_l2m.models.mdn import joint_log_likelihood
 
 
 def _model(seed: int) -> LanguageToMotion:
@@ -23,14 +27,15 @@ def _words(b: int = 3):
 def test_batched_equals_per_example_and_is_seeded():
     model = _model(0)
     words, lengths = _words()
-    a = beam_generate(model, words, lengths, width=3, samples=4, max_length=12, seed=1)
-    b = beam_generate(model, words, lengths, width=3, samples=4, max_length=12, seed=1, reference=True)
+    cfg = MotionGenerationConfig(width=3, samples=4, max_length=12, seed=1)
+    a = beam_generate(model, words, lengths, cfg)
+    b = beam_generate(model, words, lengths, cfg, search=sampling_beam_search_reference)
     assert_sampled_beams_agree(a, b)
     assert int(a.lengths.max()) <= min(a.frames.shape[2], b.frames.shape[2])
     assert a.finished.any()  # some hypotheses ended by sampling the flag off
-    again = beam_generate(model, words, lengths, width=3, samples=4, max_length=12, seed=1)
+    again = beam_generate(model, words, lengths, cfg)
     assert torch.equal(a.frames, again.frames)
-    other = beam_generate(model, words, lengths, width=3, samples=4, max_length=12, seed=2)
+    other = beam_generate(model, words, lengths, cfg.replace(seed=2))
     assert not torch.equal(a.frames, other.frames)
 
 
@@ -42,14 +47,14 @@ def test_finished_hypotheses_are_set_aside_not_overtaken():
         model.decoder.head.linear.bias[3 + 3 * 44 : 3 + 6 * 44] = -8.0  # tiny scales
         model.decoder.head.linear.bias[-1] = 0.0  # flag off half the time
     words, lengths = _words()
-    r = beam_generate(model, words, lengths, width=3, samples=4, max_length=30, seed=0)
+    r = beam_generate(model, words, lengths, MotionGenerationConfig(width=3, samples=4, max_length=30))
     assert r.finished.all() and (r.lengths < 30).all()
 
 
 def test_results_are_sorted_flagged_and_ended():
     model = _model(1)
     words, lengths = _words()
-    r = beam_generate(model, words, lengths, width=4, samples=5, max_length=10, seed=0)
+    r = beam_generate(model, words, lengths, MotionGenerationConfig(width=4, samples=5, max_length=10))
     assert r.frames.shape[:2] == (3, 4) and r.frames.shape[-1] == 45
     assert (r.scores[:, :-1] >= r.scores[:, 1:]).all()
     for i in range(3):
@@ -68,19 +73,36 @@ def test_export_to_mmm_at_100_hz_reads_back():
     assert back.joint_angles.shape == (41, 44) and abs(back.frame_rate - 100.0) < 1e-6
 
 
-def test_the_product_likelihood_generates_what_the_direct_one_does():
+def test_the_product_likelihood_generates_what_the_direct_one_does(monkeypatch: pytest.MonkeyPatch):
     model = _model(4)
     with torch.no_grad():
         model.decoder.head.linear.bias[-1] = 3.0  # longer motions: more steps to agree on
     words, lengths = _words()
-    a = beam_generate(model, words, lengths, width=3, samples=6, max_length=20, seed=3)
-    b = beam_generate(model, words, lengths, width=3, samples=6, max_length=20, seed=3, likelihood="direct")
+    cfg = MotionGenerationConfig(width=3, samples=6, max_length=20, seed=3)
+    a = beam_generate(model, words, lengths, cfg)
+    # the direct likelihood: element-wise over samples x components x joints
+    direct = lambda params, x: joint_log_likelihood(params.unsqueeze(1), x)  # noqa: E731
+    monkeypatch.setattr(generate, "samples_log_likelihood", direct)
+    b = beam_generate(model, words, lengths, cfg)
     assert torch.equal(a.frames, b.frames) and torch.equal(a.lengths, b.lengths)
     torch.testing.assert_close(a.scores, b.scores, atol=1e-4, rtol=1e-5)
     assert a.finished.any() and int(a.lengths.max()) > 5
 
 
-def test_an_unknown_likelihood_is_refused():
+@pytest.mark.parametrize(
+    ("values", "message"),
+    [({"end": "fast"}, "model.generation.end must be one of flag, flag_per_hypothesis, duration, got 'fast'"),
+     ({"samples": 0}, "model.generation.samples must be an integer >= 1, got 0"),
+     ({"temperature": 0.0}, "model.generation.temperature must be a number > 0.0"),
+     ({"shared_noise": "yes"}, "model.generation.shared_noise must be true or false"),
+     ({"widht": 3}, "unknown model.generation key.s. widht")],
+)  # fmt: skip
+def test_a_bad_generation_setting_is_refused_naming_the_key(values: dict, message: str):
+    with pytest.raises(ValueError, match=message):
+        MotionGenerationConfig.from_dict(values)
+
+
+def test_a_duration_end_without_a_duration_head_is_refused():
     words, lengths = _words()
-    with pytest.raises(ValueError, match="likelihood must be one of product, direct"):
-        beam_generate(_model(0), words, lengths, likelihood="fast")
+    with pytest.raises(ValueError, match="needs a model with a duration head"):
+        beam_generate(_model(0), words, lengths, MotionGenerationConfig(end="duration"))

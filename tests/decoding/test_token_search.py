@@ -3,10 +3,11 @@ layout, and the validated generation settings."""
 
 import pytest
 import torch
+from oracles import beam_search_reference
 
 from m2l_l2m.data.text import EOS_ID, PAD_ID, SOS_ID
-from m2l_l2m.decoding.beam import beam_search_reference
-from m2l_l2m.decoding.token_generate import TokenGenerationConfig, search_tokens
+from m2l_l2m.decoding.config import TokenGenerationConfig
+from m2l_l2m.decoding.token_generate import search_tokens
 from m2l_l2m.decoding.token_sampling import sample_search, truncated_distribution
 from m2l_l2m.models.l2m_tokens import (
     CODE_OFFSET,

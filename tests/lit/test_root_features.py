@@ -16,7 +16,7 @@ from m2l_l2m.data.mmm import format_mmm, parse_mmm, read_mmm
 from m2l_l2m.data.motion import NormStats
 from m2l_l2m.data.root import ROOT_FEATURES, MotionLayout, root_velocity_features
 from m2l_l2m.decoding.generate import to_mmm, to_radians
-from m2l_l2m.lit.l2m_module import L2MModule, judge_input
+from m2l_l2m.lit.l2m_module import L2MModule, reader_input
 from m2l_l2m.lit.m2l_module import M2LModule
 
 L2M_NET = {"encoder_units": 8, "embedding_size": 8, "decoder_layers": 2, "decoder_units": 16, "components": 3}
@@ -97,13 +97,13 @@ def test_the_judge_input_drops_a_root_block_it_does_not_read_and_refuses_one_it_
     judge3 = NormStats(np.zeros(3, np.float32), np.ones(3, np.float32))
     frames = torch.ones(1, 2, 8)
     frames[0, 1] = 0.0  # a padded step stays zero
-    out = judge_input(frames, rooted, norm7, plain, judge3)
+    out = reader_input(frames, rooted, norm7, plain, judge3)
     assert out.shape == (1, 2, 4)
     assert out[0, 0].tolist() == [2.0, 3.0, 4.0, 1.0] and out[0, 1].tolist() == [0.0] * 4  # 1*2+mean, flag
     with pytest.raises(ValueError, match="trained with data.root_features=true, this language-to-motion model without"):
-        judge_input(torch.ones(1, 2, 4), plain, judge3, rooted, norm7)
+        reader_input(torch.ones(1, 2, 4), plain, judge3, rooted, norm7)
     with pytest.raises(ValueError, match="other joints"):
-        judge_input(frames, rooted, norm7, MotionLayout(("a", "b", "c"), ROOT_FEATURES), norm7)
+        reader_input(frames, rooted, norm7, MotionLayout(("a", "b", "c"), ROOT_FEATURES), norm7)
 
 
 def test_export_integrates_the_root_block():
@@ -125,7 +125,7 @@ def test_the_joint_angle_judge_of_a_root_model_is_the_judge_of_a_plain_one(dm, t
     """``m2l-eval``'s "joint angles only" row judges a root model's motions as a model without root
     features would be judged: the same forest, the same verdicts."""
     from m2l_l2m.analysis.generation import recorded_motions, train_kind_judge
-    from m2l_l2m.cli.evaluate import fidelity_markdown
+    from m2l_l2m.evaluation.reports import fidelity_markdown
 
     plain = MotionLanguageDataModule(source="kitml", path=str(tiny_release), cache_dir=None, train_offsets=[0])
     plain.setup()

@@ -121,10 +121,10 @@ def test_checkpoints_that_need_unpickling_or_do_not_fit_are_refused(tmp_path: Pa
 def test_the_protocol_collects_with_the_published_judge(tmp_path: Path):
     from types import SimpleNamespace
 
-    from m2l_l2m.cli.evaluate_protocol import ProtocolCollector
     from m2l_l2m.data.humanml3d_features import feature_names
     from m2l_l2m.data.motion import NormStats
     from m2l_l2m.data.root import MotionLayout
+    from m2l_l2m.evaluation.protocol import ProtocolCollector
 
     _checkpoint(tmp_path / "kit")
     judge = load_published_judge(tmp_path / "kit", _glove(tmp_path / "glove"), None, torch.device("cpu"))
@@ -193,7 +193,7 @@ def test_m2l_protocol_scores_a_folder_of_generated_motions(tmp_path: Path, capsy
 
 
 def test_protocol_folders_cut_caption_spans_at_the_layouts_frame_rate(tmp_path: Path):
-    from m2l_l2m.cli.evaluate_protocol import _folder_pairs, _in_split
+    from m2l_l2m.evaluation.protocol import _folder_pairs, _in_split
 
     folder = _feature_folder(tmp_path / "f", 4, split=True)
     (folder / "texts" / "00003_0.txt").write_text("a man waves#a/DET#1#2\n")  # 24 + 3 frames at 12.5 Hz

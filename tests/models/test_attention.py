@@ -5,8 +5,10 @@ from __future__ import annotations
 
 import pytest
 import torch
+from oracles import beam_search_reference
 
 from m2l_l2m.data.text import EOS_ID
+from m2l_l2m.decoding.config import DescriptionConfig
 from m2l_l2m.decoding.describe import beam_describe
 from m2l_l2m.models.attention import Attention, length_mask
 from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage, parameter_report
@@ -67,8 +69,9 @@ def test_batched_beam_search_with_attention_equals_per_example(kind: str, seed: 
     g = torch.Generator().manual_seed(seed)
     lengths = torch.randint(2, 9, (4,), generator=g)
     motion = torch.randn(4, int(lengths.max()), 45, generator=g)
-    a = beam_describe(model, motion, lengths, width=4, max_length=8)
-    b = beam_describe(model, motion, lengths, width=4, max_length=8, reference=True)
+    cfg = DescriptionConfig(width=4, max_length=8)
+    a = beam_describe(model, motion, lengths, cfg)
+    b = beam_describe(model, motion, lengths, cfg, search=beam_search_reference)
     assert torch.equal(a.tokens, b.tokens) and torch.equal(a.lengths, b.lengths)
     torch.testing.assert_close(a.scores, b.scores, atol=1e-5, rtol=1e-5)
 

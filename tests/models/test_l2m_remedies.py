@@ -3,7 +3,9 @@ input, the duration and progress inputs, and the mixture's temperature at genera
 
 import pytest
 import torch
+from oracles import sampling_beam_search_reference
 
+from m2l_l2m.decoding.config import MotionGenerationConfig
 from m2l_l2m.decoding.generate import beam_generate
 from m2l_l2m.models.l2m import L2MConfig, LanguageToMotion
 from m2l_l2m.models.mdn import MixtureParams, component_log_densities, mdn_loss, tempered
@@ -112,14 +114,15 @@ def _model(**options) -> LanguageToMotion:
 def test_generation_with_remedies_is_seeded_and_batching_free(options):
     model = _model(**options)
     words, lengths = torch.randint(4, 12, (3, 5)), torch.tensor([5, 4, 3])
-    a = beam_generate(model, words, lengths, width=3, samples=4, max_length=12, seed=1)
-    b = beam_generate(model, words, lengths, width=3, samples=4, max_length=12, seed=1, reference=True)
+    cfg = MotionGenerationConfig(width=3, samples=4, max_length=12, seed=1)
+    a = beam_generate(model, words, lengths, cfg)
+    b = beam_generate(model, words, lengths, cfg, search=sampling_beam_search_reference)
     assert torch.equal(a.lengths, b.lengths)
     torch.testing.assert_close(a.scores, b.scores, atol=1e-4, rtol=1e-5)
     r = model.cfg.reduction
     assert (a.lengths % r == 0).all() and int(a.lengths.max()) <= 12 + r - 1
     assert a.frames.shape[-1] == 45 and a.frames.shape[2] % r == 0
-    assert torch.equal(a.frames, beam_generate(model, words, lengths, width=3, samples=4, max_length=12, seed=1).frames)
+    assert torch.equal(a.frames, beam_generate(model, words, lengths, cfg).frames)
 
 
 def test_without_feedback_the_previous_step_is_zeros():
@@ -130,8 +133,8 @@ def test_without_feedback_the_previous_step_is_zeros():
 
 
 def test_length_normalised_ranking_sorts_by_score_per_frame():
-    from m2l_l2m.decoding.beam import SampledBeamResult
     from m2l_l2m.decoding.generate import rank_per_frame
+    from m2l_l2m.decoding.sampling_beam_search import SampledBeamResult
 
     frames = torch.arange(3.0)[None, :, None, None].expand(1, 3, 4, 2).clone()  # result k is filled with k
     result = SampledBeamResult(frames, torch.tensor([[4, 1, 2]]), torch.tensor([[8.0, 3.0, 5.0]]),
@@ -156,12 +159,21 @@ def test_duration_end_stops_at_the_predicted_length():
         model.duration[-1].weight.zero_()
         model.duration[-1].bias.fill_(torch.log(torch.tensor(7.0)))  # every motion: 7 frames
     words, lengths = torch.randint(4, 12, (3, 5)), torch.tensor([5, 4, 3])
-    r = beam_generate(model, words, lengths, width=2, samples=3, max_length=20, seed=0, end="duration")
+    r = beam_generate(
+        model, words, lengths, MotionGenerationConfig(width=2, samples=3, max_length=20, seed=0, end="duration")
+    )
     assert r.lengths.tolist() == [[8, 8]] * 3 and r.finished.all()  # ceil(7 / 2) = 4 steps of 2 frames
-    ref = beam_generate(model, words, lengths, width=2, samples=3, max_length=20, seed=0, end="duration",
-                        reference=True)  # fmt: skip
+    ref = beam_generate(
+        model,
+        words,
+        lengths,
+        MotionGenerationConfig(width=2, samples=3, max_length=20, seed=0, end="duration"),
+        search=sampling_beam_search_reference,
+    )
     torch.testing.assert_close(r.scores, ref.scores, atol=1e-4, rtol=1e-5)
-    capped = beam_generate(model, words, lengths, width=2, samples=3, max_length=4, seed=0, end="duration")
+    capped = beam_generate(
+        model, words, lengths, MotionGenerationConfig(width=2, samples=3, max_length=4, seed=0, end="duration")
+    )
     assert capped.lengths.max() == 4  # never past max_length
 
 
@@ -169,12 +181,22 @@ def test_end_modes_are_checked_and_one_flag_per_hypothesis_is_seeded():
     model = _model()
     words, lengths = torch.randint(4, 12, (2, 5)), torch.tensor([5, 4])
     with pytest.raises(ValueError, match="generation.end must be one of"):
-        beam_generate(model, words, lengths, end="never")
+        beam_generate(model, words, lengths, MotionGenerationConfig(end="never"))
     with pytest.raises(ValueError, match="needs a model with a duration head"):
-        beam_generate(model, words, lengths, end="duration")
-    a = beam_generate(model, words, lengths, width=3, samples=4, max_length=12, seed=2, end="flag_per_hypothesis")
-    b = beam_generate(model, words, lengths, width=3, samples=4, max_length=12, seed=2, end="flag_per_hypothesis",
-                      reference=True)  # fmt: skip
+        beam_generate(model, words, lengths, MotionGenerationConfig(end="duration"))
+    a = beam_generate(
+        model,
+        words,
+        lengths,
+        MotionGenerationConfig(width=3, samples=4, max_length=12, seed=2, end="flag_per_hypothesis"),
+    )
+    b = beam_generate(
+        model,
+        words,
+        lengths,
+        MotionGenerationConfig(width=3, samples=4, max_length=12, seed=2, end="flag_per_hypothesis"),
+        search=sampling_beam_search_reference,
+    )
     assert torch.equal(a.lengths, b.lengths)
     torch.testing.assert_close(a.scores, b.scores, atol=1e-4, rtol=1e-5)
 
@@ -190,7 +212,9 @@ def test_one_flag_draw_per_hypothesis_ends_later_than_one_per_candidate():
     words, lengths = torch.randint(4, 12, (64, 5)), torch.full((64,), 5)
 
     def mean_length(end: str, width: int, samples: int) -> float:
-        r = beam_generate(model, words, lengths, width=width, samples=samples, max_length=80, seed=0, end=end)
+        r = beam_generate(
+            model, words, lengths, MotionGenerationConfig(width=width, samples=samples, max_length=80, seed=0, end=end)
+        )
         return float(r.lengths.float().mean())
 
     ancestral = mean_length("flag", 1, 1)
@@ -217,8 +241,10 @@ def test_shared_noise_draws_one_normal_per_joint_for_the_frames_of_a_step():
         head.bias.zero_()
         head.bias[-1] = 10.0  # the flag stays on
     words, lengths = torch.randint(4, 12, (2, 5)), torch.tensor([5, 4])
-    shared = beam_generate(model, words, lengths, width=2, samples=2, max_length=9, seed=0, shared_noise=True)
-    white = beam_generate(model, words, lengths, width=2, samples=2, max_length=9, seed=0)
+    shared = beam_generate(
+        model, words, lengths, MotionGenerationConfig(width=2, samples=2, max_length=9, seed=0, shared_noise=True)
+    )
+    white = beam_generate(model, words, lengths, MotionGenerationConfig(width=2, samples=2, max_length=9, seed=0))
     steps = shared.frames[..., :9, :-1].reshape(2, 2, 3, 3, 44)  # [B, W, step, frame in step, J]
     assert torch.equal(steps[:, :, :, 0], steps[:, :, :, 1]) and torch.equal(steps[:, :, :, 0], steps[:, :, :, 2])
     white_steps = white.frames[..., :9, :-1].reshape(2, 2, 3, 3, 44)

@@ -20,7 +20,7 @@ def attention_map(module, motion: torch.Tensor, rate: float = 10.0) -> dict:  # 
     """
     model = module.model.eval()
     batch, lengths = motion[None], torch.tensor([motion.shape[0]])
-    best = module.describe(batch, lengths, width=module.decoding["width"])[0][0]
+    best = module.describe(batch, lengths, width=module.decoding_config.width)[0][0]
     ids = module.vocab.encode(best.text.split())  # SOS w_1 ... w_n EOS
     words_in = torch.tensor([ids[:-1]])
     weights = model.attention_weights(batch, lengths, words_in)[0].numpy()

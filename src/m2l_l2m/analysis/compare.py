@@ -7,6 +7,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from m2l_l2m.errors import UsageError
+
 ROWS: tuple[tuple[str, str], ...] = (
     ("round trip BLEU-4, rank 1", "bleu"),
     ("relative to the describer on recorded motions", "relative"),
@@ -36,7 +38,7 @@ def load_results(folder: str | Path) -> dict[str, Any]:
         raise FileNotFoundError(f"{folder} has no results.json: run m2l-eval on a language-to-motion checkpoint first")
     results = json.loads(path.read_text())
     if results.get("task") != "l2m":
-        raise ValueError(f"{path} is the evaluation of a {results.get('task')!r} checkpoint, not of language to motion")
+        raise UsageError(f"{path} is the evaluation of a {results.get('task')!r} checkpoint, not of language to motion")
     return results
 
 

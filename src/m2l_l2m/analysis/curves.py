@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from m2l_l2m.analysis.figures import pyplot, save_figure
+from m2l_l2m.errors import UsageError
 
 HISTORY_FILE = "history.json"
 CURVES_FILE = "curves.png"
@@ -53,7 +54,7 @@ def plot_curves(history: Sequence[dict[str, Any]], path: str | Path, title: str 
     plt = pyplot()
 
     if not history:
-        raise ValueError("no epochs in the history: nothing to plot")
+        raise UsageError("no epochs in the history: nothing to plot")
     keys = {k for record in history for k in record["metrics"]}
     panels = _panels(keys)
     fig, axes = plt.subplots(1, len(panels), figsize=(4.5 * len(panels), 3.6), squeeze=False)

@@ -30,6 +30,7 @@ from m2l_l2m.data.datamodule import MotionLanguageDataModule
 from m2l_l2m.data.mirror import MIRROR_WORDS
 from m2l_l2m.data.motion import downsample
 from m2l_l2m.decoding.generate import ranked_joints
+from m2l_l2m.errors import UsageError
 from m2l_l2m.metrics.kind_judge import KindJudge, kind_fidelity
 from m2l_l2m.models.mdn import MixtureParams, component_log_densities
 from m2l_l2m.models.steps import frame_joint_mask, frames_to_steps, steps_to_frames
@@ -38,7 +39,7 @@ from m2l_l2m.models.steps import frame_joint_mask, frames_to_steps, steps_to_fra
 def _kind_of(dm: MotionLanguageDataModule, motion_id: str) -> str:
     truth = dm.corpus.meta[dm.corpus.motion_ids.index(motion_id)].get("synthetic")
     if truth is None:
-        raise ValueError(f"m2l analyze generation needs the synthetic corpus (motion {motion_id} has no true kind)")
+        raise UsageError(f"m2l analyze generation needs the synthetic corpus (motion {motion_id} has no true kind)")
     return str(truth["kind"])
 
 
@@ -133,20 +134,7 @@ def diagnose(
         own += float(tf["log_likelihood"].sum())
         swapped += float(tf_other["log_likelihood"].sum())
         frames_total += int(lengths.sum())
-        mirrored, named = mirror_word_ids(words, vocabulary)
-        if bool(named.any()):
-            mirrored_encoding = model.encode(mirrored, word_lengths)
-            tf_mirror = teacher_forced(model, mirrored, word_lengths, motion, lengths, mirrored_encoding)
-            # how far the mirror moves the context: |c - c'| / |c| per sentence [B]
-            change = (encoding - mirrored_encoding).norm(dim=-1) / encoding.norm(dim=-1)
-            for i in named.nonzero()[:, 0].tolist():
-                sums = mirror.setdefault(batch_kinds[i], dict.fromkeys(("own", "mirrored", "frames", "sentences",
-                                                                        "context_change"), 0.0))  # fmt: skip
-                sums["own"] += float(tf["log_likelihood"][i])
-                sums["mirrored"] += float(tf_mirror["log_likelihood"][i])
-                sums["frames"] += int(lengths[i])
-                sums["sentences"] += 1
-                sums["context_change"] += float(change[i])
+        _mirror_swap(model, mirror, words, word_lengths, motion, lengths, encoding, tf, batch_kinds, vocabulary)
         motions = ranked_joints(module.generate(words, word_lengths))
         for i, kind in enumerate(batch_kinds):
             n = int(lengths[i])
@@ -160,27 +148,40 @@ def diagnose(
         if progress is not None:
             progress(seen)
     if not kinds:
-        raise ValueError(f"no sentences in split {split!r}")
+        raise UsageError(f"no sentences in split {split!r}")
     recorded, recorded_kinds = recorded_motions(dm, split)
     judge = train_kind_judge(dm)
-    rank1 = [g[0] for g in generated]
-    return {
-        "split": split,
-        "sentences": len(kinds),
-        "context_swap": {
-            "log_likelihood_per_frame_own": own / frames_total,
+    swap = {"log_likelihood_per_frame_own": own / frames_total,
             "log_likelihood_per_frame_swapped": swapped / frames_total,
-            "gap": (own - swapped) / frames_total,
-        },
-        "mirror_swap": _mirror_summary(mirror),
-        "error_by_second": {
-            "teacher_forced_rmse": _rmse_by_second(tf_pairs, seconds),
-            "free_running_rmse": _rmse_by_second(fr_pairs, seconds),
-        },
-        "per_kind": compare_by_kind(rank1, kinds, recorded, recorded_kinds),
-        "kind_fidelity": kind_fidelity(judge, generated, kinds),
-        "_examples": examples,
-    }
+            "gap": (own - swapped) / frames_total}  # fmt: skip
+    errors = {"teacher_forced_rmse": _rmse_by_second(tf_pairs, seconds),
+              "free_running_rmse": _rmse_by_second(fr_pairs, seconds)}  # fmt: skip
+    return {"split": split, "sentences": len(kinds), "context_swap": swap, "mirror_swap": _mirror_summary(mirror),
+            "error_by_second": errors, "per_kind": compare_by_kind([g[0] for g in generated], kinds, recorded,
+                                                                   recorded_kinds),
+            "kind_fidelity": kind_fidelity(judge, generated, kinds), "_examples": examples}  # fmt: skip
+
+
+def _mirror_swap(model, sums_by_kind: dict[str, dict[str, float]], words: torch.Tensor, word_lengths: torch.Tensor,
+                 motion: torch.Tensor, lengths: torch.Tensor, encoding: torch.Tensor, tf: dict[str, torch.Tensor],
+                 kinds: list[str], vocabulary: list[str]) -> None:  # noqa: ANN001  # fmt: skip
+    """Add to ``sums_by_kind`` the batch's sentences that name a side or direction: their recorded
+    motion's log likelihood under their own and under the mirrored sentence, and how far the
+    mirror moves the context (|c - c'| / |c|)."""
+    mirrored, named = mirror_word_ids(words, vocabulary)
+    if not bool(named.any()):
+        return
+    mirrored_encoding = model.encode(mirrored, word_lengths)
+    tf_mirror = teacher_forced(model, mirrored, word_lengths, motion, lengths, mirrored_encoding)
+    change = (encoding - mirrored_encoding).norm(dim=-1) / encoding.norm(dim=-1)
+    for i in named.nonzero()[:, 0].tolist():
+        sums = sums_by_kind.setdefault(kinds[i], dict.fromkeys(("own", "mirrored", "frames", "sentences",
+                                                                "context_change"), 0.0))  # fmt: skip
+        sums["own"] += float(tf["log_likelihood"][i])
+        sums["mirrored"] += float(tf_mirror["log_likelihood"][i])
+        sums["frames"] += int(lengths[i])
+        sums["sentences"] += 1
+        sums["context_change"] += float(change[i])
 
 
 def _mirror_summary(per_kind: dict[str, dict[str, float]]) -> dict[str, Any]:

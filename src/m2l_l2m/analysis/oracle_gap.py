@@ -27,6 +27,8 @@ from typing import Any
 
 import numpy as np
 
+from m2l_l2m.errors import UsageError
+
 PAIRS = (("left", "right"), ("forward", "backward"))
 ATTRIBUTES = ("side", "direction")
 
@@ -57,7 +59,7 @@ def pair_gap(
     :raises ValueError: for a group of fewer than 2 motions (no variance of the means).
     """
     if len(group_a) < 2 or len(group_b) < 2:
-        raise ValueError(f"each group needs at least 2 motions, got {len(group_a)} and {len(group_b)}")
+        raise UsageError(f"each group needs at least 2 motions, got {len(group_a)} and {len(group_b)}")
     binned = [[progress_bins(m, bins) for m in group] for group in (group_a, group_b)]
     per_bin, per_feature = [], 0.0
     for b in range(bins):
@@ -95,7 +97,7 @@ def oracle_gaps(
     if len(motions) != len(truths):
         raise ValueError(f"{len(motions)} motions but {len(truths)} truths")
     if min_motions < 2:
-        raise ValueError(f"min_motions must be at least 2, got {min_motions}")
+        raise UsageError(f"min_motions must be at least 2, got {min_motions}")
     out: dict[str, dict[str, Any]] = {}
     for kind in sorted({t["kind"] for t in truths}):
         for attribute in ATTRIBUTES:

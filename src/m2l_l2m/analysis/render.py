@@ -16,6 +16,7 @@ import numpy as np
 
 from m2l_l2m.analysis.skeleton import BONES, POINT_INDEX, forward_kinematics
 from m2l_l2m.data.mmm import MMMMotion
+from m2l_l2m.errors import MissingToolError, UsageError
 
 _LEFT, _RIGHT, _CENTRE = "#1f77b4", "#d62728", "#333333"
 
@@ -176,8 +177,8 @@ def render_animation(clips: Sequence[MotionClip], out: str | Path, fps: float = 
     """Animate the clips side by side into ``out`` (``.gif`` or ``.mp4``) at ``fps`` frames per
     second of real time, :func:`frame_count` frames in all.
 
-    :raises ValueError: for another suffix, no clips or fps <= 0.
-    :raises RuntimeError: for ``.mp4`` when ffmpeg is not installed.
+    :raises UsageError: (a ValueError) for another suffix, no clips or fps <= 0.
+    :raises MissingToolError: (a RuntimeError) for ``.mp4`` when ffmpeg is not installed.
     """
     import matplotlib.pyplot as plt
     from matplotlib import animation
@@ -185,13 +186,13 @@ def render_animation(clips: Sequence[MotionClip], out: str | Path, fps: float = 
     out = Path(out)
     suffix = out.suffix.lower()
     if suffix not in (".gif", ".mp4"):
-        raise ValueError(f"can write .gif or .mp4 animations, not {out.name!r}")
+        raise UsageError(f"can write .gif or .mp4 animations, not {out.name!r}")
     if not clips:
-        raise ValueError("nothing to render: no motions given")
+        raise UsageError("nothing to render: no motions given")
     if not fps > 0:
-        raise ValueError(f"fps must be positive, got {fps}")
+        raise UsageError(f"fps must be positive, got {fps}")
     if suffix == ".mp4" and shutil.which("ffmpeg") is None:
-        raise RuntimeError(
+        raise MissingToolError(
             "writing .mp4 needs ffmpeg, which is not installed (apt-get install ffmpeg); write .gif instead"
         )
     fig = _figure(len(clips))
@@ -228,9 +229,9 @@ def render_filmstrip(clips: Sequence[MotionClip], out: str | Path, frames: int =
     import matplotlib.pyplot as plt
 
     if not clips:
-        raise ValueError("nothing to render: no motions given")
+        raise UsageError("nothing to render: no motions given")
     if frames < 1:
-        raise ValueError(f"a filmstrip needs at least one frame, got {frames}")
+        raise UsageError(f"a filmstrip needs at least one frame, got {frames}")
     out = Path(out)
     fig = _figure(frames, len(clips), size=2.4)
     for row, clip in enumerate(clips):

@@ -24,6 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from m2l_l2m.errors import UsageError
+
 DEFAULT_HEIGHT_M = 1.75
 """Height used when neither the MMM file nor the meta data gives one."""
 
@@ -166,7 +168,7 @@ def forward_kinematics_frames(
     frames = angles.shape[0]
     h = float(height) if height else DEFAULT_HEIGHT_M
     if not np.isfinite(h) or h <= 0:
-        raise ValueError(f"height must be a positive number of metres, got {height!r}")
+        raise UsageError(f"height must be a positive number of metres, got {height!r}")
     column = {name.removesuffix("_joint"): i for i, name in enumerate(joint_names)}
     zeros = np.zeros(frames)
     if root_position is None:

@@ -14,6 +14,7 @@ from typing import Any
 import yaml
 
 from m2l_l2m.analysis.figures import pyplot, save_figure
+from m2l_l2m.errors import UsageError
 
 STANDARD_METRICS = (
     "val/loss",
@@ -44,7 +45,7 @@ def parse_override(item: str) -> tuple[str, Any]:
     """
     key, sep, value = item.partition("=")
     if not sep:
-        raise ValueError(f"not a key=value override: {item!r}")
+        raise UsageError(f"not a key=value override: {item!r}")
     try:
         parsed = yaml.safe_load(value)
     except yaml.YAMLError:

@@ -16,15 +16,17 @@ from typing import Any
 
 import torch
 
+from m2l_l2m.errors import UsageError
+
 
 def token_oracles(tokens_run: str, describer_run: str, split: str = "test") -> dict[str, Any]:
     """{variant: semantic accuracy of the describer's rank-1 descriptions} for ``generated``,
     ``recorded_posture``, ``recorded_codes`` and ``recorded`` (the recordings themselves)."""
     from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
-    from m2l_l2m.cli.evaluate import datamodule_for
     from m2l_l2m.data.synthetic import semantic_accuracy
     from m2l_l2m.decoding.token_generate import search_tokens
-    from m2l_l2m.lit.l2m_module import judge_input, load_roundtrip_describer
+    from m2l_l2m.evaluation.common import datamodule_for
+    from m2l_l2m.lit.l2m_module import load_roundtrip_describer, reader_input
     from m2l_l2m.models.l2m_tokens import tokens_to_codes
     from m2l_l2m.models.tokenizer import Tokens
 
@@ -39,7 +41,7 @@ def token_oracles(tokens_run: str, describer_run: str, split: str = "test") -> d
     for batch in dm.eval_dataloader(split, "annotations", shard=False):
         truths += [dm.corpus.meta[position[m]].get("synthetic") for m in batch.motion_ids]
         if any(t is None for t in truths):
-            raise ValueError("token_oracles needs the synthetic corpus: its motions carry their true kinds")
+            raise UsageError("token_oracles needs the synthetic corpus: its motions carry their true kinds")
         with torch.no_grad():
             result, posture = search_tokens(module.model, batch.words, batch.word_lengths, module.generation_config)
             codes, counts = tokens_to_codes(result.tokens[:, 0], result.lengths[:, 0], result.finished[:, 0])
@@ -51,9 +53,9 @@ def token_oracles(tokens_run: str, describer_run: str, split: str = "test") -> d
             }
             for name, (tokens, lengths) in variants.items():
                 frames = module.decode_tokens(tokens)
-                z = judge_input(frames, module.layout, module.norm, describer.layout, describer.norm)
+                z = reader_input(frames, module.layout, module.norm, describer.layout, describer.norm)
                 texts[name] += [r[0].text for r in describer.describe(z, lengths.clamp(min=1))]
-            z = judge_input(batch.motion, module.layout, module.norm, describer.layout, describer.norm)
+            z = reader_input(batch.motion, module.layout, module.norm, describer.layout, describer.norm)
             texts["recorded"] += [r[0].text for r in describer.describe(z, batch.motion_lengths)]
     return {name: semantic_accuracy(t, truths) for name, t in texts.items()}
 

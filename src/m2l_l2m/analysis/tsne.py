@@ -12,6 +12,7 @@ import torch
 
 from m2l_l2m.analysis.figures import pyplot, save_figure
 from m2l_l2m.data.text import tokenize
+from m2l_l2m.errors import UsageError
 
 KEYWORD_KINDS = ("walk", "run", "wave", "wipe", "stir", "squat")
 DIRECTION_WORDS = {"forward": "forward", "forwards": "forward", "backward": "backward", "backwards": "backward",
@@ -51,7 +52,7 @@ def embed(vectors: np.ndarray, seed: int = 0, perplexity: float = 30.0) -> np.nd
 
     n = vectors.shape[0]
     if n < 3:
-        raise ValueError(f"t-SNE needs at least 3 context vectors, got {n}")
+        raise UsageError(f"t-SNE needs at least 3 context vectors, got {n}")
     return TSNE(n_components=2, perplexity=min(perplexity, n - 1.0), init="pca", random_state=seed).fit_transform(
         vectors
     )

@@ -10,6 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from m2l_l2m.cli.console import progress, warn
+from m2l_l2m.errors import UsageError
 
 _TSNE_LEGACY_KEYS = {"ckpt_path": "ckpt", "split": "split", "out": "out", "seed": "seed", "wandb": "wandb"}
 
@@ -24,7 +25,7 @@ def _tsne_arguments(args: argparse.Namespace) -> argparse.Namespace:
     for item in legacy:
         key, _, value = item.partition("=")
         if key not in _TSNE_LEGACY_KEYS:
-            raise ValueError(f"expected key=value with key in {', '.join(_TSNE_LEGACY_KEYS)}, got {item!r}")
+            raise UsageError(f"expected key=value with key in {', '.join(_TSNE_LEGACY_KEYS)}, got {item!r}")
         if key == "ckpt_path":
             plain.append(value)
         elif key == "wandb":
@@ -32,7 +33,7 @@ def _tsne_arguments(args: argparse.Namespace) -> argparse.Namespace:
         else:
             setattr(args, key, int(value) if key == "seed" else value)
     if len(plain) != 1:
-        raise ValueError("m2l analyze tsne needs one checkpoint or run folder")
+        raise UsageError("m2l analyze tsne needs one checkpoint or run folder")
     args.ckpt = plain[0]
     return args
 
@@ -40,7 +41,7 @@ def _tsne_arguments(args: argparse.Namespace) -> argparse.Namespace:
 def cmd_analyze_tsne(args: argparse.Namespace) -> int:
     from m2l_l2m.analysis.tsne import tsne_pictures
     from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
-    from m2l_l2m.cli.evaluate import datamodule_for
+    from m2l_l2m.evaluation.common import datamodule_for
 
     args = _tsne_arguments(args)
     ckpt = resolve_checkpoint_path(args.ckpt)
@@ -73,13 +74,12 @@ def log_pictures_to_wandb(paths: Sequence[Path], out: Path, config: dict) -> Pat
 def cmd_analyze_generation(args: argparse.Namespace) -> int:
     from m2l_l2m.analysis.generation import diagnose, diagnosis_markdown, plot_diagnosis
     from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
-    from m2l_l2m.cli.evaluate import datamodule_for
-    from m2l_l2m.cli.hydra_app import write_json
+    from m2l_l2m.evaluation.common import datamodule_for
+    from m2l_l2m.jsonfile import write_json
 
     ckpt = resolve_checkpoint_path(args.ckpt)
     module = load_module(ckpt, "l2m")
-    if args.width is not None:
-        module.generation["width"] = args.width
+    module.configure_generation(width=args.width)
     dm = datamodule_for(module.hparams.data_state["data_config"], {}, 64)
     out = Path(args.out or f"outputs/analysis/generation/{time.strftime('%Y-%m-%d_%H-%M-%S')}")
     bar = progress(f"diagnosing {args.split}")
@@ -100,7 +100,7 @@ def cmd_analyze_generation(args: argparse.Namespace) -> int:
 def _synthetic_checkpoint(path: str, command: str):  # noqa: ANN202
     """(checkpoint path, module, set-up DataModule of its corpus, truths of the given motion IDs)."""
     from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
-    from m2l_l2m.cli.evaluate import datamodule_for
+    from m2l_l2m.evaluation.common import datamodule_for
 
     ckpt = resolve_checkpoint_path(path)
     module = load_module(ckpt)
@@ -110,7 +110,7 @@ def _synthetic_checkpoint(path: str, command: str):  # noqa: ANN202
     def truths_of(motion_ids: Sequence[str]) -> list[dict]:
         truths = [dm.corpus.meta[where[m]].get("synthetic") for m in motion_ids]
         if not truths or any(t is None for t in truths):
-            raise ValueError(f"{ckpt}: m2l analyze {command} needs the synthetic corpus (its motions' true sides "
+            raise UsageError(f"{ckpt}: m2l analyze {command} needs the synthetic corpus (its motions' true sides "
                              "and directions)")  # fmt: skip
         return truths
 
@@ -118,7 +118,7 @@ def _synthetic_checkpoint(path: str, command: str):  # noqa: ANN202
 
 
 def _write_table(out: Path, stem: str, payload: dict, markdown: str) -> None:
-    from m2l_l2m.cli.hydra_app import write_json
+    from m2l_l2m.jsonfile import write_json
 
     write_json(out / f"{stem}.json", payload)
     (out / f"{stem}.md").write_text(markdown)
@@ -182,26 +182,26 @@ def cmd_analyze_attention(args: argparse.Namespace) -> int:
     ckpt = resolve_checkpoint_path(args.ckpt)
     module = load_module(ckpt, "m2l")
     if module.model.decoder.attention is None:
-        raise ValueError(f"{ckpt} was trained without attention (model.net.attention=false): nothing to draw")
+        raise UsageError(f"{ckpt} was trained without attention (model.net.attention=false): nothing to draw")
     state = module.hparams.data_state
     config = state["data_config"]
     factor, offset = checkpoint_downsampling(config)
     if re.fullmatch(r"\d{5}", args.input) and not Path(args.input).exists():
-        from m2l_l2m.cli.evaluate import datamodule_for
+        from m2l_l2m.evaluation.common import datamodule_for
 
         corpus = datamodule_for(config, {}, 64).corpus
         if args.input not in corpus.motion_ids:
-            raise ValueError(f"motion {args.input} is not in the corpus of {ckpt} ({len(corpus.motion_ids)} motions)")
+            raise UsageError(f"motion {args.input} is not in the corpus of {ckpt} ({len(corpus.motion_ids)} motions)")
         name = args.input
         features = downsample(corpus.joints[corpus.motion_ids.index(args.input)], factor, offset)
     else:
-        from m2l_l2m.data.inputs import iter_motion_inputs, model_input
+        from m2l_l2m.data.inputs import checkpoint_model_input, iter_motion_inputs
 
         items = list(iter_motion_inputs(args.input, ids=[args.id] if args.id else None))
         if len(items) != 1:
-            raise ValueError(f"{args.input} holds {len(items)} motions: pick one with --id")
+            raise UsageError(f"{args.input} holds {len(items)} motions: pick one with --id")
         name = items[0].id
-        features = torch.from_numpy(model_input(items[0], module.layout, module.norm, factor, offset))
+        features = torch.from_numpy(checkpoint_model_input(items[0], state, module.norm))
     motion, _ = pad_motions([torch.as_tensor(features)])
     result = attention_map(module, motion[0])
     out = Path(args.out or f"outputs/analysis/attention/attention_{name}.png")
@@ -215,7 +215,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
     names = args.names or [Path(f).parent.name if Path(f).name == "eval" else Path(f).name for f in args.folders]
     if len(names) != len(args.folders):
-        raise ValueError(f"--names gives {len(names)} names for {len(args.folders)} folders")
+        raise UsageError(f"--names gives {len(names)} names for {len(args.folders)} folders")
     table = comparison_markdown([(n, load_results(f)) for n, f in zip(names, args.folders)], args.split)
     print(table, end="")
     if args.out:

@@ -1,5 +1,5 @@
 """``m2l bench decode|generate|train|demo``: benchmarks that print figures (the timing code is in
-:mod:`m2l_l2m.cli.bench`, :mod:`m2l_l2m.perf.train_bench` and :mod:`m2l_l2m.perf.demo_load`)."""
+:mod:`m2l_l2m.perf`: ``decode_bench``, ``generate_bench``, ``train_bench``, ``demo_load``)."""
 
 from __future__ import annotations
 
@@ -8,22 +8,22 @@ import json
 
 
 def cmd_bench_decode(args: argparse.Namespace) -> int:
-    from m2l_l2m.cli.bench import bench_decode, print_bench
+    from m2l_l2m.perf.decode_bench import bench_decode, print_decode_bench
 
     result = bench_decode(
         batch=args.batch, beam=args.beam, steps=args.steps, max_length=args.max_length,
-        reference_items=args.reference_items, threads=args.threads, repeats=args.repeats, ckpt=args.ckpt,
+        single_items=args.single_items, threads=args.threads, repeats=args.repeats, ckpt=args.ckpt,
         motions=args.motions, limit=args.limit, workers=args.workers,
     )  # fmt: skip
-    print_bench(result, args.json)
+    print_decode_bench(result, args.json)
     return 0
 
 
 def cmd_bench_generate(args: argparse.Namespace) -> int:
-    from m2l_l2m.cli.bench import bench_generate, print_generate_bench
+    from m2l_l2m.perf.generate_bench import bench_generate, print_generate_bench
 
     result = bench_generate(batch=args.batch, beam=args.beam, samples=args.samples, steps=args.steps,
-                            reference_items=args.reference_items, threads=args.threads,
+                            single_items=args.single_items, threads=args.threads,
                             compile_cells=args.compile, ckpt=args.ckpt)  # fmt: skip
     print_generate_bench(result, args.json)
     return 0
@@ -64,13 +64,14 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     bench = commands.add_parser(
         "bench", help="benchmarks that print figures, with FLOPs against this machine's matmul peak"
     ).add_subparsers(dest="bench_command", required=True)
-    decode = bench.add_parser("decode", help="beam decoding: lean, plain and per-example searches")
+    decode = bench.add_parser("decode", help="beam decoding: lean and plain batched searches, one motion at a "
+                              "time, describe_many (example: m2l bench decode --batch 64)")  # fmt: skip
     decode.add_argument("--json", action="store_true")
     decode.add_argument("--batch", type=int, default=128)
     decode.add_argument("--beam", type=int, default=5)
     decode.add_argument("--steps", type=int, default=70, help="motion length at 10 Hz (random model)")
     decode.add_argument("--max-length", type=int, default=30, help="words per description")
-    decode.add_argument("--reference-items", type=int, default=8, help="motions for the per-example run")
+    decode.add_argument("--single-items", type=int, default=8, help="motions decoded one at a time")
     decode.add_argument("--repeats", type=int, default=5, help="timed runs of each batched search (median)")
     decode.add_argument("--ckpt", default=None, help="a trained m2l checkpoint or run folder instead of random weights")
     decode.add_argument("--motions", default=None, help="with --ckpt: an MMM file, or a release folder or zip")
@@ -79,7 +80,8 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     decode.add_argument("--workers", type=int, default=None,
                         help="batches decoded side by side by describe_many (default: torch's threads)")  # fmt: skip
     decode.set_defaults(func=cmd_bench_decode)
-    generate = bench.add_parser("generate", help="batched sampling beam generation vs per-example; LN-GRU step")
+    generate = bench.add_parser("generate", help="batched sampling beam generation vs one sentence at a time; "
+                                "the likelihood product; LN-GRU step (m2l bench generate --ckpt RUN)")  # fmt: skip
     generate.add_argument("--json", action="store_true")
     generate.add_argument("--batch", type=int, default=16)
     generate.add_argument("--beam", type=int, default=5)
@@ -87,7 +89,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     generate.add_argument("--steps", type=int, default=70,
                           help="frames at 10 Hz (random model: every motion; --ckpt: at most)")  # fmt: skip
     generate.add_argument("--ckpt", default=None, help="a trained l2m checkpoint or run folder, not random weights")
-    generate.add_argument("--reference-items", type=int, default=2)
+    generate.add_argument("--single-items", type=int, default=2, help="sentences generated one at a time")
     generate.add_argument("--compile", action="store_true", help="also time the torch.compile'd LN-GRU steps")
     generate.add_argument("--threads", type=int, default=None)
     generate.set_defaults(func=cmd_bench_generate)

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import NoReturn
 
 from m2l_l2m.cli.console import warn
+from m2l_l2m.errors import UsageError
 
 MAKE_TRAIN_ROOT = Path("outputs/make_train")
 DESCRIBER_TASKS = ("m2l_root", "m2l")  # the best first: the root-block describer names kinds and directions best
@@ -88,7 +89,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     describer_paths = [Path(args.m2l)] if args.m2l else default_runs(DESCRIBER_TASKS)
     generator_paths = [Path(p) for p in args.l2m] if args.l2m else default_runs(GENERATOR_TASKS)
     if not describer_paths and not generator_paths:
-        raise ValueError("no checkpoints: pass --m2l and/or --l2m (checkpoints or run folders), or run `make train` "
+        raise UsageError("no checkpoints: pass --m2l and/or --l2m (checkpoints or run folders), or run `make train` "
                          f"first (it writes them under {MAKE_TRAIN_ROOT}/)")  # fmt: skip
     admission = Admission(args.concurrency, args.max_wait)  # bad values refused before the models load
     started = time.perf_counter()

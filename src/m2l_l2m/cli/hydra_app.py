@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 import sys
 from pathlib import Path
@@ -12,6 +11,13 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from m2l_l2m.analysis.sweep import direction_of  # ${direction_of:...}: Optuna's direction, the summary's order
+from m2l_l2m.decoding.config import register_configs
+from m2l_l2m.errors import ConfigError
+from m2l_l2m.jsonfile import write_json  # noqa: F401 - the commands' import of it
+
+# the decoding settings' schemas (the model configs' defaults lists name them): stored before any
+# config is composed, which for @hydra.main is when the decorated function is called
+register_configs()
 
 
 def config_dir() -> str:
@@ -64,11 +70,6 @@ def instantiate_group(group: DictConfig | None) -> list[Any]:
     return [instantiate(entry) for entry in group.values() if entry is not None and "_target_" in entry]
 
 
-def write_json(path: str | Path, payload: Any) -> None:
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    Path(path).write_text(json.dumps(payload, indent=2, default=float) + "\n")
-
-
 def finish_wandb() -> None:
     """Close the wandb run, so that each multirun job is a run of its own. A process that never
     imported wandb has no run: importing it here only to find none took 0.6 s a job."""
@@ -93,4 +94,4 @@ def require_values(cfg: DictConfig) -> None:
     missing = sorted(OmegaConf.missing_keys(cfg))
     if missing:
         parts = [f"{key} is required: {_REQUIRED_HINTS.get(key, f'pass {key}=...')}" for key in missing]
-        raise ValueError("; ".join(parts))
+        raise ConfigError("; ".join(parts))

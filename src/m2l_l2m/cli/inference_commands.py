@@ -10,6 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from m2l_l2m.cli.console import interactive, progress, warn
+from m2l_l2m.errors import UsageError
 
 MAX_SIDE_BY_SIDE = 10
 
@@ -25,7 +26,7 @@ def cmd_generate(args: argparse.Namespace) -> int:
     ckpt = resolve_checkpoint_path(args.ckpt)
     tokens = tokenize(args.sentence)
     if not tokens:
-        raise ValueError(f"the sentence {args.sentence!r} has no words after normalisation")
+        raise UsageError(f"the sentence {args.sentence!r} has no words after normalisation")
     module = load_module(ckpt, "l2m")
     describer = load_module(resolve_checkpoint_path(args.describe), "m2l") if args.describe else None
     unknown = module.vocab.unknown(tokens)
@@ -64,64 +65,23 @@ WINDOW_BATCHES = 8  # m2l describe batches the motions of a window of this many 
 
 
 def cmd_describe(args: argparse.Namespace) -> int:
-    import torch
-
     from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
-    from m2l_l2m.data.errors import DataFormatError
-    from m2l_l2m.data.inputs import checkpoint_downsampling, iter_motion_inputs, model_input
+    from m2l_l2m.data.inputs import iter_motion_inputs
     from m2l_l2m.data.kitml import SkippedRecord
 
     if args.batch_size < 1:
-        raise ValueError(f"--batch-size must be at least 1, got {args.batch_size}")
+        raise UsageError(f"--batch-size must be at least 1, got {args.batch_size}")
     module = load_module(resolve_checkpoint_path(args.ckpt), "m2l")
-    state = module.hparams.data_state
-    config = state["data_config"]
-    factor, offset = checkpoint_downsampling(config)
-    longest = float(config.get("max_duration", 30.0))
     skipped: list[SkippedRecord] = []
     inputs = iter_motion_inputs(args.input, ids=args.id or None, on_error=args.on_error, skipped=skipped)
-    results: list[dict] = []
-    batch: list[tuple] = []
-
-    def flush() -> None:
-        motions = [torch.from_numpy(x) for _, x in batch]
-        ranked = module.describe_many(motions, args.batch_size, width=args.width, max_length=args.max_length)
-        for (item, _), descriptions in zip(batch, ranked):
-            results.append(
-                {
-                    "id": item.id,
-                    "file": item.file,
-                    "descriptions": [{"text": d.text, "log_prob": round(d.log_prob, 4)} for d in descriptions],
-                }
-            )
-        batch.clear()
-
     bar = progress("describing") if interactive() and not args.json else None
     task = bar.add_task("motions", total=None) if bar else None
     if bar:
         bar.start()
     try:
-        with torch.no_grad():
-            for item in inputs:
-                try:
-                    features = model_input(item, module.layout, module.norm, factor, offset)
-                except DataFormatError as err:
-                    if args.on_error == "raise":
-                        raise
-                    skipped.append(SkippedRecord(item.id, err.file, str(err)))
-                    continue
-                if item.motion.duration > longest:
-                    warn(
-                        f"{item.file}: {item.motion.duration:.1f} s is longer than the motions the model was "
-                        f"trained on (at most {longest:g} s); its descriptions may be poor"
-                    )
-                batch.append((item, features))
-                if len(batch) == args.batch_size * WINDOW_BATCHES:
-                    flush()
-                if bar:
-                    bar.update(task, advance=1)
-            if batch:
-                flush()
+        results = _describe_inputs(
+            module, inputs, args, skipped, (lambda: bar.update(task, advance=1)) if bar else None
+        )
     finally:
         if bar:
             bar.stop()
@@ -137,6 +97,51 @@ def cmd_describe(args: argparse.Namespace) -> int:
     return 0
 
 
+def _describe_inputs(module, inputs, args: argparse.Namespace, skipped: list, advance) -> list[dict]:  # noqa: ANN001
+    """The ranked descriptions of each readable input motion, decoded in windows of
+    ``WINDOW_BATCHES`` batches; an unreadable one is skipped (counted in ``skipped``) or raises, as
+    ``--on-error`` says; one longer than the training motions gets a warning."""
+    import torch
+
+    from m2l_l2m.data.errors import DataFormatError
+    from m2l_l2m.data.inputs import checkpoint_model_input
+    from m2l_l2m.data.kitml import SkippedRecord
+
+    state = module.hparams.data_state
+    longest = float(state["data_config"].get("max_duration", 30.0))
+    results: list[dict] = []
+    batch: list[tuple] = []
+
+    def flush() -> None:
+        ranked = module.describe_many([torch.from_numpy(x) for _, x in batch], args.batch_size, width=args.width,
+                                      max_length=args.max_length)  # fmt: skip
+        for (item, _), descriptions in zip(batch, ranked):
+            described = [{"text": d.text, "log_prob": round(d.log_prob, 4)} for d in descriptions]
+            results.append({"id": item.id, "file": item.file, "descriptions": described})
+        batch.clear()
+
+    with torch.no_grad():
+        for item in inputs:
+            try:
+                features = checkpoint_model_input(item, state, module.norm)
+            except DataFormatError as err:
+                if args.on_error == "raise":
+                    raise
+                skipped.append(SkippedRecord(item.id, err.file, str(err)))
+                continue
+            if item.motion.duration > longest:
+                warn(f"{item.file}: {item.motion.duration:.1f} s is longer than the motions the model was trained "
+                     f"on (at most {longest:g} s); its descriptions may be poor")  # fmt: skip
+            batch.append((item, features))
+            if len(batch) == args.batch_size * WINDOW_BATCHES:
+                flush()
+            if advance is not None:
+                advance()
+        if batch:
+            flush()
+    return results
+
+
 def cmd_render(args: argparse.Namespace) -> int:
     from m2l_l2m.analysis.render import clip_from_mmm, render_animation, render_filmstrip
     from m2l_l2m.data.inputs import iter_motion_inputs
@@ -147,12 +152,12 @@ def cmd_render(args: argparse.Namespace) -> int:
         for item in iter_motion_inputs(path, ids=None if path.lower().endswith(".xml") else args.id or None)
     ]
     if len(items) > MAX_SIDE_BY_SIDE:
-        raise ValueError(
+        raise UsageError(
             f"{len(items)} motions are too many to draw side by side (at most {MAX_SIDE_BY_SIDE}); pick some with --id"
         )
     titles: Sequence[str] = args.titles or [item.id for item in items]
     if len(titles) != len(items):
-        raise ValueError(f"--titles gives {len(titles)} title(s) for {len(items)} motion(s)")
+        raise UsageError(f"--titles gives {len(titles)} title(s) for {len(items)} motion(s)")
     clips = [clip_from_mmm(item.motion, title) for item, title in zip(items, titles)]
     started = time.perf_counter()
     if args.strip:

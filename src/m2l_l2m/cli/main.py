@@ -10,7 +10,6 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from m2l_l2m.checkpoints import CheckpointError
 from m2l_l2m.cli import (
     analysis_commands,
     bench_commands,
@@ -20,7 +19,8 @@ from m2l_l2m.cli import (
     protocol_commands,
     sweep_commands,
 )
-from m2l_l2m.data.errors import DataFormatError
+from m2l_l2m.cli.examples import add_examples
+from m2l_l2m.errors import M2LError
 
 DESCRIPTION = """Motion and language: corpora, trained models on your own input, pictures, sweeps,
 benchmarks and the demo page. Training and evaluation are m2l-train and m2l-eval."""
@@ -46,6 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
               demo_commands)  # fmt: skip
     for group in groups:
         group.add_commands(commands)
+    add_examples(parser)
     return parser
 
 
@@ -53,8 +54,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (DataFormatError, CheckpointError, FileNotFoundError, FileExistsError, ValueError, RuntimeError,
-            ImportError) as err:  # fmt: skip
+    except (M2LError, FileNotFoundError, FileExistsError) as err:
+        # what the user gave (a file, a checkpoint, a setting) in one line; anything else is a bug
+        # or the machine (a shape, out of memory) and shows its traceback
         print(f"m2l: error: {err}", file=sys.stderr)
         return 2
 

@@ -9,7 +9,8 @@ from pathlib import Path
 def cmd_protocol(args: argparse.Namespace) -> int:
     import torch
 
-    from m2l_l2m.cli.evaluate_protocol import load_evaluator, protocol_markdown, protocol_of_folders, write_protocol
+    from m2l_l2m.evaluation.protocol import load_evaluator, protocol_of_folders, write_protocol
+    from m2l_l2m.evaluation.reports import protocol_markdown
 
     evaluator = load_evaluator(args.evaluator, torch.device("cpu"), args.word_vectors)
     protocol = protocol_of_folders(args.generated, args.real, evaluator, args.evaluator, args.split, args.repeats)

@@ -27,6 +27,7 @@ from m2l_l2m.cli.hydra_app import (
     require_values,
     write_json,
 )
+from m2l_l2m.errors import ConfigError, M2LError
 from m2l_l2m.lit.callbacks import RunRecord
 from m2l_l2m.lit.random_state import RandomStateCheckpoint
 
@@ -180,7 +181,7 @@ def refuse_relaunching_ddp_in_multirun(trainer: L.Trainer) -> None:
     if not _multirun():
         return
     if isinstance(getattr(trainer.strategy, "launcher", None), _SubprocessScriptLauncher):
-        raise ValueError(
+        raise ConfigError(
             "trainer=ddp re-runs the command for each extra device, which breaks a Hydra multirun; use "
             "trainer=ddp_spawn_gpu (or ddp_sim on CPUs), or hydra/launcher=slurm (SLURM starts the processes) "
             "with hydra.launcher.tasks_per_node equal to trainer.devices"
@@ -228,11 +229,13 @@ def main(cfg: DictConfig) -> float | None:
         log.error("%s", err)
         print(f"m2l-train: {err}", file=sys.stderr)
         sys.exit(128 + 15)
-    except (FileNotFoundError, ValueError, FloatingPointError, InstantiationException) as err:
-        if _multirun():
-            return _failed_job(cfg, err)
+    except (M2LError, FileNotFoundError, FloatingPointError, InstantiationException) as err:
         # Hydra wraps what a constructor raised ("Error in call to target ...: ...; full_key: ...")
         cause = err.__cause__ if isinstance(err, InstantiationException) and err.__cause__ else err
+        if _multirun():
+            return _failed_job(cfg, err)
+        if not isinstance(cause, (M2LError, FileNotFoundError, FloatingPointError)):
+            raise  # a bug in a constructor: its traceback
         log.error("%s", cause)
         sys.exit(f"m2l-train: error: {cause}")
     except Exception as err:

@@ -29,6 +29,7 @@ from m2l_l2m.data.root import motion_columns
 from m2l_l2m.data.split import SPLITS, read_split_lists, split_by_motion
 from m2l_l2m.data.stats import MotionSummary, before_after, passes_filter
 from m2l_l2m.data.text import Vocabulary, normalize
+from m2l_l2m.errors import ConfigError
 
 log = logging.getLogger(__name__)
 
@@ -206,7 +207,7 @@ class _Collected:
 def build_corpus(config: CorpusConfig, progress: bool = False) -> PreparedCorpus:
     """Read, filter, split and normalise a release (no cache)."""
     if config.layout not in LAYOUTS:
-        raise ValueError(f"data layout must be one of {LAYOUTS}, got {config.layout!r}")
+        raise ConfigError(f"data layout must be one of {LAYOUTS}, got {config.layout!r}")
     bar = _progress_bar("reading " + Path(config.path).name) if progress else None
     callback = None
     if bar is not None:
@@ -326,7 +327,7 @@ def _split(got: _Collected, config: CorpusConfig) -> tuple[dict[str, list[str]],
         if got.parents[m] in named:
             splits[named[got.parents[m]]].append(m)
     if not splits["train"]:
-        raise ValueError(f"none of the training IDs in {config.split_ids or config.path} is in {config.path}")
+        raise ConfigError(f"none of the training IDs in {config.split_ids or config.path} is in {config.path}")
     splits = {name: sorted(ids) for name, ids in splits.items()}
     return splits, len(got.ids) - sum(map(len, splits.values()))
 

@@ -18,6 +18,7 @@ from m2l_l2m.data.root import ROOT_FEATURES, MotionLayout
 from m2l_l2m.data.sharding import EvalShardSampler, world
 from m2l_l2m.data.split import SPLITS
 from m2l_l2m.data.text import Vocabulary
+from m2l_l2m.errors import ConfigError
 
 log = logging.getLogger(__name__)
 
@@ -30,7 +31,7 @@ _SOURCES = ("kitml", "synthetic", "humanml3d")
 def _check_source(source: str, path: str | None) -> None:
     """:raises ValueError: for an unknown source or one without its ``path``; FileNotFoundError."""
     if source not in _SOURCES:
-        raise ValueError(f"data.source must be one of {', '.join(_SOURCES)}, got {source!r}")
+        raise ConfigError(f"data.source must be one of {', '.join(_SOURCES)}, got {source!r}")
     if source == "synthetic":
         return
     what = {
@@ -38,7 +39,7 @@ def _check_source(source: str, path: str | None) -> None:
         "humanml3d": "a folder in the HumanML3D layout (new_joint_vecs/, texts/, train.txt, ...)",
     }[source]
     if not path:
-        raise ValueError(f"data={source} needs data.path: {what}")
+        raise ConfigError(f"data={source} needs data.path: {what}")
     if not Path(path).exists():
         raise FileNotFoundError(f"data.path does not exist: {path} ({what})")
     if source == "humanml3d":
@@ -46,6 +47,27 @@ def _check_source(source: str, path: str | None) -> None:
 
         if not is_humanml3d(path):
             raise FileNotFoundError(f"data.path {path} is not in the HumanML3D layout: expected {what}")
+
+
+def _checked_offsets(factor: int, train_offsets: Sequence[int] | None, eval_offset: int, pad_to: str | int,
+                     views: Sequence[str]) -> list[int]:  # fmt: skip
+    """The training offsets (None: all ``factor`` of them), once the down-sampling and batching
+    settings are checked.
+
+    :raises ConfigError: naming the ``data.*`` key that cannot be used.
+    """
+    if isinstance(factor, bool) or not isinstance(factor, int) or factor < 1:
+        raise ConfigError(f"data.downsample_factor must be a whole number >= 1, got {factor!r}")
+    offsets = list(range(factor)) if train_offsets is None else list(train_offsets)
+    for o in [*offsets, eval_offset]:
+        if not 0 <= o < factor:
+            raise ConfigError(f"data.train_offsets, data.eval_offset: offsets must lie in [0, {factor}), got {o}")
+    if not (pad_to in ("batch", "dataset") or (isinstance(pad_to, int) and pad_to > 0)):
+        raise ConfigError(f"data.pad_to must be 'batch', 'dataset' or a positive number, got {pad_to!r}")
+    for view in views:
+        if view not in ("annotations", "motions"):
+            raise ConfigError(f"data.val_views entries must be 'annotations' or 'motions', got {view!r}")
+    return offsets
 
 
 class MotionLanguageDataModule(L.LightningDataModule):
@@ -71,59 +93,47 @@ class MotionLanguageDataModule(L.LightningDataModule):
 
     def __init__(
         self,
+        # the corpus: where it comes from and what of it is kept
         source: Literal["kitml", "synthetic", "humanml3d"] = "synthetic",
         path: str | None = None,
         preset: str = "small",
-        seed: int = 0,
         data_root: str = "outputs/data",
         cache_dir: str | None = "outputs/cache",
+        frame_rate: float | None = None,
         max_duration: float = 30.0,
         min_annotations: int = 1,
         split_fractions: Sequence[float] = (0.8, 0.1, 0.1),
-        split_seed: int = 0,
         split_ids: str | None = None,
         min_word_count: int = 1,
         on_error: Literal["raise", "skip"] = "raise",
+        # the motions: down-sampling, features, augmentation
         downsample_factor: int = 10,
         train_offsets: Sequence[int] | None = None,
         eval_offset: int = 0,
         root_features: bool = False,
         mirror_augment: bool = False,
+        # the batching
         pad_to: str | int = "batch",
         batch_size: int = 128,
         eval_batch_size: int | None = None,
         num_workers: int = 0,
         bucket_by_length: bool = False,
-        shuffle_seed: int = 0,
         val_views: Sequence[str] = ("annotations", "motions"),
-        frame_rate: float | None = None,
+        # the seeds: of the synthetic corpus, of the split, of the training order
+        seed: int = 0,
+        split_seed: int = 0,
+        shuffle_seed: int = 0,
     ) -> None:
         super().__init__()
         _check_source(source, path)
-        if isinstance(downsample_factor, bool) or not isinstance(downsample_factor, int) or downsample_factor < 1:
-            raise ValueError(f"data.downsample_factor must be a whole number >= 1, got {downsample_factor!r}")
-        offsets = list(range(downsample_factor)) if train_offsets is None else list(train_offsets)
-        for o in [*offsets, eval_offset]:
-            if not 0 <= o < downsample_factor:
-                raise ValueError(f"offsets must lie in [0, {downsample_factor}), got {o}")
-        if not (pad_to in ("batch", "dataset") or (isinstance(pad_to, int) and pad_to > 0)):
-            raise ValueError(f"data.pad_to must be 'batch', 'dataset' or a positive number, got {pad_to!r}")
-        for view in val_views:
-            if view not in ("annotations", "motions"):
-                raise ValueError(f"data.val_views entries must be 'annotations' or 'motions', got {view!r}")
+        offsets = _checked_offsets(downsample_factor, train_offsets, eval_offset, pad_to, val_views)
         self.save_hyperparameters(logger=False)
-        self.val_views = list(val_views)
-        self.source, self.path, self.preset, self.seed = source, path, preset, seed
-        self.data_root, self.cache_dir = data_root, cache_dir
+        self.source, self.path, self.preset, self.data_root, self.cache_dir = source, path, preset, data_root, cache_dir
         self.factor, self.train_offsets, self.eval_offset = downsample_factor, offsets, eval_offset
-        self.pad_to, self.batch_size = pad_to, batch_size
         self.mirror_augment = bool(mirror_augment)
-        self.eval_batch_size = eval_batch_size or batch_size
-        self.num_workers, self.bucket_by_length, self.shuffle_seed = (
-            num_workers,
-            bucket_by_length,
-            shuffle_seed,
-        )
+        self.pad_to, self.batch_size, self.eval_batch_size = pad_to, batch_size, eval_batch_size or batch_size
+        self.num_workers, self.bucket_by_length, self.val_views = num_workers, bucket_by_length, list(val_views)
+        self.seed, self.shuffle_seed = seed, shuffle_seed
         self._corpus_fields = dict(
             max_duration=max_duration,
             min_annotations=min_annotations,

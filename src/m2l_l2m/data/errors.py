@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from m2l_l2m.errors import M2LError
 
-class DataFormatError(ValueError):
+
+class DataFormatError(M2LError, ValueError):
     """A data file that cannot be used.
 
     :param file: the file (a path, or ``archive.zip!member`` inside a zip).

@@ -27,6 +27,7 @@ import numpy as np
 from m2l_l2m.data.errors import DataFormatError
 from m2l_l2m.data.kitml import OnError, SkippedRecord
 from m2l_l2m.data.split import SPLITS
+from m2l_l2m.errors import ConfigError
 
 FEATURES_DIR, TEXTS_DIR = "new_joint_vecs", "texts"
 MAX_ARRAY_BYTES = 256 * 2**20
@@ -48,10 +49,10 @@ def frame_rate_of(width: int, frame_rate: float | None = None) -> float:
     """
     if frame_rate is not None:
         if not frame_rate > 0:
-            raise ValueError(f"data.frame_rate must be positive, got {frame_rate}")
+            raise ConfigError(f"data.frame_rate must be positive, got {frame_rate}")
         return float(frame_rate)
     if width not in FRAME_RATES:
-        raise ValueError(f"features of width {width} are neither KIT-ML's (251, 12.5 Hz) nor HumanML3D's "
+        raise ConfigError(f"features of width {width} are neither KIT-ML's (251, 12.5 Hz) nor HumanML3D's "
                          "(263, 20 Hz): set data.frame_rate")  # fmt: skip
     return FRAME_RATES[width]
 
@@ -214,7 +215,7 @@ def iter_humanml3d(
     :raises DataFormatError: for a bad file under ``"raise"``, and for a motion without its caption file.
     """
     if on_error not in ("raise", "skip"):
-        raise ValueError(f"on_error must be 'raise' or 'skip', got {on_error!r}")
+        raise ConfigError(f"on_error must be 'raise' or 'skip', got {on_error!r}")
     root = Path(path)
     ids = motion_ids(root)
     width = feature_width(root) if ids else None

@@ -24,6 +24,7 @@ from m2l_l2m.data.kitml import OnError, Record, SkippedRecord, iter_release
 from m2l_l2m.data.mmm import MMMMotion
 from m2l_l2m.data.split import SPLITS, split_by_motion
 from m2l_l2m.data.text import normalize
+from m2l_l2m.errors import UsageError
 
 KIT_POINTS = (
     "pelvis", "abdomen", "chest", "lower_neck", "head_top", "right_shoulder", "right_elbow", "right_wrist",
@@ -118,7 +119,7 @@ def export_humanml3d(
             continue
         features[record.id] = _write_record(record, out)
     if not features:
-        raise ValueError(f"{release}: no motion with an annotation to export")
+        raise UsageError(f"{release}: no motion with an annotation to export")
     splits = split_by_motion(sorted(features), split_fractions, split_seed)
     for name in SPLITS:
         (out / f"{name}.txt").write_text("".join(f"{i}\n" for i in splits[name]))

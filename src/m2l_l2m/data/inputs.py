@@ -15,6 +15,7 @@ from m2l_l2m.data.kitml import MAX_FILE_BYTES, PART_SUFFIXES, OnError, ReleaseSo
 from m2l_l2m.data.mmm import MMMMotion, parse_mmm
 from m2l_l2m.data.motion import NormStats, downsample
 from m2l_l2m.data.root import MotionLayout, motion_columns
+from m2l_l2m.errors import UsageError
 
 MAX_MMM_BYTES = MAX_FILE_BYTES["mmm"]
 """The largest MMM file read (KIT-ML's longest motions are a few MB); larger ones are refused unread."""
@@ -87,7 +88,7 @@ def iter_motion_inputs(
         raise FileNotFoundError(f"no such motion file or release: {path}")
     if path.is_file() and path.suffix.lower() == ".xml":
         if ids:
-            raise ValueError("--id selects motions of a release folder or zip, not of one MMM file")
+            raise UsageError("--id selects motions of a release folder or zip, not of one MMM file")
         yield read_motion_file(path)
         return
     with ReleaseSource(path) as source:
@@ -96,7 +97,7 @@ def iter_motion_inputs(
         if ids:
             missing = sorted(set(ids) - set(with_motion))
             if missing:
-                raise ValueError(f"{path} has no motion {', '.join(missing)} (it has {len(with_motion)} motions)")
+                raise UsageError(f"{path} has no motion {', '.join(missing)} (it has {len(with_motion)} motions)")
             with_motion = [m for m in with_motion if m in set(ids)]
         if not with_motion:
             raise DataFormatError(str(path), "", "no <id>_mmm.xml motion files in it")

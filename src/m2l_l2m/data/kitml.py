@@ -18,6 +18,7 @@ from typing import Any, Literal
 
 from m2l_l2m.data.errors import DataFormatError, MissingPartnerError
 from m2l_l2m.data.mmm import MMMMotion, parse_mmm
+from m2l_l2m.errors import ConfigError
 
 OnError = Literal["raise", "skip"]
 PART_SUFFIXES = {"mmm": "_mmm.xml", "annotations": "_annotations.json", "meta": "_meta.json"}
@@ -248,7 +249,7 @@ def iter_release(
     :param progress: called with (records done, records in all) after each record.
     """
     if on_error not in ("raise", "skip"):
-        raise ValueError(f"on_error must be 'raise' or 'skip', got {on_error!r}")
+        raise ConfigError(f"on_error must be 'raise' or 'skip', got {on_error!r}")
     with ReleaseSource(path) as source:
         parts_by_id = source.parts_by_id()
         wanted = sorted(parts_by_id) if ids is None else sorted(set(ids) & set(parts_by_id))

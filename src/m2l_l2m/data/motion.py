@@ -8,6 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from m2l_l2m.errors import ConfigError, UsageError
+
 
 @dataclass
 class NormStats:
@@ -30,7 +32,7 @@ class NormStats:
             total_sq = (m64**2).sum(0) if total_sq is None else total_sq + (m64**2).sum(0)
             count += m.shape[0]
         if count == 0 or total is None or total_sq is None:
-            raise ValueError("cannot fit normalisation statistics on no frames")
+            raise UsageError("cannot fit normalisation statistics on no frames")
         mean = total / count
         var = np.maximum(total_sq / count - mean**2, 0.0)
         return cls(mean=mean.astype(np.float32), std=np.maximum(np.sqrt(var), eps).astype(np.float32))
@@ -78,7 +80,7 @@ def pad_motions(motions: Sequence[torch.Tensor], pad_to: int | None = None) -> t
     longest = int(lengths.max()) if len(motions) else 0
     steps = longest if pad_to is None else pad_to
     if steps < longest:
-        raise ValueError(f"pad_to={pad_to} is shorter than the longest motion ({longest} steps)")
+        raise ConfigError(f"pad_to={pad_to} is shorter than the longest motion ({longest} steps)")
     n_joints = motions[0].shape[1] if motions else 0
     out = torch.zeros(len(motions), steps, n_joints + 1, dtype=torch.float32)
     for i, m in enumerate(motions):

@@ -6,6 +6,8 @@ import hashlib
 from collections.abc import Sequence
 from pathlib import Path
 
+from m2l_l2m.errors import ConfigError, UsageError
+
 SPLITS = ("train", "val", "test")
 
 
@@ -19,9 +21,9 @@ def split_by_motion(
     Each split of a corpus with at least three motions gets at least one.
     """
     if len(fractions) != 3 or any(f < 0 for f in fractions) or abs(sum(fractions) - 1.0) > 1e-6:
-        raise ValueError(f"fractions must be three non-negative numbers summing to 1, got {list(fractions)}")
+        raise ConfigError(f"fractions must be three non-negative numbers summing to 1, got {list(fractions)}")
     if len(set(motion_ids)) != len(motion_ids):
-        raise ValueError("motion IDs must be unique")
+        raise UsageError("motion IDs must be unique")
     ranked = sorted(motion_ids, key=lambda i: hashlib.sha256(f"{seed}:{i}".encode()).hexdigest())
     n = len(ranked)
     n_val = round(n * fractions[1])
@@ -51,6 +53,6 @@ def read_split_lists(folder: str | Path) -> dict[str, list[str]]:
     for name, ids in out.items():
         for i in ids:
             if i in seen:
-                raise ValueError(f"{folder}: motion {i} is listed in both {seen[i]} and {name}")
+                raise UsageError(f"{folder}: motion {i} is listed in both {seen[i]} and {name}")
             seen[i] = name
     return out

@@ -11,7 +11,9 @@ import torch
 
 from m2l_l2m.data.motion import pad_motions
 from m2l_l2m.data.text import EOS_ID, PAD_ID, SOS_ID, Vocabulary
-from m2l_l2m.decoding.beam import BeamResult, beam_search, beam_search_reference
+from m2l_l2m.decoding.config import DescriptionConfig
+from m2l_l2m.decoding.lean_beam_search import lean_beam_search
+from m2l_l2m.decoding.search import BeamResult, DiscreteSearch
 from m2l_l2m.models.m2l import MotionToLanguage, reorder_state
 
 
@@ -28,19 +30,19 @@ def beam_describe(
     model: MotionToLanguage,
     motion: torch.Tensor,
     motion_lengths: torch.Tensor,
-    width: int = 5,
-    max_length: int = 40,
-    length_penalty: float = 0.0,
-    reference: bool = False,
-    lean: bool = True,
+    cfg: DescriptionConfig | None = None,
+    search: DiscreteSearch = lean_beam_search,
 ) -> BeamResult:
-    """Beam search for a batch of motions [B, T, F] with lengths [B] (``reference``: per example;
-    ``lean``: see :func:`~m2l_l2m.decoding.beam.beam_search`, the same result)."""
+    """W ranked descriptions (token ids) of a batch of motions [B, T, F] with lengths [B].
+
+    :param cfg: width, maximum length and length penalty (None: the defaults).
+    :param search: a search of :mod:`m2l_l2m.decoding.search`'s contract (the plain
+        :func:`~m2l_l2m.decoding.beam_search.beam_search` gives the same result, with more work).
+    """
+    cfg = cfg or DescriptionConfig()
     state = model.initial_state(motion, motion_lengths)
-    args = (model.step, reorder_state, state, motion.shape[0], width, max_length, SOS_ID, EOS_ID, PAD_ID)
-    if reference:
-        return beam_search_reference(*args, length_penalty)
-    return beam_search(*args, length_penalty, lean=lean)
+    return search(model.step, reorder_state, state, motion.shape[0], cfg.width, cfg.max_length, SOS_ID, EOS_ID,
+                  PAD_ID, cfg.length_penalty)  # fmt: skip
 
 
 @torch.no_grad()
@@ -48,9 +50,7 @@ def describe_many(
     model: MotionToLanguage,
     motions: Sequence[torch.Tensor],
     batch_size: int = 128,
-    width: int = 5,
-    max_length: int = 40,
-    length_penalty: float = 0.0,
+    cfg: DescriptionConfig | None = None,
     workers: int | None = None,
 ) -> BeamResult:
     """Beam search for many motions, each [T_i, J] (z-scored, without the active flag): the
@@ -78,7 +78,7 @@ def describe_many(
 
     def run(group: list[int]) -> BeamResult:
         motion, lengths = pad_motions([motions[i] for i in group])
-        return beam_describe(model, motion.to(device), lengths.to(device), width, max_length, length_penalty)
+        return beam_describe(model, motion.to(device), lengths.to(device), cfg)
 
     if workers > 1 and len(groups) > 1:
         with one_torch_thread(), ThreadPoolExecutor(min(workers, len(groups))) as pool:
@@ -135,13 +135,11 @@ def describe(
     motion: torch.Tensor,
     motion_lengths: torch.Tensor,
     vocab: Vocabulary,
-    width: int = 5,
-    max_length: int = 40,
-    length_penalty: float = 0.0,
+    cfg: DescriptionConfig | None = None,
 ) -> list[list[Description]]:
     """Ranked descriptions of each motion of a batch (model in eval mode)."""
     with evaluating(model):
-        result = beam_describe(model, motion, motion_lengths, width, max_length, length_penalty)
+        result = beam_describe(model, motion, motion_lengths, cfg)
     return to_descriptions(result, vocab)
 
 
@@ -150,14 +148,12 @@ def describe_motions(
     motions: Sequence[torch.Tensor],
     vocab: Vocabulary,
     batch_size: int = 128,
-    width: int = 5,
-    max_length: int = 40,
-    length_penalty: float = 0.0,
+    cfg: DescriptionConfig | None = None,
 ) -> list[list[Description]]:
     """Ranked descriptions of many motions, each [T_i, J] (model in eval mode), through
     :func:`describe_many`, in the order given."""
     with evaluating(model):
-        result = describe_many(model, motions, batch_size, width, max_length, length_penalty)
+        result = describe_many(model, motions, batch_size, cfg)
     return to_descriptions(result, vocab)
 
 

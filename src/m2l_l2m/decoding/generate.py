@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import torch
@@ -10,19 +10,14 @@ import torch
 from m2l_l2m.data.mmm import MMMMotion
 from m2l_l2m.data.motion import NormStats
 from m2l_l2m.data.root import MotionLayout, integrate_root
-from m2l_l2m.decoding.beam import SampledBeamResult, sampling_beam_search, sampling_beam_search_reference
+from m2l_l2m.decoding.config import MotionGenerationConfig
+from m2l_l2m.decoding.sampling_beam_search import ProposeFn, SampledBeamResult, sampling_beam_search
+from m2l_l2m.errors import ConfigError
 from m2l_l2m.models.l2m import DecoderState, LanguageToMotion
-from m2l_l2m.models.mdn import (
-    flag_log_likelihood,
-    joint_log_likelihood,
-    sample_frames,
-    samples_log_likelihood,
-    tempered,
-)
+from m2l_l2m.models.mdn import flag_log_likelihood, sample_frames, samples_log_likelihood, tempered
 from m2l_l2m.models.steps import steps_to_frames
 
-END_MODES = ("flag", "flag_per_hypothesis", "duration")
-LIKELIHOODS = ("product", "direct")
+FrameSearch = Callable[..., SampledBeamResult]
 
 
 @torch.no_grad()
@@ -30,75 +25,59 @@ def beam_generate(
     model: LanguageToMotion,
     words: torch.Tensor,
     word_lengths: torch.Tensor,
-    width: int = 5,
-    samples: int = 10,
-    max_length: int = 300,
-    seed: int = 0,
-    reference: bool = False,
-    temperature: float = 1.0,
-    length_normalised: bool = False,
-    end: str = "flag",
-    sigma_scale: float = 1.0,
-    shared_noise: bool = False,
-    likelihood: str = "product",
+    cfg: MotionGenerationConfig | None = None,
+    search: FrameSearch = sampling_beam_search,
 ) -> SampledBeamResult:
     """W motions (z-scored frames with the flag, 10 Hz) per sentence [B, L], best first; seeded.
 
-    :param max_length: in frames (10 Hz); a model of r frames per step runs ceil(max_length / r) steps
-        and its motions' lengths are multiples of r.
-    :param temperature: of the mixture (:func:`~m2l_l2m.models.mdn.tempered`), for sampling and ranking.
-    :param sigma_scale: multiplies the Gaussians' scales alone (the components' weights unchanged).
-    :param shared_noise: one standard normal per joint and step, shared by the step's r frames,
-        instead of one per frame: each frame's distribution is unchanged, the white jitter between
-        the frames of a step is gone.
-    :param length_normalised: rank the W results by log likelihood per frame instead of in total
-        (frame log densities are mostly positive, so the total favours long motions).
-    :param end: how a hypothesis ends: ``flag`` (each of its S candidates draws its own active flag,
-        so it ends sooner than the model's rate says), ``flag_per_hypothesis`` (one draw per
-        hypothesis and step, as in ancestral sampling) or ``duration`` (at the length the model's
-        duration head predicts from the sentence; the flag is not drawn). With either flag the
-        search returns the first W hypotheses to end, shorter than ancestral samples.
-    :param likelihood: how the candidates' mixture densities are computed: ``product``
-        (:func:`~m2l_l2m.models.mdn.samples_log_likelihood`, one batched product per step) or
-        ``direct`` (element-wise over samples x components x joints; for tests and benchmarks).
+    :param cfg: the settings (:class:`~m2l_l2m.decoding.config.MotionGenerationConfig`; None: its
+        defaults). With either flag ending the search returns the first W hypotheses to end,
+        shorter than ancestral samples; ``length_normalised`` re-ranks them per frame (frame log
+        densities are mostly positive, so the total favours long motions).
+    :param search: :func:`~m2l_l2m.decoding.sampling_beam_search.sampling_beam_search` or one of
+        its signature (the tests' per-example oracle).
+    :raises ConfigError: for ``end=duration`` with a model that has no duration head.
     """
-    if end not in END_MODES:
-        raise ValueError(f"generation.end must be one of {', '.join(END_MODES)}, got {end!r}")
-    if likelihood not in LIKELIHOODS:
-        raise ValueError(f"likelihood must be one of {', '.join(LIKELIHOODS)}, got {likelihood!r}")
-    if end == "duration" and model.duration is None:
-        raise ValueError("generation.end=duration needs a model with a duration head (model.net.duration_head=true)")
-    cfg = model.cfg
-    r = cfg.reduction
-    joint_dims = cfg.step_features + 1  # the noise of sample_frames: 2 uniforms and r*J normals
-
-    def propose(last: torch.Tensor, state: DecoderState, noise: torch.Tensor):  # noqa: ANN202
-        params, next_state = model.decoder.step(last, state)
-        params = tempered(params, temperature, sigma_scale)
-        if shared_noise and r > 1:  # the first frame's normals for all r frames of the step
-            normals = noise[..., 2 : 2 + cfg.joints].repeat(1, 1, r)
-            noise = torch.cat([noise[..., :2], normals], dim=-1)
-        if end == "flag_per_hypothesis":  # the flag's uniform of sample 0 for all S samples of a row
-            noise = torch.cat([noise[..., :1], noise[:, :1, 1:2].expand(-1, noise.shape[1], 1), noise[..., 2:]], -1)
-        candidates = sample_frames(params, noise)
-        if end == "duration":
-            active = (state.elapsed < state.total).to(candidates.dtype)
-            candidates[..., -1] = active[:, None]
-        if likelihood == "product":
-            joint_ll = samples_log_likelihood(params, candidates[..., :-1])
-        else:
-            joint_ll = joint_log_likelihood(params.unsqueeze(1), candidates[..., :-1])
-        return candidates, joint_ll, flag_log_likelihood(params.unsqueeze(1), candidates[..., -1]), next_state
-
-    search = sampling_beam_search_reference if reference else sampling_beam_search
-    steps = -(-max_length // r)
+    cfg = cfg or MotionGenerationConfig()
+    if cfg.end == "duration" and model.duration is None:
+        raise ConfigError(
+            "model.generation.end=duration needs a model with a duration head (model.net.duration_head=true)"
+        )
+    r = model.cfg.reduction
+    steps = -(-cfg.max_length // r)
     state = model.initial_state(words, word_lengths, max_steps=steps)
     start = model.start_frames(words.shape[0], words.device)
-    result = search(propose, DecoderState.index_select, state, start, width, samples, steps, joint_dims, seed)
+    noise_dims = model.cfg.step_features + 1  # the noise of sample_frames: 2 uniforms and r*J normals
+    result = search(frame_proposer(model, cfg), DecoderState.index_select, state, start, cfg.width, cfg.samples, steps,
+                    noise_dims, cfg.seed)  # fmt: skip
     if r > 1:
         frames, lengths = steps_to_frames(result.frames, result.lengths, r)
         result = SampledBeamResult(frames=frames, lengths=lengths, scores=result.scores, finished=result.finished)
-    return rank_per_frame(result) if length_normalised else result
+    return rank_per_frame(result) if cfg.length_normalised else result
+
+
+def frame_proposer(model: LanguageToMotion, cfg: MotionGenerationConfig) -> ProposeFn:
+    """The ``propose`` function of the sampling beam search for ``model`` under ``cfg``: one decoder
+    step, S candidates per row drawn from the (tempered) mixture with the given noise, their
+    joints' log likelihood (one batched product per step) and their flag's."""
+    r, joints = model.cfg.reduction, model.cfg.joints
+
+    def propose(last: torch.Tensor, state: DecoderState, noise: torch.Tensor):  # noqa: ANN202
+        params, next_state = model.decoder.step(last, state)
+        params = tempered(params, cfg.temperature, cfg.sigma_scale)
+        if cfg.shared_noise and r > 1:  # the first frame's normals for all r frames of the step
+            normals = noise[..., 2 : 2 + joints].repeat(1, 1, r)
+            noise = torch.cat([noise[..., :2], normals], dim=-1)
+        if cfg.end == "flag_per_hypothesis":  # the flag's uniform of sample 0 for all S samples of a row
+            noise = torch.cat([noise[..., :1], noise[:, :1, 1:2].expand(-1, noise.shape[1], 1), noise[..., 2:]], -1)
+        candidates = sample_frames(params, noise)
+        if cfg.end == "duration":
+            active = (state.elapsed < state.total).to(candidates.dtype)
+            candidates[..., -1] = active[:, None]
+        joint_ll = samples_log_likelihood(params, candidates[..., :-1])
+        return candidates, joint_ll, flag_log_likelihood(params.unsqueeze(1), candidates[..., -1]), next_state
+
+    return propose
 
 
 def ranked_joints(result: SampledBeamResult) -> list[list[np.ndarray]]:

@@ -1,7 +1,7 @@
 """Top-k / nucleus sampling over discrete tokens: W varied sequences per input, ranked by their
 exact log probability under the model.
 
-It takes a decoder through the same two functions as :func:`~m2l_l2m.decoding.beam.beam_search`
+It takes a decoder through the same two functions as :func:`~m2l_l2m.decoding.beam_search.beam_search`
 (``step(tokens [N], state) -> (log_probs [N, V], state)`` and ``reorder(state, index) -> state``),
 so it serves any discrete decoder: motion tokens or words.
 """
@@ -10,7 +10,16 @@ from __future__ import annotations
 
 import torch
 
-from m2l_l2m.decoding.beam import BeamResult, ReorderFn, S, StepFn, _device_of, _sort, limit_lengths
+from m2l_l2m.decoding.search import (
+    BeamResult,
+    ReorderFn,
+    S,
+    StepFn,
+    check_sizes,
+    device_of,
+    limit_lengths,
+    sort_hypotheses,
+)
 
 
 def truncated_distribution(log_probs: torch.Tensor, temperature: float, top_k: int, top_p: float) -> torch.Tensor:
@@ -59,11 +68,10 @@ def sample_search(
     :param min_length: tokens before EOS may be drawn (EOS is refused before); an int or [B].
     :param stop_at: [B] per input the step at which EOS is the only choice (None: ``max_length`` only).
     """
-    if width < 1 or max_length < 1:
-        raise ValueError(f"width and max_length must be positive, got {width} and {max_length}")
+    check_sizes(width, max_length)
     if temperature <= 0 or top_k < 0 or not 0.0 < top_p <= 1.0:
         raise ValueError(f"need temperature > 0, top_k >= 0 and 0 < top_p <= 1; got {temperature}, {top_k}, {top_p}")
-    device = _device_of(state)
+    device = device_of(state)
     rows = batch_size * width
     inputs = torch.arange(batch_size, device=device).repeat_interleave(width)
     state = reorder(state, inputs)
@@ -77,10 +85,9 @@ def sample_search(
         log_probs = log_probs.float().clone()
         log_probs[:, [pad_id, sos_id]] = float("-inf")
         limit_lengths(log_probs, t, inputs, eos_id, min_length, stop_at)
-        probs = truncated_distribution(log_probs, temperature, top_k, top_p).cpu()
-        generator = torch.Generator().manual_seed(seed * 1_000_003 + t)
-        drawn = torch.multinomial(probs, 1, generator=generator)[:, 0].to(device)
-        drawn = drawn.masked_fill(finished, pad_id)
+        drawn = _draw(truncated_distribution(log_probs, temperature, top_k, top_p), seed, t).masked_fill(
+            finished, pad_id
+        )
         gained = log_probs.gather(1, drawn[:, None])[:, 0]
         scores = scores + torch.where(finished, torch.zeros_like(gained), gained)
         lengths = lengths + (~finished).long()
@@ -89,10 +96,14 @@ def sample_search(
         last = drawn
         if bool(finished.all()):
             break
-    result = BeamResult(
-        tokens=torch.stack(tokens, dim=1).reshape(batch_size, width, -1),
-        lengths=lengths.reshape(batch_size, width),
-        scores=scores.reshape(batch_size, width),
-        finished=finished.reshape(batch_size, width),
-    )
-    return _sort(result, length_penalty)
+    shape = (batch_size, width)
+    result = BeamResult(torch.stack(tokens, 1).reshape(*shape, -1), lengths.reshape(shape), scores.reshape(shape),
+                        finished.reshape(shape))  # fmt: skip
+    return sort_hypotheses(result, length_penalty)
+
+
+def _draw(probs: torch.Tensor, seed: int, step: int) -> torch.Tensor:
+    """One token per row [N] from ``probs`` [N, V], drawn on the CPU with a generator seeded by
+    (``seed``, ``step``), so that the draw does not depend on the device; on ``probs``' device."""
+    generator = torch.Generator().manual_seed(seed * 1_000_003 + step)
+    return torch.multinomial(probs.cpu(), 1, generator=generator)[:, 0].to(probs.device)

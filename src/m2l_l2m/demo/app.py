@@ -7,6 +7,7 @@ from typing import Any
 
 from m2l_l2m.demo.queue import Admission, Refused, Waiting
 from m2l_l2m.demo.service import MAX_UPLOAD_BYTES, MAX_WIDTH, DemoService, DescribeAnswer, GenerateAnswer
+from m2l_l2m.errors import MissingExtraError
 
 INSTALL_HINT = 'the demo needs Gradio: pip install "m2l_l2m[demo]" (or `make setup`)'
 EXAMPLE_SENTENCES = (
@@ -19,11 +20,13 @@ EXAMPLE_SENTENCES = (
 
 
 def require_gradio():  # noqa: ANN201
-    """The gradio module, or an ImportError with the one-line install command."""
+    """The gradio module.
+
+    :raises MissingExtraError: (an ImportError) with the one-line install command."""
     try:
         import gradio
     except ImportError as err:
-        raise ImportError(INSTALL_HINT) from err
+        raise MissingExtraError(INSTALL_HINT) from err
     return gradio
 
 

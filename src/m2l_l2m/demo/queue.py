@@ -12,6 +12,8 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import TypeVar
 
+from m2l_l2m.errors import UsageError
+
 T = TypeVar("T")
 
 
@@ -44,9 +46,9 @@ class Admission:
 
     def __init__(self, concurrency: int = 1, max_wait_seconds: float = 120.0, clock=time.monotonic) -> None:  # noqa: ANN001
         if concurrency < 1:
-            raise ValueError(f"the demo computes at least one answer at a time, got concurrency={concurrency}")
+            raise UsageError(f"the demo computes at least one answer at a time, got concurrency={concurrency}")
         if max_wait_seconds <= 0:
-            raise ValueError(f"the longest wait must be positive, got {max_wait_seconds} s")
+            raise UsageError(f"the longest wait must be positive, got {max_wait_seconds} s")
         self.concurrency, self.max_wait_seconds, self._clock = concurrency, max_wait_seconds, clock
         self._changed = threading.Condition()
         self._line: list[int] = []  # tickets waiting, in order of arrival

@@ -20,6 +20,7 @@ import torch
 
 from m2l_l2m.data.errors import DataFormatError
 from m2l_l2m.demo.workdir import MB, AnswerStore
+from m2l_l2m.errors import UsageError
 
 MAX_UPLOAD_BYTES = 16 * 2**20  # a 30 s KIT-ML motion is about 1 MiB of MMM XML
 MAX_WIDTH = 10
@@ -104,7 +105,7 @@ class DemoService:
         generators = l2m_module if isinstance(l2m_module, Mapping) else (
             {generator_label(l2m_module): l2m_module} if l2m_module is not None else {})  # fmt: skip
         if not generators and m2l_module is None:
-            raise ValueError("the demo needs at least one checkpoint (--l2m or --m2l)")
+            raise UsageError("the demo needs at least one checkpoint (--l2m or --m2l)")
         self.generators: dict[str, Any] = dict(generators)
         self.default_generator = next(iter(self.generators), None)
         self.l2m = self.generators.get(self.default_generator) if self.default_generator else None
@@ -284,11 +285,11 @@ class DemoService:
 
 def _first_reader(generator: Any, describers: list[Any]) -> Any:
     """The first describer that reads what ``generator`` writes, or None."""
-    from m2l_l2m.lit.l2m_module import check_judge
+    from m2l_l2m.lit.l2m_module import check_readable
 
     for describer in describers:
         try:
-            check_judge(generator.layout, describer.layout)
+            check_readable(generator.layout, describer.layout)
         except ValueError:
             continue
         return describer

@@ -17,6 +17,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from m2l_l2m.errors import UsageError
+
 MB = 2**20
 
 
@@ -52,9 +54,9 @@ class AnswerStore:
         clock=time.monotonic,  # noqa: ANN001
     ) -> None:
         if max_bytes is not None and max_bytes <= 0:
-            raise ValueError(f"the work directory's size limit must be positive, got {max_bytes} bytes")
+            raise UsageError(f"the work directory's size limit must be positive, got {max_bytes} bytes")
         if keep_seconds is not None and keep_seconds <= 0:
-            raise ValueError(f"the answers' age limit must be positive, got {keep_seconds} s")
+            raise UsageError(f"the answers' age limit must be positive, got {keep_seconds} s")
         self.root = Path(root)
         self.root.mkdir(parents=True, exist_ok=True)
         self.max_bytes, self.keep_seconds, self._clock = max_bytes, keep_seconds, clock

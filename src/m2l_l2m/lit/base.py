@@ -11,6 +11,7 @@ from lightning.pytorch.trainer.states import TrainerFn
 from m2l_l2m.data.motion import NormStats
 from m2l_l2m.data.root import MotionLayout
 from m2l_l2m.data.text import Vocabulary
+from m2l_l2m.errors import ConfigError
 
 CHECKPOINT_KEY = "m2l_l2m"
 
@@ -33,7 +34,7 @@ class SequenceModule(L.LightningModule):
             value = self.optim[key]
             if isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0 or (positive and not value):
                 wanted = "a positive number" if positive else "a number >= 0"
-                raise ValueError(f"model.optim.{key} must be {wanted}, got {value!r}")
+                raise ConfigError(f"model.optim.{key} must be {wanted}, got {value!r}")
         self.logged_names: set[str] = set()
 
     def log(self, name: str, value: Any, *args: Any, **kwargs: Any) -> None:

@@ -13,8 +13,10 @@ from m2l_l2m.checkpoints import load_module, load_plain_checkpoint, resolve_chec
 from m2l_l2m.data.datasets import MotionLanguageBatch
 from m2l_l2m.data.motion import NormStats
 from m2l_l2m.data.root import MotionLayout
-from m2l_l2m.decoding.beam import SampledBeamResult
+from m2l_l2m.decoding.config import MotionGenerationConfig
 from m2l_l2m.decoding.generate import beam_generate
+from m2l_l2m.decoding.sampling_beam_search import SampledBeamResult
+from m2l_l2m.errors import ConfigError
 from m2l_l2m.lit.base import SequenceModule
 from m2l_l2m.metrics.bleu import RankedBleu
 from m2l_l2m.models.l2m import L2MConfig, LanguageToMotion, parameter_report
@@ -33,7 +35,7 @@ def load_roundtrip_describer(path: str | Path, device: torch.device | str = "cpu
     checkpoint = load_plain_checkpoint(path)
     task = (checkpoint.get("m2l_l2m") or {}).get("task")
     if task != "m2l":
-        raise ValueError(f"roundtrip.m2l_ckpt must be a motion-to-language checkpoint, {path} is {task!r}")
+        raise ConfigError(f"roundtrip.m2l_ckpt must be a motion-to-language checkpoint, {path} is {task!r}")
     module = load_module(path, "m2l", device)
     for p in module.parameters():
         p.requires_grad_(False)
@@ -61,13 +63,13 @@ class RoundTripMixin:
         generated motion."""
         describer = describer or self._describer
         if describer is None:
-            raise ValueError("the round trip needs roundtrip.m2l_ckpt: a motion-to-language checkpoint")
+            raise ConfigError("the round trip needs roundtrip.m2l_ckpt: a motion-to-language checkpoint")
         describer.to(words.device)
         result = self.generate(words, word_lengths, **overrides)
         b, w, steps, features = result.frames.shape
         frames = result.frames.reshape(b * w, steps, features)
         lengths = result.lengths.reshape(-1).clamp(min=1)
-        frames = judge_input(frames, self.layout, self.norm, describer.layout, describer.norm)
+        frames = reader_input(frames, self.layout, self.norm, describer.layout, describer.norm)
         described = describer.describe(frames, lengths)
         return result, [[described[i * w + k][0] for k in range(w)] for i in range(b)]
 
@@ -88,7 +90,7 @@ def _drop_retired(options: dict[str, Any], retired: dict[str, Any], prefix: str)
     for key in [k for k in kept if k in retired]:
         value = kept.pop(key)
         if value != retired[key]:
-            raise ValueError(f"{prefix}{key}={value!r} was retired on 2026-12-17 (measured without a gain; "
+            raise ConfigError(f"{prefix}{key}={value!r} was retired on 2026-12-17 (measured without a gain; "
                              "docs/experiments.md); the last commit that has it is f6cd456")  # fmt: skip
     return kept
 
@@ -99,9 +101,7 @@ class L2MModule(RoundTripMixin, SequenceModule):
     W motions per validation sentence, describes each with the frozen motion-to-language model and
     logs BLEU per rank (``val/rt_bleu_rankK``).
 
-    :param generation: ``width`` W, ``samples`` S per hypothesis and step, ``max_length`` (10 Hz steps),
-        ``seed`` and the options of :func:`~m2l_l2m.decoding.generate.beam_generate`
-        (``temperature``, ``sigma_scale``, ``shared_noise``, ``length_normalised``, ``end``).
+    :param generation: :class:`~m2l_l2m.decoding.config.MotionGenerationConfig`'s fields.
     :param beta_nll: > 0: each joint dimension's training loss times sigma^(2 beta) (beta-NLL).
     :param retired: options of older checkpoints (:data:`RETIRED_MODULE_OPTIONS`), accepted at the
         value at which they did nothing.
@@ -127,20 +127,20 @@ class L2MModule(RoundTripMixin, SequenceModule):
             raise TypeError(f"unknown language-to-motion option(s): {', '.join(unknown)}")
         _drop_retired(retired, RETIRED_MODULE_OPTIONS, "model.")
         if not 0.0 <= beta_nll <= 1.0:
-            raise ValueError(f"model.beta_nll must be in [0, 1], got {beta_nll}")
+            raise ConfigError(f"model.beta_nll must be in [0, 1], got {beta_nll}")
         self.beta_nll = beta_nll
         self.save_hyperparameters()
         self._init_common(data_state, optim)
         cfg = L2MConfig.from_options(len(self.vocab), self.motion_features, **dict(net or {}))
         self.model = LanguageToMotion(cfg)
-        defaults = {"width": 5, "samples": 10, "max_length": 300, "seed": 0, "temperature": 1.0,
-                    "length_normalised": False, "end": "flag", "sigma_scale": 1.0,
-                    "shared_noise": False}  # fmt: skip
-        given = _drop_retired(generation or {}, RETIRED_GENERATION_OPTIONS, "model.generation.")
-        self.generation = {**defaults, **given}
+        given = _drop_retired(dict(generation or {}), RETIRED_GENERATION_OPTIONS, "model.generation.")
+        self.generation_config = MotionGenerationConfig.from_dict(given)  # refused here, not epochs later
+        self.hparams["generation"] = self.generation_config.to_dict()
+        if self.generation_config.end == "duration" and self.model.duration is None:
+            raise ConfigError("model.generation.end=duration needs a duration head (model.net.duration_head=true)")
         self.roundtrip_every = roundtrip_every_n_epochs
         self.roundtrip_max = roundtrip_max_sentences
-        self.rt_bleu = RankedBleu(self.generation["width"])
+        self.rt_bleu = RankedBleu(self.generation_config.width)
         # means over every frame of the split: torchmetrics means weighted by the batch's frame count
         # do not depend on how the split is cut into batches or shared between DDP ranks
         self.val_joint_loss, self.val_flag_loss, self.val_duration_loss = MeanMetric(), MeanMetric(), MeanMetric()
@@ -148,7 +148,7 @@ class L2MModule(RoundTripMixin, SequenceModule):
         if roundtrip_m2l_ckpt:
             # kept out of the module tree: not trained, not saved in this checkpoint
             object.__setattr__(self, "_describer", load_roundtrip_describer(roundtrip_m2l_ckpt))
-            check_judge(self.layout, self._describer.layout)  # before training, not at the first round trip
+            check_readable(self.layout, self._describer.layout)  # before training, not at the first round trip
         self._rt_seen = 0
 
     def parameter_report(self) -> dict[str, int]:
@@ -230,53 +230,58 @@ class L2MModule(RoundTripMixin, SequenceModule):
         self.rt_bleu.reset()
 
     # -- inference ----------------------------------------------------------------------------------
-    def configure_generation(self, **overrides: Any) -> None:
-        """Change the generation settings (None values leave a setting as it is).
+    @property
+    def generation(self) -> dict[str, Any]:
+        """The generation settings as a dict (:class:`~m2l_l2m.decoding.config.MotionGenerationConfig`)."""
+        return self.generation_config.to_dict()
 
-        :raises ValueError: naming a key this model's generation does not have.
+    def configure_generation(self, **overrides: Any) -> None:
+        """Change the generation settings (None values leave a setting as it is), validated.
+
+        :raises ConfigError: naming an unknown key or a bad value.
         """
-        given = {k: v for k, v in overrides.items() if v is not None}
-        unknown = sorted(set(given) - set(self.generation))
-        if unknown:
-            raise ValueError(f"unknown generation setting(s) for the mixture-density model: {', '.join(unknown)}")
-        self.generation.update(given)
+        self.generation_config = self.generation_config.replace(**overrides)
+        self.hparams["generation"] = self.generation_config.to_dict()
 
     def generate(self, words: torch.Tensor, word_lengths: torch.Tensor, **overrides: Any) -> SampledBeamResult:
-        """W ranked motions per sentence (z-scored, 10 Hz), in eval mode."""
-        settings = {**self.generation, **{k: v for k, v in overrides.items() if v is not None}}
+        """W ranked motions per sentence (z-scored, 10 Hz), in eval mode; ``overrides`` change this
+        call's settings only."""
+        cfg = self.generation_config.replace(**overrides)
         was_training = self.model.training
         self.model.eval()
         try:
-            return beam_generate(self.model, words, word_lengths, **settings)
+            return beam_generate(self.model, words, word_lengths, cfg)
         finally:
             self.model.train(was_training)
 
 
-def check_judge(layout: MotionLayout, judge_layout: MotionLayout) -> None:
-    """:raises ValueError: when a judge with ``judge_layout`` reads columns that a generator with
-    ``layout`` does not write (a root block, other joints)."""
-    if judge_layout.joints != layout.joints:
-        raise ValueError("the round trip's motion-to-language checkpoint reads other joints than this model writes")
-    if judge_layout.has_root and not layout.has_root:
-        raise ValueError("the round trip's motion-to-language checkpoint was trained with data.root_features=true, "
+def check_readable(layout: MotionLayout, reader_layout: MotionLayout) -> None:
+    """:raises ConfigError: when a model that reads generated motions (the round trip's describer, the
+    protocol's evaluator) with ``reader_layout`` reads columns that a generator with ``layout`` does
+    not write (a root block, other joints)."""
+    if reader_layout.joints != layout.joints:
+        raise ConfigError("the round trip's motion-to-language checkpoint reads other joints than this model writes")
+    if reader_layout.has_root and not layout.has_root:
+        raise ConfigError("the round trip's motion-to-language checkpoint was trained with data.root_features=true, "
                          "this language-to-motion model without: train both the same way")  # fmt: skip
 
 
-def judge_input(
-    frames: torch.Tensor, layout: MotionLayout, norm: NormStats, judge_layout: MotionLayout, judge_norm: NormStats
+def reader_input(
+    frames: torch.Tensor, layout: MotionLayout, norm: NormStats, reader_layout: MotionLayout, reader_norm: NormStats
 ) -> torch.Tensor:
-    """Generated frames [N, T, F+1] (z-scores under ``norm`` + flag) as the round trip's judge reads
-    them: [N, T, F'+1] under ``judge_norm``. A root block the judge does not read is dropped.
+    """Generated frames [N, T, F+1] (z-scores under ``norm`` + flag) as a model that reads them (the
+    round trip's describer, the protocol's evaluator) takes them: [N, T, F'+1] under ``reader_norm``.
+    A root block the reader does not read is dropped.
 
-    :raises ValueError: when the judge reads columns that the generator does not write (a root block,
-        other joints).
+    :raises ConfigError: when the reader reads columns that the generator does not write (a root
+        block, other joints).
     """
-    check_judge(layout, judge_layout)
-    if layout.has_root and not judge_layout.has_root:
+    check_readable(layout, reader_layout)
+    if layout.has_root and not reader_layout.has_root:
         keep = len(layout.joints)
         frames = torch.cat([frames[..., :keep], frames[..., -1:]], dim=-1)
         norm = NormStats(norm.mean[:keep], norm.std[:keep])
-    return _renormalise(frames, norm, judge_norm)
+    return _renormalise(frames, norm, reader_norm)
 
 
 def _renormalise(frames: torch.Tensor, source: NormStats, target: NormStats) -> torch.Tensor:

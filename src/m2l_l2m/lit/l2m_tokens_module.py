@@ -10,10 +10,12 @@ from torchmetrics import MeanMetric
 
 from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
 from m2l_l2m.data.datasets import MotionLanguageBatch
-from m2l_l2m.decoding.beam import SampledBeamResult
-from m2l_l2m.decoding.token_generate import TokenGenerationConfig, search_tokens
+from m2l_l2m.decoding.config import TokenGenerationConfig
+from m2l_l2m.decoding.sampling_beam_search import SampledBeamResult
+from m2l_l2m.decoding.token_generate import search_tokens
+from m2l_l2m.errors import ConfigError
 from m2l_l2m.lit.base import SequenceModule
-from m2l_l2m.lit.l2m_module import RoundTripMixin, check_judge, load_roundtrip_describer
+from m2l_l2m.lit.l2m_module import RoundTripMixin, check_readable, load_roundtrip_describer
 from m2l_l2m.metrics.bleu import RankedBleu
 from m2l_l2m.models.l2m_tokens import (
     CODE_OFFSET,
@@ -43,7 +45,7 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
     :param tokenizer_ckpt: a tokenizer checkpoint or run folder (trained on the same corpus, with
         the same motion columns); None when loading a checkpoint of this module.
     :param tokenizer_net: the tokenizer's sizes (filled in from ``tokenizer_ckpt``).
-    :param generation: :class:`~m2l_l2m.decoding.token_generate.TokenGenerationConfig`'s fields.
+    :param generation: :class:`~m2l_l2m.decoding.config.TokenGenerationConfig`'s fields.
     :param token_noise: share of the teacher-forced input tokens replaced by random codes in
         training (T2M-GPT's corruption against exposure bias; 0: none).
     :param head_weight: weight of the heads' squared errors (the posture's, mean over features,
@@ -68,13 +70,13 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
     ) -> None:
         super().__init__()
         if not 0.0 <= token_noise < 1.0:
-            raise ValueError(f"model.token_noise must be in [0, 1), got {token_noise}")
+            raise ConfigError(f"model.token_noise must be in [0, 1), got {token_noise}")
         weights = None
         if tokenizer_ckpt:
             tokenizer_net, weights, tokenizer_data = load_tokenizer(tokenizer_ckpt)
             _check_same_motions(data_state, tokenizer_data, tokenizer_ckpt)
         if tokenizer_net is None:
-            raise ValueError("the token model needs model.tokenizer_ckpt: a tokenizer checkpoint or run folder")
+            raise ConfigError("the token model needs model.tokenizer_ckpt: a tokenizer checkpoint or run folder")
         self.generation_config = TokenGenerationConfig.from_dict(generation)  # refused here, not epochs later
         self.save_hyperparameters(ignore=["tokenizer_ckpt"])
         self.hparams["tokenizer_net"] = tokenizer_net
@@ -96,7 +98,7 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
         self._describer = None
         if roundtrip_m2l_ckpt:
             object.__setattr__(self, "_describer", load_roundtrip_describer(roundtrip_m2l_ckpt))
-            check_judge(self.layout, self._describer.layout)
+            check_readable(self.layout, self._describer.layout)
         self._rt_seen = 0
 
     @property
@@ -229,5 +231,5 @@ def _check_same_motions(data_state: dict[str, Any], tokenizer_data: dict[str, An
         ("norm", "normalisation"),
     ):
         if (data_state.get(key) or None) != (tokenizer_data.get(key) or None):
-            raise ValueError(f"the tokenizer {path} was trained with another {what} than this data: train both on "
+            raise ConfigError(f"the tokenizer {path} was trained with another {what} than this data: train both on "
                              "the same corpus with the same data.root_features")  # fmt: skip

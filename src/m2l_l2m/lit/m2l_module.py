@@ -9,6 +9,7 @@ import torch
 from torchmetrics import MeanMetric
 
 from m2l_l2m.data.datasets import MotionLanguageBatch
+from m2l_l2m.decoding.config import DescriptionConfig
 from m2l_l2m.decoding.describe import Description, describe, describe_motions
 from m2l_l2m.lit.base import SequenceModule
 from m2l_l2m.metrics.bleu import RankedBleu
@@ -25,7 +26,8 @@ class M2LModule(SequenceModule):
         statistics, data config): saved in every checkpoint, so it needs nothing else.
     :param net: model sizes (see :class:`M2LConfig`).
     :param optim: NAdam settings (``lr``, ``betas``, ``weight_decay``).
-    :param decoding: beam ``width``, ``max_length``, ``length_penalty``.
+    :param decoding: :class:`~m2l_l2m.decoding.config.DescriptionConfig`'s fields (beam ``width``,
+        ``max_length``, ``length_penalty``).
     """
 
     task = "m2l"
@@ -40,14 +42,15 @@ class M2LModule(SequenceModule):
         log_examples: int = 8,
     ) -> None:
         super().__init__()
+        self.decoding_config = DescriptionConfig.from_dict(decoding)  # refused here, not epochs later
         self.save_hyperparameters()
+        self.hparams["decoding"] = self.decoding_config.to_dict()
         self._init_common(data_state, optim)
         cfg = M2LConfig(vocab_size=len(self.vocab), motion_features=self.motion_features, **(net or {}))
         self.model = MotionToLanguage(cfg)
-        self.decoding = {"width": 5, "max_length": 40, "length_penalty": 0.0, **(decoding or {})}
         self.bleu_every_n_epochs = bleu_every_n_epochs
         self.log_examples = log_examples
-        self.val_bleu = RankedBleu(self.decoding["width"])
+        self.val_bleu = RankedBleu(self.decoding_config.width)
         # mean over every target word of the split: a torchmetrics mean weighted by the batch's word
         # count does not depend on how the split is cut into batches or shared between DDP ranks
         self.val_loss = MeanMetric()
@@ -108,18 +111,29 @@ class M2LModule(SequenceModule):
         log.info("epoch %d, motion %s: %r (refs: %s)", self.current_epoch, first[0], first[3], first[1])
 
     # -- inference ----------------------------------------------------------------------------------
+    @property
+    def decoding(self) -> dict[str, Any]:
+        """The decoding settings as a dict (:class:`~m2l_l2m.decoding.config.DescriptionConfig`)."""
+        return self.decoding_config.to_dict()
+
+    def configure_decoding(self, **overrides: Any) -> None:
+        """Change the decoding settings (None values leave a setting as it is), validated.
+
+        :raises ConfigError: naming an unknown key or a bad value.
+        """
+        self.decoding_config = self.decoding_config.replace(**overrides)
+        self.hparams["decoding"] = self.decoding_config.to_dict()
+
     def describe(self, motion: torch.Tensor, motion_lengths: torch.Tensor, **overrides: Any) -> list[list[Description]]:
         """Ranked descriptions for a batch of motions [B, T, J+1] (z-scored) with lengths [B]."""
-        settings = {**self.decoding, **{k: v for k, v in overrides.items() if v is not None}}
-        return describe(self.model, motion, motion_lengths, self.vocab, **settings)
+        return describe(self.model, motion, motion_lengths, self.vocab, self.decoding_config.replace(**overrides))
 
     def describe_many(
         self, motions: list[torch.Tensor], batch_size: int = 128, **overrides: Any
     ) -> list[list[Description]]:
         """Ranked descriptions of many motions, each [T_i, J] (z-scored, no flag), in their order:
         batched by length and decoded side by side (:func:`~m2l_l2m.decoding.describe.describe_many`)."""
-        settings = {**self.decoding, **{k: v for k, v in overrides.items() if v is not None}}
-        return describe_motions(self.model, motions, self.vocab, batch_size, **settings)
+        return describe_motions(self.model, motions, self.vocab, batch_size, self.decoding_config.replace(**overrides))
 
     def parameter_report(self) -> dict[str, int]:
         return parameter_report(self.model)

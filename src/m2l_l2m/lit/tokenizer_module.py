@@ -8,6 +8,7 @@ import torch
 from torchmetrics import MeanMetric
 
 from m2l_l2m.data.datasets import MotionLanguageBatch
+from m2l_l2m.errors import ConfigError
 from m2l_l2m.lit.base import SequenceModule
 from m2l_l2m.models.tokenizer import (
     MotionTokenizer,
@@ -40,7 +41,7 @@ class TokenizerModule(SequenceModule):
     ) -> None:
         super().__init__()
         if velocity_weight < 0:
-            raise ValueError(f"model.velocity_weight must be >= 0, got {velocity_weight}")
+            raise ConfigError(f"model.velocity_weight must be >= 0, got {velocity_weight}")
         self.save_hyperparameters()
         self._init_common(data_state, optim)
         self.model = MotionTokenizer(TokenizerConfig(motion_features=self.layout.width, **(net or {})))

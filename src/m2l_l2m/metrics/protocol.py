@@ -19,6 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg
 
+from m2l_l2m.errors import UsageError
+
 BATCH = 32
 DIVERSITY_PAIRS = 300
 MULTIMODALITY_PAIRS = 10
@@ -41,7 +43,7 @@ class Estimate:
 def repeated(measure: Callable[[np.random.Generator], float], times: int, seed: int = 0) -> Estimate:
     """``measure`` repeated ``times`` times with its own random generator each: mean and 95 % interval."""
     if times < 1:
-        raise ValueError(f"the protocol repeats each measure at least once, got {times}")
+        raise UsageError(f"the protocol repeats each measure at least once, got {times}")
     values = np.array([measure(np.random.default_rng([seed, k])) for k in range(times)], dtype=np.float64)
     spread = 1.96 * values.std() / math.sqrt(times) if times > 1 else 0.0
     return Estimate(float(values.mean()), float(spread))
@@ -59,9 +61,9 @@ def r_precision(text: np.ndarray, motion: np.ndarray, rng: np.random.Generator, 
     :raises ValueError: for fewer than :data:`BATCH` pairs, or unmatched shapes.
     """
     if text.shape != motion.shape:
-        raise ValueError(f"text embeddings {text.shape} and motion embeddings {motion.shape} must match")
+        raise UsageError(f"text embeddings {text.shape} and motion embeddings {motion.shape} must match")
     if len(text) < BATCH:
-        raise ValueError(f"R-precision ranks within batches of {BATCH}: got only {len(text)} pairs")
+        raise UsageError(f"R-precision ranks within batches of {BATCH}: got only {len(text)} pairs")
     order = rng.permutation(len(text))
     hits, batches = np.zeros(top), len(text) // BATCH
     for b in range(batches):
@@ -95,7 +97,7 @@ def diversity(motion: np.ndarray, rng: np.random.Generator, pairs: int = DIVERSI
     :raises ValueError: when there are fewer rows than pairs.
     """
     if len(motion) < pairs:
-        raise ValueError(f"Diversity draws {pairs} pairs: got only {len(motion)} motions")
+        raise UsageError(f"Diversity draws {pairs} pairs: got only {len(motion)} motions")
     first, second = rng.choice(len(motion), pairs, replace=False), rng.choice(len(motion), pairs, replace=False)
     return float(np.linalg.norm(motion[first] - motion[second], axis=1).mean())
 
@@ -106,7 +108,7 @@ def multimodality(groups: np.ndarray, rng: np.random.Generator, pairs: int = MUL
     :raises ValueError: when a sentence has fewer than ``pairs`` generations.
     """
     if groups.shape[1] < pairs:
-        raise ValueError(f"MultiModality draws {pairs} pairs per sentence: got {groups.shape[1]} generations")
+        raise UsageError(f"MultiModality draws {pairs} pairs per sentence: got {groups.shape[1]} generations")
     first = np.stack([rng.choice(groups.shape[1], pairs, replace=False) for _ in range(len(groups))])
     second = np.stack([rng.choice(groups.shape[1], pairs, replace=False) for _ in range(len(groups))])
     rows = np.arange(len(groups))[:, None]

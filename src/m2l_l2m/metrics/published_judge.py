@@ -22,6 +22,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from m2l_l2m.checkpoints import CheckpointError
 from m2l_l2m.data.humanml3d import read_array
 from m2l_l2m.data.humanml3d_features import feature_names
 from m2l_l2m.data.motion import NormStats
@@ -64,16 +65,16 @@ class WordVectors:
             found = (
                 f"only {', '.join(pickled)}, which would need unpickling (it can run code)" if pickled else "nothing"
             )
-            raise ValueError(f"{words_file} not found ({found}); where you trust the files, convert them once, "
+            raise CheckpointError(f"{words_file} not found ({found}); where you trust the files, convert them once, "
                              f"in {folder}: {CONVERT_WORDS}")  # fmt: skip
         self.vectors = read_array(folder / f"{prefix}_data.npy", ndim=2)
         words = words_file.read_text(encoding="utf-8").splitlines()
         if len(words) != len(self.vectors):
-            raise ValueError(f"{words_file} lists {len(words)} words but {prefix}_data.npy holds {len(self.vectors)} "
-                             "vectors")  # fmt: skip
+            raise CheckpointError(f"{words_file} lists {len(words)} words but {prefix}_data.npy holds "
+                                  f"{len(self.vectors)} vectors")  # fmt: skip
         self.index = {w: i for i, w in enumerate(words)}
         if "unk" not in self.index:
-            raise ValueError(f"{words_file} has no 'unk' word, which stands for every unknown one")
+            raise CheckpointError(f"{words_file} has no 'unk' word, which stands for every unknown one")
 
     def token(self, token: str) -> tuple[np.ndarray, np.ndarray]:
         """One ``word/POS`` token -> (word vector [300], POS one-hot [15]), as their ``WordVectorizer``."""
@@ -149,27 +150,31 @@ def load_published_judge(path: str | Path, word_vectors: str | Path | None, fall
     """
     checkpoint = find_checkpoint(path)
     if checkpoint is None:
-        raise ValueError(f"{path}: no finest.tar of Guo et al.'s evaluator there")
+        raise CheckpointError(f"{path}: no finest.tar of Guo et al.'s evaluator there")
     try:
         state: Any = torch.load(checkpoint, map_location="cpu", weights_only=True)
     except Exception as err:  # weights_only refuses anything but tensors and plain containers
-        raise ValueError(f"{checkpoint}: not a weights-only checkpoint, refused ({type(err).__name__}: "
+        raise CheckpointError(f"{checkpoint}: not a weights-only checkpoint, refused ({type(err).__name__}: "
                          f"{str(err).splitlines()[0]})") from err  # fmt: skip
     parts = ("text_encoder", "movement_encoder", "motion_encoder")
     missing = [p for p in parts if not isinstance(state, dict) or p not in state]
     if missing:
-        raise ValueError(f"{checkpoint}: no {', '.join(missing)} in it (is it text_mot_match/model/finest.tar?)")
+        raise CheckpointError(f"{checkpoint}: no {', '.join(missing)} in it (is it text_mot_match/model/finest.tar?)")
     width = int(state["movement_encoder"]["main.0.weight"].shape[1]) + 4
     model = PublishedEvaluator(PublishedEvaluatorConfig(motion_features=width))
     for part in parts:
         try:
             getattr(model, part).load_state_dict(state[part])
         except RuntimeError as err:
-            raise ValueError(f"{checkpoint}: {part} does not fit the architecture: {str(err).splitlines()[0]}") from err
+            raise CheckpointError(
+                f"{checkpoint}: {part} does not fit the architecture: {str(err).splitlines()[0]}"
+            ) from err
     if word_vectors is None:
-        raise ValueError("the published evaluator needs its word vectors: protocol.word_vectors=<folder with "
+        raise CheckpointError("the published evaluator needs its word vectors: protocol.word_vectors=<folder with "
                          "our_vab_data.npy and our_vab_words.txt>")  # fmt: skip
     norm = _statistics(checkpoint, width) or fallback_norm
     if norm is None:
-        raise ValueError(f"{checkpoint}: no mean.npy/std.npy beside it or in meta/, and no statistics to fall back on")
+        raise CheckpointError(
+            f"{checkpoint}: no mean.npy/std.npy beside it or in meta/, and no statistics to fall back on"
+        )
     return PublishedJudge(model, WordVectors(word_vectors), norm).to(device).eval()

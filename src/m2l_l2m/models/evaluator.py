@@ -14,6 +14,8 @@ import torch.nn.functional as F
 from torch import nn
 from torch.nn.utils.rnn import pack_padded_sequence
 
+from m2l_l2m.errors import ConfigError
+
 
 @dataclass(frozen=True)
 class EvaluatorConfig:
@@ -33,9 +35,9 @@ class EvaluatorConfig:
     def __post_init__(self) -> None:
         for name in ("word_size", "text_units", "conv_channels", "motion_units", "embedding"):
             if getattr(self, name) < 1:
-                raise ValueError(f"model.net.{name} must be >= 1, got {getattr(self, name)}")
+                raise ConfigError(f"model.net.{name} must be >= 1, got {getattr(self, name)}")
         if not self.temperature > 0:
-            raise ValueError(f"model.net.temperature must be > 0, got {self.temperature}")
+            raise ConfigError(f"model.net.temperature must be > 0, got {self.temperature}")
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -8,6 +8,7 @@ from dataclasses import asdict, dataclass
 import torch
 from torch import nn
 
+from m2l_l2m.errors import ConfigError
 from m2l_l2m.models.attention import length_mask
 from m2l_l2m.models.gru import LayerNormBiGRU, LayerNormGRUCell
 from m2l_l2m.models.mdn import MixtureDensityHead, MixtureParams
@@ -43,9 +44,9 @@ class L2MConfig:
 
     def __post_init__(self) -> None:
         if self.reduction < 1:
-            raise ValueError(f"model.net.reduction must be >= 1, got {self.reduction}")
+            raise ConfigError(f"model.net.reduction must be >= 1, got {self.reduction}")
         if self.progress_input and not self.duration_head:
-            raise ValueError("model.net.progress_input needs model.net.duration_head (generation needs a length)")
+            raise ConfigError("model.net.progress_input needs model.net.duration_head (generation needs a length)")
 
     @classmethod
     def from_options(cls, vocab_size: int, motion_features: int, **net: object) -> L2MConfig:
@@ -57,7 +58,7 @@ class L2MConfig:
         for key in [k for k in net if k in RETIRED_OPTIONS]:
             value = net.pop(key)
             if value != RETIRED_OPTIONS[key] and not (key == "prenet" and not value):
-                raise ValueError(f"model.net.{key}={value!r} was retired on 2026-12-17 (measured without a gain; "
+                raise ConfigError(f"model.net.{key}={value!r} was retired on 2026-12-17 (measured without a gain; "
                                  "docs/experiments.md); the last commit that has it is f6cd456")  # fmt: skip
         return cls(vocab_size=vocab_size, motion_features=motion_features, **net)
 

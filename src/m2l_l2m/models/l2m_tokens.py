@@ -14,6 +14,7 @@ import torch
 from torch import nn
 
 from m2l_l2m.data.text import EOS_ID, PAD_ID, SOS_ID
+from m2l_l2m.errors import ConfigError
 from m2l_l2m.models.attention import ATTENTION_KINDS
 from m2l_l2m.models.l2m import L2MConfig, SentenceEncoder
 from m2l_l2m.models.m2l import DecodingState, M2LConfig, WordDecoder
@@ -44,11 +45,11 @@ class TokenL2MConfig:
 
     def __post_init__(self) -> None:
         if self.attention_kind not in ATTENTION_KINDS:
-            raise ValueError(f"model.net.attention_kind must be one of {', '.join(ATTENTION_KINDS)}, "
+            raise ConfigError(f"model.net.attention_kind must be one of {', '.join(ATTENTION_KINDS)}, "
                              f"got {self.attention_kind!r}")  # fmt: skip
         for name in ("codes", "encoder_units", "decoder_units", "decoder_layers", "encoder_layers"):
             if getattr(self, name) < 1:
-                raise ValueError(f"model.net.{name} must be positive, got {getattr(self, name)}")
+                raise ConfigError(f"model.net.{name} must be positive, got {getattr(self, name)}")
 
     @property
     def token_vocab_size(self) -> int:

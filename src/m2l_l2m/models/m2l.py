@@ -12,6 +12,7 @@ import torch
 from torch import nn
 from torch.nn.utils.rnn import pack_padded_sequence, pad_packed_sequence
 
+from m2l_l2m.errors import ConfigError
 from m2l_l2m.models.attention import ATTENTION_KINDS, Attention, Memory, length_mask
 
 
@@ -32,7 +33,7 @@ class M2LConfig:
 
     def __post_init__(self) -> None:
         if self.attention_kind not in ATTENTION_KINDS:
-            raise ValueError(f"model.net.attention_kind must be one of {', '.join(ATTENTION_KINDS)}, "
+            raise ConfigError(f"model.net.attention_kind must be one of {', '.join(ATTENTION_KINDS)}, "
                              f"got {self.attention_kind!r}")  # fmt: skip
 
     @property

@@ -10,6 +10,8 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
+from m2l_l2m.errors import ConfigError
+
 LOG_2PI = math.log(2.0 * math.pi)
 
 
@@ -84,9 +86,9 @@ def tempered(params: MixtureParams, temperature: float, sigma_scale: float = 1.0
     Graves (2013) "biased sampling" in a temperature form; 1.0 and 1.0 return ``params`` unchanged.
     """
     if temperature <= 0:
-        raise ValueError(f"generation.temperature must be positive, got {temperature}")
+        raise ConfigError(f"generation.temperature must be positive, got {temperature}")
     if sigma_scale <= 0:
-        raise ValueError(f"generation.sigma_scale must be positive, got {sigma_scale}")
+        raise ConfigError(f"generation.sigma_scale must be positive, got {sigma_scale}")
     if temperature == 1.0 and sigma_scale == 1.0:
         return params
     return MixtureParams(
@@ -161,7 +163,7 @@ def mdn_loss(
     :return: (joint loss per active frame, flag loss), scalars.
     """
     if beta and kind != "surrogate":
-        raise ValueError(f"model.beta_nll needs model.loss=surrogate, got {kind!r}")
+        raise ConfigError(f"model.beta_nll needs model.loss=surrogate, got {kind!r}")
     dim_mask = joint_mask if joint_mask.dim() == targets.dim() else None
     log_densities = component_log_densities(params, targets[..., :-1], dim_mask, beta)
     if kind == "surrogate":
@@ -169,7 +171,7 @@ def mdn_loss(
     elif kind == "exact":
         per_step = -torch.logsumexp(params.log_weights + log_densities, dim=-1)
     else:
-        raise ValueError(f"model.loss must be 'surrogate' or 'exact', got {kind!r}")
+        raise ConfigError(f"model.loss must be 'surrogate' or 'exact', got {kind!r}")
     flag = F.binary_cross_entropy_with_logits(params.active_logit, targets[..., -1], reduction="none")
     if dim_mask is not None:
         joint_loss = per_step.sum() / (dim_mask.sum() * frames_per_step / dim_mask.shape[-1]).clamp(min=1)
@@ -185,7 +187,7 @@ def sample_frames(params: MixtureParams, noise: torch.Tensor) -> torch.Tensor:
 
     :param params: leading shape [N].
     :param noise: [N, S, J + 2]: uniform for the component, uniform for the flag, then J standard normals
-        (`m2l_l2m.decoding.beam.step_noise` draws it).
+        (`m2l_l2m.decoding.sampling_beam_search.step_noise` draws it).
     :return: frames [N, S, J + 1] (joints, then the 0/1 active flag).
     """
     n, k, j = params.means.shape

@@ -22,6 +22,8 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
+from m2l_l2m.errors import ConfigError
+
 
 @dataclass(frozen=True)
 class TokenizerConfig:
@@ -46,11 +48,11 @@ class TokenizerConfig:
         for name in ("motion_features", "codes", "code_size", "width", "levels", "depth", "dead_after"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"model.net.{name} must be a positive integer, got {value!r}")
+                raise ConfigError(f"model.net.{name} must be a positive integer, got {value!r}")
         if not 0.0 < self.decay < 1.0:
-            raise ValueError(f"model.net.decay must be in (0, 1), got {self.decay}")
+            raise ConfigError(f"model.net.decay must be in (0, 1), got {self.decay}")
         if self.commitment < 0:
-            raise ValueError(f"model.net.commitment must be >= 0, got {self.commitment}")
+            raise ConfigError(f"model.net.commitment must be >= 0, got {self.commitment}")
 
     @property
     def stride(self) -> int:

@@ -14,7 +14,7 @@ def generation_speed(path: str, sentences: int = 64, repeats: int = 3) -> dict[s
     """Best-of-``repeats`` seconds for one batch of ``sentences`` test sentences of the checkpoint's
     own corpus, after a warm-up; ``motions_per_s`` counts every rank."""
     from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
-    from m2l_l2m.cli.evaluate import datamodule_for
+    from m2l_l2m.evaluation.common import datamodule_for
 
     module = load_module(resolve_checkpoint_path(path), "l2m")
     dm = datamodule_for(module.hparams.data_state["data_config"], {}, sentences)

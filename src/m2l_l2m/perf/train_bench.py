@@ -9,6 +9,7 @@ length buckets (``bucketed``, as ``data.bucket_by_length=true``); random ids and
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -92,18 +93,7 @@ def bench_train(
     if compile_cells and task != "l2m":
         raise ValueError("--compile is for l2m: motion to language uses torch's own GRU")
     module = _module(task, vocab_size).train()
-    optimizer = module.configure_optimizers()
-
-    def train_step(b) -> None:  # noqa: ANN001
-        optimizer.zero_grad(set_to_none=True)
-        if task == "m2l":
-            loss = module._loss(b)
-        else:
-            joint, flag, duration, kl = module._losses(b)
-            loss = joint + flag + (duration if duration is not None else 0.0) + (kl if kl is not None else 0.0)
-        loss.backward()
-        optimizer.step()
-
+    train_step = _train_step(module, task)
     peak = matmul_peak_gflops()
     out: dict[str, Any] = {"task": task, "batch": batch, "threads": torch.get_num_threads(),
                            "compile": compile_cells, "peak_gflops": round(peak, 1)}  # fmt: skip
@@ -122,26 +112,8 @@ def bench_train(
             for b in (schemes["random"][0], schemes["bucketed"][0]):
                 train_step(b)
             out["compile_s"] = round(time.perf_counter() - started, 1)
-        result = {}
-        for scheme, bs in schemes.items():
-            started = time.perf_counter()
-            for b in bs:
-                train_step(b)
-            seconds = time.perf_counter() - started
-            samples = sum(len(b) for b in bs)
-            padded = sum(len(b) * int(b.motion.shape[1]) for b in bs)
-            real = sum(int(b.motion_lengths.sum()) for b in bs)
-            per_s = samples / seconds
-            epoch_s = KITML_TRAIN_SAMPLES / per_s
-            result[scheme] = {
-                "samples_per_s": round(per_s, 1),
-                "padding_fraction": round(1 - real / padded, 3),
-                "kitml_epoch_s": round(epoch_s, 1),
-                "paper_100_epochs_h": round(epoch_s * PAPER_EPOCHS / 3600, 1),
-                **efficiency(flops[scheme], seconds, peak),
-                **limits[scheme],
-                "flops_per_sample": int(flops[scheme] / samples),
-            }
+        result = {scheme: _timed_scheme(train_step, bs, flops[scheme], limits[scheme], peak)
+                  for scheme, bs in schemes.items()}  # fmt: skip
         if compiled:
             out["compiled"] = result
             out["compile_speedup"] = {s: round(result[s]["samples_per_s"] / out[s]["samples_per_s"], 2)
@@ -150,6 +122,46 @@ def bench_train(
             out.update(result)
     out["kitml_epoch_samples"] = KITML_TRAIN_SAMPLES
     return out
+
+
+def _train_step(module, task: str) -> Callable[[Any], None]:  # noqa: ANN001
+    """One optimiser step of ``module`` on a batch: its training loss, backward, step."""
+    optimizer = module.configure_optimizers()
+
+    def train_step(b) -> None:  # noqa: ANN001
+        optimizer.zero_grad(set_to_none=True)
+        if task == "m2l":
+            loss = module._loss(b)
+        else:
+            joint, flag, duration = module._losses(b)
+            loss = joint + flag + (duration if duration is not None else 0.0)
+        loss.backward()
+        optimizer.step()
+
+    return train_step
+
+
+def _timed_scheme(train_step: Callable[[Any], None], batches: list, flops: int, limits: dict[str, Any],
+                  peak: float) -> dict[str, Any]:  # fmt: skip
+    """One timed pass of ``train_step`` over a scheme's batches: samples/s, padding, the projected
+    KIT-ML epoch and the paper's 100 epochs, FLOPs against the peak."""
+    started = time.perf_counter()
+    for b in batches:
+        train_step(b)
+    seconds = time.perf_counter() - started
+    samples = sum(len(b) for b in batches)
+    padded = sum(len(b) * int(b.motion.shape[1]) for b in batches)
+    real = sum(int(b.motion_lengths.sum()) for b in batches)
+    epoch_s = KITML_TRAIN_SAMPLES / (samples / seconds)
+    return {
+        "samples_per_s": round(samples / seconds, 1),
+        "padding_fraction": round(1 - real / padded, 3),
+        "kitml_epoch_s": round(epoch_s, 1),
+        "paper_100_epochs_h": round(epoch_s * PAPER_EPOCHS / 3600, 1),
+        **efficiency(flops, seconds, peak),
+        **limits,
+        "flops_per_sample": int(flops / samples),
+    }
 
 
 def print_train_bench(result: dict[str, Any]) -> None:

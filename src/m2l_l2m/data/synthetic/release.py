@@ -21,6 +21,7 @@ from m2l_l2m.data.synthetic.animate import action_duration, animate, motion_fram
 from m2l_l2m.data.synthetic.language import describe
 from m2l_l2m.data.synthetic.spec import MotionSpec
 from m2l_l2m.data.text import tokenize
+from m2l_l2m.errors import ConfigError
 
 GENERATOR_VERSION = 3  # 2: root along the body's forward axis; 3: directions carried by the joint angles too
 SIGNIFICANT_DIGITS = 6  # as the release files
@@ -56,9 +57,9 @@ class GeneratedFile:
 
 def check_arguments(preset: str, seed: int) -> Preset:
     if preset not in PRESETS:
-        raise ValueError(f"unknown preset {preset!r}; choose one of {', '.join(PRESETS)}")
+        raise ConfigError(f"unknown preset {preset!r}; choose one of {', '.join(PRESETS)}")
     if not isinstance(seed, int) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+        raise ConfigError(f"seed must be a non-negative integer, got {seed!r}")
     return PRESETS[preset]
 
 

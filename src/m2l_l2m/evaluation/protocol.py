@@ -1,6 +1,5 @@
-"""The field's protocol inside ``m2l-eval``: a trained evaluator embeds the sentences, the recorded
-motions and the generated ones (:mod:`m2l_l2m.metrics.protocol`); ``protocol.json`` and a table in
-the layout of the papers (Guo et al., TM2T, T2M-GPT)."""
+"""The field's protocol: a trained evaluator embeds the sentences, the recorded motions and the generated ones
+(:mod:`m2l_l2m.metrics.protocol`); ``protocol.json`` (its table: :mod:`m2l_l2m.evaluation.reports`)."""
 
 from __future__ import annotations
 
@@ -10,13 +9,14 @@ from typing import Any
 
 import numpy as np
 import torch
+from omegaconf import OmegaConf
 
 from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
-from m2l_l2m.lit.l2m_module import judge_input
-from m2l_l2m.metrics.protocol import BATCH, DIVERSITY_PAIRS, MULTIMODALITY_PAIRS, protocol_row
-
-COLUMNS = (("top1", "R@1 ↑"), ("top2", "R@2 ↑"), ("top3", "R@3 ↑"), ("fid", "FID ↓"), ("mm_dist", "MM-Dist ↓"),
-           ("diversity", "Diversity →"), ("multimodality", "MModality ↑"))  # fmt: skip
+from m2l_l2m.errors import UsageError
+from m2l_l2m.evaluation.common import datamodule_for, write_outputs
+from m2l_l2m.evaluation.reports import evaluator_markdown
+from m2l_l2m.lit.l2m_module import reader_input
+from m2l_l2m.metrics.protocol import BATCH, MULTIMODALITY_PAIRS, protocol_row
 
 
 class ProtocolCollector:
@@ -38,7 +38,7 @@ class ProtocolCollector:
     def embed_motions(self, motion: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
         """Unit embeddings [N, E] of the generator's motions [N, T, F+1] with [N] lengths."""
         e = self.evaluator
-        frames = judge_input(motion.float().cpu(), self.layout, self.norm, e.layout, e.norm)
+        frames = reader_input(motion.float().cpu(), self.layout, self.norm, e.layout, e.norm)
         with torch.no_grad():
             return e.embed_motions(frames.to(self.device), lengths.clamp(min=1).to(self.device)).cpu()
 
@@ -63,7 +63,7 @@ class ProtocolCollector:
         training motions) and the row of the model ``name``."""
         (text, real), generated = self.recorded(), torch.cat(self.generated).numpy()
         if len(text) < BATCH:
-            raise ValueError(f"the protocol needs at least {BATCH} sentences, got {len(text)}")
+            raise UsageError(f"the protocol needs at least {BATCH} sentences, got {len(text)}")
         return {
             "sentences": len(text),
             "times": times,
@@ -126,45 +126,14 @@ def load_evaluator(path: str, device: torch.device, word_vectors: str | None = N
     return judge
 
 
-def protocol_markdown(protocol: dict[str, Any]) -> list[str]:
-    """The protocol's table in the papers' layout: a Real row, then each model's."""
-    header = "| | " + " | ".join(label for _, label in COLUMNS) + " |"
-    title = (f"## The text-to-motion protocol ({protocol['split']} split, {protocol['sentences']} sentences, "
-             f"{protocol['times']} repeats, mean ± 95 % interval)")  # fmt: skip
-    out = [title, "", header, "|---|" + "---:|" * len(COLUMNS)]
-    for label, row in (("Real", protocol["real"]), *protocol["models"].items()):
-        cells = [_cell(row.get(key)) for key, _ in COLUMNS]
-        out.append(f"| {label} | " + " | ".join(cells) + " |")
-    if protocol.get("published"):
-        judge = (f"Evaluator: `{protocol['evaluator']}`, Guo et al.'s published evaluator (Euclidean distances "
-                 "between its embeddings, as in the papers).")  # fmt: skip
-    else:
-        judge = (f"Evaluator: `{protocol['evaluator']}` (trained here on this corpus: not the published KIT-ML "
-                 "evaluator, so the numbers are not the papers'). Distances between unit-length embeddings "
-                 "(0 to 2).")  # fmt: skip
-    out += ["", f"{judge} Real: the recorded motions of the same sentences, FID against the recorded training "
-            f"motions. Diversity over {DIVERSITY_PAIRS} pairs; MultiModality over {MULTIMODALITY_PAIRS} pairs "
-            "of one sentence's generations.", ""]  # fmt: skip
-    return out
-
-
-def _cell(value: dict[str, float] | None) -> str:
-    if not value:
-        return "-"
-    return f"{value['mean']:.3f}" + (f" ± {value['interval']:.3f}" if value["interval"] else "")
-
-
 def write_protocol(out_dir: Path, protocol: dict[str, Any]) -> None:
     (out_dir / "protocol.json").write_text(json.dumps(protocol, indent=2))
 
 
-def evaluate_evaluator(cfg: Any, out_dir: Path, device: torch.device, datamodule_for: Any) -> dict[str, Any]:
+def evaluate_evaluator(cfg: Any, out_dir: Path, device: torch.device) -> dict[str, Any]:
     """``m2l-eval`` on an evaluator checkpoint: the protocol's Real row on each split's recorded
     pairs (FID against the recorded training motions), and a control row where every sentence is
     paired with a recorded motion of another sentence, so that the retrieval has a floor to beat."""
-    from omegaconf import OmegaConf
-
-    from m2l_l2m.cli.evaluate import write_outputs
 
     evaluator = load_evaluator(cfg.ckpt_path, device)
     state = evaluator.hparams.data_state
@@ -177,26 +146,13 @@ def evaluate_evaluator(cfg: Any, out_dir: Path, device: torch.device, datamodule
             collector.add_recorded(batch)
         text, real = collector.recorded()
         if len(text) < BATCH:
-            raise ValueError(f"the {split} split has {len(text)} sentences: the protocol needs at least {BATCH}")
+            raise UsageError(f"the {split} split has {len(text)} sentences: the protocol needs at least {BATCH}")
         shuffled = real[np.random.default_rng(0).permutation(len(real))]
         results["real"][split] = protocol_row(text, real, reference, times=cfg.protocol.repeats)
         results["mismatched"][split] = protocol_row(text, shuffled, reference, times=cfg.protocol.repeats)
         results["real"][split]["sentences"] = len(text)
     write_outputs(out_dir, results, evaluator_markdown(results), "evaluator.jsonl", [])
     return results
-
-
-def evaluator_markdown(results: dict[str, Any]) -> str:
-    header = "| split | pairs | " + " | ".join(label for _, label in COLUMNS[:-1]) + " |"
-    out = ["# The text-motion evaluator: the protocol on recorded motions", "", header,
-           "|---|---|" + "---:|" * (len(COLUMNS) - 1)]  # fmt: skip
-    for split, row in results["real"].items():
-        for label, values in (("recorded", row), ("mismatched", results["mismatched"][split])):
-            cells = [_cell(values.get(key)) for key, _ in COLUMNS[:-1]]
-            out.append(f"| {split.capitalize()} ({row['sentences']}) | {label} | " + " | ".join(cells) + " |")
-    out += ["", "Recorded: each sentence with its own motion; mismatched: with the motion of another sentence "
-            "(a random permutation). FID against the recorded training motions.", ""]  # fmt: skip
-    return "\n".join(out)
 
 
 def _folder_pairs(path: str) -> tuple[list[str], list[np.ndarray], list[str]]:
@@ -261,9 +217,9 @@ def protocol_of_folders(generated: str, real: str, evaluator: Any, evaluator_pat
     train_texts, train_motions = _in_split(recorded_pairs, real, "train")
     for name, motions in (("generated", gen_motions), ("real", real_motions)):
         if motions and motions[0].shape[1] != width:
-            raise ValueError(f"the {name} motions have {motions[0].shape[1]} features, the evaluator reads {width}")
+            raise UsageError(f"the {name} motions have {motions[0].shape[1]} features, the evaluator reads {width}")
     if min(len(gen_texts), len(real_texts)) < BATCH:
-        raise ValueError(f"the protocol needs at least {BATCH} sentences: {len(gen_texts)} generated, "
+        raise UsageError(f"the protocol needs at least {BATCH} sentences: {len(gen_texts)} generated, "
                          f"{len(real_texts)} recorded in {split}")  # fmt: skip
     gen_text, gen = _embed_folder(collector, gen_texts, gen_motions, True)
     real_text, recorded = _embed_folder(collector, real_texts, real_motions, True)
