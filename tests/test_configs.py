@@ -1,3 +1,4 @@
+import re
 from pathlib import Path
 
 import pytest
@@ -53,9 +54,20 @@ def test_kitml_path_is_required():
 
 
 EXPERIMENTS = sorted(p.stem for p in (CONF / "experiment").glob("*.yaml"))
-# experiments named after a task fix it; the others go with either
+
+
+def _own_task(experiment: str) -> str | None:
+    """The task an experiment sets itself (``override /task: X``), if any."""
+    match = re.search(r"override /task: *(\w+)", (CONF / "experiment" / f"{experiment}.yaml").read_text())
+    return match.group(1) if match else None
+
+
+# experiments that set their task (or are named after one) go with it; the others with either direction
 EXPERIMENT_TASKS = [
-    (e, t) for e in EXPERIMENTS for t in ("m2l", "l2m") if not e.endswith(("_m2l", "_l2m")) or e.endswith(t)
+    (e, t)
+    for e in EXPERIMENTS
+    for t in ([_own_task(e)] if _own_task(e) else ("m2l", "l2m"))
+    if not e.endswith(("_m2l", "_l2m")) or e.endswith(t)
 ]
 SEARCHES = sorted(p.stem for p in (CONF / "hparams_search").glob("*.yaml"))
 
@@ -83,9 +95,12 @@ def test_every_experiment_composes_and_instantiates(experiment: str, task: str, 
     assert isinstance(instantiate(cfg.data), MotionLanguageDataModule)
     dm = MotionLanguageDataModule(source="kitml", path=str(tiny_release), cache_dir=None)
     dm.setup()
-    no_roundtrip = {"roundtrip_m2l_ckpt": None} if task == "l2m" else {}
-    module = instantiate(cfg.model, data_state=dm.checkpoint_state(), **no_roundtrip)
-    assert module.task == task
+    if task == "l2m_tokens":  # needs a trained tokenizer: tests/lit/test_tokens.py trains one and this experiment
+        assert OmegaConf.is_missing(cfg.model, "tokenizer_ckpt") and cfg.model.token_noise == 0.2
+    else:
+        no_roundtrip = {"roundtrip_m2l_ckpt": None} if task == "l2m" else {}
+        module = instantiate(cfg.model, data_state=dm.checkpoint_state(), **no_roundtrip)
+        assert module.task == task
     callbacks = instantiate_group(cfg.callbacks)
     loggers = instantiate_group(cfg.logger)
     trainer = instantiate(cfg.trainer, callbacks=callbacks, logger=loggers or False)

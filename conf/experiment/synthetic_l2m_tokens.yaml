@@ -14,6 +14,8 @@ data:
   bucket_by_length: true
   root_features: true
   train_offsets: [0, 5]
+model:
+  token_noise: 0.2        # T2M-GPT's corruption of the teacher-forced codes: kinds 92.5 -> 97.7 % (seed 7: 91.5 -> 98.1 %; docs/experiments.md)
 trainer:
   max_epochs: 15
 roundtrip:

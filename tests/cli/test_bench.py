@@ -92,7 +92,8 @@ def test_bench_train_m2l_reports_both_batchings_and_the_epoch_projection(capsys)
     result = json.loads(capsys.readouterr().out)
     for scheme in ("random", "bucketed"):
         r = result[scheme]
-        assert r["samples_per_s"] > 0 and r["flops"] > 0 and 0 < r["peak_fraction"] < 1
+        # a fraction of the peak (rounded to 0.1 %: 0.0 on a machine loaded by other jobs)
+        assert r["samples_per_s"] > 0 and r["flops"] > 0 and r["achieved_gflops"] > 0 and 0 <= r["peak_fraction"] < 1
         assert r["products_flops"] <= r["flops"] and r["ceiling_items_per_s"] > r["samples_per_s"]
         per_s = r["samples_per_s"]  # rounded to 0.1: the bounds of what it was before rounding
         assert 49496 / (per_s + 0.05) - 0.05 <= r["kitml_epoch_s"] <= 49496 / (per_s - 0.05) + 0.05
