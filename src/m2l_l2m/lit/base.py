@@ -24,6 +24,12 @@ class SequenceModule(L.LightningModule):
 
     task = ""
 
+    def _store_settings(self, name: str, settings: Any) -> None:
+        """Keep decoding ``settings`` (a :class:`~m2l_l2m.decoding.config.CheckedConfig`) as
+        ``<name>_config`` and in the checkpoint's hyperparameters under ``name``."""
+        setattr(self, f"{name}_config", settings)
+        self.hparams[name] = settings.to_dict()
+
     def _init_common(self, data_state: dict[str, Any], optim: dict[str, Any] | None) -> None:
         self.vocab = Vocabulary(data_state["vocab"])
         self.norm = NormStats.from_dict(data_state["norm"])

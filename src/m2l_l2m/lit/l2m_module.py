@@ -135,7 +135,7 @@ class L2MModule(RoundTripMixin, SequenceModule):
         self.model = LanguageToMotion(cfg)
         given = _drop_retired(dict(generation or {}), RETIRED_GENERATION_OPTIONS, "model.generation.")
         self.generation_config = MotionGenerationConfig.from_dict(given)  # refused here, not epochs later
-        self.hparams["generation"] = self.generation_config.to_dict()
+        self._store_settings("generation", self.generation_config)
         if self.generation_config.end == "duration" and self.model.duration is None:
             raise ConfigError("model.generation.end=duration needs a duration head (model.net.duration_head=true)")
         self.roundtrip_every = roundtrip_every_n_epochs
@@ -240,8 +240,7 @@ class L2MModule(RoundTripMixin, SequenceModule):
 
         :raises ConfigError: naming an unknown key or a bad value.
         """
-        self.generation_config = self.generation_config.replace(**overrides)
-        self.hparams["generation"] = self.generation_config.to_dict()
+        self._store_settings("generation", self.generation_config.replace(**overrides))
 
     def generate(self, words: torch.Tensor, word_lengths: torch.Tensor, **overrides: Any) -> SampledBeamResult:
         """W ranked motions per sentence (z-scored, 10 Hz), in eval mode; ``overrides`` change this

@@ -80,7 +80,7 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
         self.generation_config = TokenGenerationConfig.from_dict(generation)  # refused here, not epochs later
         self.save_hyperparameters(ignore=["tokenizer_ckpt"])
         self.hparams["tokenizer_net"] = tokenizer_net
-        self.hparams["generation"] = self.generation_config.to_dict()
+        self._store_settings("generation", self.generation_config)
         self._init_common(data_state, optim)
         self.tokenizer = MotionTokenizer(TokenizerConfig(**tokenizer_net))
         if weights is not None:
@@ -111,8 +111,7 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
 
         :raises ValueError: naming an unknown key or a bad value.
         """
-        self.generation_config = self.generation_config.replace(**overrides)
-        self.hparams["generation"] = self.generation_config.to_dict()
+        self._store_settings("generation", self.generation_config.replace(**overrides))
 
     def train(self, mode: bool = True) -> L2MTokensModule:
         """Train mode for the token model; the tokenizer always stays in eval mode (its codebook's

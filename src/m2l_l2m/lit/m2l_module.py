@@ -44,7 +44,7 @@ class M2LModule(SequenceModule):
         super().__init__()
         self.decoding_config = DescriptionConfig.from_dict(decoding)  # refused here, not epochs later
         self.save_hyperparameters()
-        self.hparams["decoding"] = self.decoding_config.to_dict()
+        self._store_settings("decoding", self.decoding_config)
         self._init_common(data_state, optim)
         cfg = M2LConfig(vocab_size=len(self.vocab), motion_features=self.motion_features, **(net or {}))
         self.model = MotionToLanguage(cfg)
@@ -121,8 +121,7 @@ class M2LModule(SequenceModule):
 
         :raises ConfigError: naming an unknown key or a bad value.
         """
-        self.decoding_config = self.decoding_config.replace(**overrides)
-        self.hparams["decoding"] = self.decoding_config.to_dict()
+        self._store_settings("decoding", self.decoding_config.replace(**overrides))
 
     def describe(self, motion: torch.Tensor, motion_lengths: torch.Tensor, **overrides: Any) -> list[list[Description]]:
         """Ranked descriptions for a batch of motions [B, T, J+1] (z-scored) with lengths [B]."""
