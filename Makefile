@@ -24,20 +24,71 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP) ## create .venv and install the package with its dev tools (quick when done)
 
+# `make train`: the stages below, two at a time (JOBS), each on one torch thread (TRAIN_THREADS): on
+# 2 cores two small recurrent models train side by side nearly as fast as one alone. Each stage
+# writes its log to $(RUN_DIR)/logs/<stage>.log. `make train RUN_DIR=outputs/make_train/<date>`
+# finishes an interrupted run: finished stages are skipped, a killed training resumes from its last
+# checkpoint. TRAIN_ARGS / EVAL_ARGS are added to every m2l-train / m2l-eval (e.g. TRAIN_ARGS=seed=7).
+JOBS ?= 2
+TRAIN_THREADS ?= 1
+TRAIN_ARGS ?=
+EVAL_ARGS ?=
+export WANDB_MODE ?= offline
+DONE = $(RUN_DIR)/.done
+TRAIN = $(BIN)/m2l-train $(TRAIN_ARGS)
+EVAL = $(BIN)/m2l-eval $(EVAL_ARGS)
+STAGES := m2l m2l_root evaluator tokenizer l2m l2m_tokens
+
+# $(call stage,NAME,COMMAND): COMMAND's output into logs/NAME.log, a line when it starts and ends
+define stage
+@mkdir -p $(RUN_DIR)/logs $(DONE)
+@echo "$$(date +%H:%M:%S)  $(1): started (log: $(RUN_DIR)/logs/$(1).log)"
+@start=$$(date +%s); if OMP_NUM_THREADS=$(TRAIN_THREADS) $(2) > $(RUN_DIR)/logs/$(1).log 2>&1; then \
+	echo "$$(date +%H:%M:%S)  $(1): done in $$(( $$(date +%s) - start )) s"; touch $(DONE)/$(1); \
+else \
+	tail -n 25 $(RUN_DIR)/logs/$(1).log; \
+	echo "$(1) failed: the end of its log is above; make train RUN_DIR=$(RUN_DIR) goes on from there"; exit 1; \
+fi
+endef
+
 train: setup ## both directions on the embedded synthetic corpus, the root-block describer, the protocol's evaluator, the tokenizer and the token model: train, evaluate, compare (outputs/make_train/)
-	WANDB_MODE=$${WANDB_MODE:-offline} $(BIN)/m2l-train experiment=synthetic_m2l hydra.run.dir=$(RUN_DIR)/m2l
-	$(BIN)/m2l-eval ckpt_path=$(RUN_DIR)/m2l hydra.run.dir=$(RUN_DIR)/m2l/eval
-	WANDB_MODE=$${WANDB_MODE:-offline} $(BIN)/m2l-train experiment=synthetic_root_m2l hydra.run.dir=$(RUN_DIR)/m2l_root
-	$(BIN)/m2l-eval ckpt_path=$(RUN_DIR)/m2l_root hydra.run.dir=$(RUN_DIR)/m2l_root/eval
-	WANDB_MODE=$${WANDB_MODE:-offline} $(BIN)/m2l-train experiment=synthetic_evaluator hydra.run.dir=$(RUN_DIR)/evaluator
-	$(BIN)/m2l-eval ckpt_path=$(RUN_DIR)/evaluator hydra.run.dir=$(RUN_DIR)/evaluator/eval
-	WANDB_MODE=$${WANDB_MODE:-offline} $(BIN)/m2l-train experiment=synthetic_l2m roundtrip.m2l_ckpt=$(RUN_DIR)/m2l hydra.run.dir=$(RUN_DIR)/l2m
-	$(BIN)/m2l-eval ckpt_path=$(RUN_DIR)/l2m roundtrip.m2l_ckpt=$(RUN_DIR)/m2l protocol.evaluator=$(RUN_DIR)/evaluator hydra.run.dir=$(RUN_DIR)/l2m/eval
-	WANDB_MODE=$${WANDB_MODE:-offline} $(BIN)/m2l-train experiment=synthetic_tokenizer hydra.run.dir=$(RUN_DIR)/tokenizer
-	$(BIN)/m2l-eval ckpt_path=$(RUN_DIR)/tokenizer roundtrip.m2l_ckpt=$(RUN_DIR)/m2l_root hydra.run.dir=$(RUN_DIR)/tokenizer/eval
-	WANDB_MODE=$${WANDB_MODE:-offline} $(BIN)/m2l-train experiment=synthetic_l2m_tokens model.tokenizer_ckpt=$(RUN_DIR)/tokenizer roundtrip.m2l_ckpt=$(RUN_DIR)/m2l_root hydra.run.dir=$(RUN_DIR)/l2m_tokens
-	$(BIN)/m2l-eval ckpt_path=$(RUN_DIR)/l2m_tokens roundtrip.m2l_ckpt=$(RUN_DIR)/m2l_root protocol.evaluator=$(RUN_DIR)/evaluator hydra.run.dir=$(RUN_DIR)/l2m_tokens/eval
-	$(BIN)/m2l compare $(RUN_DIR)/l2m/eval $(RUN_DIR)/l2m_tokens/eval --names "mixture density (l2m)" "motion tokens (l2m_tokens)" --out $(RUN_DIR)/comparison.md
+	@mkdir -p $(RUN_DIR)/logs $(DONE); test -f $(DONE)/started || date +%s > $(DONE)/started
+	@echo "make train: $(RUN_DIR), $(JOBS) stages at a time"
+	@$(MAKE) --no-print-directory -j$(JOBS) RUN_DIR=$(RUN_DIR) $(RUN_DIR)/comparison.md $(STAGES:%=$(DONE)/%-eval)
+	@cat $(RUN_DIR)/comparison.md
+	@echo "make train: $(RUN_DIR) in $$(( ($$(date +%s) - $$(cat $(DONE)/started)) / 60 )) min \
+	$$(( ($$(date +%s) - $$(cat $(DONE)/started)) % 60 )) s (from its first start)"
+
+# the longest chain (m2l_root, l2m_tokens) first, so that make starts it first
+$(DONE)/m2l_root:
+	$(call stage,m2l_root,$(TRAIN) experiment=synthetic_root_m2l hydra.run.dir=$(RUN_DIR)/m2l_root)
+$(DONE)/tokenizer:
+	$(call stage,tokenizer,$(TRAIN) experiment=synthetic_tokenizer hydra.run.dir=$(RUN_DIR)/tokenizer)
+$(DONE)/l2m_tokens: $(DONE)/m2l_root $(DONE)/tokenizer
+	$(call stage,l2m_tokens,$(TRAIN) experiment=synthetic_l2m_tokens model.tokenizer_ckpt=$(RUN_DIR)/tokenizer \
+		roundtrip.m2l_ckpt=$(RUN_DIR)/m2l_root hydra.run.dir=$(RUN_DIR)/l2m_tokens)
+$(DONE)/evaluator:
+	$(call stage,evaluator,$(TRAIN) experiment=synthetic_evaluator hydra.run.dir=$(RUN_DIR)/evaluator)
+$(DONE)/m2l:
+	$(call stage,m2l,$(TRAIN) experiment=synthetic_m2l hydra.run.dir=$(RUN_DIR)/m2l)
+$(DONE)/l2m: $(DONE)/m2l
+	$(call stage,l2m,$(TRAIN) experiment=synthetic_l2m roundtrip.m2l_ckpt=$(RUN_DIR)/m2l hydra.run.dir=$(RUN_DIR)/l2m)
+
+$(DONE)/l2m_tokens-eval: $(DONE)/l2m_tokens $(DONE)/evaluator
+	$(call stage,l2m_tokens-eval,$(EVAL) ckpt_path=$(RUN_DIR)/l2m_tokens roundtrip.m2l_ckpt=$(RUN_DIR)/m2l_root \
+		protocol.evaluator=$(RUN_DIR)/evaluator hydra.run.dir=$(RUN_DIR)/l2m_tokens/eval)
+$(DONE)/l2m-eval: $(DONE)/l2m $(DONE)/evaluator
+	$(call stage,l2m-eval,$(EVAL) ckpt_path=$(RUN_DIR)/l2m roundtrip.m2l_ckpt=$(RUN_DIR)/m2l \
+		protocol.evaluator=$(RUN_DIR)/evaluator hydra.run.dir=$(RUN_DIR)/l2m/eval)
+$(DONE)/tokenizer-eval: $(DONE)/tokenizer $(DONE)/m2l_root
+	$(call stage,tokenizer-eval,$(EVAL) ckpt_path=$(RUN_DIR)/tokenizer roundtrip.m2l_ckpt=$(RUN_DIR)/m2l_root \
+		hydra.run.dir=$(RUN_DIR)/tokenizer/eval)
+$(DONE)/%-eval: $(DONE)/%
+	$(call stage,$*-eval,$(EVAL) ckpt_path=$(RUN_DIR)/$* hydra.run.dir=$(RUN_DIR)/$*/eval)
+
+$(RUN_DIR)/comparison.md: $(DONE)/l2m_tokens-eval $(DONE)/l2m-eval
+	@$(BIN)/m2l compare $(RUN_DIR)/l2m/eval $(RUN_DIR)/l2m_tokens/eval \
+		--names "mixture density (l2m)" "motion tokens (l2m_tokens)" --out $@ > /dev/null
 
 test: setup ## the default test suite (no slow tests)
 	WANDB_MODE=offline WANDB_SILENT=true $(BIN)/pytest -m "not slow" -q

@@ -9,6 +9,8 @@ defaults:
 
 data:
   root_features: true
+trainer:
+  max_epochs: 8             # its validation loss is lowest at epoch 6 (dropout 0.6)
 model:
   net:
     dropout: 0.6

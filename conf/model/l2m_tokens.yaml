@@ -19,6 +19,7 @@ net:
   attention_kind: luong   # luong | bahdanau
   posture_units: 256      # the posture and duration heads' hidden layer
   duration_head: true     # predict the motion's log count of codes from the sentence (for generation.end=duration)
+  heads_encoder: false    # true: the two heads read a sentence encoder of their own (not the token decoder's)
 optim:
   lr: 1.0e-3
   betas: [0.9, 0.999]

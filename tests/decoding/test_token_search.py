@@ -19,10 +19,11 @@ from m2l_l2m.models.l2m_tokens import (
 from m2l_l2m.models.m2l import reorder_state
 
 
-def _model(seed: int = 0, attention: bool = False) -> TokenLanguageToMotion:
+def _model(seed: int = 0, attention: bool = False, heads_encoder: bool = False) -> TokenLanguageToMotion:
     torch.manual_seed(seed)
     cfg = TokenL2MConfig(vocab_size=9, codes=6, encoder_units=8, embedding_size=8, decoder_units=16,
-                         token_embedding_size=8, attention=attention, posture_features=3)  # fmt: skip
+                         token_embedding_size=8, attention=attention, posture_features=3,
+                         heads_encoder=heads_encoder)  # fmt: skip
     model = TokenLanguageToMotion(cfg)
     with torch.no_grad():
         model.decoder.output.bias[EOS_ID] += 1.0  # so that sequences end inside max_length
@@ -109,6 +110,24 @@ def test_the_predicted_duration_bounds_every_motion(strategy: str):
     with pytest.raises(ValueError, match="duration head"):
         model.duration = None
         search_tokens(model, words, lengths, TokenGenerationConfig())
+
+
+def test_the_heads_own_encoder_keeps_their_errors_out_of_the_decoders_encoder():
+    model = _model(8, heads_encoder=True).train()
+    words, lengths = _sentences()
+    tokens_in = torch.full((3, 4), SOS_ID)
+    out = model(words, lengths, tokens_in)
+    assert out.posture.shape == (3, 3) and out.log_count.shape == (3,)
+    (out.posture.pow(2).sum() + out.log_count.sum()).backward()
+    assert all(p.grad is None for p in model.encoder.parameters())  # the decoder's encoder: untouched
+    assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in model.heads_encoder.parameters())
+    model.eval()
+    with torch.no_grad():  # generation predicts the heads from the same encoder as training
+        _, context = model.initial_state(words, lengths)
+        torch.testing.assert_close(context, model.heads_encoder(words, lengths))
+        result, posture = search_tokens(model, words, lengths, TokenGenerationConfig(width=2, max_length=10))
+        torch.testing.assert_close(posture, model.posture(model.heads_encoder(words, lengths)))
+    assert _model(8).heads_encoder is None
 
 
 def test_truncated_distribution_exact_cases():

@@ -12,9 +12,9 @@ from dataclasses import asdict, dataclass
 import torch
 import torch.nn.functional as F
 from torch import nn
-from torch.nn.utils.rnn import pack_padded_sequence
 
 from m2l_l2m.errors import ConfigError
+from m2l_l2m.models.bigru import bidirectional_gru
 
 
 @dataclass(frozen=True)
@@ -45,8 +45,7 @@ class EvaluatorConfig:
 
 def _last_states(rnn: nn.GRU, inputs: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
     """The forward and backward final states of a 1-layer BiGRU over padded [B, T, D]: [B, 2H]."""
-    packed = pack_padded_sequence(inputs, lengths.clamp(min=1).cpu(), batch_first=True, enforce_sorted=False)
-    _, hidden = rnn(packed)  # [2, B, H]
+    _, hidden = bidirectional_gru(rnn, inputs, lengths.clamp(min=1))  # [2, B, H]
     return torch.cat([hidden[0], hidden[1]], dim=-1)
 
 

@@ -42,6 +42,7 @@ class TokenL2MConfig:
     posture_features: int = 0  # F of the tokenizer's posture (each motion's mean frame); 0: none
     posture_units: int = 256  # the hidden layer of the posture head and of the duration head
     duration_head: bool = True  # predict the motion's log token count from the sentence context
+    heads_encoder: bool = False  # the posture and duration heads read a sentence encoder of their own
 
     def __post_init__(self) -> None:
         if self.attention_kind not in ATTENTION_KINDS:
@@ -123,6 +124,8 @@ class TokenLanguageToMotion(nn.Module):
         self.encoder = SentenceEncoder(cfg.sentence_config())
         self.decoder = WordDecoder(cfg.decoder_config())
         context = 2 * cfg.encoder_units
+        # its own encoder keeps the heads' errors out of the encoder that the token decoder reads
+        self.heads_encoder = SentenceEncoder(cfg.sentence_config()) if cfg.heads_encoder else None
         self.posture = _head(context, cfg.posture_units, cfg.posture_features) if cfg.posture_features else None
         self.duration = _head(context, cfg.posture_units, 1) if cfg.duration_head else None
 
@@ -134,22 +137,28 @@ class TokenLanguageToMotion(nn.Module):
         else:
             context, values, mask = self.encoder.encode(words, word_lengths)
             logits = self.decoder(tokens_in, context, memory=self.decoder.memory(values, mask))[0]
-        return TokenOutputs(logits, *self.predict(context))
+        return TokenOutputs(logits, *self.predict(self.heads_context(words, word_lengths, context)))
+
+    def heads_context(self, words: torch.Tensor, word_lengths: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
+        """What the heads read [B, C]: the decoder's sentence context [B, C], or their own encoder's."""
+        return context if self.heads_encoder is None else self.heads_encoder(words, word_lengths)
 
     def predict(self, context: torch.Tensor) -> tuple[torch.Tensor | None, torch.Tensor | None]:
-        """From sentence contexts [B, C]: the motion's mean frame [B, F] and its log token count [B]
-        (each None without its head)."""
+        """From the heads' sentence contexts [B, C] (:meth:`heads_context`): the motion's mean frame
+        [B, F] and its log token count [B] (each None without its head)."""
         posture = None if self.posture is None else self.posture(context)
         log_count = None if self.duration is None else self.duration(context)[:, 0]
         return posture, log_count
 
     def initial_state(self, words: torch.Tensor, word_lengths: torch.Tensor) -> tuple[DecodingState, torch.Tensor]:
-        """The search's state of B sentences, and their contexts [B, C]."""
+        """The search's state of B sentences, and the heads' contexts [B, C] (for :meth:`predict`)."""
         if self.decoder.attention is None:
             context = self.encoder(words, word_lengths)
-            return self.decoder.start(context), context
-        context, values, mask = self.encoder.encode(words, word_lengths)
-        return self.decoder.start(context, self.decoder.memory(values, mask)), context
+            state = self.decoder.start(context)
+        else:
+            context, values, mask = self.encoder.encode(words, word_lengths)
+            state = self.decoder.start(context, self.decoder.memory(values, mask))
+        return state, self.heads_context(words, word_lengths, context)
 
     def step(self, tokens: torch.Tensor, state: DecodingState) -> tuple[torch.Tensor, DecodingState]:
         """Log-probabilities [N, V] of the token after ``tokens`` [N]."""

@@ -10,10 +10,10 @@ from typing import NamedTuple
 
 import torch
 from torch import nn
-from torch.nn.utils.rnn import pack_padded_sequence, pad_packed_sequence
 
 from m2l_l2m.errors import ConfigError
 from m2l_l2m.models.attention import ATTENTION_KINDS, Attention, Memory, length_mask
+from m2l_l2m.models.bigru import bidirectional_gru
 
 
 @dataclass(frozen=True)
@@ -62,18 +62,15 @@ class MotionEncoder(nn.Module):
         """Context vectors c [B, 2*units]: the top layer's final forward and backward states.
 
         :param motion: [B, T, F] padded motions.
-        :param lengths: [B] true lengths; the sequences are packed, so padding never enters c.
+        :param lengths: [B] true lengths; padding never enters c (:func:`bidirectional_gru`).
         """
-        packed = pack_padded_sequence(motion, lengths.cpu(), batch_first=True, enforce_sorted=False)
-        _, h_n = self.rnn(packed)  # [layers * 2, B, units], layer-major, forward before backward
+        _, h_n = bidirectional_gru(self.rnn, motion, lengths)  # [layers * 2, B, units], forward before backward
         return torch.cat([h_n[-2], h_n[-1]], dim=-1)
 
     def encode(self, motion: torch.Tensor, lengths: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """The context c [B, 2*units], the top layer's outputs at every step [B, T, 2*units] (zeros
         after each end) and their mask [B, T] (True at real steps), for attention."""
-        packed = pack_padded_sequence(motion, lengths.cpu(), batch_first=True, enforce_sorted=False)
-        outputs, h_n = self.rnn(packed)
-        memory, _ = pad_packed_sequence(outputs, batch_first=True, total_length=motion.shape[1])
+        memory, h_n = bidirectional_gru(self.rnn, motion, lengths)
         return torch.cat([h_n[-2], h_n[-1]], dim=-1), memory, length_mask(lengths.to(memory.device), memory.shape[1])
 
 
