@@ -37,7 +37,8 @@ export WANDB_MODE ?= offline
 DONE = $(RUN_DIR)/.done
 TRAIN = $(BIN)/m2l-train $(TRAIN_ARGS)
 EVAL = $(BIN)/m2l-eval $(EVAL_ARGS)
-STAGES := m2l m2l_root evaluator tokenizer l2m l2m_tokens
+# the evaluations nothing else waits for (the two generators' evaluations feed comparison.md)
+LAST_EVALS := $(DONE)/m2l-eval $(DONE)/m2l_root-eval $(DONE)/evaluator-eval $(DONE)/tokenizer-eval
 
 # $(call stage,NAME,COMMAND): COMMAND's output into logs/NAME.log, a line when it starts and ends
 define stage
@@ -54,7 +55,7 @@ endef
 train: setup ## both directions on the embedded synthetic corpus, the root-block describer, the protocol's evaluator, the tokenizer and the token model: train, evaluate, compare (outputs/make_train/)
 	@mkdir -p $(RUN_DIR)/logs $(DONE); test -f $(DONE)/started || date +%s > $(DONE)/started
 	@echo "make train: $(RUN_DIR), $(JOBS) stages at a time"
-	@$(MAKE) --no-print-directory -j$(JOBS) RUN_DIR=$(RUN_DIR) $(RUN_DIR)/comparison.md $(STAGES:%=$(DONE)/%-eval)
+	@$(MAKE) --no-print-directory -j$(JOBS) RUN_DIR=$(RUN_DIR) $(RUN_DIR)/comparison.md $(LAST_EVALS)
 	@cat $(RUN_DIR)/comparison.md
 	@echo "make train: $(RUN_DIR) in $$(( ($$(date +%s) - $$(cat $(DONE)/started)) / 60 )) min \
 	$$(( ($$(date +%s) - $$(cat $(DONE)/started)) % 60 )) s (from its first start)"
