@@ -130,6 +130,19 @@ def test_the_heads_own_encoder_keeps_their_errors_out_of_the_decoders_encoder():
     assert _model(8).heads_encoder is None
 
 
+@pytest.mark.parametrize("strategy", ["beam", "sample"])
+def test_given_code_counts_fix_every_motions_length(strategy: str):
+    model = _model(7)
+    words, lengths = _sentences()
+    codes = torch.tensor([3, 5, 1])
+    for bias in (20.0, -20.0):  # EOS very likely, or never: the counts hold either way
+        with torch.no_grad():
+            model.decoder.output.bias[EOS_ID] = bias
+        cfg = TokenGenerationConfig(strategy=strategy, width=2, max_length=20)
+        result, _ = search_tokens(model, words, lengths, cfg, codes=codes)
+        assert (result.lengths == (codes + 1)[:, None]).all() and result.finished.all()
+
+
 def test_truncated_distribution_exact_cases():
     log_probs = torch.tensor([[0.5, 0.3, 0.15, 0.05]]).log()
     torch.testing.assert_close(truncated_distribution(log_probs, 1.0, 2, 1.0), torch.tensor([[0.625, 0.375, 0, 0]]))

@@ -78,11 +78,13 @@ def test_token_model_errors_are_clear(smoke_run, tokenizer_run, tmp_path):
     assert other_data.returncode != 0 and "root_features" in other_data.stderr
 
 
-def test_the_token_oracles_split_what_the_posture_and_the_codes_lose(smoke_run, tokens_run):
+def test_the_token_oracles_split_what_the_posture_the_codes_and_the_length_lose(smoke_run, tokens_run):
     from m2l_l2m.analysis.token_oracles import token_oracles
 
     result = token_oracles(str(tokens_run), str(smoke_run["run"]), "test")
-    assert set(result) == {"generated", "recorded_posture", "recorded_codes", "recorded"}
+    assert set(result) == {"generated", "recorded_posture", "recorded_codes", "recorded_length", "recorded"}
     sizes = {name: a["n"] for name, a in result.items()}
     assert len(set(sizes.values())) == 1 and sizes["generated"] > 0  # one description per sentence each
     assert all(0.0 <= a["kind"] <= 1.0 for a in result.values())
+    assert len({a["repeats_named"] for a in result.values()}) == 1  # the same sentences for every variant
+    assert all(a["repeats"] is None or 0.0 <= a["repeats"] <= 1.0 for a in result.values())

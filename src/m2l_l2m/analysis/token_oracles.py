@@ -1,11 +1,14 @@
-"""Where the token model loses a sentence's kind and direction: its rank-1 motions described by a
-root-block describer as generated, with the recorded motion's posture (mean frame) in place of the
-predicted one, and the recorded motion's own codes under the predicted posture.
+"""Where the token model loses a sentence's kind, direction and count: its rank-1 motions described
+by a root-block describer as generated, with the recording's posture (mean frame) in place of the
+predicted one, with the recording's own codes under the predicted posture, and generated at the
+recording's own number of codes (``recorded_length``); beside each, how often the cycle counter
+reads the count its sentence names (``repeats``, over the sentences that name one).
 
     python -m m2l_l2m.analysis.token_oracles <l2m_tokens run> <m2l_root run> [split]
 
 If the recorded posture lifts the directions, the posture head loses them; if the recorded codes
-do, the token decoder does. Synthetic corpus only (the truths are the generator's).
+do, the token decoder does; if the recorded length lifts the repeats, the duration head loses
+them. Synthetic corpus only (the truths are the generator's).
 """
 
 from __future__ import annotations
@@ -20,44 +23,76 @@ from m2l_l2m.errors import UsageError
 
 
 def token_oracles(tokens_run: str, describer_run: str, split: str = "test") -> dict[str, Any]:
-    """{variant: semantic accuracy of the describer's rank-1 descriptions} for ``generated``,
-    ``recorded_posture``, ``recorded_codes`` and ``recorded`` (the recordings themselves)."""
+    """{variant: the describer's semantic accuracy on its rank-1 motions, and ``repeats``} for
+    ``generated``, ``recorded_posture``, ``recorded_codes``, ``recorded_length`` and ``recorded``
+    (the recordings themselves)."""
+    from m2l_l2m.analysis.generation import recorded_motions
+    from m2l_l2m.analysis.motion_stats import CycleCounter
     from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
-    from m2l_l2m.data.synthetic import semantic_accuracy
-    from m2l_l2m.decoding.token_generate import search_tokens
+    from m2l_l2m.data.synthetic import attributes, semantic_accuracy
     from m2l_l2m.evaluation.common import datamodule_for
+    from m2l_l2m.evaluation.l2m import synthetic_counts
     from m2l_l2m.lit.l2m_module import load_roundtrip_describer, reader_input
-    from m2l_l2m.models.l2m_tokens import tokens_to_codes
-    from m2l_l2m.models.tokenizer import Tokens
 
     module = load_module(resolve_checkpoint_path(tokens_run), "l2m").eval()
     describer = load_roundtrip_describer(resolve_checkpoint_path(describer_run))
-    state = module.hparams.data_state
-    dm = datamodule_for(state["data_config"], {}, 64)
+    dm = datamodule_for(module.hparams.data_state["data_config"], {}, 64)
     position = {m: i for i, m in enumerate(dm.corpus.motion_ids)}
-    texts: dict[str, list[str]] = {"generated": [], "recorded_posture": [], "recorded_codes": [], "recorded": []}
+    train_motions, train_kinds = recorded_motions(dm, "train")
+    counter = CycleCounter().fit(train_motions, train_kinds, synthetic_counts(dm.corpus, "train"))
+    texts: dict[str, list[str]] = {name: [] for name in VARIANTS}
+    hits: dict[str, list[bool]] = {name: [] for name in VARIANTS}
     truths = []
-    tokenizer, stride = module.tokenizer, module.tokenizer.cfg.stride
     for batch in dm.eval_dataloader(split, "annotations", shard=False):
-        truths += [dm.corpus.meta[position[m]].get("synthetic") for m in batch.motion_ids]
-        if any(t is None for t in truths):
+        batch_truths = [dm.corpus.meta[position[m]].get("synthetic") for m in batch.motion_ids]
+        if any(t is None for t in batch_truths):
             raise UsageError("token_oracles needs the synthetic corpus: its motions carry their true kinds")
+        truths += batch_truths
+        named = [attributes(text)["count"] for text in batch.texts]
+        kinds = [t["kind"] for t in batch_truths]
         with torch.no_grad():
-            result, posture = search_tokens(module.model, batch.words, batch.word_lengths, module.generation_config)
-            codes, counts = tokens_to_codes(result.tokens[:, 0], result.lengths[:, 0], result.finished[:, 0])
-            recorded = tokenizer.encode(batch.motion[..., :-1], batch.motion_lengths)
-            variants = {
-                "generated": (Tokens(codes, counts, posture), counts * stride),
-                "recorded_posture": (Tokens(codes, counts, recorded.posture), counts * stride),
-                "recorded_codes": (Tokens(recorded.codes, recorded.counts, posture), recorded.counts * stride),
-            }
-            for name, (tokens, lengths) in variants.items():
-                frames = module.decode_tokens(tokens)
+            for name, (frames, lengths) in _variants(module, batch).items():
                 z = reader_input(frames, module.layout, module.norm, describer.layout, describer.norm)
                 texts[name] += [r[0].text for r in describer.describe(z, lengths.clamp(min=1))]
-            z = reader_input(batch.motion, module.layout, module.norm, describer.layout, describer.norm)
-            texts["recorded"] += [r[0].text for r in describer.describe(z, batch.motion_lengths)]
-    return {name: semantic_accuracy(t, truths) for name, t in texts.items()}
+                for i, count in enumerate(named):
+                    if count is not None and kinds[i] in counter.rules:
+                        motion = frames[i, : max(1, int(lengths[i])), :-1].cpu().numpy()
+                        hits[name].append(counter.count(motion, kinds[i]) == count)
+    out = {}
+    for name in VARIANTS:
+        out[name] = semantic_accuracy(texts[name], truths)
+        out[name]["repeats"] = sum(hits[name]) / len(hits[name]) if hits[name] else None
+        out[name]["repeats_named"] = len(hits[name])
+    return out
+
+
+VARIANTS = ("generated", "recorded_posture", "recorded_codes", "recorded_length", "recorded")
+
+
+def _variants(module: Any, batch: Any) -> dict[str, tuple[torch.Tensor, torch.Tensor]]:
+    """{variant: (z-scored frames [B, T, F+1] with the active flag, lengths [B])} of one batch."""
+    from m2l_l2m.decoding.token_generate import search_tokens
+    from m2l_l2m.models.l2m_tokens import tokens_to_codes
+    from m2l_l2m.models.tokenizer import Tokens
+
+    tokenizer, stride, cfg = module.tokenizer, module.tokenizer.cfg.stride, module.generation_config
+    recorded = tokenizer.encode(batch.motion[..., :-1], batch.motion_lengths)
+
+    def rank1(**kwargs: Any) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor | None]:
+        result, posture = search_tokens(module.model, batch.words, batch.word_lengths, cfg, **kwargs)
+        return (*tokens_to_codes(result.tokens[:, 0], result.lengths[:, 0], result.finished[:, 0]), posture)
+
+    codes, counts, posture = rank1()
+    fixed_codes, fixed_counts, _ = rank1(codes=recorded.counts)
+    tokens = {
+        "generated": Tokens(codes, counts, posture),
+        "recorded_posture": Tokens(codes, counts, recorded.posture),
+        "recorded_codes": Tokens(recorded.codes, recorded.counts, posture),
+        "recorded_length": Tokens(fixed_codes, fixed_counts, posture),
+    }
+    out = {name: (module.decode_tokens(t), t.counts * stride) for name, t in tokens.items()}
+    out["recorded"] = (batch.motion, batch.motion_lengths)
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -69,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
     print(json.dumps(result, indent=1))
     for name, a in result.items():
         print(f"{name:>17}: kind {a['kind']:.3f}, side {a['side']}, direction {a['direction']} "
-              f"({a['direction_named']}), count {a['count']}")  # fmt: skip
+              f"({a['direction_named']}), repeats {a['repeats']} ({a['repeats_named']})")  # fmt: skip
     return 0
 
 

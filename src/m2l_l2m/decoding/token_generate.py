@@ -17,22 +17,30 @@ from m2l_l2m.models.m2l import reorder_state
 
 @torch.no_grad()
 def search_tokens(
-    model: TokenLanguageToMotion, words: torch.Tensor, word_lengths: torch.Tensor, cfg: TokenGenerationConfig
+    model: TokenLanguageToMotion,
+    words: torch.Tensor,
+    word_lengths: torch.Tensor,
+    cfg: TokenGenerationConfig,
+    codes: torch.Tensor | None = None,
 ) -> tuple[BeamResult, torch.Tensor | None]:
     """W token sequences for each of B sentences [B, L] with lengths [B], best first, and the
     sentences' predicted postures [B, F] (None without a posture head).
 
+    :param codes: [B] the number of codes each sentence's motions must have (then EOS), in place of
+        ``cfg.end``'s rule (for diagnostics: generation at a recording's own length).
     :raises ValueError: for ``end=duration`` with a model that has no duration head.
     """
     state, context = model.initial_state(words, word_lengths)
     posture, log_count = model.predict(context)
     min_length, stop_at = cfg.min_length, None
-    if cfg.end == "duration":
+    if codes is not None:
+        min_length = stop_at = codes.to(words.device).clamp(1, cfg.max_length - 1)
+    elif cfg.end == "duration":
         if log_count is None:
             raise ConfigError("model.generation.end=duration needs a model with a duration head (net.duration_head)")
-        codes = log_count.exp()
-        min_length = torch.clamp((codes * (1 - cfg.duration_slack)).floor().long(), min=cfg.min_length)
-        stop_at = torch.clamp((codes * (1 + cfg.duration_slack)).ceil().long(), max=cfg.max_length - 1)
+        predicted = log_count.exp()
+        min_length = torch.clamp((predicted * (1 - cfg.duration_slack)).floor().long(), min=cfg.min_length)
+        stop_at = torch.clamp((predicted * (1 + cfg.duration_slack)).ceil().long(), max=cfg.max_length - 1)
         stop_at = torch.maximum(stop_at, min_length)
     args = (model.step, reorder_state, state, words.shape[0], cfg.width, cfg.max_length, SOS_ID, EOS_ID, PAD_ID)
     if cfg.strategy == "beam":
