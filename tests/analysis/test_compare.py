@@ -14,8 +14,16 @@ def _results(bleu: float, judge: float) -> dict:
         "roundtrip_bleu": {"test": [bleu, 0.1, 0.1, 0.1, 0.1]},
         "relative": {"test": [0.9, 0.5, 0.5, 0.5, 0.5]},
         "semantic_accuracy": {
-            "test": {"kind": 0.5, "side": 0.25, "side_named": 4, "direction": None, "direction_named": 0}
-        },  # fmt: skip
+            "test": {
+                "kind": 0.5,
+                "side": 0.25,
+                "side_named": 4,
+                "direction": None,
+                "direction_named": 0,
+                "sentence_direction": 0.75,
+                "sentence_direction_named": 8,
+            }  # fmt: skip
+        },
         "kind_fidelity": {"test": {"rank1": judge, "all": 0.1}},
         "generated_vs_recorded": {
             "test": {
@@ -33,6 +41,10 @@ def test_a_column_per_model_and_a_row_per_measure():
     row = summary_row(_results(0.25, 0.3), "test")
     assert row["bleu"] == "0.2500" and row["relative"] == "90.0 %" and row["side"] == "25.0 % (4)"
     assert row["direction"] == "-" and row["judge_joints"] == "30.0 %"  # no joints-only judge: the judge's
+    assert row["sentence_direction"] == "75.0 % (8)"
+    older = _results(0.25, 0.3)
+    del older["semantic_accuracy"]["test"]["sentence_direction"]  # an evaluation from before the row
+    assert summary_row(older, "test")["sentence_direction"] == "-"
     assert row["velocity"] == "1 of 2" and row["duration"] == "1 of 2"
     assert row["count"] == "50.0 % of 8" and row["spread"] == "0.46"
     table = comparison_markdown([("a", _results(0.25, 0.3)), ("b", _results(0.5, 0.7))])

@@ -139,6 +139,10 @@ def test_l2m_evaluation_writes_tables_3_and_4(smoke_run, l2m_run):
         assert "kind" in results["semantic_accuracy"][split]
     lines = [json.loads(line) for line in (out / "roundtrip.jsonl").read_text().splitlines()]
     assert len(lines[0]["roundtrip"]) == 5
+    for split in ("train", "test"):  # the direction score of the sentences that name one, counted from the file
+        both = [r for r in lines if r["split"] == split and attributes(r["sentence"])["direction"]
+                and attributes(r["roundtrip"][0]["text"])["direction"]]  # fmt: skip
+        assert results["semantic_accuracy"][split]["sentence_direction_named"] == len(both)
     for split in ("train", "test"):  # the round-trip BLEU recomputes from the file alone
         rows = [r for r in lines if r["split"] == split]
         per_rank = [[r["roundtrip"][k]["text"] for r in rows] for k in range(5)]

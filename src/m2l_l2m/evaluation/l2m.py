@@ -72,6 +72,7 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
             from m2l_l2m.data.synthetic import semantic_accuracy
 
             semantic[split] = semantic_accuracy(trip.descriptions, trip.truths)
+            semantic[split].update(_sentence_directions(trip))
     results["semantic_accuracy"] = semantic
     markdown = roundtrip_markdown(results, module.generation_config.width)
     if collector is not None:
@@ -95,6 +96,7 @@ class RoundTrip:
     truths: list[dict[str, Any]] = field(default_factory=list)
     kinds: list[str] = field(default_factory=list)
     named_counts: list[int | None] = field(default_factory=list)
+    named_directions: list[str | None] = field(default_factory=list)
     lines: list[str] = field(default_factory=list)
 
 
@@ -124,11 +126,23 @@ def _round_trip(cfg: DictConfig, module: Any, describer: Any, dm: Any, split: st
                 trip.kinds.append(truth["kind"])
                 named = attributes(text)
                 trip.named_counts.append(named["count"])
+                trip.named_directions.append(named["direction"])
                 trip.truths.append({k: named[k] if named[k] is not None else truth.get(k) for k in named})
             described = [{"text": d.text, "log_prob": d.log_prob} for d in r]
             trip.lines.append(json.dumps({"id": motion_id, "split": split, "sentence": text, "references": refs,
                                           "roundtrip": described}))  # fmt: skip
     return trip
+
+
+def _sentence_directions(trip: RoundTrip) -> dict[str, Any]:
+    """The direction score over the sentences that name a direction only (``sentence_direction``,
+    ``sentence_direction_named``): a sentence that names none cannot tell the generator which way
+    its recording went, yet the direction score asks for it (``analysis/direction_sources.py``)."""
+    from m2l_l2m.data.synthetic import semantic_accuracy
+
+    rows = [i for i, direction in enumerate(trip.named_directions) if direction is not None]
+    named = semantic_accuracy([trip.descriptions[i] for i in rows], [trip.truths[i] for i in rows])
+    return {"sentence_direction": named["direction"], "sentence_direction_named": named["direction_named"]}
 
 
 def _describer_bleu(module: Any, describer: Any, dm: Any, split: str, device: torch.device) -> list[float]:
