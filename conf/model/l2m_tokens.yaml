@@ -20,6 +20,7 @@ net:
   posture_units: 256      # the posture and duration heads' hidden layer
   duration_head: true     # predict the motion's log count of codes from the sentence (for generation.end=duration)
   heads_encoder: false    # true: the two heads read a sentence encoder of their own (not the token decoder's)
+  progress_input: false   # true: each decoder step reads t / N and (N - t) / N, N the motion's codes (the recording's, or the duration head's)
 optim:
   lr: 1.0e-3
   betas: [0.9, 0.999]

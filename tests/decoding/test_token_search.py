@@ -9,6 +9,7 @@ from m2l_l2m.data.text import EOS_ID, PAD_ID, SOS_ID
 from m2l_l2m.decoding.config import TokenGenerationConfig
 from m2l_l2m.decoding.token_generate import search_tokens
 from m2l_l2m.decoding.token_sampling import sample_search, truncated_distribution
+from m2l_l2m.errors import ConfigError
 from m2l_l2m.models.l2m_tokens import (
     CODE_OFFSET,
     TokenL2MConfig,
@@ -19,11 +20,13 @@ from m2l_l2m.models.l2m_tokens import (
 from m2l_l2m.models.m2l import reorder_state
 
 
-def _model(seed: int = 0, attention: bool = False, heads_encoder: bool = False) -> TokenLanguageToMotion:
+def _model(
+    seed: int = 0, attention: bool = False, heads_encoder: bool = False, progress_input: bool = False
+) -> TokenLanguageToMotion:
     torch.manual_seed(seed)
     cfg = TokenL2MConfig(vocab_size=9, codes=6, encoder_units=8, embedding_size=8, decoder_units=16,
                          token_embedding_size=8, attention=attention, posture_features=3,
-                         heads_encoder=heads_encoder)  # fmt: skip
+                         heads_encoder=heads_encoder, progress_input=progress_input)  # fmt: skip
     model = TokenLanguageToMotion(cfg)
     with torch.no_grad():
         model.decoder.output.bias[EOS_ID] += 1.0  # so that sequences end inside max_length
@@ -36,13 +39,15 @@ def _sentences(b: int = 3):
     return torch.randint(4, 9, (b, int(lengths.max())), generator=g), lengths
 
 
-@pytest.mark.parametrize("attention", [False, True])
-def test_the_shared_beam_search_equals_the_per_example_search(attention: bool):
-    model = _model(1, attention)
+@pytest.mark.parametrize(("attention", "progress"), [(False, False), (True, False), (False, True)])
+def test_the_shared_beam_search_equals_the_per_example_search(attention: bool, progress: bool):
+    model = _model(1, attention, progress_input=progress)
     words, lengths = _sentences()
     cfg = TokenGenerationConfig(strategy="beam", width=3, max_length=7, min_length=0, end="eos")
     batched, _ = search_tokens(model, words, lengths, cfg)
-    state, _ = model.initial_state(words, lengths)
+    state, context = model.initial_state(words, lengths)
+    if progress:
+        state = model.decoder.with_totals(state, model.predict(context)[1].exp())
     single = beam_search_reference(model.step, reorder_state, state, 3, 3, 7, SOS_ID, EOS_ID, PAD_ID)
     assert torch.equal(batched.tokens, single.tokens)
     torch.testing.assert_close(batched.scores, single.scores, atol=1e-5, rtol=1e-5)
@@ -141,6 +146,50 @@ def test_given_code_counts_fix_every_motions_length(strategy: str):
         cfg = TokenGenerationConfig(strategy=strategy, width=2, max_length=20)
         result, _ = search_tokens(model, words, lengths, cfg, codes=codes)
         assert (result.lengths == (codes + 1)[:, None]).all() and result.finished.all()
+
+
+@pytest.mark.parametrize("attention", [False, True])
+def test_with_the_progress_input_steps_equal_teacher_forcing(attention: bool):
+    model = _model(9, attention, progress_input=True)
+    words, lengths = _sentences()
+    counts = torch.tensor([4, 2, 6])
+    tokens_in = torch.cat([torch.full((3, 1), SOS_ID), torch.randint(CODE_OFFSET, 9, (3, 5))], dim=1)
+    full = torch.log_softmax(model(words, lengths, tokens_in, counts).logits, -1)
+    state, _ = model.initial_state(words, lengths)
+    state = model.decoder.with_totals(state, counts.float())
+    for t in range(tokens_in.shape[1]):
+        lp, state = model.step(tokens_in[:, t], state)
+        torch.testing.assert_close(lp, full[:, t], atol=1e-5, rtol=1e-5)
+    assert torch.equal(state.elapsed, torch.full((3,), 6.0))
+    other = torch.log_softmax(model(words, lengths, tokens_in, counts + 3).logits, -1)
+    assert not torch.allclose(other, full, atol=1e-4)  # the decoder reads the length it goes towards
+    with pytest.raises(ValueError, match="totals"):
+        model(words, lengths, tokens_in)
+    with pytest.raises(ValueError, match="with_totals"):
+        model.step(tokens_in[:, 0], model.initial_state(words, lengths)[0])
+
+
+def test_the_search_paces_the_progress_input_by_the_forced_or_the_predicted_length():
+    model = _model(10, progress_input=True)
+    words, lengths = _sentences()
+    seen = []
+    step = model.step
+
+    def recording_step(tokens, state):
+        seen.append(state.total.clone())
+        return step(tokens, state)
+
+    model.step = recording_step
+    codes = torch.tensor([3, 5, 1])
+    cfg = TokenGenerationConfig(strategy="beam", width=2, max_length=20)
+    search_tokens(model, words, lengths, cfg, codes=codes)
+    assert torch.equal(seen[0], codes.float())  # the first step runs once per sentence
+    seen.clear()
+    search_tokens(model, words, lengths, cfg)
+    _, context = model.initial_state(words, lengths)
+    torch.testing.assert_close(seen[0], model.predict(context)[1].exp())
+    with pytest.raises(ConfigError, match="duration_head"):
+        TokenL2MConfig(vocab_size=9, codes=6, progress_input=True, duration_head=False)
 
 
 def test_truncated_distribution_exact_cases():

@@ -34,6 +34,9 @@ def test_the_tokenizer_evaluation_writes_reconstruction_and_codebook_tables(smok
     assert set(semantics) == {"recorded", "rebuilt"} and semantics["recorded"]["n"] == semantics["rebuilt"]["n"] > 0
     assert 0.0 <= semantics["rebuilt"]["kind"] <= 1.0
     assert "Motion tokenizer: reconstruction" in result.stdout and "recorded against reconstructed" in result.stdout
+    velocity = results["velocity_by_kind"]["test"]  # the synthetic corpus: the reconstructions' speed per kind
+    assert velocity["ratio"] and all(r > 0 for r in velocity["ratio"].values())
+    assert 0.0 <= velocity["within_25pct"] <= 1.0 and "Mean |velocity| of the reconstructions" in result.stdout
     codes = [json.loads(line) for line in (out / "codes.jsonl").read_text().splitlines()]
     assert codes and all(line["split"] == "test" for line in codes)
 
@@ -88,3 +91,6 @@ def test_the_token_oracles_split_what_the_posture_the_codes_and_the_length_lose(
     assert all(0.0 <= a["kind"] <= 1.0 for a in result.values())
     assert len({a["repeats_named"] for a in result.values()}) == 1  # the same sentences for every variant
     assert all(a["repeats"] is None or 0.0 <= a["repeats"] <= 1.0 for a in result.values())
+    for a in result.values():
+        assert sum(sum(row.values()) for row in a["repeats_confusion"].values()) == a["repeats_named"]
+        assert a["velocity_ratio"] and 0.0 <= a["velocity_within_25pct"] <= 1.0

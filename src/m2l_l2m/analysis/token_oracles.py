@@ -23,11 +23,13 @@ from m2l_l2m.errors import UsageError
 
 
 def token_oracles(tokens_run: str, describer_run: str, split: str = "test") -> dict[str, Any]:
-    """{variant: the describer's semantic accuracy on its rank-1 motions, and ``repeats``} for
+    """{variant: the describer's semantic accuracy on its rank-1 motions, ``repeats`` (see
+    :func:`repeat_summary`), and the mean |velocity| per kind against the split's recordings
+    (``velocity_ratio``, generated / recorded, and ``velocity_within_25pct``, the share of kinds)} for
     ``generated``, ``recorded_posture``, ``recorded_codes``, ``recorded_length`` and ``recorded``
     (the recordings themselves)."""
     from m2l_l2m.analysis.generation import recorded_motions
-    from m2l_l2m.analysis.motion_stats import CycleCounter
+    from m2l_l2m.analysis.motion_stats import CycleCounter, compare_by_kind
     from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
     from m2l_l2m.data.synthetic import attributes, semantic_accuracy
     from m2l_l2m.evaluation.common import datamodule_for
@@ -41,7 +43,8 @@ def token_oracles(tokens_run: str, describer_run: str, split: str = "test") -> d
     train_motions, train_kinds = recorded_motions(dm, "train")
     counter = CycleCounter().fit(train_motions, train_kinds, synthetic_counts(dm.corpus, "train"))
     texts: dict[str, list[str]] = {name: [] for name in VARIANTS}
-    hits: dict[str, list[bool]] = {name: [] for name in VARIANTS}
+    pairs: dict[str, list[tuple[int, int]]] = {name: [] for name in VARIANTS}  # (named, read)
+    motions: dict[str, list] = {name: [] for name in VARIANTS}
     truths = []
     for batch in dm.eval_dataloader(split, "annotations", shard=False):
         batch_truths = [dm.corpus.meta[position[m]].get("synthetic") for m in batch.motion_ids]
@@ -54,16 +57,38 @@ def token_oracles(tokens_run: str, describer_run: str, split: str = "test") -> d
             for name, (frames, lengths) in _variants(module, batch).items():
                 z = reader_input(frames, module.layout, module.norm, describer.layout, describer.norm)
                 texts[name] += [r[0].text for r in describer.describe(z, lengths.clamp(min=1))]
+                motions[name] += [frames[i, : max(1, int(n)), :-1].cpu().numpy() for i, n in enumerate(lengths)]
                 for i, count in enumerate(named):
                     if count is not None and kinds[i] in counter.rules:
                         motion = frames[i, : max(1, int(lengths[i])), :-1].cpu().numpy()
-                        hits[name].append(counter.count(motion, kinds[i]) == count)
+                        pairs[name].append((count, counter.count(motion, kinds[i])))
+    recorded, recorded_kinds = recorded_motions(dm, split)
+    kinds = [t["kind"] for t in truths]
     out = {}
     for name in VARIANTS:
         out[name] = semantic_accuracy(texts[name], truths)
-        out[name]["repeats"] = sum(hits[name]) / len(hits[name]) if hits[name] else None
-        out[name]["repeats_named"] = len(hits[name])
+        out[name].update(repeat_summary(pairs[name]))
+        by_kind = compare_by_kind(motions[name], kinds, recorded, recorded_kinds)
+        out[name]["velocity_within_25pct"] = by_kind["all"]["kinds_within_25pct"]["mean_abs_velocity"]
+        out[name]["velocity_ratio"] = {k: round(v["ratio"]["mean_abs_velocity"], 3)
+                                       for k, v in sorted(by_kind.items()) if k != "all"}  # fmt: skip
     return out
+
+
+def repeat_summary(pairs: list[tuple[int, int]]) -> dict[str, Any]:
+    """From (named, read) counts: ``repeats`` (share read right, None without pairs),
+    ``repeats_named`` (pairs), ``repeats_bias`` (mean read - named) and ``repeats_confusion``
+    ({named: {read: motions}})."""
+    confusion: dict[int, dict[int, int]] = {}
+    for named, read in pairs:
+        row = confusion.setdefault(named, {})
+        row[read] = row.get(read, 0) + 1
+    return {
+        "repeats": sum(n == r for n, r in pairs) / len(pairs) if pairs else None,
+        "repeats_named": len(pairs),
+        "repeats_bias": sum(r - n for n, r in pairs) / len(pairs) if pairs else None,
+        "repeats_confusion": {n: dict(sorted(row.items())) for n, row in sorted(confusion.items())},
+    }
 
 
 VARIANTS = ("generated", "recorded_posture", "recorded_codes", "recorded_length", "recorded")
@@ -104,7 +129,9 @@ def main(argv: list[str] | None = None) -> int:
     print(json.dumps(result, indent=1))
     for name, a in result.items():
         print(f"{name:>17}: kind {a['kind']:.3f}, side {a['side']}, direction {a['direction']} "
-              f"({a['direction_named']}), repeats {a['repeats']} ({a['repeats_named']})")  # fmt: skip
+              f"({a['direction_named']}), repeats {a['repeats']} ({a['repeats_named']}, "
+              f"read - named {a['repeats_bias']}, named: read {a['repeats_confusion']}), "
+              f"velocity within 25 % {a['velocity_within_25pct']:.3f} {a['velocity_ratio']}")  # fmt: skip
     return 0
 
 

@@ -42,6 +42,11 @@ def search_tokens(
         min_length = torch.clamp((predicted * (1 - cfg.duration_slack)).floor().long(), min=cfg.min_length)
         stop_at = torch.clamp((predicted * (1 + cfg.duration_slack)).ceil().long(), max=cfg.max_length - 1)
         stop_at = torch.maximum(stop_at, min_length)
+    if model.cfg.progress_input:
+        # the length the decoder paces itself by: the forced one, else the duration head's
+        # (progress_input needs the duration head, TokenL2MConfig)
+        totals = stop_at.float() if codes is not None else log_count.exp()
+        state = model.decoder.with_totals(state, totals)
     args = (model.step, reorder_state, state, words.shape[0], cfg.width, cfg.max_length, SOS_ID, EOS_ID, PAD_ID)
     if cfg.strategy == "beam":
         return lean_beam_search(*args, cfg.length_penalty, min_length=min_length, stop_at=stop_at), posture

@@ -247,6 +247,16 @@ def tokenizer_markdown(results: dict[str, Any]) -> str:
     for s in splits:
         c = results["codebook"][s]
         out.append(f"| {s.capitalize()} | {c['used']} | {c['perplexity']:.1f} | {c['tokens']} |")
+    if results.get("velocity_by_kind"):
+        by_split = results["velocity_by_kind"]
+        kinds = sorted({k for v in by_split.values() for k in v["ratio"]})
+        out += ["", "## Mean |velocity| of the reconstructions per kind (reconstructed / recorded)", "",
+                "| split | kinds within 25 % | " + " | ".join(kinds) + " |",
+                "|---|---:|" + "---:|" * len(kinds)]  # fmt: skip
+        for s, v in by_split.items():
+            within = round(v["within_25pct"] * len(v["ratio"]))
+            cells = " | ".join("-" if k not in v["ratio"] else f"{v['ratio'][k]:.2f}" for k in kinds)
+            out.append(f"| {s.capitalize()} | {within} of {len(v['ratio'])} | {cells} |")
     if results["describer_bleu"]:
         out += ["", f"## The describer on recorded and reconstructed motions (BLEU-4 rank 1; {results['describer']})",
                 "", "| split | recorded | reconstructed | ratio |", "|---|---:|---:|---:|"]  # fmt: skip

@@ -10,6 +10,7 @@ from typing import Any
 import torch
 from omegaconf import DictConfig, OmegaConf
 
+from m2l_l2m.analysis.motion_stats import compare_by_kind
 from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
 from m2l_l2m.evaluation.common import datamodule_for, write_outputs
 from m2l_l2m.evaluation.reports import tokenizer_markdown
@@ -33,7 +34,8 @@ def evaluate_tokenizer(cfg: DictConfig, out_dir: Path, device: torch.device) -> 
         describer = load_roundtrip_describer(resolve_checkpoint_path(cfg.roundtrip.m2l_ckpt), device)
     size = module.model.cfg.codes
     results: dict[str, Any] = {"task": "tokenizer", "checkpoint": str(cfg.ckpt_path), "reconstruction": {},
-                               "codebook": {"size": size}, "describer_bleu": {}, "describer_semantics": {}}  # fmt: skip
+                               "codebook": {"size": size}, "describer_bleu": {}, "describer_semantics": {},
+                               "velocity_by_kind": {}}  # fmt: skip
     lines = []
     for split in cfg.splits:
         errors = ReconstructionErrors(module.layout)
@@ -42,6 +44,7 @@ def evaluate_tokenizer(cfg: DictConfig, out_dir: Path, device: torch.device) -> 
         recorded_bleu, rebuilt_bleu = RankedBleu(width), RankedBleu(width)
         rank1: dict[str, list[str]] = {"recorded": [], "rebuilt": []}
         described_ids: list[str] = []
+        pairs: dict[str, list] = {"recorded": [], "rebuilt": [], "ids": []}
         for batch in dm.eval_dataloader(split, "motions"):
             motion, lengths = batch.motion.to(device), batch.motion_lengths.to(device)
             tokens = module.encode(motion, lengths)
@@ -50,6 +53,9 @@ def evaluate_tokenizer(cfg: DictConfig, out_dir: Path, device: torch.device) -> 
             for i, n in enumerate(lengths.tolist()):
                 errors.add(motion[i, :n, :-1].cpu().numpy(), rebuilt[i, :n, :-1].cpu().numpy(), module.norm)
                 all_codes.append(tokens.codes[i, : int(tokens.counts[i])].cpu())
+                pairs["recorded"].append(motion[i, :n, :-1].cpu().numpy())
+                pairs["rebuilt"].append(rebuilt[i, :n, :-1].cpu().numpy())
+                pairs["ids"].append(batch.motion_ids[i])
                 lines.append(json.dumps({"id": batch.motion_ids[i], "split": split, "codes": all_codes[-1].tolist()}))
             if describer is not None:
                 for name, frames, bleu in (("recorded", motion, recorded_bleu), ("rebuilt", rebuilt, rebuilt_bleu)):
@@ -62,6 +68,9 @@ def evaluate_tokenizer(cfg: DictConfig, out_dir: Path, device: torch.device) -> 
         value, used = perplexity(codes[None], torch.tensor([codes.numel()]), size)
         results["reconstruction"][split] = errors.summary()
         results["codebook"][split] = {"used": used, "perplexity": value, "tokens": int(codes.numel())}
+        kinds = _kinds(dm, pairs["ids"])
+        if kinds is not None:
+            results["velocity_by_kind"][split] = _velocity_by_kind(pairs["rebuilt"], pairs["recorded"], kinds)
         if describer is not None:
             results["describer_bleu"][split] = {"recorded": recorded_bleu.compute(), "rebuilt": rebuilt_bleu.compute()}
             semantics = _semantics(dm, described_ids, rank1)
@@ -70,6 +79,22 @@ def evaluate_tokenizer(cfg: DictConfig, out_dir: Path, device: torch.device) -> 
     results["describer"] = str(cfg.roundtrip.m2l_ckpt) if describer is not None else None
     write_outputs(out_dir, results, tokenizer_markdown(results), "codes.jsonl", lines)
     return results
+
+
+def _kinds(dm: Any, motion_ids: list[str]) -> list[str] | None:
+    """The synthetic corpus's true kind of each motion; None on a corpus without them."""
+    position = {m: i for i, m in enumerate(dm.corpus.motion_ids)}
+    truths = [dm.corpus.meta[position[m]].get("synthetic") for m in motion_ids]
+    return None if not truths or any(t is None for t in truths) else [t["kind"] for t in truths]
+
+
+def _velocity_by_kind(rebuilt: list, recorded: list, kinds: list[str]) -> dict[str, Any]:
+    """Per kind the reconstructions' mean |velocity| over the recordings' (on the kind's moving
+    joints, :func:`~m2l_l2m.analysis.motion_stats.compare_by_kind`), and the share of kinds within
+    25 %: the ceiling of what a token model can reach on the velocity target with these codes."""
+    by_kind = compare_by_kind(rebuilt, kinds, recorded, kinds)
+    ratios = {k: v["ratio"]["mean_abs_velocity"] for k, v in sorted(by_kind.items()) if k != "all"}
+    return {"ratio": ratios, "within_25pct": by_kind["all"]["kinds_within_25pct"]["mean_abs_velocity"]}
 
 
 def _semantics(dm: Any, motion_ids: list[str], rank1: dict[str, list[str]]) -> dict[str, Any] | None:

@@ -137,7 +137,7 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
             random = torch.randint_like(inputs, CODE_OFFSET, self.model.cfg.token_vocab_size)
             replace = (torch.rand(inputs.shape, device=inputs.device) < self.token_noise) & (inputs >= CODE_OFFSET)
             inputs = torch.where(replace, random, inputs)
-        out = self.model(batch.words, batch.word_lengths, inputs)
+        out = self.model(batch.words, batch.word_lengths, inputs, target.counts)
         heads = []
         if out.posture is not None:
             heads.append(((out.posture - target.posture) ** 2).mean())

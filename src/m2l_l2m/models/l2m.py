@@ -12,6 +12,7 @@ from m2l_l2m.errors import ConfigError
 from m2l_l2m.models.attention import length_mask
 from m2l_l2m.models.gru import LayerNormBiGRU, LayerNormGRUCell
 from m2l_l2m.models.mdn import MixtureDensityHead, MixtureParams
+from m2l_l2m.models.steps import progress_features
 
 RETIRED_OPTIONS = {
     "prenet": [], "prenet_dropout": 0.0, "prenet_dropout_at_inference": True, "input_noise": 0.0,
@@ -119,12 +120,6 @@ class DecoderState:
         pick = lambda x: None if x is None else x.index_select(0, index)  # noqa: E731
         return DecoderState(self.hidden.index_select(1, index), self.context_proj.index_select(1, index),
                             pick(self.elapsed), pick(self.total))  # fmt: skip
-
-
-def progress_features(elapsed: torch.Tensor, total: torch.Tensor) -> torch.Tensor:
-    """[t / L, (L - t) / L] for steps done t and length L (both [...], in steps): [..., 2]."""
-    total = total.clamp(min=1)
-    return torch.stack([elapsed / total, (total - elapsed) / total], dim=-1)
 
 
 class MotionDecoder(nn.Module):

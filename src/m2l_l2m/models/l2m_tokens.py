@@ -43,6 +43,7 @@ class TokenL2MConfig:
     posture_units: int = 256  # the hidden layer of the posture head and of the duration head
     duration_head: bool = True  # predict the motion's log token count from the sentence context
     heads_encoder: bool = False  # the posture and duration heads read a sentence encoder of their own
+    progress_input: bool = False  # the decoder reads how far it is into the motion's codes (needs duration_head)
 
     def __post_init__(self) -> None:
         if self.attention_kind not in ATTENTION_KINDS:
@@ -51,6 +52,8 @@ class TokenL2MConfig:
         for name in ("codes", "encoder_units", "decoder_units", "decoder_layers", "encoder_layers"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"model.net.{name} must be positive, got {getattr(self, name)}")
+        if self.progress_input and not self.duration_head:
+            raise ConfigError("model.net.progress_input needs model.net.duration_head (generation needs a length)")
 
     @property
     def token_vocab_size(self) -> int:
@@ -67,7 +70,8 @@ class TokenL2MConfig:
         return M2LConfig(vocab_size=self.token_vocab_size, encoder_units=self.encoder_units,
                          decoder_layers=self.decoder_layers, decoder_units=self.decoder_units,
                          embedding_size=self.token_embedding_size, dropout=self.decoder_dropout,
-                         attention=self.attention, attention_kind=self.attention_kind)  # fmt: skip
+                         attention=self.attention, attention_kind=self.attention_kind,
+                         progress_input=self.progress_input)  # fmt: skip
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -129,14 +133,18 @@ class TokenLanguageToMotion(nn.Module):
         self.posture = _head(context, cfg.posture_units, cfg.posture_features) if cfg.posture_features else None
         self.duration = _head(context, cfg.posture_units, 1) if cfg.duration_head else None
 
-    def forward(self, words: torch.Tensor, word_lengths: torch.Tensor, tokens_in: torch.Tensor) -> TokenOutputs:
-        """Teacher-forced outputs for ``tokens_in`` [B, L] (SOS t_1 ... t_{L-1})."""
+    def forward(
+        self, words: torch.Tensor, word_lengths: torch.Tensor, tokens_in: torch.Tensor,
+        counts: torch.Tensor | None = None,
+    ) -> TokenOutputs:  # fmt: skip
+        """Teacher-forced outputs for ``tokens_in`` [B, L] (SOS t_1 ... t_{L-1}) of motions of
+        ``counts`` [B] codes (needed with the progress input)."""
         if self.decoder.attention is None:
             context = self.encoder(words, word_lengths)
-            logits = self.decoder(tokens_in, context)[0]
+            logits = self.decoder(tokens_in, context, totals=counts)[0]
         else:
             context, values, mask = self.encoder.encode(words, word_lengths)
-            logits = self.decoder(tokens_in, context, memory=self.decoder.memory(values, mask))[0]
+            logits = self.decoder(tokens_in, context, memory=self.decoder.memory(values, mask), totals=counts)[0]
         return TokenOutputs(logits, *self.predict(self.heads_context(words, word_lengths, context)))
 
     def heads_context(self, words: torch.Tensor, word_lengths: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
@@ -151,7 +159,8 @@ class TokenLanguageToMotion(nn.Module):
         return posture, log_count
 
     def initial_state(self, words: torch.Tensor, word_lengths: torch.Tensor) -> tuple[DecodingState, torch.Tensor]:
-        """The search's state of B sentences, and the heads' contexts [B, C] (for :meth:`predict`)."""
+        """The search's state of B sentences, and the heads' contexts [B, C] (for :meth:`predict`).
+        With the progress input the state still needs its totals (``decoder.with_totals``)."""
         if self.decoder.attention is None:
             context = self.encoder(words, word_lengths)
             state = self.decoder.start(context)

@@ -14,6 +14,7 @@ from torch import nn
 from m2l_l2m.errors import ConfigError
 from m2l_l2m.models.attention import ATTENTION_KINDS, Attention, Memory, length_mask
 from m2l_l2m.models.bigru import bidirectional_gru
+from m2l_l2m.models.steps import progress_features
 
 
 @dataclass(frozen=True)
@@ -30,6 +31,7 @@ class M2LConfig:
     dropout: float = 0.4
     attention: bool = False  # the paper has none: its future work
     attention_kind: str = "luong"  # or "bahdanau"
+    progress_input: bool = False  # the decoder also reads t / N and (N - t) / N (the token model; N: its codes)
 
     def __post_init__(self) -> None:
         if self.attention_kind not in ATTENTION_KINDS:
@@ -42,6 +44,10 @@ class M2LConfig:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+PROGRESS_FEATURES = 2
+"""Inputs the progress adds to a decoder step (:func:`~m2l_l2m.models.steps.progress_features`)."""
 
 
 class MotionEncoder(nn.Module):
@@ -75,12 +81,19 @@ class MotionEncoder(nn.Module):
 
 
 class WordDecoder(nn.Module):
-    """Stacked GRU over [embedding of word t-1; c] (+ the layer below), softmax over all layers' outputs."""
+    """Stacked GRU over [embedding of word t-1; c] (+ the progress, + the layer below), softmax over
+    all layers' outputs.
+
+    With ``progress_input`` each step also reads how far it is into a sequence of known length N
+    (:func:`~m2l_l2m.models.steps.progress_features` of t tokens emitted: t / N, (N - t) / N), as
+    the mixture-density decoder's progress input: the token model's N is the number of codes, the
+    recording's in training, the duration head's prediction in generation.
+    """
 
     def __init__(self, cfg: M2LConfig) -> None:
         super().__init__()
         self.cfg = cfg
-        step_input = cfg.embedding_size + cfg.context_size
+        step_input = cfg.embedding_size + cfg.context_size + (PROGRESS_FEATURES if cfg.progress_input else 0)
         self.embedding = nn.Embedding(cfg.vocab_size, cfg.embedding_size)
         self.layers = nn.ModuleList(
             nn.GRU(step_input + (cfg.decoder_units if i > 0 else 0), cfg.decoder_units, batch_first=True)
@@ -105,7 +118,7 @@ class WordDecoder(nn.Module):
 
     def forward(
         self, words: torch.Tensor, context: torch.Tensor, state: torch.Tensor | None = None,
-        memory: Memory | None = None,
+        memory: Memory | None = None, totals: torch.Tensor | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor]:  # fmt: skip
         """Logits for the next word after each input word.
 
@@ -113,9 +126,11 @@ class WordDecoder(nn.Module):
         :param context: [B, C] context vectors.
         :param state: [layers, B, units] hidden states, zeros when None.
         :param memory: the encoder outputs to attend to (needed with attention).
+        :param totals: [B] each sequence's length N without SOS and EOS (needed with the progress
+            input; input i has emitted i tokens).
         :return: (logits [B, L, V], new state [layers, B, units]).
         """
-        outputs, states = self._layers(words, context, state)
+        outputs, states = self._layers(words, context, state, totals)
         if self.attention is not None:
             if memory is None:
                 raise ValueError("a decoder with attention needs the encoder's outputs (memory)")
@@ -125,15 +140,19 @@ class WordDecoder(nn.Module):
         return logits, states
 
     def _layers(
-        self, words: torch.Tensor, context: torch.Tensor, state: torch.Tensor | None
+        self, words: torch.Tensor, context: torch.Tensor, state: torch.Tensor | None, totals: torch.Tensor | None
     ) -> tuple[list[torch.Tensor], torch.Tensor]:
         """Each layer's outputs [B, L, units] (after dropout) and the new state [layers, B, units]."""
         b, steps = words.shape
         if state is None:
             state = self.initial_state(b, words.device)
-        step_input = torch.cat(
-            [self.dropout(self.embedding(words)), context.unsqueeze(1).expand(b, steps, context.shape[-1])], dim=-1
-        )
+        parts = [self.dropout(self.embedding(words)), context.unsqueeze(1).expand(b, steps, context.shape[-1])]
+        if self.cfg.progress_input:
+            if totals is None:
+                raise ValueError("a decoder with the progress input needs each sequence's length (totals)")
+            emitted = torch.arange(steps, device=words.device, dtype=context.dtype)[None, :].expand(b, steps)
+            parts.append(progress_features(emitted, totals.to(context)[:, None].expand(b, steps)))
+        step_input = torch.cat(parts, dim=-1)
         outputs, states, below = [], [], None
         for i, layer in enumerate(self.layers):
             x = step_input if below is None else torch.cat([step_input, below], dim=-1)
@@ -160,13 +179,26 @@ class WordDecoder(nn.Module):
         hidden = self.initial_state(context.shape[0], context.device)
         return DecodingState(hidden, torch.stack(context_proj), token_proj, memory)
 
+    def with_totals(self, state: DecodingState, totals: torch.Tensor) -> DecodingState:
+        """A state from :meth:`start` whose rows [N] go towards ``totals`` [N] tokens (the progress
+        input's N; float, need not be whole): nothing emitted yet."""
+        totals = totals.to(state.hidden)
+        return state._replace(elapsed=torch.zeros_like(totals), total=totals)
+
     def step(self, tokens: torch.Tensor, state: DecodingState) -> tuple[torch.Tensor, DecodingState]:
         """One step of the search (no dropout): log-probabilities [N, V] of the token after ``tokens`` [N]."""
-        hidden, context_proj, token_proj, memory = state
-        units = self.cfg.decoder_units
+        hidden, context_proj, token_proj, memory = state[:4]
+        units, start = self.cfg.decoder_units, self.cfg.embedding_size + self.cfg.context_size
+        progress = None
+        if self.cfg.progress_input:
+            if state.total is None:
+                raise ValueError("a decoder with the progress input needs its state's totals (with_totals)")
+            progress = progress_features(state.elapsed, state.total)
         new_hidden, below = [], None
         for i, layer in enumerate(self.layers):
             gi = token_proj[i].index_select(0, tokens) + context_proj[i]
+            if progress is not None:
+                gi = gi + progress @ layer.weight_ih_l0[:, start : start + PROGRESS_FEATURES].t()
             if below is not None:
                 gi = gi + below @ layer.weight_ih_l0[:, -units:].t()
             h = hidden[i]
@@ -183,7 +215,8 @@ class WordDecoder(nn.Module):
             attended, _ = self.attention(below, memory.keys, memory.values, memory.mask)
             features = [*new_hidden, attended]
         logits = self.output(torch.cat(features, dim=-1))
-        new_state = DecodingState(torch.stack(new_hidden), context_proj, token_proj, memory)
+        elapsed = None if state.elapsed is None else state.elapsed + 1
+        new_state = DecodingState(torch.stack(new_hidden), context_proj, token_proj, memory, elapsed, state.total)
         return torch.log_softmax(logits.float(), dim=-1), new_state
 
 
@@ -216,7 +249,7 @@ class MotionToLanguage(nn.Module):
             raise ValueError("this model has no attention (model.net.attention=false)")
         context, values, mask = self.encoder.encode(motion, motion_lengths)
         memory = self.decoder.memory(values, mask)
-        outputs, _ = self.decoder._layers(words_in, context, None)
+        outputs, _ = self.decoder._layers(words_in, context, None, None)
         return self.decoder.attention(outputs[-1], memory.keys, memory.values, memory.mask)[1]
 
     def step(self, tokens: torch.Tensor, state: DecodingState) -> tuple[torch.Tensor, DecodingState]:
@@ -239,21 +272,26 @@ class DecodingState(NamedTuple):
 
     :ivar hidden: [layers, N, units]; :ivar context_proj: [layers, N, 3*units], the context's share of
     each layer's input projection; :ivar token_proj: per layer [V, 3*units], shared by all rows;
-    :ivar memory: the attention's memory, rows [N, ...], or None without attention.
+    :ivar memory: the attention's memory, rows [N, ...], or None without attention;
+    :ivar elapsed: [N] tokens emitted and :ivar total: [N] the sequence's length, for the progress
+    input (else None).
     """
 
     hidden: torch.Tensor
     context_proj: torch.Tensor
     token_proj: list[torch.Tensor]
     memory: Memory | None = None
+    elapsed: torch.Tensor | None = None
+    total: torch.Tensor | None = None
 
 
 def reorder_state(state: DecodingState, index: torch.Tensor) -> DecodingState:
     """Select rows ``index`` [N'] of a decoding state (hidden and context rows are dimension 1, the
     attention memory's dimension 0; word projections are shared)."""
     memory = state.memory.select(index) if state.memory is not None else None
+    pick = lambda t: None if t is None else t.index_select(0, index)  # noqa: E731
     return DecodingState(state.hidden.index_select(1, index), state.context_proj.index_select(1, index),
-                         state.token_proj, memory)  # fmt: skip
+                         state.token_proj, memory, pick(state.elapsed), pick(state.total))  # fmt: skip
 
 
 def masked_cross_entropy(logits: torch.Tensor, targets: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:

@@ -40,3 +40,9 @@ def frame_joint_mask(lengths: torch.Tensor, groups: int, r: int, joints: int) ->
     t = torch.arange(groups * r, device=lengths.device)
     active = (t[None, :] < lengths[:, None]).reshape(-1, groups, r, 1)
     return active.expand(-1, groups, r, joints).reshape(-1, groups, r * joints)
+
+
+def progress_features(elapsed: torch.Tensor, total: torch.Tensor) -> torch.Tensor:
+    """[t / L, (L - t) / L] for steps done t and length L (both [...], in steps): [..., 2]."""
+    total = total.clamp(min=1)
+    return torch.stack([elapsed / total, (total - elapsed) / total], dim=-1)

@@ -1,0 +1,27 @@
+"""The token oracles' summaries on exact small cases (the oracles end to end: tests/lit/test_tokens.py)."""
+
+import numpy as np
+
+from m2l_l2m.analysis.token_oracles import repeat_summary
+from m2l_l2m.evaluation.tokenizer import _velocity_by_kind
+
+
+def test_repeat_summary_counts_hits_bias_and_confusion():
+    summary = repeat_summary([(3, 3), (3, 2), (2, 2), (5, 3)])
+    assert summary["repeats"] == 0.5 and summary["repeats_named"] == 4
+    assert summary["repeats_bias"] == (0 - 1 + 0 - 2) / 4
+    assert summary["repeats_confusion"] == {2: {2: 1}, 3: {2: 1, 3: 1}, 5: {3: 1}}
+    empty = repeat_summary([])
+    assert empty["repeats"] is None and empty["repeats_bias"] is None and empty["repeats_named"] == 0
+
+
+def test_reconstructions_velocity_per_kind_is_a_ratio_to_the_recordings():
+    rng = np.random.default_rng(0)
+    recorded = [rng.normal(size=(20, 5)).cumsum(0) for _ in range(4)]
+    kinds = ["wave", "wave", "kick", "kick"]
+    same = _velocity_by_kind(recorded, recorded, kinds)
+    assert same["ratio"] == {"kick": 1.0, "wave": 1.0} and same["within_25pct"] == 1.0
+    halved = [m.copy() for m in recorded]
+    halved[2:] = [m * 0.5 for m in recorded[2:]]  # the kicks come back at half their speed
+    slow = _velocity_by_kind(halved, recorded, kinds)
+    assert slow["ratio"]["kick"] == 0.5 and slow["ratio"]["wave"] == 1.0 and slow["within_25pct"] == 0.5
