@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from m2l_l2m.analysis.count_samples import sample_shares
 from m2l_l2m.analysis.token_oracles import repeat_summary
 from m2l_l2m.evaluation.tokenizer import _velocity_by_kind
 
@@ -25,3 +26,15 @@ def test_reconstructions_velocity_per_kind_is_a_ratio_to_the_recordings():
     halved[2:] = [m * 0.5 for m in recorded[2:]]  # the kicks come back at half their speed
     slow = _velocity_by_kind(halved, recorded, kinds)
     assert slow["ratio"]["kick"] == 0.5 and slow["ratio"]["wave"] == 1.0 and slow["within_25pct"] == 0.5
+
+
+def test_sample_shares_tell_rank_one_any_agreement_and_spread():
+    sentences = [
+        {"named": 3, "samples": [3, 3, 3]},  # right and firm
+        {"named": 4, "samples": [2, 4, 5]},  # right only at rank 2, spread 3
+        {"named": 5, "samples": [2, 2, 2]},  # firm and wrong: paced wrongly
+    ]
+    shares = sample_shares(sentences)
+    assert shares["rank1"] == 1 / 3 and shares["any"] == 2 / 3 and shares["agree"] == 2 / 3
+    assert shares["spread"] == {0: 2, 3: 1}
+    assert sample_shares([])["rank1"] is None

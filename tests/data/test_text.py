@@ -51,3 +51,28 @@ def test_vocabulary_rejects_bad_word_lists():
         Vocabulary(["a", "b"])
     with pytest.raises(ValueError, match="twice"):
         Vocabulary(["PAD", "SOS", "EOS", "UNK", "a", "a"])
+
+
+def test_named_count_reads_adverbs_numbers_and_digits_before_times():
+    from m2l_l2m.data.text import named_count, tokenize
+
+    cases = {
+        "A person waves 3 times with the left hand": 3,
+        "someone jumps twice": 2,
+        "he bows once, then five times": 1,  # the first from the left
+        "a woman kicks four times": 4,
+        "walks one time": 1,
+        "a man waves": None,
+        "three people walk": None,  # a number that does not count repetitions
+        "the subject jumps times": None,
+    }
+    for sentence, expected in cases.items():
+        assert named_count(tokenize(sentence)) == expected, sentence
+
+
+def test_count_lexicon_names_the_ids_a_model_reads_counts_from():
+    from m2l_l2m.data.text import Vocabulary, count_lexicon
+
+    vocab = Vocabulary(["PAD", "SOS", "EOS", "UNK", "a", "twice", "three", "times", "3", "walks"])
+    lexicon = count_lexicon(vocab)
+    assert lexicon == {"adverbs": {5: 2}, "numbers": {6: 3, 8: 3}, "times": [7]}

@@ -236,3 +236,63 @@ def test_generation_settings_are_checked_when_built():
         TokenGenerationConfig(end="flag")
     with pytest.raises(ValueError, match="model.generation.width"):
         TokenGenerationConfig().replace(width=0)
+
+
+def _count_model(seed: int = 11):
+    from m2l_l2m.data.text import Vocabulary, count_lexicon
+
+    vocab = Vocabulary(["PAD", "SOS", "EOS", "UNK", "a", "twice", "three", "times", "waves"])
+    torch.manual_seed(seed)
+    cfg = TokenL2MConfig(vocab_size=len(vocab), codes=6, encoder_units=8, embedding_size=8, decoder_units=16,
+                         token_embedding_size=8, posture_features=3, progress_input=True,
+                         count_input=True)  # fmt: skip
+    return TokenLanguageToMotion(cfg, count_lexicon(vocab)).eval(), vocab
+
+
+def test_the_model_reads_the_named_count_from_word_ids_as_the_text_parser_does():
+    from m2l_l2m.data.text import named_count, tokenize
+
+    model, vocab = _count_model()
+    sentences = ["a waves three times", "a waves twice", "a waves", "three a waves", "twice three times"]
+    ids = [vocab.encode(tokenize(s)) for s in sentences]
+    words = torch.zeros(len(ids), max(map(len, ids)), dtype=torch.long)
+    for i, row in enumerate(ids):
+        words[i, : len(row)] = torch.tensor(row)
+    expected = [named_count(tokenize(s)) or 0 for s in sentences]
+    assert expected == [3, 2, 0, 0, 2]
+    assert model.named_counts(words).tolist() == expected
+    with pytest.raises(ConfigError, match="count_lexicon"):
+        TokenLanguageToMotion(model.cfg)
+    with pytest.raises(ConfigError, match="progress_input"):
+        TokenL2MConfig(vocab_size=9, codes=6, count_input=True)
+
+
+def test_with_the_count_input_steps_equal_teacher_forcing_and_the_count_matters():
+    model, vocab = _count_model()
+    words = torch.tensor(
+        [vocab.encode(["a", "waves", "three", "times"]), vocab.encode(["a", "waves", "twice"]) + [PAD_ID]]
+    )
+    lengths = torch.tensor([6, 5])
+    counts = torch.tensor([5, 4])
+    tokens_in = torch.cat([torch.full((2, 1), SOS_ID), torch.randint(CODE_OFFSET, 9, (2, 5))], dim=1)
+    full = torch.log_softmax(model(words, lengths, tokens_in, counts).logits, -1)
+    state, _ = model.initial_state(words, lengths)
+    state = model.decoder.with_totals(state, counts.float(), model.named_counts(words))
+    for t in range(tokens_in.shape[1]):
+        lp, state = model.step(tokens_in[:, t], state)
+        torch.testing.assert_close(lp, full[:, t], atol=1e-5, rtol=1e-5)
+    silent = model.decoder.with_totals(model.initial_state(words, lengths)[0], counts.float(), torch.zeros(2))
+    lp1 = model.step(tokens_in[:, 1], model.step(tokens_in[:, 0], silent)[1])[0]
+    assert not torch.allclose(lp1, full[:, 1], atol=1e-4)  # without the count, step 2 reads other inputs
+    result, _ = search_tokens(model, words, lengths, TokenGenerationConfig(width=2, max_length=12))
+    assert result.tokens.shape[:2] == (2, 2)
+
+
+def test_count_phase_features_exact_values():
+    from m2l_l2m.models.steps import count_phase_features
+
+    out = count_phase_features(
+        torch.tensor([0.0, 1.0, 2.0]), torch.tensor([4.0, 4.0, 4.0]), torch.tensor([2.0, 2.0, 0.0])
+    )
+    torch.testing.assert_close(out, torch.tensor([[0.0, 1.0, 1.0], [0.0, -1.0, 1.0], [0.0, 1.0, 0.0]]), atol=1e-6,
+                               rtol=0)  # fmt: skip

@@ -58,6 +58,20 @@ def test_the_token_model_trains_with_the_round_trip_and_generates_from_its_check
     assert torch.equal(result.frames, again.frames)  # seeded
 
 
+def test_the_progress_and_count_inputs_train_and_generate_from_the_checkpoint(tokenizer_run, tmp_path):
+    run = tmp_path / "counted"
+    _run("m2l-train", "experiment=smoke", "task=l2m_tokens", f"model.tokenizer_ckpt={tokenizer_run}",
+         "model.net.progress_input=true", "model.net.count_input=true", "trainer.max_epochs=1",
+         "callbacks.tsne=null", "callbacks.generated_motions=null", f"hydra.run.dir={run}")  # fmt: skip
+    module = load_module(run / "checkpoints" / "last.ckpt", "l2m")
+    assert module.model.cfg.count_input and module.model.decoder.cfg.step_extras == 5
+    words = torch.tensor([module.vocab.encode(["a", "person", "waves", "three", "times"]),
+                          module.vocab.encode(["a", "person", "waves", "twice", "slowly"])])  # fmt: skip
+    assert module.model.named_counts(words).tolist() == [3.0, 2.0]  # rebuilt from the checkpoint's vocabulary
+    result = module.generate(words[:1], torch.tensor([words.shape[1]]))
+    assert result.frames.shape[:2] == (1, 5) and (result.lengths > 0).all()
+
+
 def test_the_token_model_evaluates_like_the_mixture_model(smoke_run, tokens_run, tmp_path):
     out = tmp_path / "eval"
     _run("m2l-eval", f"ckpt_path={tokens_run}", f"roundtrip.m2l_ckpt={smoke_run['run']}", "splits=[test]",
@@ -94,3 +108,14 @@ def test_the_token_oracles_split_what_the_posture_the_codes_and_the_length_lose(
     for a in result.values():
         assert sum(sum(row.values()) for row in a["repeats_confusion"].values()) == a["repeats_named"]
         assert a["velocity_ratio"] and 0.0 <= a["velocity_within_25pct"] <= 1.0
+
+
+def test_count_samples_reads_every_sample_at_the_recordings_length(tokens_run):
+    from m2l_l2m.analysis.count_samples import count_samples
+
+    result = count_samples(str(tokens_run), "test", "beam")
+    assert result["strategy"] == "beam" and result["n"] == len(result["sentences"])
+    width = load_module(tokens_run / "checkpoints" / "last.ckpt", "l2m").generation_config.width
+    for s in result["sentences"]:
+        assert len(s["samples"]) == width and s["named"] >= 1 and isinstance(s["recorded"], int)
+    assert result["n"] > 0 and 0.0 <= result["rank1"] <= result["any"] <= 1.0

@@ -29,19 +29,14 @@ def token_oracles(tokens_run: str, describer_run: str, split: str = "test") -> d
     ``generated``, ``recorded_posture``, ``recorded_codes``, ``recorded_length`` and ``recorded``
     (the recordings themselves)."""
     from m2l_l2m.analysis.generation import recorded_motions
-    from m2l_l2m.analysis.motion_stats import CycleCounter, compare_by_kind
-    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.analysis.motion_stats import compare_by_kind
+    from m2l_l2m.checkpoints import resolve_checkpoint_path
     from m2l_l2m.data.synthetic import attributes, semantic_accuracy
-    from m2l_l2m.evaluation.common import datamodule_for
-    from m2l_l2m.evaluation.l2m import synthetic_counts
     from m2l_l2m.lit.l2m_module import load_roundtrip_describer, reader_input
 
-    module = load_module(resolve_checkpoint_path(tokens_run), "l2m").eval()
+    module, dm, counter = load_synthetic_run(tokens_run)
     describer = load_roundtrip_describer(resolve_checkpoint_path(describer_run))
-    dm = datamodule_for(module.hparams.data_state["data_config"], {}, 64)
     position = {m: i for i, m in enumerate(dm.corpus.motion_ids)}
-    train_motions, train_kinds = recorded_motions(dm, "train")
-    counter = CycleCounter().fit(train_motions, train_kinds, synthetic_counts(dm.corpus, "train"))
     texts: dict[str, list[str]] = {name: [] for name in VARIANTS}
     pairs: dict[str, list[tuple[int, int]]] = {name: [] for name in VARIANTS}  # (named, read)
     motions: dict[str, list] = {name: [] for name in VARIANTS}
@@ -73,6 +68,21 @@ def token_oracles(tokens_run: str, describer_run: str, split: str = "test") -> d
         out[name]["velocity_ratio"] = {k: round(v["ratio"]["mean_abs_velocity"], 3)
                                        for k, v in sorted(by_kind.items()) if k != "all"}  # fmt: skip
     return out
+
+
+def load_synthetic_run(tokens_run: str) -> tuple[Any, Any, Any]:
+    """A token run's module (eval mode), its DataModule and the cycle counter fit on the recorded
+    training motions (as ``m2l-eval`` fits it)."""
+    from m2l_l2m.analysis.generation import recorded_motions
+    from m2l_l2m.analysis.motion_stats import CycleCounter
+    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.evaluation.common import datamodule_for
+    from m2l_l2m.evaluation.l2m import synthetic_counts
+
+    module = load_module(resolve_checkpoint_path(tokens_run), "l2m").eval()
+    dm = datamodule_for(module.hparams.data_state["data_config"], {}, 64)
+    train_motions, train_kinds = recorded_motions(dm, "train")
+    return module, dm, CycleCounter().fit(train_motions, train_kinds, synthetic_counts(dm.corpus, "train"))
 
 
 def repeat_summary(pairs: list[tuple[int, int]]) -> dict[str, Any]:

@@ -110,3 +110,43 @@ class Vocabulary:
     @classmethod
     def load(cls, path: str | Path) -> Vocabulary:
         return cls.from_json(Path(path).read_text(encoding="utf-8"))
+
+
+COUNT_NUMBERS = {"one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6, "seven": 7, "eight": 8,
+                 "nine": 9, "ten": 10}  # fmt: skip
+"""Number words that name a count before "times" ("three times")."""
+COUNT_ADVERBS = {"once": 1, "twice": 2, "thrice": 3}
+TIMES_WORDS = ("times", "time")
+
+
+def named_count(tokens: Sequence[str]) -> int | None:
+    """How often a tokenised sentence says a motion repeats: "once", "twice", "thrice", or a number
+    word or digits before "times"; the first one from the left; None where it names none.
+
+    >>> named_count(tokenize("A person waves 3 times with the left hand"))
+    3
+    """
+    for i, t in enumerate(tokens):
+        if t in COUNT_ADVERBS:
+            return COUNT_ADVERBS[t]
+        if t in TIMES_WORDS and i > 0:
+            value = _number(tokens[i - 1])
+            if value is not None:
+                return value
+    return None
+
+
+def _number(token: str) -> int | None:
+    if token in COUNT_NUMBERS:
+        return COUNT_NUMBERS[token]
+    return int(token) if token.isdigit() and len(token) <= 3 else None
+
+
+def count_lexicon(vocabulary: Vocabulary) -> dict[str, dict[int, int] | list[int]]:
+    """The ids of a vocabulary that :func:`named_count` reads: ``adverbs`` {id: count} ("twice"),
+    ``numbers`` {id: value} ("three", "3") and ``times`` [ids], so that a model can find the count
+    in word ids (:meth:`~m2l_l2m.models.l2m_tokens.TokenLanguageToMotion.named_counts`)."""
+    index = vocabulary.index
+    numbers = {i: v for w, i in index.items() if (v := _number(w)) is not None}
+    return {"adverbs": {index[w]: v for w, v in COUNT_ADVERBS.items() if w in index}, "numbers": numbers,
+            "times": [index[w] for w in TIMES_WORDS if w in index]}  # fmt: skip

@@ -46,7 +46,8 @@ def search_tokens(
         # the length the decoder paces itself by: the forced one, else the duration head's
         # (progress_input needs the duration head, TokenL2MConfig)
         totals = stop_at.float() if codes is not None else log_count.exp()
-        state = model.decoder.with_totals(state, totals)
+        named = model.named_counts(words) if model.cfg.count_input else None
+        state = model.decoder.with_totals(state, totals, named)
     args = (model.step, reorder_state, state, words.shape[0], cfg.width, cfg.max_length, SOS_ID, EOS_ID, PAD_ID)
     if cfg.strategy == "beam":
         return lean_beam_search(*args, cfg.length_penalty, min_length=min_length, stop_at=stop_at), posture

@@ -10,6 +10,7 @@ from torchmetrics import MeanMetric
 
 from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
 from m2l_l2m.data.datasets import MotionLanguageBatch
+from m2l_l2m.data.text import count_lexicon
 from m2l_l2m.decoding.config import TokenGenerationConfig
 from m2l_l2m.decoding.sampling_beam_search import SampledBeamResult
 from m2l_l2m.decoding.token_generate import search_tokens
@@ -89,7 +90,7 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
         posture = self.tokenizer.cfg.motion_features if self.tokenizer.cfg.posture else 0
         cfg = TokenL2MConfig(vocab_size=len(self.vocab), codes=self.tokenizer.cfg.codes, posture_features=posture,
                              **(net or {}))  # fmt: skip
-        self.model = TokenLanguageToMotion(cfg)
+        self.model = TokenLanguageToMotion(cfg, count_lexicon(self.vocab) if cfg.count_input else None)
         self.token_noise, self.head_weight = token_noise, head_weight
         self.roundtrip_every, self.roundtrip_max = roundtrip_every_n_epochs, roundtrip_max_sentences
         self.rt_bleu = RankedBleu(self.generation_config.width)

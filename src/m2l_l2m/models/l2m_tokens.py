@@ -44,6 +44,7 @@ class TokenL2MConfig:
     duration_head: bool = True  # predict the motion's log token count from the sentence context
     heads_encoder: bool = False  # the posture and duration heads read a sentence encoder of their own
     progress_input: bool = False  # the decoder reads how far it is into the motion's codes (needs duration_head)
+    count_input: bool = False  # ... and the phase of the count the sentence names (needs progress_input)
 
     def __post_init__(self) -> None:
         if self.attention_kind not in ATTENTION_KINDS:
@@ -54,6 +55,8 @@ class TokenL2MConfig:
                 raise ConfigError(f"model.net.{name} must be positive, got {getattr(self, name)}")
         if self.progress_input and not self.duration_head:
             raise ConfigError("model.net.progress_input needs model.net.duration_head (generation needs a length)")
+        if self.count_input and not self.progress_input:
+            raise ConfigError("model.net.count_input needs model.net.progress_input (both pace by the length)")
 
     @property
     def token_vocab_size(self) -> int:
@@ -71,7 +74,7 @@ class TokenL2MConfig:
                          decoder_layers=self.decoder_layers, decoder_units=self.decoder_units,
                          embedding_size=self.token_embedding_size, dropout=self.decoder_dropout,
                          attention=self.attention, attention_kind=self.attention_kind,
-                         progress_input=self.progress_input)  # fmt: skip
+                         progress_input=self.progress_input, count_input=self.count_input)  # fmt: skip
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -120,11 +123,28 @@ def _head(inputs: int, units: int, outputs: int) -> nn.Sequential:
 
 
 class TokenLanguageToMotion(nn.Module):
-    """Sentence encoder and discrete token decoder."""
+    """Sentence encoder and discrete token decoder.
 
-    def __init__(self, cfg: TokenL2MConfig) -> None:
+    :param count_lexicon: with ``cfg.count_input``, the word ids that name a count
+        (:func:`~m2l_l2m.data.text.count_lexicon`), read by :meth:`named_counts`.
+    """
+
+    def __init__(self, cfg: TokenL2MConfig, count_lexicon: dict | None = None) -> None:
         super().__init__()
         self.cfg = cfg
+        if cfg.count_input and count_lexicon is None:
+            raise ConfigError("model.net.count_input needs the vocabulary's count words (count_lexicon)")
+        adverbs, numbers = torch.zeros(cfg.vocab_size), torch.zeros(cfg.vocab_size)
+        times = torch.zeros(cfg.vocab_size, dtype=torch.bool)
+        for i, v in (count_lexicon or {}).get("adverbs", {}).items():
+            adverbs[int(i)] = v
+        for i, v in (count_lexicon or {}).get("numbers", {}).items():
+            numbers[int(i)] = v
+        times[list((count_lexicon or {}).get("times", []))] = True
+        # derived from the vocabulary each time the model is built: not in the state dict
+        self.register_buffer("count_adverbs", adverbs, persistent=False)
+        self.register_buffer("count_numbers", numbers, persistent=False)
+        self.register_buffer("count_times", times, persistent=False)
         self.encoder = SentenceEncoder(cfg.sentence_config())
         self.decoder = WordDecoder(cfg.decoder_config())
         context = 2 * cfg.encoder_units
@@ -139,12 +159,14 @@ class TokenLanguageToMotion(nn.Module):
     ) -> TokenOutputs:  # fmt: skip
         """Teacher-forced outputs for ``tokens_in`` [B, L] (SOS t_1 ... t_{L-1}) of motions of
         ``counts`` [B] codes (needed with the progress input)."""
+        named = self.named_counts(words) if self.cfg.count_input else None
+        memory = None
         if self.decoder.attention is None:
             context = self.encoder(words, word_lengths)
-            logits = self.decoder(tokens_in, context, totals=counts)[0]
         else:
             context, values, mask = self.encoder.encode(words, word_lengths)
-            logits = self.decoder(tokens_in, context, memory=self.decoder.memory(values, mask), totals=counts)[0]
+            memory = self.decoder.memory(values, mask)
+        logits = self.decoder(tokens_in, context, memory=memory, totals=counts, counts=named)[0]
         return TokenOutputs(logits, *self.predict(self.heads_context(words, word_lengths, context)))
 
     def heads_context(self, words: torch.Tensor, word_lengths: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
@@ -168,6 +190,15 @@ class TokenLanguageToMotion(nn.Module):
             context, values, mask = self.encoder.encode(words, word_lengths)
             state = self.decoder.start(context, self.decoder.memory(values, mask))
         return state, self.heads_context(words, word_lengths, context)
+
+    def named_counts(self, words: torch.Tensor) -> torch.Tensor:
+        """The count each sentence [B, L] (word ids) names, as :func:`~m2l_l2m.data.text.named_count`
+        reads it from its words: [B] float, 0 where it names none."""
+        candidates = self.count_adverbs[words]
+        before_times = self.count_numbers[words[:, :-1]] * self.count_times[words[:, 1:]]  # at "times"
+        candidates[:, 1:] = torch.where(candidates[:, 1:] > 0, candidates[:, 1:], before_times)
+        first = (candidates > 0).int().argmax(dim=1, keepdim=True)  # the first from the left
+        return candidates.gather(1, first)[:, 0]
 
     def step(self, tokens: torch.Tensor, state: DecodingState) -> tuple[torch.Tensor, DecodingState]:
         """Log-probabilities [N, V] of the token after ``tokens`` [N]."""

@@ -14,7 +14,7 @@ from torch import nn
 from m2l_l2m.errors import ConfigError
 from m2l_l2m.models.attention import ATTENTION_KINDS, Attention, Memory, length_mask
 from m2l_l2m.models.bigru import bidirectional_gru
-from m2l_l2m.models.steps import progress_features
+from m2l_l2m.models.steps import count_phase_features, progress_features
 
 
 @dataclass(frozen=True)
@@ -32,15 +32,23 @@ class M2LConfig:
     attention: bool = False  # the paper has none: its future work
     attention_kind: str = "luong"  # or "bahdanau"
     progress_input: bool = False  # the decoder also reads t / N and (N - t) / N (the token model; N: its codes)
+    count_input: bool = False  # ... and the phase of the sentence's named count over N (needs progress_input)
 
     def __post_init__(self) -> None:
         if self.attention_kind not in ATTENTION_KINDS:
             raise ConfigError(f"model.net.attention_kind must be one of {', '.join(ATTENTION_KINDS)}, "
                              f"got {self.attention_kind!r}")  # fmt: skip
+        if self.count_input and not self.progress_input:
+            raise ConfigError("model.net.count_input needs model.net.progress_input (both pace by the length)")
 
     @property
     def context_size(self) -> int:
         return 2 * self.encoder_units
+
+    @property
+    def step_extras(self) -> int:
+        """Inputs a decoder step reads beside the token and the context (the progress, the count's phase)."""
+        return (PROGRESS_FEATURES if self.progress_input else 0) + (COUNT_FEATURES if self.count_input else 0)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -48,6 +56,8 @@ class M2LConfig:
 
 PROGRESS_FEATURES = 2
 """Inputs the progress adds to a decoder step (:func:`~m2l_l2m.models.steps.progress_features`)."""
+COUNT_FEATURES = 3
+"""Inputs the named count adds (:func:`~m2l_l2m.models.steps.count_phase_features`)."""
 
 
 class MotionEncoder(nn.Module):
@@ -87,13 +97,15 @@ class WordDecoder(nn.Module):
     With ``progress_input`` each step also reads how far it is into a sequence of known length N
     (:func:`~m2l_l2m.models.steps.progress_features` of t tokens emitted: t / N, (N - t) / N), as
     the mixture-density decoder's progress input: the token model's N is the number of codes, the
-    recording's in training, the duration head's prediction in generation.
+    recording's in training, the duration head's prediction in generation. With ``count_input`` it
+    also reads the phase of the count its sentence names, spread over N
+    (:func:`~m2l_l2m.models.steps.count_phase_features`).
     """
 
     def __init__(self, cfg: M2LConfig) -> None:
         super().__init__()
         self.cfg = cfg
-        step_input = cfg.embedding_size + cfg.context_size + (PROGRESS_FEATURES if cfg.progress_input else 0)
+        step_input = cfg.embedding_size + cfg.context_size + cfg.step_extras
         self.embedding = nn.Embedding(cfg.vocab_size, cfg.embedding_size)
         self.layers = nn.ModuleList(
             nn.GRU(step_input + (cfg.decoder_units if i > 0 else 0), cfg.decoder_units, batch_first=True)
@@ -118,7 +130,7 @@ class WordDecoder(nn.Module):
 
     def forward(
         self, words: torch.Tensor, context: torch.Tensor, state: torch.Tensor | None = None,
-        memory: Memory | None = None, totals: torch.Tensor | None = None,
+        memory: Memory | None = None, totals: torch.Tensor | None = None, counts: torch.Tensor | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor]:  # fmt: skip
         """Logits for the next word after each input word.
 
@@ -128,9 +140,10 @@ class WordDecoder(nn.Module):
         :param memory: the encoder outputs to attend to (needed with attention).
         :param totals: [B] each sequence's length N without SOS and EOS (needed with the progress
             input; input i has emitted i tokens).
+        :param counts: [B] each sentence's named count, 0 where none (needed with the count input).
         :return: (logits [B, L, V], new state [layers, B, units]).
         """
-        outputs, states = self._layers(words, context, state, totals)
+        outputs, states = self._layers(words, context, state, totals, counts)
         if self.attention is not None:
             if memory is None:
                 raise ValueError("a decoder with attention needs the encoder's outputs (memory)")
@@ -140,18 +153,20 @@ class WordDecoder(nn.Module):
         return logits, states
 
     def _layers(
-        self, words: torch.Tensor, context: torch.Tensor, state: torch.Tensor | None, totals: torch.Tensor | None
-    ) -> tuple[list[torch.Tensor], torch.Tensor]:
+        self, words: torch.Tensor, context: torch.Tensor, state: torch.Tensor | None, totals: torch.Tensor | None,
+        counts: torch.Tensor | None,
+    ) -> tuple[list[torch.Tensor], torch.Tensor]:  # fmt: skip
         """Each layer's outputs [B, L, units] (after dropout) and the new state [layers, B, units]."""
         b, steps = words.shape
         if state is None:
             state = self.initial_state(b, words.device)
         parts = [self.dropout(self.embedding(words)), context.unsqueeze(1).expand(b, steps, context.shape[-1])]
-        if self.cfg.progress_input:
+        if self.cfg.step_extras:
             if totals is None:
                 raise ValueError("a decoder with the progress input needs each sequence's length (totals)")
             emitted = torch.arange(steps, device=words.device, dtype=context.dtype)[None, :].expand(b, steps)
-            parts.append(progress_features(emitted, totals.to(context)[:, None].expand(b, steps)))
+            per_step = lambda t: None if t is None else t.to(context)[:, None].expand(b, steps)  # noqa: E731
+            parts.append(self._extras(emitted, per_step(totals), per_step(counts)))
         step_input = torch.cat(parts, dim=-1)
         outputs, states, below = [], [], None
         for i, layer in enumerate(self.layers):
@@ -179,26 +194,40 @@ class WordDecoder(nn.Module):
         hidden = self.initial_state(context.shape[0], context.device)
         return DecodingState(hidden, torch.stack(context_proj), token_proj, memory)
 
-    def with_totals(self, state: DecodingState, totals: torch.Tensor) -> DecodingState:
+    def with_totals(
+        self, state: DecodingState, totals: torch.Tensor, counts: torch.Tensor | None = None
+    ) -> DecodingState:
         """A state from :meth:`start` whose rows [N] go towards ``totals`` [N] tokens (the progress
-        input's N; float, need not be whole): nothing emitted yet."""
+        input's N; float, need not be whole), with the sentences' named ``counts`` [N] (0: none;
+        for the count input): nothing emitted yet."""
         totals = totals.to(state.hidden)
-        return state._replace(elapsed=torch.zeros_like(totals), total=totals)
+        counts = None if counts is None else counts.to(state.hidden)
+        return state._replace(elapsed=torch.zeros_like(totals), total=totals, counts=counts)
+
+    def _extras(self, elapsed: torch.Tensor, total: torch.Tensor, counts: torch.Tensor | None) -> torch.Tensor:
+        """The step's inputs beside token and context, [..., step_extras], from [...] tensors."""
+        extras = [progress_features(elapsed, total)] if self.cfg.progress_input else []
+        if self.cfg.count_input:
+            if counts is None:
+                raise ValueError("a decoder with the count input needs each sentence's named count (counts)")
+            extras.append(count_phase_features(elapsed, total, counts))
+        return torch.cat(extras, dim=-1)
 
     def step(self, tokens: torch.Tensor, state: DecodingState) -> tuple[torch.Tensor, DecodingState]:
         """One step of the search (no dropout): log-probabilities [N, V] of the token after ``tokens`` [N]."""
         hidden, context_proj, token_proj, memory = state[:4]
-        units, start = self.cfg.decoder_units, self.cfg.embedding_size + self.cfg.context_size
-        progress = None
-        if self.cfg.progress_input:
+        units, extra = self.cfg.decoder_units, self.cfg.step_extras
+        start = self.cfg.embedding_size + self.cfg.context_size
+        extras = None
+        if extra:
             if state.total is None:
                 raise ValueError("a decoder with the progress input needs its state's totals (with_totals)")
-            progress = progress_features(state.elapsed, state.total)
+            extras = self._extras(state.elapsed, state.total, state.counts)
         new_hidden, below = [], None
         for i, layer in enumerate(self.layers):
             gi = token_proj[i].index_select(0, tokens) + context_proj[i]
-            if progress is not None:
-                gi = gi + progress @ layer.weight_ih_l0[:, start : start + PROGRESS_FEATURES].t()
+            if extras is not None:
+                gi = gi + extras @ layer.weight_ih_l0[:, start : start + extra].t()
             if below is not None:
                 gi = gi + below @ layer.weight_ih_l0[:, -units:].t()
             h = hidden[i]
@@ -216,7 +245,8 @@ class WordDecoder(nn.Module):
             features = [*new_hidden, attended]
         logits = self.output(torch.cat(features, dim=-1))
         elapsed = None if state.elapsed is None else state.elapsed + 1
-        new_state = DecodingState(torch.stack(new_hidden), context_proj, token_proj, memory, elapsed, state.total)
+        new_state = DecodingState(torch.stack(new_hidden), context_proj, token_proj, memory, elapsed, state.total,
+                                  state.counts)  # fmt: skip
         return torch.log_softmax(logits.float(), dim=-1), new_state
 
 
@@ -249,7 +279,7 @@ class MotionToLanguage(nn.Module):
             raise ValueError("this model has no attention (model.net.attention=false)")
         context, values, mask = self.encoder.encode(motion, motion_lengths)
         memory = self.decoder.memory(values, mask)
-        outputs, _ = self.decoder._layers(words_in, context, None, None)
+        outputs, _ = self.decoder._layers(words_in, context, None, None, None)
         return self.decoder.attention(outputs[-1], memory.keys, memory.values, memory.mask)[1]
 
     def step(self, tokens: torch.Tensor, state: DecodingState) -> tuple[torch.Tensor, DecodingState]:
@@ -274,7 +304,7 @@ class DecodingState(NamedTuple):
     each layer's input projection; :ivar token_proj: per layer [V, 3*units], shared by all rows;
     :ivar memory: the attention's memory, rows [N, ...], or None without attention;
     :ivar elapsed: [N] tokens emitted and :ivar total: [N] the sequence's length, for the progress
-    input (else None).
+    input (else None); :ivar counts: [N] the sentences' named counts (0: none), for the count input.
     """
 
     hidden: torch.Tensor
@@ -283,6 +313,7 @@ class DecodingState(NamedTuple):
     memory: Memory | None = None
     elapsed: torch.Tensor | None = None
     total: torch.Tensor | None = None
+    counts: torch.Tensor | None = None
 
 
 def reorder_state(state: DecodingState, index: torch.Tensor) -> DecodingState:
@@ -291,7 +322,8 @@ def reorder_state(state: DecodingState, index: torch.Tensor) -> DecodingState:
     memory = state.memory.select(index) if state.memory is not None else None
     pick = lambda t: None if t is None else t.index_select(0, index)  # noqa: E731
     return DecodingState(state.hidden.index_select(1, index), state.context_proj.index_select(1, index),
-                         state.token_proj, memory, pick(state.elapsed), pick(state.total))  # fmt: skip
+                         state.token_proj, memory, pick(state.elapsed), pick(state.total),
+                         pick(state.counts))  # fmt: skip
 
 
 def masked_cross_entropy(logits: torch.Tensor, targets: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:

@@ -46,3 +46,11 @@ def progress_features(elapsed: torch.Tensor, total: torch.Tensor) -> torch.Tenso
     """[t / L, (L - t) / L] for steps done t and length L (both [...], in steps): [..., 2]."""
     total = total.clamp(min=1)
     return torch.stack([elapsed / total, (total - elapsed) / total], dim=-1)
+
+
+def count_phase_features(elapsed: torch.Tensor, total: torch.Tensor, counts: torch.Tensor) -> torch.Tensor:
+    """Where a motion that repeats ``counts`` times, spread evenly over its length L, is after t
+    steps: [sin 2 pi phi, cos 2 pi phi, named] with phi = counts * t / L and named 1 where a count
+    is named (counts > 0; 0 gives [0, 1, 0]). All inputs [...]: [..., 3]."""
+    phase = 2 * torch.pi * counts * elapsed / total.clamp(min=1)
+    return torch.stack([torch.sin(phase), torch.cos(phase), (counts > 0).to(phase)], dim=-1)

@@ -12,7 +12,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from m2l_l2m.data.synthetic.spec import MotionSpec
-from m2l_l2m.data.text import spelling_corrections, tokenize
+from m2l_l2m.data.text import named_count, spelling_corrections, tokenize
 
 SUBJECTS = ("a person", "a human", "someone", "the subject", "a man", "a woman", "the person", "somebody")
 PRONOUNS = ("the", "his", "her", "their")
@@ -176,23 +176,8 @@ def attributes(sentence: str) -> dict[str, str | int | None]:
     else:
         out["side"] = lateral
     out["speed"] = next((SPEED_LEXICON[t] for t in tokens if t in SPEED_LEXICON), None)
-    out["count"] = _count(tokens)
+    out["count"] = named_count(tokens)
     return out
-
-
-def _count(tokens: Sequence[str]) -> int | None:
-    for i, t in enumerate(tokens):
-        if t == "once":
-            return 1
-        if t == "twice":
-            return 2
-        if t in ("times", "time") and i > 0:
-            prev = tokens[i - 1]
-            if prev in NUMBER_WORDS:
-                return NUMBER_WORDS[prev]
-            if prev.isdigit():
-                return int(prev)
-    return None
 
 
 def semantic_accuracy(
