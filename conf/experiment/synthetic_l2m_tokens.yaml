@@ -16,6 +16,9 @@ data:
   train_offsets: [0, 5]
 model:
   token_noise: 0.2        # T2M-GPT's corruption of the teacher-forced codes: kinds 92.5 -> 97.7 % (seed 7: 91.5 -> 98.1 %; docs/experiments.md)
+  net:
+    progress_input: true  # with count_input: counts 31.7 -> 38.0 % over four seeds (3 of 4 up), speed 11.25 -> 12.0 kinds (docs/experiments.md)
+    count_input: true
 trainer:
   max_epochs: 15
 roundtrip:
