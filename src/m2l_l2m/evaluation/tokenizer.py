@@ -68,8 +68,9 @@ def evaluate_tokenizer(cfg: DictConfig, out_dir: Path, device: torch.device) -> 
         value, used = perplexity(codes[None], torch.tensor([codes.numel()]), size)
         results["reconstruction"][split] = errors.summary()
         results["codebook"][split] = {"used": used, "perplexity": value, "tokens": int(codes.numel())}
-        kinds = _kinds(dm, pairs["ids"])
-        if kinds is not None:
+        truths = _truths(dm, pairs["ids"])
+        if truths is not None:
+            kinds = [t["kind"] for t in truths]
             results["velocity_by_kind"][split] = _velocity_by_kind(pairs["rebuilt"], pairs["recorded"], kinds)
         if describer is not None:
             results["describer_bleu"][split] = {"recorded": recorded_bleu.compute(), "rebuilt": rebuilt_bleu.compute()}
@@ -81,11 +82,12 @@ def evaluate_tokenizer(cfg: DictConfig, out_dir: Path, device: torch.device) -> 
     return results
 
 
-def _kinds(dm: Any, motion_ids: list[str]) -> list[str] | None:
-    """The synthetic corpus's true kind of each motion; None on a corpus without them."""
+def _truths(dm: Any, motion_ids: list[str]) -> list[dict[str, Any]] | None:
+    """The synthetic corpus's truths (kind, side, direction, ...) of each motion; None on a corpus
+    without them."""
     position = {m: i for i, m in enumerate(dm.corpus.motion_ids)}
     truths = [dm.corpus.meta[position[m]].get("synthetic") for m in motion_ids]
-    return None if not truths or any(t is None for t in truths) else [t["kind"] for t in truths]
+    return None if not truths or any(t is None for t in truths) else truths
 
 
 def _velocity_by_kind(rebuilt: list, recorded: list, kinds: list[str]) -> dict[str, Any]:
@@ -101,10 +103,8 @@ def _semantics(dm: Any, motion_ids: list[str], rank1: dict[str, list[str]]) -> d
     """On the synthetic corpus: what the describer's rank-1 descriptions of the recorded and of the
     reconstructed motions ``motion_ids`` name right (kind, side, direction, ...): where the
     tokenizer loses what."""
-    corpus = dm.corpus
-    position = {m: i for i, m in enumerate(corpus.motion_ids)}
-    truths = [corpus.meta[position[m]].get("synthetic") for m in motion_ids]
-    if not truths or any(t is None for t in truths):
+    truths = _truths(dm, motion_ids)
+    if truths is None:
         return None
     from m2l_l2m.data.synthetic import semantic_accuracy
 
