@@ -63,3 +63,53 @@ def test_the_cycle_counter_learns_each_kinds_joint_and_crossings():
     result = count_fidelity(counter, [jump(2), jump(1), jump(3)], [2, 3, None], ["jump"] * 3, recorded,
                             ["jump"] * 4, [1, 2, 3, 4])  # fmt: skip
     assert result == {"generated": 0.5, "n": 2, "recorded": 1.0, "n_recorded": 4}
+
+
+def _from_rest(cycles: int, steps: int = 60, rest: int = 8) -> np.ndarray:
+    """A sine of ``cycles`` periods that starts at rest and rises, between two still rests: [steps]."""
+    x = np.zeros(steps)
+    x[rest : steps - rest] = np.sin(2 * np.pi * cycles * np.arange(steps - 2 * rest) / (steps - 2 * rest))
+    return x
+
+
+def test_count_cycles_options_for_a_rise_from_rest_and_a_fast_wave():
+    from m2l_l2m.analysis.motion_stats import count_cycles
+
+    for cycles in (1, 3, 4):
+        motion = _from_rest(cycles)[:, None]
+        assert count_cycles(motion, 0, smooth=1) == cycles - 1  # the first rise has no dip before it
+        assert count_cycles(motion, 0, smooth=1, start_below=True) == cycles
+    fast = -np.cos(2 * np.pi * np.arange(40) / 3.3)[:, None]  # a wave of 3.3 steps a period
+    assert count_cycles(fast, 0, smooth=1) == 12
+    assert count_cycles(fast, 0) < 12  # the 3-step average smooths it away
+
+
+def test_the_cycle_counter_reads_a_one_sided_kind_on_the_side_that_moves():
+    from m2l_l2m.analysis.motion_stats import CycleCounter
+    from m2l_l2m.data.joints import KITML_JOINTS_SHORT
+
+    left, right = KITML_JOINTS_SHORT.index("LSz"), KITML_JOINTS_SHORT.index("RSz")
+
+    def wipe(cycles: int, joint: int) -> np.ndarray:
+        m = np.zeros((60, 48))  # the 44 joints and a root block
+        m[:, joint] = _from_rest(cycles)
+        return m
+
+    recorded = [wipe(c, j) for c in (1, 2, 3, 4) for j in (left, right)]
+    counter = CycleCounter(candidates=2).fit(recorded, ["wipe"] * 8, [1, 1, 2, 2, 3, 3, 4, 4])
+    assert counter.fit_accuracy["wipe"] == 1.0 and counter.rules["wipe"].start_below
+    assert [counter.count(wipe(5, j), "wipe") for j in (left, right)] == [5, 5]
+    one_side_only = CycleCounter(candidates=2)
+    one_side_only.partners = np.arange(48)  # as if the columns had no sides
+    one_side_only.rules = counter.rules
+    assert {one_side_only.count(wipe(5, j), "wipe") for j in (left, right)} == {0, 5}
+
+
+def test_the_cycle_counter_rounds_halves_up():
+    from m2l_l2m.analysis.motion_stats import CycleCounter, CycleRule
+
+    counter = CycleCounter()
+    counter.partners = np.arange(1)
+    counter.rules["jump"] = CycleRule(joint=0, per=2, smooth=1, hysteresis=0.3, start_below=False)
+    five = -np.cos(2 * np.pi * 5 * np.arange(50) / 50)[:, None]  # five crossings
+    assert counter.count(five, "jump") == 3  # 2.5 -> 3, where round() gives 2

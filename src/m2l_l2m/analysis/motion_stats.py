@@ -1,11 +1,17 @@
 """Statistics that tell a generated motion from a recorded one: duration, per-joint temporal spread,
-speed and the dominant frequency of the moving joints; compared per motion kind. NumPy only."""
+speed and the dominant frequency of the moving joints, compared per motion kind; and the cycle
+counter that reads how often a motion repeats. NumPy arrays in and out."""
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
+
+from m2l_l2m.data.joints import KITML_JOINTS, NUM_JOINTS
+from m2l_l2m.data.mirror import mirror_columns
 
 RATE_HZ = 10.0
 MOVING_JOINTS = 8  # per kind, the joints with the largest temporal std in the recorded motions
@@ -76,17 +82,22 @@ def compare_by_kind(
     return out
 
 
-def count_cycles(motion: np.ndarray, joint: int, hysteresis: float = 0.3) -> int:
+def count_cycles(
+    motion: np.ndarray, joint: int, hysteresis: float = 0.3, smooth: int = 3, start_below: bool = False
+) -> int:
     """How many times a motion [T, J] repeats, read from one joint's curve: the upward crossings of
-    its mean (after a 3-step moving average) with hysteresis, so that a crossing counts only after
-    the curve went ``hysteresis`` of its std below the mean and then as far above it."""
+    its mean (after a ``smooth``-step moving average, 1 for none) with hysteresis, so that a crossing
+    counts only after the curve went ``hysteresis`` of its std below the mean and then as far above
+    it. With ``start_below`` the curve counts as below before its first step, so that a repetition
+    that starts at the mean and rises (a sine from rest) counts too."""
     x = np.asarray(motion, dtype=np.float64)[:, joint]
     if x.shape[0] < 3:
         return 0
-    x = np.convolve(x, np.ones(3) / 3, mode="same")[1:-1]
+    if smooth > 1:
+        x = np.convolve(x, np.ones(smooth) / smooth, mode="same")[1:-1]
     x = x - x.mean()
     band = hysteresis * (x.std() + 1e-9)
-    cycles, below = 0, False
+    cycles, below = 0, start_below
     for value in x:
         if value < -band:
             below = True
@@ -95,17 +106,47 @@ def count_cycles(motion: np.ndarray, joint: int, hysteresis: float = 0.3) -> int
     return cycles
 
 
-class CycleCounter:
-    """Reads how often a motion of a kind repeats: per kind, the joint (among its most moving) and
-    the number of mean crossings per repetition that :func:`count_cycles` reads best on recorded
-    motions whose counts are known. Fit on the training split, it is a judge like the kind judge."""
+@dataclass(frozen=True)
+class CycleRule:
+    """How :class:`CycleCounter` reads one kind: :func:`count_cycles` on ``joint`` (or on the same
+    joint of the other side, where that one moves more in the motion), ``per`` crossings a repetition."""
 
-    def __init__(self, candidates: int = 4) -> None:
+    joint: int
+    per: int
+    smooth: int
+    hysteresis: float
+    start_below: bool
+
+
+def side_partners(columns: int) -> np.ndarray:
+    """[columns] the column of the same joint on the other side, for motions whose columns start with
+    the 44 MMM joints in release order (further columns, the root block, and the body's middle
+    joints are their own partners; fewer than 44 columns: every column its own)."""
+    partners = np.arange(columns)
+    if columns >= NUM_JOINTS:
+        partners[:NUM_JOINTS] = mirror_columns(KITML_JOINTS)[0]
+    return partners
+
+
+class CycleCounter:
+    """Reads how often a motion of a kind repeats: per kind, the :class:`CycleRule` (a joint among
+    its most moving, the crossings per repetition, the smoothing, the hysteresis, where a curve
+    starts) that reads best the recorded training motions whose counts are known. A one-sided kind
+    (a wave with the left hand or the right) is read on the side that moves more in each motion. Fit
+    on the training split, it is a judge like the kind judge."""
+
+    SMOOTHING = (1, 3)
+    HYSTERESIS = (0.1, 0.2, 0.3, 0.5)
+
+    def __init__(self, candidates: int = 8) -> None:
         self.candidates = candidates
-        self.rules: dict[str, tuple[int, int]] = {}  # kind -> (joint, crossings per repetition)
+        self.rules: dict[str, CycleRule] = {}
         self.fit_accuracy: dict[str, float] = {}
+        self.partners = np.zeros(0, dtype=np.int64)
 
     def fit(self, motions: Sequence[np.ndarray], kinds: Sequence[str], counts: Sequence[int | None]) -> CycleCounter:
+        if motions:
+            self.partners = side_partners(np.asarray(motions[0]).shape[1])
         for kind in sorted(set(kinds)):
             same = [m for m, k in zip(motions, kinds) if k == kind]
             known = [(m, c) for m, k, c in zip(motions, kinds, counts) if k == kind and c is not None]
@@ -113,19 +154,32 @@ class CycleCounter:
                 continue
             scored = []
             for joint in moving_joints(same, self.candidates):
-                for per in (1, 2):
-                    hits = np.mean([round(count_cycles(m, joint) / per) == c for m, c in known])
-                    scored.append((float(hits), -per, joint))
-            hits, per, joint = max(scored)
-            self.rules[kind], self.fit_accuracy[kind] = (joint, -per), hits
+                for per, smooth, hysteresis, start_below in itertools.product(
+                    (1, 2), self.SMOOTHING, self.HYSTERESIS, (False, True)
+                ):
+                    rule = CycleRule(joint, per, smooth, hysteresis, start_below)
+                    hits = float(np.mean([self._read(m, rule) == c for m, c in known]))
+                    # ties go to the rule least moved by jitter: fewer crossings a repetition, more smoothing,
+                    # a wider band
+                    scored.append((hits, -per, smooth, hysteresis, joint, start_below, rule))
+            best = max(scored, key=lambda s: s[:6])
+            self.rules[kind], self.fit_accuracy[kind] = best[-1], best[0]
         return self
 
     def count(self, motion: np.ndarray, kind: str) -> int | None:
         """The repetitions of a motion of ``kind``; None for a kind the counter was not fit on."""
         if kind not in self.rules:
             return None
-        joint, per = self.rules[kind]
-        return round(count_cycles(motion, joint) / per)
+        return self._read(motion, self.rules[kind])
+
+    def _read(self, motion: np.ndarray, rule: CycleRule) -> int:
+        x = np.asarray(motion)
+        joint = rule.joint
+        partner = int(self.partners[joint]) if joint < len(self.partners) else joint
+        if partner != joint and x[:, partner].std() > x[:, joint].std():
+            joint = partner
+        crossings = count_cycles(x, joint, rule.hysteresis, rule.smooth, rule.start_below)
+        return int(np.floor(crossings / rule.per + 0.5))  # halves up (round() takes 2.5 to 2)
 
 
 def count_fidelity(
