@@ -119,3 +119,17 @@ def test_count_samples_reads_every_sample_at_the_recordings_length(tokens_run):
     for s in result["sentences"]:
         assert len(s["samples"]) == width and s["named"] >= 1 and isinstance(s["recorded"], int)
     assert result["n"] > 0 and 0.0 <= result["rank1"] <= result["any"] <= 1.0
+
+
+def test_counter_check_reads_the_recordings_of_each_split(tokens_run):
+    from m2l_l2m.analysis.counter_check import counter_check, main
+
+    result = counter_check(str(tokens_run), ("train", "test"))
+    assert set(result) == {"rules", "train", "test"} and result["rules"]
+    for split in ("train", "test"):
+        r = result[split]
+        assert r["n"] == sum(n for n, _ in r["kinds"].values()) > 0
+        weighted = sum(n * share for n, share in r["kinds"].values()) / r["n"]
+        assert abs(weighted - r["right"]) < 1e-2 and 0.0 <= r["right"] <= 1.0
+    assert set(next(iter(result["rules"].values()))) == {"joint", "per", "smooth", "hysteresis", "start_below"}
+    assert main([]) == 2

@@ -1,0 +1,56 @@
+"""How well the cycle counter reads recordings, whose true counts the generator knows: the ceiling of
+every count figure (``count_fidelity``, ``token_oracles``, ``count_samples``).
+
+    python -m m2l_l2m.analysis.counter_check <l2m or l2m_tokens run> [split ...]
+
+The counter is fit on the run's recorded training motions, as ``m2l-eval`` fits it; then it reads
+each split's recorded motions that have a count. Synthetic corpus only.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+from typing import Any
+
+
+def counter_check(run: str, splits: tuple[str, ...] = ("train", "val", "test")) -> dict[str, Any]:
+    """``{"rules": {kind: the counter's rule}, split: {"n", "right" (share), "kinds": {kind: [n,
+    share]}}}`` for each split."""
+    from m2l_l2m.analysis.generation import recorded_motions
+    from m2l_l2m.analysis.token_oracles import load_synthetic_run
+    from m2l_l2m.evaluation.l2m import synthetic_counts
+
+    _, dm, counter = load_synthetic_run(run)
+    out: dict[str, Any] = {"rules": {k: dataclasses.asdict(r) for k, r in counter.rules.items()}}
+    for split in splits:
+        motions, kinds = recorded_motions(dm, split)
+        hits: dict[str, list[bool]] = {}
+        for motion, kind, count in zip(motions, kinds, synthetic_counts(dm.corpus, split)):
+            if count is not None and kind in counter.rules:
+                hits.setdefault(kind, []).append(counter.count(motion, kind) == count)
+        every = [h for row in hits.values() for h in row]
+        out[split] = {
+            "n": len(every),
+            "right": sum(every) / len(every) if every else None,
+            "kinds": {k: [len(v), round(sum(v) / len(v), 3)] for k, v in sorted(hits.items())},
+        }
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    if not args:
+        print("usage: python -m m2l_l2m.analysis.counter_check RUN [SPLIT ...]", file=sys.stderr)
+        return 2
+    result = counter_check(args[0], tuple(args[1:]) or ("train", "val", "test"))
+    print(json.dumps(result, indent=1))
+    for split, r in result.items():
+        if split != "rules":
+            print(f"{split:>5}: {r['right']:.1%} of {r['n']} recordings read right" if r["n"] else f"{split}: none")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
