@@ -238,14 +238,14 @@ def test_generation_settings_are_checked_when_built():
         TokenGenerationConfig().replace(width=0)
 
 
-def _count_model(seed: int = 11):
+def _count_model(seed: int = 11, span_input: bool = False):
     from m2l_l2m.data.text import Vocabulary, count_lexicon
 
     vocab = Vocabulary(["PAD", "SOS", "EOS", "UNK", "a", "twice", "three", "times", "waves"])
     torch.manual_seed(seed)
     cfg = TokenL2MConfig(vocab_size=len(vocab), codes=6, encoder_units=8, embedding_size=8, decoder_units=16,
                          token_embedding_size=8, posture_features=3, progress_input=True,
-                         count_input=True)  # fmt: skip
+                         count_input=True, span_input=span_input)  # fmt: skip
     return TokenLanguageToMotion(cfg, count_lexicon(vocab)).eval(), vocab
 
 
@@ -296,3 +296,65 @@ def test_count_phase_features_exact_values():
     )
     torch.testing.assert_close(out, torch.tensor([[0.0, 1.0, 1.0], [0.0, -1.0, 1.0], [0.0, 1.0, 0.0]]), atol=1e-6,
                                rtol=0)  # fmt: skip
+
+
+def test_count_phase_features_over_the_action_span():
+    from m2l_l2m.models.steps import count_phase_features
+
+    elapsed = torch.tensor([0.0, 2.0, 3.0, 4.0, 7.0])
+    span = torch.tensor([2.0, 6.0]).expand(5, 2)  # the action: steps 2 to 6 of 8
+    out = count_phase_features(elapsed, torch.full((5,), 8.0), torch.full((5,), 2.0), span)
+    expected = torch.tensor([[0.0, 1.0, 1.0], [0.0, 1.0, 1.0], [0.0, -1.0, 1.0], [0.0, 1.0, 1.0], [0.0, 1.0, 1.0]])
+    torch.testing.assert_close(out, expected, atol=1e-6, rtol=0)  # still before 2 and after 6, two cycles in 4
+
+
+def test_action_span_finds_the_moving_frames_between_rests():
+    from m2l_l2m.models.steps import action_span
+
+    frames = torch.zeros(3, 24, 2)
+    frames[0, 6:14, 0] = torch.tensor([1.0, -1.0] * 4)  # moves from frame 6 to 14, padded after 20
+    frames[2, :, 1] = torch.linspace(0, 1, 24)  # moves all the time
+    lengths = torch.tensor([20, 12, 24])
+    spans = action_span(frames, lengths)
+    assert spans[1].tolist() == [0.0, 12.0]  # still: all action
+    assert spans[2].tolist() == [0.0, 24.0]
+    assert 4.0 <= spans[0, 0] <= 6.0 and 14.0 <= spans[0, 1] <= 16.0  # the 3-frame average widens it by one
+    assert action_span(frames, lengths, stride=4)[0].tolist() == [(spans[0, 0] // 4).item(), 4.0]
+    assert action_span(frames, lengths, stride=4)[1].tolist() == [0.0, 3.0]
+
+
+def test_with_the_span_input_steps_equal_teacher_forcing_and_the_search_uses_the_rest_head():
+    from m2l_l2m.models.l2m_tokens import rest_shares, spans_from_rests
+
+    model, vocab = _count_model(12, span_input=True)
+    words = torch.tensor(
+        [vocab.encode(["a", "waves", "three", "times"]), vocab.encode(["a", "waves", "twice"]) + [PAD_ID]]
+    )
+    lengths, counts = torch.tensor([6, 5]), torch.tensor([5, 4])
+    spans = torch.tensor([[1.0, 4.0], [0.0, 3.0]])
+    tokens_in = torch.cat([torch.full((2, 1), SOS_ID), torch.randint(CODE_OFFSET, 9, (2, 5))], dim=1)
+    out = model(words, lengths, tokens_in, counts, spans)
+    full = torch.log_softmax(out.logits, -1)
+    assert out.rests.shape == (2, 2) and bool(((out.rests > 0) & (out.rests < 1)).all())
+    state, _ = model.initial_state(words, lengths)
+    state = model.decoder.with_totals(state, counts.float(), model.named_counts(words), spans)
+    state = reorder_state(state, torch.tensor([1, 0]))
+    state = reorder_state(state, torch.tensor([1, 0]))  # the span goes with its row
+    for t in range(tokens_in.shape[1]):
+        lp, state = model.step(tokens_in[:, t], state)
+        torch.testing.assert_close(lp, full[:, t], atol=1e-5, rtol=1e-5)
+    other = torch.log_softmax(model(words, lengths, tokens_in, counts, spans + 1).logits, -1)
+    assert not torch.allclose(other, full, atol=1e-4)  # the decoder reads where the action lies
+    torch.testing.assert_close(rest_shares(spans, counts), torch.tensor([[0.2, 0.2], [0.0, 0.25]]))
+    torch.testing.assert_close(spans_from_rests(rest_shares(spans, counts), counts.float()), spans)
+    with pytest.raises(ValueError, match="spans"):
+        model(words, lengths, tokens_in, counts)
+
+    seen, step = [], model.step
+    model.step = lambda tokens, state: (seen.append(state.span.clone()), step(tokens, state))[1]
+    search_tokens(model, words, lengths, TokenGenerationConfig(strategy="beam", width=2, max_length=12))
+    _, context = model.initial_state(words, lengths)
+    _, log_count, rests = model.predict(context)
+    torch.testing.assert_close(seen[0], spans_from_rests(rests, log_count.exp()))
+    with pytest.raises(ConfigError, match="count_input"):
+        TokenL2MConfig(vocab_size=9, codes=6, progress_input=True, span_input=True)

@@ -11,7 +11,7 @@ from m2l_l2m.decoding.lean_beam_search import lean_beam_search
 from m2l_l2m.decoding.search import BeamResult
 from m2l_l2m.decoding.token_sampling import sample_search
 from m2l_l2m.errors import ConfigError
-from m2l_l2m.models.l2m_tokens import TokenLanguageToMotion
+from m2l_l2m.models.l2m_tokens import TokenLanguageToMotion, spans_from_rests
 from m2l_l2m.models.m2l import reorder_state
 
 
@@ -31,7 +31,7 @@ def search_tokens(
     :raises ValueError: for ``end=duration`` with a model that has no duration head.
     """
     state, context = model.initial_state(words, word_lengths)
-    posture, log_count = model.predict(context)
+    posture, log_count, rests = model.predict(context)
     min_length, stop_at = cfg.min_length, None
     if codes is not None:
         min_length = stop_at = codes.to(words.device).clamp(1, cfg.max_length - 1)
@@ -47,7 +47,9 @@ def search_tokens(
         # (progress_input needs the duration head, TokenL2MConfig)
         totals = stop_at.float() if codes is not None else log_count.exp()
         named = model.named_counts(words) if model.cfg.count_input else None
-        state = model.decoder.with_totals(state, totals, named)
+        # the span input's action: the rest head's shares of that length (span_input needs it)
+        spans = spans_from_rests(rests, totals) if model.cfg.span_input else None
+        state = model.decoder.with_totals(state, totals, named, spans)
     args = (model.step, reorder_state, state, words.shape[0], cfg.width, cfg.max_length, SOS_ID, EOS_ID, PAD_ID)
     if cfg.strategy == "beam":
         return lean_beam_search(*args, cfg.length_penalty, min_length=min_length, stop_at=stop_at), posture

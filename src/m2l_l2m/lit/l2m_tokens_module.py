@@ -23,9 +23,11 @@ from m2l_l2m.models.l2m_tokens import (
     TokenL2MConfig,
     TokenLanguageToMotion,
     code_sequences,
+    rest_shares,
     tokens_to_codes,
 )
 from m2l_l2m.models.m2l import masked_cross_entropy
+from m2l_l2m.models.steps import action_span
 from m2l_l2m.models.tokenizer import MotionTokenizer, TokenizerConfig, Tokens, with_active_flag
 
 
@@ -130,7 +132,8 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
     def _losses(self, batch: MotionLanguageBatch) -> tuple[torch.Tensor, torch.Tensor | None, torch.Tensor]:
         """(mean cross entropy per target token, the heads' loss or None, the number of target
         tokens) of a batch, teacher-forced on the tokens of its recorded motions. The heads' loss is
-        the posture's mean squared error (z units) plus that of the log count of codes."""
+        the posture's mean squared error (z units) plus that of the log count of codes (and, with
+        the span input, that of the shares of the codes at rest before and after the action)."""
         target = self.tokenizer.encode(batch.motion[..., :-1], batch.motion_lengths.to(batch.motion.device))
         tokens, lengths = code_sequences(target.codes, target.counts)
         inputs = tokens[:, :-1]
@@ -138,12 +141,19 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
             random = torch.randint_like(inputs, CODE_OFFSET, self.model.cfg.token_vocab_size)
             replace = (torch.rand(inputs.shape, device=inputs.device) < self.token_noise) & (inputs >= CODE_OFFSET)
             inputs = torch.where(replace, random, inputs)
-        out = self.model(batch.words, batch.word_lengths, inputs, target.counts)
+        spans = None
+        if self.model.cfg.span_input:
+            frames, lengths = batch.motion[..., :-1], batch.motion_lengths.to(batch.motion.device)
+            spans = action_span(frames, lengths, self.tokenizer.cfg.stride)
+            spans = torch.minimum(spans, target.counts.to(spans)[:, None])
+        out = self.model(batch.words, batch.word_lengths, inputs, target.counts, spans)
         heads = []
         if out.posture is not None:
             heads.append(((out.posture - target.posture) ** 2).mean())
         if out.log_count is not None:
             heads.append(((out.log_count - target.counts.clamp(min=1).to(out.log_count).log()) ** 2).mean())
+        if out.rests is not None:
+            heads.append(((out.rests - rest_shares(spans, target.counts)) ** 2).mean())
         head_loss = sum(heads) if heads else None
         return masked_cross_entropy(out.logits, tokens[:, 1:], lengths - 1), head_loss, (lengths - 1).sum()
 

@@ -45,6 +45,7 @@ class TokenL2MConfig:
     heads_encoder: bool = False  # the posture and duration heads read a sentence encoder of their own
     progress_input: bool = False  # the decoder reads how far it is into the motion's codes (needs duration_head)
     count_input: bool = False  # ... and the phase of the count the sentence names (needs progress_input)
+    span_input: bool = False  # ... that phase over the action alone, a head predicting its span (needs count_input)
 
     def __post_init__(self) -> None:
         if self.attention_kind not in ATTENTION_KINDS:
@@ -57,6 +58,8 @@ class TokenL2MConfig:
             raise ConfigError("model.net.progress_input needs model.net.duration_head (generation needs a length)")
         if self.count_input and not self.progress_input:
             raise ConfigError("model.net.count_input needs model.net.progress_input (both pace by the length)")
+        if self.span_input and not self.count_input:
+            raise ConfigError("model.net.span_input needs model.net.count_input (it places the count's phase)")
 
     @property
     def token_vocab_size(self) -> int:
@@ -74,10 +77,24 @@ class TokenL2MConfig:
                          decoder_layers=self.decoder_layers, decoder_units=self.decoder_units,
                          embedding_size=self.token_embedding_size, dropout=self.decoder_dropout,
                          attention=self.attention, attention_kind=self.attention_kind,
-                         progress_input=self.progress_input, count_input=self.count_input)  # fmt: skip
+                         progress_input=self.progress_input, count_input=self.count_input,
+                         span_input=self.span_input)  # fmt: skip
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+def rest_shares(spans: torch.Tensor, counts: torch.Tensor) -> torch.Tensor:
+    """Action spans [B, 2] (start, end, in codes) of motions of ``counts`` [B] codes -> the shares of
+    the codes before the action and after it [B, 2], what the rest head predicts."""
+    total = counts.clamp(min=1).to(spans)[:, None]
+    return torch.stack([spans[:, 0], total[:, 0] - spans[:, 1]], dim=-1) / total
+
+
+def spans_from_rests(rests: torch.Tensor, totals: torch.Tensor) -> torch.Tensor:
+    """The inverse of :func:`rest_shares` for lengths ``totals`` [B] (float): spans [B, 2]."""
+    totals = totals.to(rests)
+    return torch.stack([rests[:, 0] * totals, (1 - rests[:, 1]) * totals], dim=-1)
 
 
 def code_sequences(codes: torch.Tensor, lengths: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -110,11 +127,13 @@ class TokenOutputs(NamedTuple):
     :ivar logits: [B, L, V] over the next token.
     :ivar posture: [B, F] the motion's predicted mean frame, or None.
     :ivar log_count: [B] the predicted log number of codes, or None.
+    :ivar rests: [B, 2] the predicted shares of the codes before the action and after it, or None.
     """
 
     logits: torch.Tensor
     posture: torch.Tensor | None
     log_count: torch.Tensor | None
+    rests: torch.Tensor | None = None
 
 
 def _head(inputs: int, units: int, outputs: int) -> nn.Sequential:
@@ -152,13 +171,15 @@ class TokenLanguageToMotion(nn.Module):
         self.heads_encoder = SentenceEncoder(cfg.sentence_config()) if cfg.heads_encoder else None
         self.posture = _head(context, cfg.posture_units, cfg.posture_features) if cfg.posture_features else None
         self.duration = _head(context, cfg.posture_units, 1) if cfg.duration_head else None
+        self.rests = _head(context, cfg.posture_units, 2) if cfg.span_input else None
 
     def forward(
         self, words: torch.Tensor, word_lengths: torch.Tensor, tokens_in: torch.Tensor,
-        counts: torch.Tensor | None = None,
+        counts: torch.Tensor | None = None, spans: torch.Tensor | None = None,
     ) -> TokenOutputs:  # fmt: skip
         """Teacher-forced outputs for ``tokens_in`` [B, L] (SOS t_1 ... t_{L-1}) of motions of
-        ``counts`` [B] codes (needed with the progress input)."""
+        ``counts`` [B] codes (needed with the progress input) whose action spans the codes ``spans``
+        [B, 2] (start, end; needed with the span input)."""
         named = self.named_counts(words) if self.cfg.count_input else None
         memory = None
         if self.decoder.attention is None:
@@ -166,19 +187,23 @@ class TokenLanguageToMotion(nn.Module):
         else:
             context, values, mask = self.encoder.encode(words, word_lengths)
             memory = self.decoder.memory(values, mask)
-        logits = self.decoder(tokens_in, context, memory=memory, totals=counts, counts=named)[0]
+        logits = self.decoder(tokens_in, context, memory=memory, totals=counts, counts=named, spans=spans)[0]
         return TokenOutputs(logits, *self.predict(self.heads_context(words, word_lengths, context)))
 
     def heads_context(self, words: torch.Tensor, word_lengths: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
         """What the heads read [B, C]: the decoder's sentence context [B, C], or their own encoder's."""
         return context if self.heads_encoder is None else self.heads_encoder(words, word_lengths)
 
-    def predict(self, context: torch.Tensor) -> tuple[torch.Tensor | None, torch.Tensor | None]:
+    def predict(
+        self, context: torch.Tensor
+    ) -> tuple[torch.Tensor | None, torch.Tensor | None, torch.Tensor | None]:
         """From the heads' sentence contexts [B, C] (:meth:`heads_context`): the motion's mean frame
-        [B, F] and its log token count [B] (each None without its head)."""
+        [B, F], its log token count [B] and the shares of its codes at rest before and after the
+        action [B, 2] (in (0, 1); each None without its head)."""
         posture = None if self.posture is None else self.posture(context)
         log_count = None if self.duration is None else self.duration(context)[:, 0]
-        return posture, log_count
+        rests = None if self.rests is None else torch.sigmoid(self.rests(context))
+        return posture, log_count, rests
 
     def initial_state(self, words: torch.Tensor, word_lengths: torch.Tensor) -> tuple[DecodingState, torch.Tensor]:
         """The search's state of B sentences, and the heads' contexts [B, C] (for :meth:`predict`).

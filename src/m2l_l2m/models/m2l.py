@@ -33,6 +33,7 @@ class M2LConfig:
     attention_kind: str = "luong"  # or "bahdanau"
     progress_input: bool = False  # the decoder also reads t / N and (N - t) / N (the token model; N: its codes)
     count_input: bool = False  # ... and the phase of the sentence's named count over N (needs progress_input)
+    span_input: bool = False  # ... the count's phase over the action's span of steps alone (needs count_input)
 
     def __post_init__(self) -> None:
         if self.attention_kind not in ATTENTION_KINDS:
@@ -40,6 +41,8 @@ class M2LConfig:
                              f"got {self.attention_kind!r}")  # fmt: skip
         if self.count_input and not self.progress_input:
             raise ConfigError("model.net.count_input needs model.net.progress_input (both pace by the length)")
+        if self.span_input and not self.count_input:
+            raise ConfigError("model.net.span_input needs model.net.count_input (it places the count's phase)")
 
     @property
     def context_size(self) -> int:
@@ -131,6 +134,7 @@ class WordDecoder(nn.Module):
     def forward(
         self, words: torch.Tensor, context: torch.Tensor, state: torch.Tensor | None = None,
         memory: Memory | None = None, totals: torch.Tensor | None = None, counts: torch.Tensor | None = None,
+        spans: torch.Tensor | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor]:  # fmt: skip
         """Logits for the next word after each input word.
 
@@ -141,9 +145,11 @@ class WordDecoder(nn.Module):
         :param totals: [B] each sequence's length N without SOS and EOS (needed with the progress
             input; input i has emitted i tokens).
         :param counts: [B] each sentence's named count, 0 where none (needed with the count input).
+        :param spans: [B, 2] the steps where each sequence's action starts and ends (needed with the
+            span input; :func:`~m2l_l2m.models.steps.action_span`).
         :return: (logits [B, L, V], new state [layers, B, units]).
         """
-        outputs, states = self._layers(words, context, state, totals, counts)
+        outputs, states = self._layers(words, context, state, totals, counts, spans)
         if self.attention is not None:
             if memory is None:
                 raise ValueError("a decoder with attention needs the encoder's outputs (memory)")
@@ -154,7 +160,7 @@ class WordDecoder(nn.Module):
 
     def _layers(
         self, words: torch.Tensor, context: torch.Tensor, state: torch.Tensor | None, totals: torch.Tensor | None,
-        counts: torch.Tensor | None,
+        counts: torch.Tensor | None, spans: torch.Tensor | None = None,
     ) -> tuple[list[torch.Tensor], torch.Tensor]:  # fmt: skip
         """Each layer's outputs [B, L, units] (after dropout) and the new state [layers, B, units]."""
         b, steps = words.shape
@@ -166,7 +172,8 @@ class WordDecoder(nn.Module):
                 raise ValueError("a decoder with the progress input needs each sequence's length (totals)")
             emitted = torch.arange(steps, device=words.device, dtype=context.dtype)[None, :].expand(b, steps)
             per_step = lambda t: None if t is None else t.to(context)[:, None].expand(b, steps)  # noqa: E731
-            parts.append(self._extras(emitted, per_step(totals), per_step(counts)))
+            span = None if spans is None else spans.to(context)[:, None, :].expand(b, steps, 2)
+            parts.append(self._extras(emitted, per_step(totals), per_step(counts), span))
         step_input = torch.cat(parts, dim=-1)
         outputs, states, below = [], [], None
         for i, layer in enumerate(self.layers):
@@ -195,22 +202,30 @@ class WordDecoder(nn.Module):
         return DecodingState(hidden, torch.stack(context_proj), token_proj, memory)
 
     def with_totals(
-        self, state: DecodingState, totals: torch.Tensor, counts: torch.Tensor | None = None
-    ) -> DecodingState:
+        self, state: DecodingState, totals: torch.Tensor, counts: torch.Tensor | None = None,
+        spans: torch.Tensor | None = None,
+    ) -> DecodingState:  # fmt: skip
         """A state from :meth:`start` whose rows [N] go towards ``totals`` [N] tokens (the progress
         input's N; float, need not be whole), with the sentences' named ``counts`` [N] (0: none;
-        for the count input): nothing emitted yet."""
+        for the count input) and the action's ``spans`` [N, 2] (for the span input): nothing
+        emitted yet."""
         totals = totals.to(state.hidden)
         counts = None if counts is None else counts.to(state.hidden)
-        return state._replace(elapsed=torch.zeros_like(totals), total=totals, counts=counts)
+        spans = None if spans is None else spans.to(state.hidden)
+        return state._replace(elapsed=torch.zeros_like(totals), total=totals, counts=counts, span=spans)
 
-    def _extras(self, elapsed: torch.Tensor, total: torch.Tensor, counts: torch.Tensor | None) -> torch.Tensor:
-        """The step's inputs beside token and context, [..., step_extras], from [...] tensors."""
+    def _extras(
+        self, elapsed: torch.Tensor, total: torch.Tensor, counts: torch.Tensor | None, span: torch.Tensor | None
+    ) -> torch.Tensor:
+        """The step's inputs beside token and context, [..., step_extras], from [...] tensors (``span``
+        [..., 2])."""
         extras = [progress_features(elapsed, total)] if self.cfg.progress_input else []
         if self.cfg.count_input:
             if counts is None:
                 raise ValueError("a decoder with the count input needs each sentence's named count (counts)")
-            extras.append(count_phase_features(elapsed, total, counts))
+            if self.cfg.span_input and span is None:
+                raise ValueError("a decoder with the span input needs each sequence's action span (spans)")
+            extras.append(count_phase_features(elapsed, total, counts, span if self.cfg.span_input else None))
         return torch.cat(extras, dim=-1)
 
     def step(self, tokens: torch.Tensor, state: DecodingState) -> tuple[torch.Tensor, DecodingState]:
@@ -222,7 +237,7 @@ class WordDecoder(nn.Module):
         if extra:
             if state.total is None:
                 raise ValueError("a decoder with the progress input needs its state's totals (with_totals)")
-            extras = self._extras(state.elapsed, state.total, state.counts)
+            extras = self._extras(state.elapsed, state.total, state.counts, state.span)
         new_hidden, below = [], None
         for i, layer in enumerate(self.layers):
             gi = token_proj[i].index_select(0, tokens) + context_proj[i]
@@ -246,7 +261,7 @@ class WordDecoder(nn.Module):
         logits = self.output(torch.cat(features, dim=-1))
         elapsed = None if state.elapsed is None else state.elapsed + 1
         new_state = DecodingState(torch.stack(new_hidden), context_proj, token_proj, memory, elapsed, state.total,
-                                  state.counts)  # fmt: skip
+                                  state.counts, state.span)  # fmt: skip
         return torch.log_softmax(logits.float(), dim=-1), new_state
 
 
@@ -304,7 +319,8 @@ class DecodingState(NamedTuple):
     each layer's input projection; :ivar token_proj: per layer [V, 3*units], shared by all rows;
     :ivar memory: the attention's memory, rows [N, ...], or None without attention;
     :ivar elapsed: [N] tokens emitted and :ivar total: [N] the sequence's length, for the progress
-    input (else None); :ivar counts: [N] the sentences' named counts (0: none), for the count input.
+    input (else None); :ivar counts: [N] the sentences' named counts (0: none), for the count input;
+    :ivar span: [N, 2] the steps where the action starts and ends, for the span input.
     """
 
     hidden: torch.Tensor
@@ -314,6 +330,7 @@ class DecodingState(NamedTuple):
     elapsed: torch.Tensor | None = None
     total: torch.Tensor | None = None
     counts: torch.Tensor | None = None
+    span: torch.Tensor | None = None
 
 
 def reorder_state(state: DecodingState, index: torch.Tensor) -> DecodingState:
@@ -323,7 +340,7 @@ def reorder_state(state: DecodingState, index: torch.Tensor) -> DecodingState:
     pick = lambda t: None if t is None else t.index_select(0, index)  # noqa: E731
     return DecodingState(state.hidden.index_select(1, index), state.context_proj.index_select(1, index),
                          state.token_proj, memory, pick(state.elapsed), pick(state.total),
-                         pick(state.counts))  # fmt: skip
+                         pick(state.counts), pick(state.span))  # fmt: skip
 
 
 def masked_cross_entropy(logits: torch.Tensor, targets: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:

@@ -48,9 +48,52 @@ def progress_features(elapsed: torch.Tensor, total: torch.Tensor) -> torch.Tenso
     return torch.stack([elapsed / total, (total - elapsed) / total], dim=-1)
 
 
-def count_phase_features(elapsed: torch.Tensor, total: torch.Tensor, counts: torch.Tensor) -> torch.Tensor:
-    """Where a motion that repeats ``counts`` times, spread evenly over its length L, is after t
-    steps: [sin 2 pi phi, cos 2 pi phi, named] with phi = counts * t / L and named 1 where a count
-    is named (counts > 0; 0 gives [0, 1, 0]). All inputs [...]: [..., 3]."""
-    phase = 2 * torch.pi * counts * elapsed / total.clamp(min=1)
+def count_phase_features(
+    elapsed: torch.Tensor, total: torch.Tensor, counts: torch.Tensor, span: torch.Tensor | None = None
+) -> torch.Tensor:
+    """Where a motion that repeats ``counts`` times is after t steps: [sin 2 pi phi, cos 2 pi phi,
+    named], named 1 where a count is named (counts > 0; 0 gives [0, 1, 0]). Without ``span`` the
+    repetitions spread evenly over the motion's length L: phi = counts * t / L; with ``span`` [..., 2]
+    (the steps where the action starts and ends, s and e) over the action alone: phi = counts *
+    clamp((t - s) / (e - s), 0, 1), still before the action and after it. Other inputs [...]: [..., 3]."""
+    if span is None:
+        fraction = elapsed / total.clamp(min=1)
+    else:
+        start, end = span.unbind(-1)
+        fraction = ((elapsed - start) / (end - start).clamp(min=1)).clamp(0, 1)
+    phase = 2 * torch.pi * counts * fraction
     return torch.stack([torch.sin(phase), torch.cos(phase), (counts > 0).to(phase)], dim=-1)
+
+
+def action_span(
+    frames: torch.Tensor, lengths: torch.Tensor, stride: int = 1, threshold: float = 0.4
+) -> torch.Tensor:
+    """Where each motion's action lies, in steps of ``stride`` frames: [B, 2] float (start, end) with
+    0 <= start < end <= ceil(length / stride).
+
+    The action is the frames whose speed (the mean |difference| of ``frames`` [B, T, F] to the next
+    frame, over a 3-frame average) exceeds ``threshold`` of the motion's highest speed: from the
+    first such frame to the one after the last. A still motion (or one of fewer than 2 frames) is all
+    action. On the small synthetic corpus's validation motions 0.4 finds rests of 4-10 frames
+    before and after the action, as drawn (0.4-1.0 s at 10 Hz); 0.2 takes the subject's slow
+    wander for movement.
+    """
+    b, t, _ = frames.shape
+    steps = (-(-lengths // stride)).to(frames.dtype)
+    if t < 2:
+        return torch.stack([torch.zeros_like(steps), steps.clamp(min=1)], dim=-1)
+    pairs = torch.arange(t - 1, device=frames.device)[None, :] < (lengths[:, None] - 1)
+    speed = (frames[:, 1:] - frames[:, :-1]).abs().mean(-1) * pairs  # [B, T-1]: frame i to i+1
+    speed = torch.nn.functional.avg_pool1d(speed[:, None], 3, stride=1, padding=1, count_include_pad=False)[:, 0]
+    speed = speed * pairs  # padding never moves
+    peak = speed.amax(dim=1, keepdim=True)
+    moving = (speed > threshold * peak) & (peak > 0)
+    index = torch.arange(t - 1, device=frames.device, dtype=frames.dtype)[None, :].expand(b, -1)
+    first = torch.where(moving, index, torch.full_like(index, float("inf"))).amin(dim=1)
+    last = torch.where(moving, index, torch.full_like(index, -1.0)).amax(dim=1) + 2  # the frame after it
+    still = ~moving.any(dim=1)
+    first = torch.where(still, torch.zeros_like(first), first)
+    last = torch.where(still, lengths.to(frames.dtype), torch.minimum(last, lengths.to(frames.dtype)))
+    start = (first / stride).floor()
+    end = torch.maximum(torch.minimum((last / stride).ceil(), steps), start + 1)
+    return torch.stack([start, end], dim=-1)
