@@ -194,9 +194,7 @@ class TokenLanguageToMotion(nn.Module):
         """What the heads read [B, C]: the decoder's sentence context [B, C], or their own encoder's."""
         return context if self.heads_encoder is None else self.heads_encoder(words, word_lengths)
 
-    def predict(
-        self, context: torch.Tensor
-    ) -> tuple[torch.Tensor | None, torch.Tensor | None, torch.Tensor | None]:
+    def predict(self, context: torch.Tensor) -> tuple[torch.Tensor | None, torch.Tensor | None, torch.Tensor | None]:
         """From the heads' sentence contexts [B, C] (:meth:`heads_context`): the motion's mean frame
         [B, F], its log token count [B] and the shares of its codes at rest before and after the
         action [B, 2] (in (0, 1); each None without its head)."""

@@ -65,9 +65,7 @@ def count_phase_features(
     return torch.stack([torch.sin(phase), torch.cos(phase), (counts > 0).to(phase)], dim=-1)
 
 
-def action_span(
-    frames: torch.Tensor, lengths: torch.Tensor, stride: int = 1, threshold: float = 0.4
-) -> torch.Tensor:
+def action_span(frames: torch.Tensor, lengths: torch.Tensor, stride: int = 1, threshold: float = 0.4) -> torch.Tensor:
     """Where each motion's action lies, in steps of ``stride`` frames: [B, 2] float (start, end) with
     0 <= start < end <= ceil(length / stride).
 
