@@ -15,3 +15,4 @@ optim:
   betas: [0.9, 0.999]
   weight_decay: 0.0
 velocity_weight: 0.5      # smooth-L1 of frame differences beside that of the frames (T2M-GPT)
+velocity_on: all          # the differences of all features, or of the joints alone (not the root block)

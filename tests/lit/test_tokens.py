@@ -95,6 +95,9 @@ def test_token_model_errors_are_clear(smoke_run, tokenizer_run, tmp_path):
     other_data = _run("m2l-train", "experiment=smoke", "task=l2m_tokens", f"model.tokenizer_ckpt={tokenizer_run}",
                       "data.root_features=true", f"hydra.run.dir={tmp_path / 'c'}", check=False)  # fmt: skip
     assert other_data.returncode != 0 and "root_features" in other_data.stderr
+    bad_loss = _run("m2l-train", "experiment=smoke", "task=tokenizer", "model.velocity_on=root",
+                    f"hydra.run.dir={tmp_path / 'd'}", check=False)  # fmt: skip
+    assert bad_loss.returncode != 0 and "model.velocity_on must be all or joints" in bad_loss.stderr
 
 
 def test_the_token_oracles_split_what_the_posture_the_codes_and_the_length_lose(smoke_run, tokens_run):

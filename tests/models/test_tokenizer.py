@@ -115,6 +115,11 @@ def test_reconstruction_loss_masks_padding_and_counts_differences():
     frame_loss, velocity_loss = reconstruction_loss(rebuilt, frames, torch.tensor([3]), 0.5)
     assert frame_loss.item() == pytest.approx(0.125 * 2 / 6)
     assert velocity_loss.item() == pytest.approx(0.125 * 4 / 4)
+    rebuilt[0, 1] = torch.tensor([0.0, 0.5])  # only the second feature (a root column) is off
+    _, velocity_loss = reconstruction_loss(rebuilt, frames, torch.tensor([3]), 0.5, velocity_features=1)
+    assert velocity_loss.item() == 0.0  # the differences of the first feature alone
+    _, velocity_loss = reconstruction_loss(rebuilt, frames, torch.tensor([3]), 0.5)
+    assert velocity_loss.item() == pytest.approx(0.125 * 2 / 4)
 
 
 def test_perplexity_and_usage():

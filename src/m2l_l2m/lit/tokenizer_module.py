@@ -28,6 +28,7 @@ class TokenizerModule(SequenceModule):
 
     :param net: sizes and codebook settings (:class:`TokenizerConfig`).
     :param velocity_weight: weight of the frame-difference loss beside the frames' smooth L1.
+    :param velocity_on: ``all`` features or the ``joints`` alone (not the root block) in that loss.
     """
 
     task = "tokenizer"
@@ -38,14 +39,18 @@ class TokenizerModule(SequenceModule):
         net: dict[str, Any] | None = None,
         optim: dict[str, Any] | None = None,
         velocity_weight: float = 0.5,
+        velocity_on: str = "all",
     ) -> None:
         super().__init__()
         if velocity_weight < 0:
             raise ConfigError(f"model.velocity_weight must be >= 0, got {velocity_weight}")
+        if velocity_on not in ("all", "joints"):
+            raise ConfigError(f"model.velocity_on must be all or joints, got {velocity_on!r}")
         self.save_hyperparameters()
         self._init_common(data_state, optim)
         self.model = MotionTokenizer(TokenizerConfig(motion_features=self.layout.width, **(net or {})))
         self.velocity_weight = velocity_weight
+        self.velocity_features = len(self.layout.joints) if velocity_on == "joints" else None
         self.val_frame_loss, self.val_velocity_loss = MeanMetric(), MeanMetric()
         self._val_codes: list[torch.Tensor] = []
 
@@ -53,7 +58,8 @@ class TokenizerModule(SequenceModule):
         """(frame loss, velocity loss, commitment loss, codes [B, N]) of a batch."""
         frames, lengths = batch.motion[..., :-1], batch.motion_lengths.to(batch.motion.device)
         rebuilt, quantized = self.model(frames, lengths)
-        frame_loss, velocity_loss = reconstruction_loss(rebuilt, frames, lengths, self.velocity_weight)
+        frame_loss, velocity_loss = reconstruction_loss(rebuilt, frames, lengths, self.velocity_weight,
+                                                        self.velocity_features)  # fmt: skip
         return frame_loss, velocity_loss, quantized.commitment, quantized.codes
 
     def training_step(self, batch: MotionLanguageBatch, batch_idx: int) -> torch.Tensor:

@@ -312,11 +312,13 @@ class MotionTokenizer(nn.Module):
 
 
 def reconstruction_loss(
-    rebuilt: torch.Tensor, frames: torch.Tensor, lengths: torch.Tensor, velocity_weight: float
-) -> tuple[torch.Tensor, torch.Tensor]:
+    rebuilt: torch.Tensor, frames: torch.Tensor, lengths: torch.Tensor, velocity_weight: float,
+    velocity_features: int | None = None,
+) -> tuple[torch.Tensor, torch.Tensor]:  # fmt: skip
     """(smooth-L1 of the frames, smooth-L1 of their frame differences), each a mean over real values.
 
     :param rebuilt: [B, T, F]; :param frames: [B, T, F]; :param lengths: [B].
+    :param velocity_features: the differences of the first this many features only (None: all F).
     """
     mask = step_mask(lengths, frames.shape[1]).transpose(1, 2)  # [B, T, 1]
     per_value = F.smooth_l1_loss(rebuilt, frames, reduction="none") * mask
@@ -324,6 +326,7 @@ def reconstruction_loss(
     if velocity_weight == 0 or frames.shape[1] < 2:
         return frame_loss, frame_loss.new_zeros(())
     pair = mask[:, 1:] * mask[:, :-1]
+    rebuilt, frames = rebuilt[..., :velocity_features], frames[..., :velocity_features]
     diff = F.smooth_l1_loss(rebuilt.diff(dim=1), frames.diff(dim=1), reduction="none") * pair
     return frame_loss, diff.sum() / (pair.sum() * frames.shape[-1]).clamp(min=1)
 
