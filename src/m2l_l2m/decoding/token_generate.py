@@ -32,20 +32,20 @@ def search_tokens(
     """
     state, context = model.initial_state(words, word_lengths)
     posture, log_count, rests = model.predict(context)
+    predicted = None if log_count is None else log_count.exp()  # codes, from the duration head
     min_length, stop_at = cfg.min_length, None
     if codes is not None:
         min_length = stop_at = codes.to(words.device).clamp(1, cfg.max_length - 1)
     elif cfg.end == "duration":
-        if log_count is None:
+        if predicted is None:
             raise ConfigError("model.generation.end=duration needs a model with a duration head (net.duration_head)")
-        predicted = log_count.exp()
         min_length = torch.clamp((predicted * (1 - cfg.duration_slack)).floor().long(), min=cfg.min_length)
         stop_at = torch.clamp((predicted * (1 + cfg.duration_slack)).ceil().long(), max=cfg.max_length - 1)
         stop_at = torch.maximum(stop_at, min_length)
     if model.cfg.progress_input:
         # the length the decoder paces itself by: the forced one, else the duration head's
         # (progress_input needs the duration head, TokenL2MConfig)
-        totals = stop_at.float() if codes is not None else log_count.exp()
+        totals = stop_at.float() if codes is not None else predicted
         named = model.named_counts(words) if model.cfg.count_input else None
         # the span input's action: the rest head's shares of that length (span_input needs it)
         spans = spans_from_rests(rests, totals) if model.cfg.span_input else None
