@@ -87,8 +87,8 @@ class TokenL2MConfig:
 def rest_shares(spans: torch.Tensor, counts: torch.Tensor) -> torch.Tensor:
     """Action spans [B, 2] (start, end, in codes) of motions of ``counts`` [B] codes -> the shares of
     the codes before the action and after it [B, 2], what the rest head predicts."""
-    total = counts.clamp(min=1).to(spans)[:, None]
-    return torch.stack([spans[:, 0], total[:, 0] - spans[:, 1]], dim=-1) / total
+    total = counts.clamp(min=1).to(spans)
+    return torch.stack([spans[:, 0], total - spans[:, 1]], dim=-1) / total[:, None]
 
 
 def spans_from_rests(rests: torch.Tensor, totals: torch.Tensor) -> torch.Tensor:
