@@ -144,8 +144,7 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
         spans = None
         if self.model.cfg.span_input:
             frames, lengths = batch.motion[..., :-1], batch.motion_lengths.to(batch.motion.device)
-            spans = action_span(frames, lengths, self.tokenizer.cfg.stride)
-            spans = torch.minimum(spans, target.counts.to(spans)[:, None])
+            spans = action_span(frames, lengths, self.tokenizer.cfg.stride)  # within the codes' count
         out = self.model(batch.words, batch.word_lengths, inputs, target.counts, spans)
         heads = []
         if out.posture is not None:
