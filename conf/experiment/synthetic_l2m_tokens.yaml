@@ -20,8 +20,12 @@ model:
     progress_input: true  # with count_input: counts 31.7 -> 38.0 % over four seeds (3 of 4 up), speed 11.25 -> 12.0 kinds (docs/experiments.md)
     count_input: true     # (the old cycle counter's figures; read by today's counter, 43.3 % over the four seeds)
     span_input: true      # the count's phase over the action alone: counts 43.3 -> 64.3 % over four seeds (all four up), directions -2.5 points
+    pace_input: true      # where no count is named, that phase at the motion's own period: speed 11.75 -> 13.0 kinds over four seeds (all four 13), sides -5.6, kinds -1.8 points
 trainer:
   max_epochs: 15
+callbacks:
+  model_checkpoint:
+    monitor: val/token_loss  # the token decoder's loss: the heads' squared errors rise after epoch 5 and would pick an early decoder
 roundtrip:
   every_n_epochs: 5
   max_sentences: 32

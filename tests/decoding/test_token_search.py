@@ -238,14 +238,14 @@ def test_generation_settings_are_checked_when_built():
         TokenGenerationConfig().replace(width=0)
 
 
-def _count_model(seed: int = 11, span_input: bool = False):
+def _count_model(seed: int = 11, span_input: bool = False, pace_input: bool = False):
     from m2l_l2m.data.text import Vocabulary, count_lexicon
 
     vocab = Vocabulary(["PAD", "SOS", "EOS", "UNK", "a", "twice", "three", "times", "waves"])
     torch.manual_seed(seed)
     cfg = TokenL2MConfig(vocab_size=len(vocab), codes=6, encoder_units=8, embedding_size=8, decoder_units=16,
                          token_embedding_size=8, posture_features=3, progress_input=True,
-                         count_input=True, span_input=span_input)  # fmt: skip
+                         count_input=True, span_input=span_input, pace_input=pace_input)  # fmt: skip
     return TokenLanguageToMotion(cfg, count_lexicon(vocab)).eval(), vocab
 
 
@@ -354,7 +354,74 @@ def test_with_the_span_input_steps_equal_teacher_forcing_and_the_search_uses_the
     model.step = lambda tokens, state: (seen.append(state.span.clone()), step(tokens, state))[1]
     search_tokens(model, words, lengths, TokenGenerationConfig(strategy="beam", width=2, max_length=12))
     _, context = model.initial_state(words, lengths)
-    _, log_count, rests = model.predict(context)
+    _, log_count, rests, _ = model.predict(context)
     torch.testing.assert_close(seen[0], spans_from_rests(rests, log_count.exp()))
     with pytest.raises(ConfigError, match="count_input"):
         TokenL2MConfig(vocab_size=9, codes=6, progress_input=True, span_input=True)
+
+
+def test_motion_period_exact_cases():
+    from m2l_l2m.models.steps import action_cycles, motion_period
+
+    t = torch.arange(60.0)
+    cycle = torch.stack([torch.sin(2 * torch.pi * t / 7.5), torch.cos(2 * torch.pi * t / 7.5)], dim=-1)
+    frames = torch.zeros(4, 60, 2)
+    frames[0] = cycle  # 8 cycles of 7.5 frames
+    frames[1, 30:] = 1.0  # one step up: no cycle
+    frames[2, :30] = cycle[:30]  # the cycle in a 30-frame motion, padded
+    frames[3, 20:40] = cycle[:20]  # 2.7 cycles between rests
+    lengths = torch.tensor([60, 60, 30, 60])
+    period = motion_period(frames, lengths)
+    torch.testing.assert_close(period[:3], torch.tensor([7.5, 0.0, 7.5]), atol=0.05, rtol=0)
+    torch.testing.assert_close(motion_period(frames[3:], lengths[3:], torch.tensor([[20, 40]])),
+                               torch.tensor([7.5]), atol=0.2, rtol=0)  # fmt: skip
+    short = torch.zeros(1, 60, 2)
+    short[0, :10] = cycle[:10]  # 1.3 cycles: too few to call it one
+    assert motion_period(short, torch.tensor([10])).tolist() == [0.0]
+    assert motion_period(torch.zeros(2, 3, 2), torch.tensor([3, 2])).tolist() == [0.0, 0.0]  # too short to tell
+    cycles = action_cycles(torch.tensor([7.5, 0.0]), torch.tensor([[0.0, 15.0], [2.0, 9.0]]), stride=2)
+    torch.testing.assert_close(cycles, torch.tensor([4.0, 0.0]))  # 30 frames of 7.5; none
+
+
+def test_the_pace_head_outputs_cycles_and_its_loss():
+    from m2l_l2m.models.l2m_tokens import cycles_from_pace, pace_loss
+
+    pace = torch.tensor([[2.0, 0.0], [-1.0, 0.0], [3.0, float(torch.tensor(4.0).log())]])
+    spans = torch.tensor([[1.0, 7.0], [0.0, 8.0], [2.0, 10.0]])
+    torch.testing.assert_close(cycles_from_pace(pace, spans), torch.tensor([6.0, 0.0, 2.0]))
+    truth = torch.tensor([1.0, 0.0, 4.0])  # periods in codes, 0: none
+    bce = torch.nn.functional.binary_cross_entropy_with_logits(pace[:, 0], torch.tensor([1.0, 0.0, 1.0]))
+    torch.testing.assert_close(pace_loss(pace, truth), bce)  # both periods exact
+    torch.testing.assert_close(pace_loss(pace, torch.tensor([2.0, 0.0, 4.0])) - bce,
+                               torch.tensor(2.0).log() ** 2 / 2)  # fmt: skip
+    assert TokenLanguageToMotion.paced_counts(torch.tensor([3.0, 0.0]), torch.tensor([1.5, 2.5])).tolist() == [3, 2.5]
+
+
+def test_with_the_pace_input_unnamed_sentences_run_at_the_pace_heads_period():
+    model, vocab = _count_model(13, span_input=True, pace_input=True)
+    words = torch.tensor([vocab.encode(["a", "waves"]) + [PAD_ID], vocab.encode(["a", "waves", "twice"])])
+    lengths, counts = torch.tensor([4, 5]), torch.tensor([5, 4])
+    spans, cycles = torch.tensor([[1.0, 4.0], [0.0, 3.0]]), torch.tensor([1.5, 0.7])
+    tokens_in = torch.cat([torch.full((2, 1), SOS_ID), torch.randint(CODE_OFFSET, 9, (2, 5))], dim=1)
+    out = model(words, lengths, tokens_in, counts, spans, cycles)
+    assert out.pace.shape == (2, 2)
+    state, _ = model.initial_state(words, lengths)
+    state = model.decoder.with_totals(state, counts.float(), torch.tensor([1.5, 2.0]), spans)  # named wins
+    full = torch.log_softmax(out.logits, -1)
+    for t in range(tokens_in.shape[1]):
+        lp, state = model.step(tokens_in[:, t], state)
+        torch.testing.assert_close(lp, full[:, t], atol=1e-5, rtol=1e-5)
+    with pytest.raises(ValueError, match="cycles"):
+        model(words, lengths, tokens_in, counts, spans)
+
+    head = model.pace[-1]
+    with torch.no_grad():  # the pace head says: a cycle of 2 codes, whatever the sentence
+        head.weight.zero_()
+        head.bias.copy_(torch.tensor([5.0, float(torch.tensor(2.0).log())]))
+    seen, step = [], model.step
+    model.step = lambda tokens, state: (seen.append((state.counts.clone(), state.span.clone())), step(tokens, state))[1]
+    search_tokens(model, words, lengths, TokenGenerationConfig(strategy="beam", width=1, max_length=12))
+    named, span = seen[0]
+    torch.testing.assert_close(named, torch.stack([(span[0, 1] - span[0, 0]) / 2, torch.tensor(2.0)]))
+    with pytest.raises(ConfigError, match="span_input"):
+        TokenL2MConfig(vocab_size=9, codes=6, progress_input=True, count_input=True, pace_input=True)

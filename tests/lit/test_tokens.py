@@ -58,15 +58,17 @@ def test_the_token_model_trains_with_the_round_trip_and_generates_from_its_check
     assert torch.equal(result.frames, again.frames)  # seeded
 
 
-def test_the_progress_count_and_span_inputs_train_and_generate_from_the_checkpoint(tokenizer_run, tmp_path):
+def test_the_progress_count_span_and_pace_inputs_train_and_generate_from_the_checkpoint(tokenizer_run, tmp_path):
     run = tmp_path / "counted"
     _run("m2l-train", "experiment=smoke", "task=l2m_tokens", f"model.tokenizer_ckpt={tokenizer_run}",
          "model.net.progress_input=true", "model.net.count_input=true", "model.net.span_input=true",
-         "trainer.max_epochs=1",
+         "model.net.pace_input=true", "trainer.max_epochs=1",
          "callbacks.tsne=null", "callbacks.generated_motions=null", f"hydra.run.dir={run}")  # fmt: skip
     module = load_module(run / "checkpoints" / "last.ckpt", "l2m")
     assert module.model.cfg.count_input and module.model.decoder.cfg.step_extras == 5
     assert module.model.decoder.cfg.span_input and module.model.rests is not None
+    assert module.model.cfg.pace_input and module.model.pace is not None
+    assert "val/head_loss" in json.loads((run / "metrics.json").read_text())["metrics"]
     words = torch.tensor([module.vocab.encode(["a", "person", "waves", "three", "times"]),
                           module.vocab.encode(["a", "person", "waves", "twice", "slowly"])])  # fmt: skip
     assert module.model.named_counts(words).tolist() == [3.0, 2.0]  # rebuilt from the checkpoint's vocabulary

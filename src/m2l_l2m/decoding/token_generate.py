@@ -11,7 +11,7 @@ from m2l_l2m.decoding.lean_beam_search import lean_beam_search
 from m2l_l2m.decoding.search import BeamResult
 from m2l_l2m.decoding.token_sampling import sample_search
 from m2l_l2m.errors import ConfigError
-from m2l_l2m.models.l2m_tokens import TokenLanguageToMotion, spans_from_rests
+from m2l_l2m.models.l2m_tokens import TokenLanguageToMotion, cycles_from_pace, spans_from_rests
 from m2l_l2m.models.m2l import reorder_state
 
 
@@ -31,7 +31,7 @@ def search_tokens(
     :raises ValueError: for ``end=duration`` with a model that has no duration head.
     """
     state, context = model.initial_state(words, word_lengths)
-    posture, log_count, rests = model.predict(context)
+    posture, log_count, rests, pace = model.predict(context)
     predicted = None if log_count is None else log_count.exp()  # codes, from the duration head
     min_length, stop_at = cfg.min_length, None
     if codes is not None:
@@ -49,6 +49,9 @@ def search_tokens(
         named = model.named_counts(words) if model.cfg.count_input else None
         # the span input's action: the rest head's shares of that length (span_input needs it)
         spans = spans_from_rests(rests, totals) if model.cfg.span_input else None
+        if model.cfg.pace_input:
+            # where the sentence names no count, the phase runs at the pace head's period
+            named = model.paced_counts(named, cycles_from_pace(pace, spans))
         state = model.decoder.with_totals(state, totals, named, spans)
     args = (model.step, reorder_state, state, words.shape[0], cfg.width, cfg.max_length, SOS_ID, EOS_ID, PAD_ID)
     if cfg.strategy == "beam":

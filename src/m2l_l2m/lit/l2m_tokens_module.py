@@ -23,11 +23,12 @@ from m2l_l2m.models.l2m_tokens import (
     TokenL2MConfig,
     TokenLanguageToMotion,
     code_sequences,
+    pace_loss,
     rest_shares,
     tokens_to_codes,
 )
 from m2l_l2m.models.m2l import masked_cross_entropy
-from m2l_l2m.models.steps import action_span
+from m2l_l2m.models.steps import action_cycles, action_span, motion_period
 from m2l_l2m.models.tokenizer import MotionTokenizer, TokenizerConfig, Tokens, with_active_flag
 
 
@@ -133,7 +134,8 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
         """(mean cross entropy per target token, the heads' loss or None, the number of target
         tokens) of a batch, teacher-forced on the tokens of its recorded motions. The heads' loss is
         the posture's mean squared error (z units) plus that of the log count of codes (and, with
-        the span input, that of the shares of the codes at rest before and after the action)."""
+        the span input, that of the shares of the codes at rest before and after the action; with
+        the pace input, :func:`~m2l_l2m.models.l2m_tokens.pace_loss`)."""
         target = self.tokenizer.encode(batch.motion[..., :-1], batch.motion_lengths.to(batch.motion.device))
         tokens, lengths = code_sequences(target.codes, target.counts)
         inputs = tokens[:, :-1]
@@ -141,11 +143,15 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
             random = torch.randint_like(inputs, CODE_OFFSET, self.model.cfg.token_vocab_size)
             replace = (torch.rand(inputs.shape, device=inputs.device) < self.token_noise) & (inputs >= CODE_OFFSET)
             inputs = torch.where(replace, random, inputs)
-        spans = None
+        spans = cycles = period_codes = None
         if self.model.cfg.span_input:
             frames, lengths = batch.motion[..., :-1], batch.motion_lengths.to(batch.motion.device)
-            spans = action_span(frames, lengths, self.tokenizer.cfg.stride)  # within the codes' count
-        out = self.model(batch.words, batch.word_lengths, inputs, target.counts, spans)
+            stride = self.tokenizer.cfg.stride
+            spans = action_span(frames, lengths, stride)  # within the codes' count
+            if self.model.cfg.pace_input:
+                period = motion_period(frames, lengths, action_span(frames, lengths))  # frames
+                cycles, period_codes = action_cycles(period, spans, stride), period / stride
+        out = self.model(batch.words, batch.word_lengths, inputs, target.counts, spans, cycles)
         heads = []
         if out.posture is not None:
             heads.append(((out.posture - target.posture) ** 2).mean())
@@ -153,6 +159,8 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
             heads.append(((out.log_count - target.counts.clamp(min=1).to(out.log_count).log()) ** 2).mean())
         if out.rests is not None:
             heads.append(((out.rests - rest_shares(spans, target.counts)) ** 2).mean())
+        if out.pace is not None:
+            heads.append(pace_loss(out.pace, period_codes))
         head_loss = sum(heads) if heads else None
         return masked_cross_entropy(out.logits, tokens[:, 1:], lengths - 1), head_loss, (lengths - 1).sum()
 

@@ -46,6 +46,7 @@ class TokenL2MConfig:
     progress_input: bool = False  # the decoder reads how far it is into the motion's codes (needs duration_head)
     count_input: bool = False  # ... and the phase of the count the sentence names (needs progress_input)
     span_input: bool = False  # ... that phase over the action alone, a head predicting its span (needs count_input)
+    pace_input: bool = False  # ... where no count is named, the motion's own period's cycles (needs span_input)
 
     def __post_init__(self) -> None:
         if self.attention_kind not in ATTENTION_KINDS:
@@ -60,6 +61,8 @@ class TokenL2MConfig:
             raise ConfigError("model.net.count_input needs model.net.progress_input (both pace by the length)")
         if self.span_input and not self.count_input:
             raise ConfigError("model.net.span_input needs model.net.count_input (it places the count's phase)")
+        if self.pace_input and not self.span_input:
+            raise ConfigError("model.net.pace_input needs model.net.span_input (its cycles fill the action's span)")
 
     @property
     def token_vocab_size(self) -> int:
@@ -97,6 +100,26 @@ def spans_from_rests(rests: torch.Tensor, totals: torch.Tensor) -> torch.Tensor:
     return torch.stack([rests[:, 0] * totals, (1 - rests[:, 1]) * totals], dim=-1)
 
 
+def cycles_from_pace(pace: torch.Tensor, spans: torch.Tensor) -> torch.Tensor:
+    """The pace head's outputs [B, 2] (the logit that the motion has a cycle, its log period in
+    codes) -> the cycles that fill the action ``spans`` [B, 2] (codes): [B], 0 where the head
+    judges the motion to have no cycle (probability 0.5 or less)."""
+    periodic = pace[:, 0] > 0
+    cycles = (spans[:, 1] - spans[:, 0]).to(pace) / pace[:, 1].exp()
+    return torch.where(periodic, cycles, torch.zeros_like(cycles))
+
+
+def pace_loss(pace: torch.Tensor, cycle_codes: torch.Tensor) -> torch.Tensor:
+    """The pace head's error: binary cross entropy of its logit against whether the recording has a
+    cycle (``cycle_codes`` [B] > 0: its period in codes, :func:`~m2l_l2m.models.steps.motion_period`
+    over the stride), plus the squared error of its log period on the motions that have one."""
+    periodic = cycle_codes > 0
+    loss = nn.functional.binary_cross_entropy_with_logits(pace[:, 0], periodic.to(pace))
+    if periodic.any():
+        loss = loss + ((pace[periodic, 1] - cycle_codes[periodic].to(pace).log()) ** 2).mean()
+    return loss
+
+
 def code_sequences(codes: torch.Tensor, lengths: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """Tokenizer codes [B, N] with [B] counts -> token sequences [B, N + 2] (SOS, codes + 3, EOS,
     then PAD) and their lengths [B] (SOS and EOS included)."""
@@ -128,12 +151,15 @@ class TokenOutputs(NamedTuple):
     :ivar posture: [B, F] the motion's predicted mean frame, or None.
     :ivar log_count: [B] the predicted log number of codes, or None.
     :ivar rests: [B, 2] the predicted shares of the codes before the action and after it, or None.
+    :ivar pace: [B, 2] the pace head's logit that the motion has a cycle and its log period in
+        codes, or None.
     """
 
     logits: torch.Tensor
     posture: torch.Tensor | None
     log_count: torch.Tensor | None
     rests: torch.Tensor | None = None
+    pace: torch.Tensor | None = None
 
 
 def _head(inputs: int, units: int, outputs: int) -> nn.Sequential:
@@ -172,15 +198,21 @@ class TokenLanguageToMotion(nn.Module):
         self.posture = _head(context, cfg.posture_units, cfg.posture_features) if cfg.posture_features else None
         self.duration = _head(context, cfg.posture_units, 1) if cfg.duration_head else None
         self.rests = _head(context, cfg.posture_units, 2) if cfg.span_input else None
+        self.pace = _head(context, cfg.posture_units, 2) if cfg.pace_input else None
 
     def forward(
         self, words: torch.Tensor, word_lengths: torch.Tensor, tokens_in: torch.Tensor,
-        counts: torch.Tensor | None = None, spans: torch.Tensor | None = None,
+        counts: torch.Tensor | None = None, spans: torch.Tensor | None = None, cycles: torch.Tensor | None = None,
     ) -> TokenOutputs:  # fmt: skip
         """Teacher-forced outputs for ``tokens_in`` [B, L] (SOS t_1 ... t_{L-1}) of motions of
         ``counts`` [B] codes (needed with the progress input) whose action spans the codes ``spans``
-        [B, 2] (start, end; needed with the span input)."""
+        [B, 2] (start, end; needed with the span input) and holds ``cycles`` [B] of their own period
+        (0: none; :func:`~m2l_l2m.models.steps.action_cycles`, needed with the pace input)."""
         named = self.named_counts(words) if self.cfg.count_input else None
+        if self.cfg.pace_input:
+            if cycles is None:
+                raise ValueError("a token model with the pace input needs each motion's cycles")
+            named = self.paced_counts(named, cycles)
         memory = None
         if self.decoder.attention is None:
             context = self.encoder(words, word_lengths)
@@ -190,18 +222,26 @@ class TokenLanguageToMotion(nn.Module):
         logits = self.decoder(tokens_in, context, memory=memory, totals=counts, counts=named, spans=spans)[0]
         return TokenOutputs(logits, *self.predict(self.heads_context(words, word_lengths, context)))
 
+    @staticmethod
+    def paced_counts(named: torch.Tensor, cycles: torch.Tensor) -> torch.Tensor:
+        """The count the phase input runs by [B]: the sentence's ``named`` count [B], else the
+        motion's own ``cycles`` [B] over the action (0: no cycle)."""
+        return torch.where(named > 0, named, cycles.to(named))
+
     def heads_context(self, words: torch.Tensor, word_lengths: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
         """What the heads read [B, C]: the decoder's sentence context [B, C], or their own encoder's."""
         return context if self.heads_encoder is None else self.heads_encoder(words, word_lengths)
 
-    def predict(self, context: torch.Tensor) -> tuple[torch.Tensor | None, torch.Tensor | None, torch.Tensor | None]:
+    def predict(self, context: torch.Tensor) -> tuple[torch.Tensor | None, ...]:
         """From the heads' sentence contexts [B, C] (:meth:`heads_context`): the motion's mean frame
-        [B, F], its log token count [B] and the shares of its codes at rest before and after the
-        action [B, 2] (in (0, 1); each None without its head)."""
+        [B, F], its log token count [B], the shares of its codes at rest before and after the
+        action [B, 2] (in (0, 1)) and the pace [B, 2] (:func:`cycles_from_pace`; each None without
+        its head)."""
         posture = None if self.posture is None else self.posture(context)
         log_count = None if self.duration is None else self.duration(context)[:, 0]
         rests = None if self.rests is None else torch.sigmoid(self.rests(context))
-        return posture, log_count, rests
+        pace = None if self.pace is None else self.pace(context)
+        return posture, log_count, rests, pace
 
     def initial_state(self, words: torch.Tensor, word_lengths: torch.Tensor) -> tuple[DecodingState, torch.Tensor]:
         """The search's state of B sentences, and the heads' contexts [B, C] (for :meth:`predict`).

@@ -1,0 +1,30 @@
+"""The pace check's table: periods of generated and recorded motions per kind and speed word."""
+
+import torch
+
+from m2l_l2m.analysis.pace_check import pace_table, periods
+
+
+def test_pace_table_groups_by_kind_and_speed_and_pairs_the_periods():
+    records = [
+        {"kind": "walk", "speed": "slow", "generated": 1.0, "recorded": 1.6},
+        {"kind": "walk", "speed": "slow", "generated": 1.2, "recorded": 1.4},
+        {"kind": "walk", "speed": "-", "generated": 1.0, "recorded": 0.0},  # the recording has no cycle
+        {"kind": "turn", "speed": "-", "generated": 0.0, "recorded": 0.0},
+    ]
+    rows = pace_table(records)
+    assert [(r["kind"], r["speed"], r["n"]) for r in rows] == [("turn", "-", 1), ("walk", "-", 1), ("walk", "slow", 2)]
+    turn, walk_unnamed, walk_slow = rows
+    assert turn["generated_s"] is None and turn["ratio"] is None and turn["generated_cyclic"] == 0.0
+    assert walk_unnamed["generated_s"] == 1.0 and walk_unnamed["recorded_s"] is None and walk_unnamed["ratio"] is None
+    assert walk_slow["generated_s"] == 1.1 and walk_slow["recorded_s"] == 1.5
+    assert walk_slow["ratio"] == round((1.0 / 1.6 + 1.2 / 1.4) / 2, 3)
+    assert walk_slow["generated_cyclic"] == walk_slow["recorded_cyclic"] == 1.0
+
+
+def test_periods_are_in_seconds_over_the_action():
+    t = torch.arange(50.0)
+    frames = torch.zeros(2, 50, 1)
+    frames[0, 10:40, 0] = torch.sin(2 * torch.pi * t[:30] / 6.0)  # a 0.6 s cycle between rests
+    out = periods(frames, torch.tensor([50, 50]))
+    assert abs(out[0] - 0.6) < 0.02 and out[1] == 0.0
