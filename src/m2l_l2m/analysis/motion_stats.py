@@ -97,13 +97,13 @@ def count_cycles(
         x = np.convolve(x, np.ones(smooth) / smooth, mode="same")[1:-1]
     x = x - x.mean()
     band = hysteresis * (x.std() + 1e-9)
-    cycles, below = 0, start_below
-    for value in x:
-        if value < -band:
-            below = True
-        elif value > band and below:
-            cycles, below = cycles + 1, False
-    return cycles
+    # the curve's states outside the band, -1 below and +1 above, each run of one state kept once:
+    # every +1 then follows a -1 and is a crossing, but a first +1 only with start_below
+    states = np.sign(x[np.abs(x) > band])
+    if states.size == 0:
+        return 0
+    runs = states[np.concatenate([[True], states[1:] != states[:-1]])]
+    return int((runs > 0).sum()) - int(runs[0] > 0 and not start_below)
 
 
 @dataclass(frozen=True)

@@ -107,11 +107,12 @@ def motion_period(
     autocorrelation of ``frames`` [B, T, F] (less their mean, summed over features) over the frames
     ``span`` [B, 2] (start, end; all ``lengths`` [B] when None) whose height exceeds ``threshold``,
     at a lag that fits 1.5 times into the span; up to ``max_lag`` frames (4 s at 10 Hz: the
-    slowest repetition of the synthetic corpus is 3.75 s). A motion that does one thing once (a
-    turn, a push, one kick) has no such peak. On the small synthetic corpus's training motions it
-    finds the period of 93-99 % of the gaits and of every counted kind that repeats (2-5 times),
-    within 0.9-1.07 of the generator's (median per kind), and none for turns, pushes and single
-    repetitions.
+    slowest repetition of the synthetic corpus is 3.3 s, 3.0 s at a subject's tempo of 0.9). A
+    motion that does one thing once (a turn, a push, one kick) has no such peak. On the small
+    synthetic corpus's training motions it finds the period of 93-99 % of the gaits and of the
+    counted motions that repeat 2-5 times (72 % of the stomps done twice, all others), within
+    0.91-1.07 of the generator's (median per kind and count), and none for turns, pushes and
+    single repetitions but a single jump (a peak at 0.6 of its period: the landing's bounce).
     """
     b, t, _ = frames.shape
     index = torch.arange(t, device=frames.device)
