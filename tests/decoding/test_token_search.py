@@ -238,14 +238,15 @@ def test_generation_settings_are_checked_when_built():
         TokenGenerationConfig().replace(width=0)
 
 
-def _count_model(seed: int = 11, span_input: bool = False, pace_input: bool = False):
+def _count_model(seed: int = 11, span_input: bool = False, pace_input: bool = False, pace_detached: bool = False):
     from m2l_l2m.data.text import Vocabulary, count_lexicon
 
     vocab = Vocabulary(["PAD", "SOS", "EOS", "UNK", "a", "twice", "three", "times", "waves"])
     torch.manual_seed(seed)
     cfg = TokenL2MConfig(vocab_size=len(vocab), codes=6, encoder_units=8, embedding_size=8, decoder_units=16,
                          token_embedding_size=8, posture_features=3, progress_input=True,
-                         count_input=True, span_input=span_input, pace_input=pace_input)  # fmt: skip
+                         count_input=True, span_input=span_input, pace_input=pace_input,
+                         pace_detached=pace_detached)  # fmt: skip
     return TokenLanguageToMotion(cfg, count_lexicon(vocab)).eval(), vocab
 
 
@@ -425,3 +426,18 @@ def test_with_the_pace_input_unnamed_sentences_run_at_the_pace_heads_period():
     torch.testing.assert_close(named, torch.stack([(span[0, 1] - span[0, 0]) / 2, torch.tensor(2.0)]))
     with pytest.raises(ConfigError, match="span_input"):
         TokenL2MConfig(vocab_size=9, codes=6, progress_input=True, count_input=True, pace_input=True)
+
+
+def test_a_detached_pace_head_keeps_its_error_out_of_the_sentence_encoder():
+    from m2l_l2m.models.l2m_tokens import pace_loss
+
+    for detached in (False, True):
+        model, vocab = _count_model(14, span_input=True, pace_input=True, pace_detached=detached)
+        words = torch.tensor([vocab.encode(["a", "waves"])])
+        _, context = model.initial_state(words, torch.tensor([2]))
+        pace = model.predict(context)[3]
+        pace_loss(pace, torch.tensor([3.0])).backward()
+        encoder = [p.grad for p in model.encoder.parameters()]
+        reached = any(g is not None and bool(g.abs().sum() > 0) for g in encoder)
+        assert reached != detached  # the encoder learns from the pace head only when not detached
+        assert all(p.grad is not None for p in model.pace.parameters())

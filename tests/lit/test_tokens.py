@@ -140,3 +140,17 @@ def test_counter_check_reads_the_recordings_of_each_split(tokens_run):
         assert abs(weighted - r["right"]) < 1e-2 and 0.0 <= r["right"] <= 1.0
     assert set(next(iter(result["rules"].values()))) == {"joint", "per", "smooth", "hysteresis", "start_below"}
     assert main([]) == 2
+
+
+def test_pace_check_and_the_counter_fit_benchmark_read_a_token_run(tokens_run):
+    from m2l_l2m.analysis.pace_check import main, pace_check
+    from m2l_l2m.perf.counter_fit import counter_fit
+
+    result = pace_check(str(tokens_run), "test")
+    rows, overall = result["rows"], result["all_kinds"]
+    assert rows and {r["kind"] for r in overall} == {"all"}
+    assert sum(r["n"] for r in rows) == sum(r["n"] for r in overall) > 0  # every test sentence once
+    assert all(0.0 <= r["generated_cyclic"] <= 1.0 and (r["ratio"] is None or r["ratio"] > 0) for r in rows)
+    assert main([]) == 2
+    fit = counter_fit(str(tokens_run), repeats=1)
+    assert fit["seconds"] > 0 and fit["motions"] > 0 and fit["kinds"] >= 1 and 0.0 <= fit["fit_accuracy"] <= 1.0

@@ -90,20 +90,30 @@ def count_cycles(
     counts only after the curve went ``hysteresis`` of its std below the mean and then as far above
     it. With ``start_below`` the curve counts as below before its first step, so that a repetition
     that starts at the mean and rises (a sine from rest) counts too."""
-    x = np.asarray(motion, dtype=np.float64)[:, joint]
+    curve = _centred_curve(np.asarray(motion, dtype=np.float64)[:, joint], smooth)
+    return 0 if curve is None else _crossings(curve, hysteresis)[int(start_below)]
+
+
+def _centred_curve(x: np.ndarray, smooth: int) -> np.ndarray | None:
+    """A joint's curve [T] after a ``smooth``-step moving average, less its mean (None under 3 steps)."""
     if x.shape[0] < 3:
-        return 0
+        return None
     if smooth > 1:
         x = np.convolve(x, np.ones(smooth) / smooth, mode="same")[1:-1]
-    x = x - x.mean()
-    band = hysteresis * (x.std() + 1e-9)
+    return x - x.mean()
+
+
+def _crossings(curve: np.ndarray, hysteresis: float) -> tuple[int, int]:
+    """The upward crossings of a centred curve with hysteresis, without and with ``start_below``."""
+    band = hysteresis * (curve.std() + 1e-9)
     # the curve's states outside the band, -1 below and +1 above, each run of one state kept once:
     # every +1 then follows a -1 and is a crossing, but a first +1 only with start_below
-    states = np.sign(x[np.abs(x) > band])
+    states = np.sign(curve[np.abs(curve) > band])
     if states.size == 0:
-        return 0
+        return 0, 0
     runs = states[np.concatenate([[True], states[1:] != states[:-1]])]
-    return int((runs > 0).sum()) - int(runs[0] > 0 and not start_below)
+    rises = int((runs > 0).sum())
+    return rises - int(runs[0] > 0), rises
 
 
 @dataclass(frozen=True)
@@ -154,14 +164,22 @@ class CycleCounter:
                 continue
             scored = []
             for joint in moving_joints(same, self.candidates):
-                for per, smooth, hysteresis, start_below in itertools.product(
-                    (1, 2), self.SMOOTHING, self.HYSTERESIS, (False, True)
-                ):
-                    rule = CycleRule(joint, per, smooth, hysteresis, start_below)
-                    hits = float(np.mean([self._read(m, rule) == c for m, c in known]))
-                    # ties go to the rule least moved by jitter: fewer crossings a repetition, more smoothing,
-                    # a wider band
-                    scored.append((hits, -per, smooth, hysteresis, joint, start_below, rule))
+                # the curves of the joint (or its partner, where that moves more) once per smoothing;
+                # every band and start read from them, every crossings-per-repetition from those
+                columns = [self._column(np.asarray(m), joint) for m, _ in known]
+                truth = np.array([c for _, c in known])
+                for smooth in self.SMOOTHING:
+                    curves = [_centred_curve(np.asarray(m, dtype=np.float64)[:, col], smooth)
+                              for (m, _), col in zip(known, columns)]  # fmt: skip
+                    for hysteresis in self.HYSTERESIS:
+                        crossings = np.array([(0, 0) if c is None else _crossings(c, hysteresis) for c in curves])
+                        for per, start_below in itertools.product((1, 2), (False, True)):
+                            reads = np.floor(crossings[:, int(start_below)] / per + 0.5)
+                            hits = float(np.mean(reads == truth))
+                            rule = CycleRule(joint, per, smooth, hysteresis, start_below)
+                            # ties go to the rule least moved by jitter: fewer crossings a repetition,
+                            # more smoothing, a wider band
+                            scored.append((hits, -per, smooth, hysteresis, joint, start_below, rule))
             best = max(scored, key=lambda s: s[:6])
             self.rules[kind], self.fit_accuracy[kind] = best[-1], best[0]
         return self
@@ -172,13 +190,17 @@ class CycleCounter:
             return None
         return self._read(motion, self.rules[kind])
 
+    def _column(self, motion: np.ndarray, joint: int) -> int:
+        """The column a rule on ``joint`` reads in ``motion`` [T, J]: the joint, or the same joint of
+        the other side where that one moves more."""
+        partner = int(self.partners[joint]) if joint < len(self.partners) else joint
+        if partner != joint and motion[:, partner].std() > motion[:, joint].std():
+            return partner
+        return joint
+
     def _read(self, motion: np.ndarray, rule: CycleRule) -> int:
         x = np.asarray(motion)
-        joint = rule.joint
-        partner = int(self.partners[joint]) if joint < len(self.partners) else joint
-        if partner != joint and x[:, partner].std() > x[:, joint].std():
-            joint = partner
-        crossings = count_cycles(x, joint, rule.hysteresis, rule.smooth, rule.start_below)
+        crossings = count_cycles(x, self._column(x, rule.joint), rule.hysteresis, rule.smooth, rule.start_below)
         return int(np.floor(crossings / rule.per + 0.5))  # halves up (round() takes 2.5 to 2)
 
 

@@ -47,6 +47,7 @@ class TokenL2MConfig:
     count_input: bool = False  # ... and the phase of the count the sentence names (needs progress_input)
     span_input: bool = False  # ... that phase over the action alone, a head predicting its span (needs count_input)
     pace_input: bool = False  # ... where no count is named, the motion's own period's cycles (needs span_input)
+    pace_detached: bool = False  # the pace head's error stays out of the sentence encoder
 
     def __post_init__(self) -> None:
         if self.attention_kind not in ATTENTION_KINDS:
@@ -240,7 +241,7 @@ class TokenLanguageToMotion(nn.Module):
         posture = None if self.posture is None else self.posture(context)
         log_count = None if self.duration is None else self.duration(context)[:, 0]
         rests = None if self.rests is None else torch.sigmoid(self.rests(context))
-        pace = None if self.pace is None else self.pace(context)
+        pace = None if self.pace is None else self.pace(context.detach() if self.cfg.pace_detached else context)
         return posture, log_count, rests, pace
 
     def initial_state(self, words: torch.Tensor, word_lengths: torch.Tensor) -> tuple[DecodingState, torch.Tensor]:
