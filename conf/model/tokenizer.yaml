@@ -16,3 +16,6 @@ optim:
   weight_decay: 0.0
 velocity_weight: 0.5      # smooth-L1 of frame differences beside that of the frames (T2M-GPT)
 velocity_on: all          # the differences of all features, or of the joints alone (not the root block)
+loss_beta: 1.0            # where both smooth-L1 terms turn from squared to absolute error (z units)
+root_weight: 1.0          # weight of the root block's errors in both terms (the joints' are 1)
+root_beta: null           # the root block's own loss_beta (null: the joints')

@@ -22,6 +22,7 @@ def _results(bleu: float, judge: float) -> dict:
                 "direction_named": 0,
                 "sentence_direction": 0.75,
                 "sentence_direction_named": 8,
+                "kind_all_ranks": 0.625,
             }  # fmt: skip
         },
         "kind_fidelity": {"test": {"rank1": judge, "all": 0.1}},
@@ -45,6 +46,9 @@ def test_a_column_per_model_and_a_row_per_measure():
     older = _results(0.25, 0.3)
     del older["semantic_accuracy"]["test"]["sentence_direction"]  # an evaluation from before the row
     assert summary_row(older, "test")["sentence_direction"] == "-"
+    assert row["kind_all_ranks"] == "62.5 %" and summary_row(older, "test")["kind_all_ranks"] == "62.5 %"
+    del older["semantic_accuracy"]["test"]["kind_all_ranks"]
+    assert summary_row(older, "test")["kind_all_ranks"] == "-"
     assert row["velocity"] == "1 of 2" and row["duration"] == "1 of 2"
     assert row["count"] == "50.0 % of 8" and row["spread"] == "0.46"
     table = comparison_markdown([("a", _results(0.25, 0.3)), ("b", _results(0.5, 0.7))])
@@ -73,3 +77,13 @@ def test_the_protocol_rows_come_from_an_evaluation_with_an_evaluator():
     assert row["fid"] == "1.500 (0.020)" and row["multimodality"] == "0.300"
     results["protocol"]["split"] = "train"
     assert summary_row(results, "test")["fid"] == "-"
+
+
+def test_ranks_kinds_counts_each_rank_and_the_sentences_whose_ranks_all_keep_the_kind():
+    from m2l_l2m.evaluation.l2m import ranks_kinds
+
+    ranked = [["a person walks", "a person walks slowly", "a person runs"],
+              ["someone waves", "someone waves twice", "a person waves"]]  # fmt: skip
+    result = ranks_kinds(ranked, ["walk", "wave"])
+    assert result["kind_by_rank"] == [1.0, 1.0, 0.5] and result["kind_all_ranks"] == 0.5
+    assert ranks_kinds([], []) == {"kind_by_rank": [], "kind_all_ranks": None}

@@ -22,6 +22,18 @@ def test_pace_table_groups_by_kind_and_speed_and_pairs_the_periods():
     assert walk_slow["generated_cyclic"] == walk_slow["recorded_cyclic"] == 1.0
 
 
+def test_pace_table_sets_the_pace_head_against_the_recording_where_every_record_has_one():
+    records = [
+        {"kind": "walk", "speed": "slow", "generated": 1.0, "recorded": 1.6, "head": 0.8},
+        {"kind": "walk", "speed": "slow", "generated": 1.2, "recorded": 1.4, "head": 0.0},  # the head: no cycle
+        {"kind": "jog", "speed": "-", "generated": 0.7, "recorded": 0.7, "head": None},  # a model without one
+    ]
+    jog, walk = pace_table(records)
+    assert walk["head_cyclic"] == 0.5 and walk["head_s"] == 0.8 and walk["head_ratio"] == 0.5
+    assert walk["ratio"] == round((1.0 / 1.6 + 1.2 / 1.4) / 2, 3)  # the generated columns as before
+    assert "head_s" not in jog and "head_ratio" not in jog
+
+
 def test_periods_are_in_seconds_over_the_action():
     t = torch.arange(50.0)
     frames = torch.zeros(2, 50, 1)

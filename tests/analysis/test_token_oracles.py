@@ -4,7 +4,7 @@ import numpy as np
 
 from m2l_l2m.analysis.count_samples import sample_shares
 from m2l_l2m.analysis.token_oracles import repeat_summary
-from m2l_l2m.evaluation.tokenizer import _velocity_by_kind
+from m2l_l2m.evaluation.tokenizer import _velocity_by_kind, judge_by_kind
 
 
 def test_repeat_summary_counts_hits_bias_and_confusion():
@@ -26,6 +26,19 @@ def test_reconstructions_velocity_per_kind_is_a_ratio_to_the_recordings():
     halved[2:] = [m * 0.5 for m in recorded[2:]]  # the kicks come back at half their speed
     slow = _velocity_by_kind(halved, recorded, kinds)
     assert slow["ratio"]["kick"] == 0.5 and slow["ratio"]["wave"] == 1.0 and slow["within_25pct"] == 0.5
+
+
+def test_the_judge_per_kind_on_reconstructions_says_what_each_kind_is_taken_for():
+    class StillOrNot:  # names a motion "kick" when it moves, else "pushed"
+        def predict(self, motions):
+            return ["kick" if np.abs(np.diff(m, axis=0)).mean() > 0.1 else "pushed" for m in motions]
+
+    moving, still = np.arange(10.0)[:, None] * np.ones((1, 3)), np.zeros((10, 3))
+    kinds = ["kick", "kick", "pushed", "pushed"]
+    result = judge_by_kind(StillOrNot(), [moving, still, still, still], [moving, moving, still, still], kinds)
+    assert result["recorded"] == 1.0 and result["rebuilt"] == 0.75
+    assert result["per_kind"] == {"kick": 0.5, "pushed": 1.0}
+    assert result["taken_for"] == {"kick": "pushed", "pushed": None}
 
 
 def test_sample_shares_tell_rank_one_any_agreement_and_spread():

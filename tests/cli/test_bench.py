@@ -53,6 +53,16 @@ def test_efficiency_keys_and_peak():
     assert matmul_peak_gflops(size=128, repeats=2) > 0
 
 
+def assert_ceiling_is_the_products_time(result: dict, items: int) -> None:
+    """The ceiling keys say what the products alone allow: their FLOPs are part of the run's and the
+    ceiling is the items over the products' own time. Whether that beats the whole run's measured
+    speed is a timing race on a loaded machine (both are timed, at different moments), so it is not
+    asserted; the fractions of the peak are rounded to 0.1 % and read 0.0 under load."""
+    assert 0 < result["products_flops"] <= result["flops"]
+    assert result["ceiling_items_per_s"] == pytest.approx(items / result["products_s"], rel=0.02, abs=0.1)
+    assert result["products_peak_fraction"] >= 0
+
+
 def test_bench_decode_reports_lean_plain_and_flops(capsys):
     assert main(["bench", "decode", "--json", "--batch", "6", "--steps", "5", "--max-length", "4",
                  "--single-items", "2", "--repeats", "1"]) == 0  # fmt: skip
@@ -76,8 +86,8 @@ def test_bench_decode_reports_lean_plain_and_flops(capsys):
         "products_peak_fraction",
         "ceiling_items_per_s",
     ):
-        assert result[key] > 0, key
-    assert result["ceiling_items_per_s"] > result["items_per_s"]  # the products alone are faster than all
+        assert result[key] >= 0 if key.endswith("fraction") else result[key] > 0, key
+    assert_ceiling_is_the_products_time(result, items=6)
     # per description: the encoder, then 4 steps of the decoder's products (the first once per input)
     assert result["flops_per_item"] > 4 * 2 * 256 * 1344
 
@@ -94,7 +104,7 @@ def test_bench_train_m2l_reports_both_batchings_and_the_epoch_projection(capsys)
         r = result[scheme]
         # a fraction of the peak (rounded to 0.1 %: 0.0 on a machine loaded by other jobs)
         assert r["samples_per_s"] > 0 and r["flops"] > 0 and r["achieved_gflops"] > 0 and 0 <= r["peak_fraction"] < 1
-        assert r["products_flops"] <= r["flops"] and r["ceiling_items_per_s"] > r["samples_per_s"]
+        assert_ceiling_is_the_products_time(r, items=4)
         per_s = r["samples_per_s"]  # rounded to 0.1: the bounds of what it was before rounding
         assert 49496 / (per_s + 0.05) - 0.05 <= r["kitml_epoch_s"] <= 49496 / (per_s - 0.05) + 0.05
         assert r["paper_100_epochs_h"] == pytest.approx(r["kitml_epoch_s"] * 100 / 3600, abs=0.06)
@@ -116,7 +126,7 @@ def test_bench_generate_reports_both_likelihoods_and_flops(capsys):
         "peak_fraction",
         "ceiling_items_per_s",
     ):
-        assert result[key] > 0, key
+        assert result[key] >= 0 if key.endswith("fraction") else result[key] > 0, key
 
 
 def test_bench_generate_on_a_checkpoint_uses_its_sentences(l2m_run, capsys):

@@ -136,7 +136,9 @@ def test_l2m_evaluation_writes_tables_3_and_4(smoke_run, l2m_run):
         assert len(results["roundtrip_bleu"][split]) == 5
         assert all(0.0 <= v <= 1.0 for v in results["roundtrip_bleu"][split])
         assert len(results["relative"][split]) == 5
-        assert "kind" in results["semantic_accuracy"][split]
+        semantic = results["semantic_accuracy"][split]
+        assert len(semantic["kind_by_rank"]) == 5 and semantic["kind_by_rank"][0] == semantic["kind"]  # rank 1
+        assert semantic["kind_all_ranks"] <= min(semantic["kind_by_rank"])
     lines = [json.loads(line) for line in (out / "roundtrip.jsonl").read_text().splitlines()]
     assert len(lines[0]["roundtrip"]) == 5
     for split in ("train", "test"):  # the direction score of the sentences that name one, counted from the file

@@ -324,6 +324,22 @@ def test_action_span_finds_the_moving_frames_between_rests():
     assert action_span(frames, lengths, stride=4)[1].tolist() == [0.0, 3.0]
 
 
+def test_the_frame_span_in_steps_equals_the_action_span_at_every_stride():
+    from m2l_l2m.models.steps import action_span, span_in_steps
+
+    g = torch.Generator().manual_seed(3)
+    frames = torch.randn(64, 30, 3, generator=g).cumsum(1) * (torch.rand(64, 30, 1, generator=g) > 0.5)
+    frames[:4] = 0.0  # still motions: all action
+    lengths = torch.randint(0, 31, (64,), generator=g)
+    lengths[:2] = torch.tensor([0, 1])
+    frame_span = action_span(frames, lengths)
+    for stride in (1, 2, 3, 4):
+        assert torch.equal(span_in_steps(frame_span, lengths, stride), action_span(frames, lengths, stride)), stride
+    one = torch.zeros(2, 1, 3)  # fewer than 2 frames
+    assert torch.equal(span_in_steps(action_span(one, torch.tensor([1, 0])), torch.tensor([1, 0]), 4),
+                       action_span(one, torch.tensor([1, 0]), 4))  # fmt: skip
+
+
 def test_with_the_span_input_steps_equal_teacher_forcing_and_the_search_uses_the_rest_head():
     from m2l_l2m.models.l2m_tokens import rest_shares, spans_from_rests
 
@@ -395,6 +411,12 @@ def test_the_pace_head_outputs_cycles_and_its_loss():
     torch.testing.assert_close(pace_loss(pace, truth), bce)  # both periods exact
     torch.testing.assert_close(pace_loss(pace, torch.tensor([2.0, 0.0, 4.0])) - bce,
                                torch.tensor(2.0).log() ** 2 / 2)  # fmt: skip
+    # no motion with a cycle: the cross entropy alone, and the log period gets no (and no NaN) gradient
+    still = pace.clone().requires_grad_()
+    none = pace_loss(still, torch.zeros(3))
+    none.backward()
+    torch.testing.assert_close(none, torch.nn.functional.binary_cross_entropy_with_logits(pace[:, 0], torch.zeros(3)))
+    assert torch.equal(still.grad[:, 1], torch.zeros(3))
     assert TokenLanguageToMotion.paced_counts(torch.tensor([3.0, 0.0]), torch.tensor([1.5, 2.5])).tolist() == [3, 2.5]
 
 

@@ -3,6 +3,7 @@ as a user runs them: training, the checkpoint that generates alone, evaluation, 
 
 import json
 
+import pytest
 import torch
 from helpers import run_tool as _run
 
@@ -37,6 +38,9 @@ def test_the_tokenizer_evaluation_writes_reconstruction_and_codebook_tables(smok
     velocity = results["velocity_by_kind"]["test"]  # the synthetic corpus: the reconstructions' speed per kind
     assert velocity["ratio"] and all(r > 0 for r in velocity["ratio"].values())
     assert 0.0 <= velocity["within_25pct"] <= 1.0 and "Mean |velocity| of the reconstructions" in result.stdout
+    judged = results["judge_by_kind"]["test"]  # the independent judge's ceiling with these codes
+    assert set(judged["per_kind"]) == set(velocity["ratio"]) and 0.0 <= judged["rebuilt"] <= 1.0
+    assert "The independent judge on the reconstructions" in result.stdout
     codes = [json.loads(line) for line in (out / "codes.jsonl").read_text().splitlines()]
     assert codes and all(line["split"] == "test" for line in codes)
 
@@ -74,6 +78,16 @@ def test_the_progress_count_span_and_pace_inputs_train_and_generate_from_the_che
     assert module.model.named_counts(words).tolist() == [3.0, 2.0]  # rebuilt from the checkpoint's vocabulary
     result = module.generate(words[:1], torch.tensor([words.shape[1]]))
     assert result.frames.shape[:2] == (1, 5) and (result.lengths > 0).all()
+    # the pace check reads the head's period in seconds: log period in codes, codes of `stride` frames at 10 Hz
+    from types import SimpleNamespace
+
+    from m2l_l2m.analysis.pace_check import head_periods
+
+    lengths = torch.tensor([5, 5])
+    pace = module.model.predict(module.model.initial_state(words, lengths)[1])[3].detach()
+    stride = module.tokenizer.cfg.stride
+    expected = [float(p[1].exp()) * stride / 10 if p[0] > 0 else 0.0 for p in pace]
+    assert head_periods(module, SimpleNamespace(words=words, word_lengths=lengths)) == pytest.approx(expected)
 
 
 def test_the_token_model_evaluates_like_the_mixture_model(smoke_run, tokens_run, tmp_path):
@@ -151,6 +165,7 @@ def test_pace_check_and_the_counter_fit_benchmark_read_a_token_run(tokens_run):
     assert rows and {r["kind"] for r in overall} == {"all"}
     assert sum(r["n"] for r in rows) == sum(r["n"] for r in overall) > 0  # every test sentence once
     assert all(0.0 <= r["generated_cyclic"] <= 1.0 and (r["ratio"] is None or r["ratio"] > 0) for r in rows)
+    assert not any("head_s" in r for r in rows)  # no pace head, no head columns
     assert main([]) == 2
     fit = counter_fit(str(tokens_run), repeats=1)
     assert fit["seconds"] > 0 and fit["motions"] > 0 and fit["kinds"] >= 1 and 0.0 <= fit["fit_accuracy"] <= 1.0

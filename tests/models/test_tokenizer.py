@@ -122,6 +122,30 @@ def test_reconstruction_loss_masks_padding_and_counts_differences():
     assert velocity_loss.item() == pytest.approx(0.125 * 2 / 4)
 
 
+def test_reconstruction_loss_beta_and_feature_weights():
+    frames = torch.zeros(1, 3, 2)
+    rebuilt = torch.zeros(1, 3, 2)
+    rebuilt[0, 1] = torch.tensor([0.0, 0.5])  # the second feature (a root column) off by 0.5 in frame 1
+    # beta 0.1: past the bend the absolute error less half of beta, 0.5 - 0.05
+    frame_loss, velocity_loss = reconstruction_loss(rebuilt, frames, torch.tensor([3]), 0.5, beta=0.1)
+    assert frame_loss.item() == pytest.approx(0.45 / 6) and velocity_loss.item() == pytest.approx(2 * 0.45 / 4)
+    # one beta per feature: the root column's 0.1, the joint's 1.0 (whose error is 0 here)
+    per_feature = reconstruction_loss(rebuilt, frames, torch.tensor([3]), 0.5, beta=torch.tensor([1.0, 0.1]))
+    assert [v.item() for v in per_feature] == pytest.approx([frame_loss.item(), velocity_loss.item()])
+    squared = reconstruction_loss(rebuilt, frames, torch.tensor([3]), 0.5, beta=torch.tensor([0.1, 1.0]))
+    assert [v.item() for v in squared] == pytest.approx([0.125 / 6, 2 * 0.125 / 4])  # smooth L1 of 0.5 at beta 1
+    # weights scale each feature's errors in both terms; weights of 1 are the unweighted loss
+    weighted = reconstruction_loss(rebuilt, frames, torch.tensor([3]), 0.5, feature_weights=torch.tensor([1.0, 4.0]))
+    plain = reconstruction_loss(rebuilt, frames, torch.tensor([3]), 0.5)
+    assert [w.item() for w in weighted] == pytest.approx([4 * p.item() for p in plain])
+    ones = reconstruction_loss(rebuilt, frames, torch.tensor([3]), 0.5, feature_weights=torch.ones(2))
+    assert [w.item() for w in ones] == [p.item() for p in plain]
+    # with the joints' differences alone the root column's weight drops out of the velocity term
+    _, velocity_loss = reconstruction_loss(rebuilt, frames, torch.tensor([3]), 0.5, velocity_features=1,
+                                           feature_weights=torch.tensor([1.0, 4.0]))  # fmt: skip
+    assert velocity_loss.item() == 0.0
+
+
 def test_perplexity_and_usage():
     codes = torch.tensor([[0, 1, 2, 3, 9, 9]])
     value, used = perplexity(codes, torch.tensor([4]), 16)
@@ -161,3 +185,22 @@ def test_a_few_steps_of_training_reconstruct_a_motion():
     rebuilt = model.decode(model.encode(motion, lengths))[:, :24]
     rmse = (rebuilt - motion).pow(2).mean().sqrt().item()
     assert rmse < 0.15, rmse  # the motion's own std is about 0.7
+
+
+def test_the_tokenizer_module_weights_the_root_block_and_rejects_bad_loss_settings(tiny_release):
+    from m2l_l2m.data.datamodule import MotionLanguageDataModule
+    from m2l_l2m.errors import ConfigError
+    from m2l_l2m.lit.tokenizer_module import TokenizerModule
+
+    dm = MotionLanguageDataModule(source="kitml", path=str(tiny_release), cache_dir=None, root_features=True)
+    dm.setup()
+    module = TokenizerModule(dm.checkpoint_state(), root_weight=3.0, loss_beta=0.1)
+    assert module.feature_weights.tolist() == [1.0] * 44 + [3.0] * 4 and module.loss_beta == 0.1
+    betas = TokenizerModule(dm.checkpoint_state(), root_beta=0.05).loss_beta  # the root block's own
+    assert torch.allclose(betas, torch.tensor([1.0] * 44 + [0.05] * 4))
+    with pytest.raises(ConfigError, match="model.loss_beta must be > 0"):
+        TokenizerModule(dm.checkpoint_state(), loss_beta=0.0)
+    with pytest.raises(ConfigError, match="model.root_weight must be >= 0"):
+        TokenizerModule(dm.checkpoint_state(), root_weight=-1.0)
+    with pytest.raises(ConfigError, match="model.root_beta must be > 0"):
+        TokenizerModule(dm.checkpoint_state(), root_beta=0.0)

@@ -7,7 +7,9 @@ Periods come from :func:`~m2l_l2m.models.steps.motion_period` over the action
 (:func:`~m2l_l2m.models.steps.action_span`): the same measure on both sides. A model that ignores
 "slowly" writes the same period for slow, unnamed and fast sentences while the recordings' differ;
 the mean |velocity| per kind (``m2l-eval``) then misses for the kinds whose test sentences lean
-to one speed. Synthetic corpus only (the kinds are the generator's).
+to one speed. With the pace input the pace head's own period (what the search paces an unnamed
+sentence by) is set against the recording's too (``head_*``): a head that is wrong and a
+decoder that does not follow it tell apart. Synthetic corpus only (the kinds are the generator's).
 """
 
 from __future__ import annotations
@@ -39,16 +41,27 @@ def pace_table(records: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
         groups[(r["kind"], r["speed"])].append(r)
     rows = []
     for (kind, speed), group in sorted(groups.items()):
-        gen = np.array([r["generated"] for r in group], dtype=float)
         rec = np.array([r["recorded"] for r in group], dtype=float)
-        both = (gen > 0) & (rec > 0)
-        median = lambda x: round(float(np.median(x)), 3) if len(x) else None  # noqa: E731
-        rows.append({"kind": kind, "speed": speed, "n": len(group),
-                     "generated_cyclic": round(float((gen > 0).mean()), 3),
-                     "recorded_cyclic": round(float((rec > 0).mean()), 3),
-                     "generated_s": median(gen[gen > 0]), "recorded_s": median(rec[rec > 0]),
-                     "ratio": median(gen[both] / rec[both])})  # fmt: skip
+        row = {"kind": kind, "speed": speed, "n": len(group), **_against(group, "generated", rec)}
+        row["recorded_cyclic"], row["recorded_s"] = round(float((rec > 0).mean()), 3), _median(rec[rec > 0])
+        if all(r.get("head") is not None for r in group):
+            row.update(_against(group, "head", rec))
+        rows.append(row)
     return rows
+
+
+def _median(x: np.ndarray) -> float | None:
+    return round(float(np.median(x)), 3) if len(x) else None
+
+
+def _against(group: list[dict[str, Any]], key: str, rec: np.ndarray) -> dict[str, Any]:
+    """The share of ``key``'s periods with a cycle, their median, and the median of key / recorded
+    where both have one (``ratio`` for the generated motions, ``head_ratio`` for the head)."""
+    x = np.array([r[key] for r in group], dtype=float)
+    both = (x > 0) & (rec > 0)
+    ratio = "ratio" if key == "generated" else f"{key}_ratio"
+    return {f"{key}_cyclic": round(float((x > 0).mean()), 3), f"{key}_s": _median(x[x > 0]),
+            ratio: _median(x[both] / rec[both])}  # fmt: skip
 
 
 def periods(frames: torch.Tensor, lengths: torch.Tensor) -> list[float]:
@@ -57,6 +70,18 @@ def periods(frames: torch.Tensor, lengths: torch.Tensor) -> list[float]:
 
     lengths = lengths.to(frames.device)
     return [float(p) / RATE_HZ for p in motion_period(frames, lengths, action_span(frames, lengths))]
+
+
+def head_periods(module: Any, batch: Any) -> list[float] | None:
+    """The period in seconds (0: no cycle) that the token model's pace head gives each sentence of
+    ``batch``, what the search paces an unnamed sentence by (None: a model without the pace input)."""
+    model = module.model
+    if model.pace is None:
+        return None
+    with torch.no_grad():
+        pace = model.predict(model.initial_state(batch.words, batch.word_lengths)[1])[3]
+    seconds = pace[:, 1].exp() * module.tokenizer.cfg.stride / RATE_HZ
+    return torch.where(pace[:, 0] > 0, seconds, torch.zeros_like(seconds)).tolist()
 
 
 def pace_check(tokens_run: str, split: str = "test") -> dict[str, Any]:
@@ -74,10 +99,12 @@ def pace_check(tokens_run: str, split: str = "test") -> dict[str, Any]:
         (gen, gen_lengths), (rec, rec_lengths) = variants["generated"], variants["recorded"]
         generated = periods(gen[..., :-1], gen_lengths)
         recorded = periods(rec[..., :-1], rec_lengths)
+        head = head_periods(module, batch)
         for i, motion_id in enumerate(batch.motion_ids):
             records.append({"kind": dm.corpus.meta[position[motion_id]]["synthetic"]["kind"],
                             "speed": attributes(batch.texts[i])["speed"] or NO_WORD,
-                            "generated": generated[i], "recorded": recorded[i]})  # fmt: skip
+                            "generated": generated[i], "recorded": recorded[i],
+                            "head": None if head is None else head[i]})  # fmt: skip
     return {"split": split, "rows": pace_table(records),
             "all_kinds": pace_table({**r, "kind": ALL_KINDS} for r in records)}  # fmt: skip
 
@@ -89,10 +116,12 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     result = pace_check(*args)
     print(json.dumps(result, indent=1))
-    print(f"{'kind':>10} {'speed':>6} {'n':>4}  period generated / recorded (s)  ratio  cyclic gen / rec")
+    print(f"{'kind':>10} {'speed':>6} {'n':>4}  period generated / recorded (s)  ratio  cyclic gen / rec"
+          "  pace head (s)  ratio")  # fmt: skip
     for r in result["rows"] + result["all_kinds"]:
         print(f"{r['kind']:>10} {r['speed']:>6} {r['n']:4d}  {r['generated_s']!s:>8} / {r['recorded_s']!s:<8}"
-              f"  {r['ratio']!s:>6}  {r['generated_cyclic']:.2f} / {r['recorded_cyclic']:.2f}")  # fmt: skip
+              f"  {r['ratio']!s:>6}  {r['generated_cyclic']:.2f} / {r['recorded_cyclic']:.2f}"
+              f"  {r.get('head_s')!s:>13}  {r.get('head_ratio')!s:>5}")  # fmt: skip
     return 0
 
 

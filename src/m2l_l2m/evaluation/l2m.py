@@ -73,6 +73,7 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
 
             semantic[split] = semantic_accuracy(trip.descriptions, trip.truths)
             semantic[split].update(_sentence_directions(trip))
+            semantic[split].update(ranks_kinds(trip.ranked_descriptions, [t["kind"] for t in trip.truths]))
     results["semantic_accuracy"] = semantic
     markdown = roundtrip_markdown(results, module.generation_config.width)
     if collector is not None:
@@ -93,6 +94,7 @@ class RoundTrip:
     bleu: RankedBleu
     generated: list = field(default_factory=list)
     descriptions: list[str] = field(default_factory=list)
+    ranked_descriptions: list[list[str]] = field(default_factory=list)
     truths: list[dict[str, Any]] = field(default_factory=list)
     kinds: list[str] = field(default_factory=list)
     named_counts: list[int | None] = field(default_factory=list)
@@ -121,6 +123,7 @@ def _round_trip(cfg: DictConfig, module: Any, describer: Any, dm: Any, split: st
         trip.generated += ranked_joints(result)
         for motion_id, text, refs, r in zip(batch.motion_ids, batch.texts, batch.references, ranked):
             trip.descriptions.append(r[0].text)
+            trip.ranked_descriptions.append([d.text for d in r])
             truth = corpus.meta[position[motion_id]].get("synthetic")
             if truth is not None:
                 trip.kinds.append(truth["kind"])
@@ -143,6 +146,22 @@ def _sentence_directions(trip: RoundTrip) -> dict[str, Any]:
     rows = [i for i, direction in enumerate(trip.named_directions) if direction is not None]
     named = semantic_accuracy([trip.descriptions[i] for i in rows], [trip.truths[i] for i in rows])
     return {"sentence_direction": named["direction"], "sentence_direction_named": named["direction_named"]}
+
+
+def ranks_kinds(ranked_descriptions: list[list[str]], kinds: list[str]) -> dict[str, Any]:
+    """Do all W generated motions of a sentence keep its kind, as the round trip's describer reads
+    them? Per sentence the rank-1 description of each of its W motions (best motion first) and the
+    true kind -> ``kind_by_rank`` [W] (share of sentences whose motion of that rank is described
+    as the kind) and ``kind_all_ranks`` (share whose W motions all are); the independent judge's
+    view of the same is ``kind_fidelity``'s ``all``."""
+    from m2l_l2m.data.synthetic import attributes
+
+    if not kinds:
+        return {"kind_by_rank": [], "kind_all_ranks": None}
+    right = [[attributes(text)["kind"] == kind for text in texts] for texts, kind in zip(ranked_descriptions, kinds)]
+    width = min(len(r) for r in right)
+    return {"kind_by_rank": [sum(r[i] for r in right) / len(right) for i in range(width)],
+            "kind_all_ranks": sum(all(r) for r in right) / len(right)}  # fmt: skip
 
 
 def _describer_bleu(module: Any, describer: Any, dm: Any, split: str, device: torch.device) -> list[float]:

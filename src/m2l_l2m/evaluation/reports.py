@@ -182,6 +182,12 @@ def roundtrip_markdown(results: dict[str, Any], width: int) -> str:
             "Does the description of the rank-1 generated motion name what the input sentence names "
             "(parameters the sentence leaves out: the motion's true ones)?",
         )
+        for split, s in results["semantic_accuracy"].items():
+            if s.get("kind_by_rank"):
+                ranks = ", ".join(_pct(v) for v in s["kind_by_rank"])
+                width = len(s["kind_by_rank"])
+                out += [f"Kind per motion rank ({split}, the describer on each rank's motion): {ranks}; all "
+                        f"{width} keep the kind for {_pct(s['kind_all_ranks'])} of the sentences.", ""]  # fmt: skip
     out += fidelity_markdown(results)
     return "\n".join(out)
 
@@ -257,6 +263,18 @@ def tokenizer_markdown(results: dict[str, Any]) -> str:
             within = round(v["within_25pct"] * len(v["ratio"]))
             cells = " | ".join("-" if k not in v["ratio"] else f"{v['ratio'][k]:.2f}" for k in kinds)
             out.append(f"| {s.capitalize()} | {within} of {len(v['ratio'])} | {cells} |")
+    if results.get("judge_by_kind"):
+        by_split = results["judge_by_kind"]
+        kinds = sorted({k for v in by_split.values() for k in v["per_kind"]})
+        out += ["", "## The independent judge on the reconstructions per kind (share named right)", "",
+                "| split | recorded | reconstructed | " + " | ".join(kinds) + " |",
+                "|---|---:|---:|" + "---:|" * len(kinds)]  # fmt: skip
+        for s, v in by_split.items():
+            cells = " | ".join("-" if k not in v["per_kind"] else f"{v['per_kind'][k]:.2f}" for k in kinds)
+            out.append(f"| {s.capitalize()} | {100 * v['recorded']:.1f} % | {100 * v['rebuilt']:.1f} % | {cells} |")
+        wrong = {k: t for v in by_split.values() for k, t in v["taken_for"].items() if t is not None}
+        if wrong:
+            out += ["", "Taken for: " + ", ".join(f"{k} -> {t}" for k, t in sorted(wrong.items())) + "."]
     if results["describer_bleu"]:
         out += ["", f"## The describer on recorded and reconstructed motions (BLEU-4 rank 1; {results['describer']})",
                 "", "| split | recorded | reconstructed | ratio |", "|---|---:|---:|---:|"]  # fmt: skip

@@ -35,7 +35,8 @@ def evaluate_tokenizer(cfg: DictConfig, out_dir: Path, device: torch.device) -> 
     size = module.model.cfg.codes
     results: dict[str, Any] = {"task": "tokenizer", "checkpoint": str(cfg.ckpt_path), "reconstruction": {},
                                "codebook": {"size": size}, "describer_bleu": {}, "describer_semantics": {},
-                               "velocity_by_kind": {}}  # fmt: skip
+                               "velocity_by_kind": {}, "judge_by_kind": {}}  # fmt: skip
+    judge = _judge(dm)
     lines = []
     for split in cfg.splits:
         errors = ReconstructionErrors(module.layout)
@@ -72,6 +73,8 @@ def evaluate_tokenizer(cfg: DictConfig, out_dir: Path, device: torch.device) -> 
         if truths is not None:
             kinds = [t["kind"] for t in truths]
             results["velocity_by_kind"][split] = _velocity_by_kind(pairs["rebuilt"], pairs["recorded"], kinds)
+            if judge is not None:
+                results["judge_by_kind"][split] = judge_by_kind(judge, pairs["rebuilt"], pairs["recorded"], kinds)
         if describer is not None:
             results["describer_bleu"][split] = {"recorded": recorded_bleu.compute(), "rebuilt": rebuilt_bleu.compute()}
             semantics = _semantics(dm, described_ids, rank1)
@@ -88,6 +91,33 @@ def _truths(dm: Any, motion_ids: list[str]) -> list[dict[str, Any]] | None:
     position = {m: i for i, m in enumerate(dm.corpus.motion_ids)}
     truths = [dm.corpus.meta[position[m]].get("synthetic") for m in motion_ids]
     return None if not truths or any(t is None for t in truths) else truths
+
+
+def _judge(dm: Any) -> Any:
+    """The independent kind judge of ``m2l-eval`` on language to motion (fit on the training
+    split's recordings), or None on a corpus without kinds."""
+    from m2l_l2m.analysis.generation import synthetic_kinds, train_kind_judge
+
+    if not synthetic_kinds(dm.corpus, dm.corpus.splits["train"]):
+        return None
+    return train_kind_judge(dm)
+
+
+def judge_by_kind(judge: Any, rebuilt: list, recorded: list, kinds: list[str]) -> dict[str, Any]:
+    """How often the independent judge names the kind of the reconstructions and of the recordings
+    ([T, F] each): ``{"rebuilt", "recorded": shares, "per_kind": {kind: rebuilt share}, "taken_for":
+    {kind: the kind most often named instead, None where none}}``. The reconstructions' share is the
+    ceiling of the judge target for a token model with these codes."""
+    rebuilt_kinds, recorded_kinds = judge.predict(rebuilt), judge.predict(recorded)
+    per_kind, taken_for = {}, {}
+    for kind in sorted(set(kinds)):
+        named = [p for p, k in zip(rebuilt_kinds, kinds) if k == kind]
+        per_kind[kind] = sum(p == kind for p in named) / len(named)
+        wrong = [p for p in named if p != kind]
+        taken_for[kind] = max(sorted(set(wrong)), key=wrong.count) if wrong else None
+    share = lambda names: sum(p == k for p, k in zip(names, kinds)) / len(kinds)  # noqa: E731
+    return {"rebuilt": share(rebuilt_kinds), "recorded": share(recorded_kinds), "per_kind": per_kind,
+            "taken_for": taken_for}  # fmt: skip
 
 
 def _velocity_by_kind(rebuilt: list, recorded: list, kinds: list[str]) -> dict[str, Any]:

@@ -28,7 +28,7 @@ from m2l_l2m.models.l2m_tokens import (
     tokens_to_codes,
 )
 from m2l_l2m.models.m2l import masked_cross_entropy
-from m2l_l2m.models.steps import action_cycles, action_span, motion_period
+from m2l_l2m.models.steps import action_cycles, action_span, motion_period, span_in_steps
 from m2l_l2m.models.tokenizer import MotionTokenizer, TokenizerConfig, Tokens, with_active_flag
 
 
@@ -146,10 +146,10 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
         spans = cycles = period_codes = None
         if self.model.cfg.span_input:
             frames, lengths = batch.motion[..., :-1], batch.motion_lengths.to(batch.motion.device)
-            stride = self.tokenizer.cfg.stride
-            spans = action_span(frames, lengths, stride)  # within the codes' count
+            stride, frame_span = self.tokenizer.cfg.stride, action_span(frames, lengths)
+            spans = span_in_steps(frame_span, lengths, stride)  # within the codes' count
             if self.model.cfg.pace_input:
-                period = motion_period(frames, lengths, action_span(frames, lengths))  # frames
+                period = motion_period(frames, lengths, frame_span)  # frames
                 cycles, period_codes = action_cycles(period, spans, stride), period / stride
         out = self.model(batch.words, batch.word_lengths, inputs, target.counts, spans, cycles)
         heads = []

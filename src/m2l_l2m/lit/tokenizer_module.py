@@ -29,6 +29,9 @@ class TokenizerModule(SequenceModule):
     :param net: sizes and codebook settings (:class:`TokenizerConfig`).
     :param velocity_weight: weight of the frame-difference loss beside the frames' smooth L1.
     :param velocity_on: ``all`` features or the ``joints`` alone (not the root block) in that loss.
+    :param loss_beta: where both smooth-L1 terms turn from squared to absolute error (z units).
+    :param root_weight: weight of the root block's errors in both terms (the joints' are 1).
+    :param root_beta: the root block's own ``loss_beta`` (None: the same as the joints').
     """
 
     task = "tokenizer"
@@ -40,10 +43,19 @@ class TokenizerModule(SequenceModule):
         optim: dict[str, Any] | None = None,
         velocity_weight: float = 0.5,
         velocity_on: str = "all",
+        loss_beta: float = 1.0,
+        root_weight: float = 1.0,
+        root_beta: float | None = None,
     ) -> None:
         super().__init__()
         if velocity_weight < 0:
             raise ConfigError(f"model.velocity_weight must be >= 0, got {velocity_weight}")
+        if loss_beta <= 0:
+            raise ConfigError(f"model.loss_beta must be > 0, got {loss_beta}")
+        if root_weight < 0:
+            raise ConfigError(f"model.root_weight must be >= 0, got {root_weight}")
+        if root_beta is not None and root_beta <= 0:
+            raise ConfigError(f"model.root_beta must be > 0 (or null: loss_beta), got {root_beta}")
         if velocity_on not in ("all", "joints"):
             raise ConfigError(f"model.velocity_on must be all or joints, got {velocity_on!r}")
         self.save_hyperparameters()
@@ -51,6 +63,15 @@ class TokenizerModule(SequenceModule):
         self.model = MotionTokenizer(TokenizerConfig(motion_features=self.layout.width, **(net or {})))
         self.velocity_weight = velocity_weight
         self.velocity_features = len(self.layout.joints) if velocity_on == "joints" else None
+        joints = len(self.layout.joints)  # the root block follows, where the layout has one
+        weights = torch.ones(self.layout.width)
+        weights[joints:] = root_weight
+        self.register_buffer("feature_weights", weights, persistent=False)
+        self.loss_beta: float | torch.Tensor = loss_beta
+        if root_beta is not None and root_beta != loss_beta and self.layout.has_root:
+            betas = torch.full((self.layout.width,), float(loss_beta))
+            betas[joints:] = root_beta
+            self.loss_beta = betas
         self.val_frame_loss, self.val_velocity_loss = MeanMetric(), MeanMetric()
         self._val_codes: list[torch.Tensor] = []
 
@@ -59,7 +80,8 @@ class TokenizerModule(SequenceModule):
         frames, lengths = batch.motion[..., :-1], batch.motion_lengths.to(batch.motion.device)
         rebuilt, quantized = self.model(frames, lengths)
         frame_loss, velocity_loss = reconstruction_loss(rebuilt, frames, lengths, self.velocity_weight,
-                                                        self.velocity_features)  # fmt: skip
+                                                        self.velocity_features, self.loss_beta,
+                                                        self.feature_weights)  # fmt: skip
         return frame_loss, velocity_loss, quantized.commitment, quantized.codes
 
     def training_step(self, batch: MotionLanguageBatch, batch_idx: int) -> torch.Tensor:

@@ -113,12 +113,12 @@ def cycles_from_pace(pace: torch.Tensor, spans: torch.Tensor) -> torch.Tensor:
 def pace_loss(pace: torch.Tensor, cycle_codes: torch.Tensor) -> torch.Tensor:
     """The pace head's error: binary cross entropy of its logit against whether the recording has a
     cycle (``cycle_codes`` [B] > 0: its period in codes, :func:`~m2l_l2m.models.steps.motion_period`
-    over the stride), plus the squared error of its log period on the motions that have one."""
-    periodic = cycle_codes > 0
-    loss = nn.functional.binary_cross_entropy_with_logits(pace[:, 0], periodic.to(pace))
-    if periodic.any():
-        loss = loss + ((pace[periodic, 1] - cycle_codes[periodic].to(pace).log()) ** 2).mean()
-    return loss
+    over the stride), plus the squared error of its log period on the motions that have one (a
+    masked mean: no host sync; 0 where none has one)."""
+    periodic = (cycle_codes > 0).to(pace)
+    loss = nn.functional.binary_cross_entropy_with_logits(pace[:, 0], periodic)
+    log_period = torch.where(cycle_codes > 0, cycle_codes.to(pace), torch.ones_like(pace[:, 1])).log()
+    return loss + (((pace[:, 1] - log_period) ** 2) * periodic).sum() / periodic.sum().clamp(min=1)
 
 
 def code_sequences(codes: torch.Tensor, lengths: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:

@@ -77,8 +77,8 @@ def action_span(frames: torch.Tensor, lengths: torch.Tensor, stride: int = 1, th
     wander for movement.
     """
     b, t, _ = frames.shape
-    steps = (-(-lengths // stride)).to(frames.dtype)
     if t < 2:
+        steps = (-(-lengths // stride)).to(frames.dtype)
         return torch.stack([torch.zeros_like(steps), steps.clamp(min=1)], dim=-1)
     pairs = torch.arange(t - 1, device=frames.device)[None, :] < (lengths[:, None] - 1)
     speed = (frames[:, 1:] - frames[:, :-1]).abs().mean(-1) * pairs  # [B, T-1]: frame i to i+1
@@ -92,8 +92,17 @@ def action_span(frames: torch.Tensor, lengths: torch.Tensor, stride: int = 1, th
     still = ~moving.any(dim=1)
     first = torch.where(still, torch.zeros_like(first), first)
     last = torch.where(still, lengths.to(frames.dtype), torch.minimum(last, lengths.to(frames.dtype)))
-    start = (first / stride).floor()
-    end = torch.maximum(torch.minimum((last / stride).ceil(), steps), start + 1)
+    return span_in_steps(torch.stack([first, last], dim=-1), lengths, stride)
+
+
+def span_in_steps(span: torch.Tensor, lengths: torch.Tensor, stride: int) -> torch.Tensor:
+    """A span of frames [B, 2] (start, end) of motions of ``lengths`` [B] frames -> the same span in
+    steps of ``stride`` frames, as :func:`action_span` gives it: the steps that hold any of its
+    frames, at least one, within ceil(length / stride). ``span_in_steps(action_span(f, l), l, s)``
+    equals ``action_span(f, l, s)``: one measure of the frames serves every stride."""
+    steps = (-(-lengths // stride)).to(span.dtype)
+    start = (span[:, 0] / stride).floor()
+    end = torch.maximum(torch.minimum((span[:, 1] / stride).ceil(), steps), start + 1)
     return torch.stack([start, end], dim=-1)
 
 

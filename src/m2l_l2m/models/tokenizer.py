@@ -313,22 +313,42 @@ class MotionTokenizer(nn.Module):
 
 def reconstruction_loss(
     rebuilt: torch.Tensor, frames: torch.Tensor, lengths: torch.Tensor, velocity_weight: float,
-    velocity_features: int | None = None,
+    velocity_features: int | None = None, beta: float | torch.Tensor = 1.0,
+    feature_weights: torch.Tensor | None = None,
 ) -> tuple[torch.Tensor, torch.Tensor]:  # fmt: skip
     """(smooth-L1 of the frames, smooth-L1 of their frame differences), each a mean over real values.
 
     :param rebuilt: [B, T, F]; :param frames: [B, T, F]; :param lengths: [B].
     :param velocity_features: the differences of the first this many features only (None: all F).
+    :param beta: where smooth L1 turns from squared to absolute error (z units; torch's default 1.0
+        makes it a squared error for nearly every reconstruction error of a z-scored motion); a
+        float, or [F] one per feature.
+    :param feature_weights: [F] weights of each feature's errors in both terms (None: all 1); the
+        means still divide by the number of values, so weights of 1 give the unweighted loss.
     """
     mask = step_mask(lengths, frames.shape[1]).transpose(1, 2)  # [B, T, 1]
-    per_value = F.smooth_l1_loss(rebuilt, frames, reduction="none") * mask
+    weights = 1.0 if feature_weights is None else feature_weights.to(frames)
+    per_value = _smooth_l1(rebuilt, frames, beta) * mask * weights
     frame_loss = per_value.sum() / (mask.sum() * frames.shape[-1]).clamp(min=1)
     if velocity_weight == 0 or frames.shape[1] < 2:
         return frame_loss, frame_loss.new_zeros(())
     pair = mask[:, 1:] * mask[:, :-1]
     rebuilt, frames = rebuilt[..., :velocity_features], frames[..., :velocity_features]
-    diff = F.smooth_l1_loss(rebuilt.diff(dim=1), frames.diff(dim=1), reduction="none") * pair
+    if feature_weights is not None:
+        weights = weights[..., : frames.shape[-1]]
+    if isinstance(beta, torch.Tensor):
+        beta = beta[: frames.shape[-1]]
+    diff = _smooth_l1(rebuilt.diff(dim=1), frames.diff(dim=1), beta) * pair * weights
     return frame_loss, diff.sum() / (pair.sum() * frames.shape[-1]).clamp(min=1)
+
+
+def _smooth_l1(x: torch.Tensor, y: torch.Tensor, beta: float | torch.Tensor) -> torch.Tensor:
+    """Elementwise smooth L1 of x - y [..., F] with one beta or [F] betas (torch's own for a float)."""
+    if not isinstance(beta, torch.Tensor):
+        return F.smooth_l1_loss(x, y, reduction="none", beta=beta)
+    error = (x - y).abs()
+    beta = beta.to(error)
+    return torch.where(error < beta, 0.5 * error**2 / beta, error - 0.5 * beta)
 
 
 def perplexity(codes: torch.Tensor, lengths: torch.Tensor, size: int) -> tuple[float, int]:
