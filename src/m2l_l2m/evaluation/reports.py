@@ -233,6 +233,19 @@ def evaluator_markdown(results: dict[str, Any]) -> str:
     return "\n".join(out)
 
 
+def _kind_columns(title: str, by_split: dict[str, Any], per_kind: str, leads: dict[str, Any]) -> list[str]:
+    """Markdown lines of a table with a row per split: the ``leads`` columns ({header: cell of the
+    split's entry}), then a column per kind of the entries' ``per_kind`` mappings (2 decimals)."""
+    kinds = sorted({k for v in by_split.values() for k in v[per_kind]})
+    out = ["", f"## {title}", "", "| split | " + " | ".join([*leads, *kinds]) + " |",
+           "|---|" + "---:|" * (len(leads) + len(kinds))]  # fmt: skip
+    for s, v in by_split.items():
+        cells = [cell(v) for cell in leads.values()]
+        cells += ["-" if k not in v[per_kind] else f"{v[per_kind][k]:.2f}" for k in kinds]
+        out.append(f"| {s.capitalize()} | " + " | ".join(cells) + " |")
+    return out
+
+
 def tokenizer_markdown(results: dict[str, Any]) -> str:
     """The reconstruction table (one row per split), codebook use, and the describer's BLEU."""
     splits = list(results["reconstruction"])
@@ -254,24 +267,15 @@ def tokenizer_markdown(results: dict[str, Any]) -> str:
         c = results["codebook"][s]
         out.append(f"| {s.capitalize()} | {c['used']} | {c['perplexity']:.1f} | {c['tokens']} |")
     if results.get("velocity_by_kind"):
-        by_split = results["velocity_by_kind"]
-        kinds = sorted({k for v in by_split.values() for k in v["ratio"]})
-        out += ["", "## Mean |velocity| of the reconstructions per kind (reconstructed / recorded)", "",
-                "| split | kinds within 25 % | " + " | ".join(kinds) + " |",
-                "|---|---:|" + "---:|" * len(kinds)]  # fmt: skip
-        for s, v in by_split.items():
-            within = round(v["within_25pct"] * len(v["ratio"]))
-            cells = " | ".join("-" if k not in v["ratio"] else f"{v['ratio'][k]:.2f}" for k in kinds)
-            out.append(f"| {s.capitalize()} | {within} of {len(v['ratio'])} | {cells} |")
+        within = lambda v: f"{round(v['within_25pct'] * len(v['ratio']))} of {len(v['ratio'])}"  # noqa: E731
+        out += _kind_columns("Mean |velocity| of the reconstructions per kind (reconstructed / recorded)",
+                             results["velocity_by_kind"], "ratio", {"kinds within 25 %": within})  # fmt: skip
     if results.get("judge_by_kind"):
         by_split = results["judge_by_kind"]
-        kinds = sorted({k for v in by_split.values() for k in v["per_kind"]})
-        out += ["", "## The independent judge on the reconstructions per kind (share named right)", "",
-                "| split | recorded | reconstructed | " + " | ".join(kinds) + " |",
-                "|---|---:|---:|" + "---:|" * len(kinds)]  # fmt: skip
-        for s, v in by_split.items():
-            cells = " | ".join("-" if k not in v["per_kind"] else f"{v['per_kind'][k]:.2f}" for k in kinds)
-            out.append(f"| {s.capitalize()} | {100 * v['recorded']:.1f} % | {100 * v['rebuilt']:.1f} % | {cells} |")
+        shares = {"recorded": lambda v: f"{100 * v['recorded']:.1f} %",
+                  "reconstructed": lambda v: f"{100 * v['rebuilt']:.1f} %"}  # fmt: skip
+        out += _kind_columns("The independent judge on the reconstructions per kind (share named right)",
+                             by_split, "per_kind", shares)  # fmt: skip
         wrong = {k: t for v in by_split.values() for k, t in v["taken_for"].items() if t is not None}
         if wrong:
             out += ["", "Taken for: " + ", ".join(f"{k} -> {t}" for k, t in sorted(wrong.items())) + "."]
