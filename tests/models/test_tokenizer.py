@@ -195,8 +195,8 @@ def test_the_tokenizer_module_weights_the_root_block_and_rejects_bad_loss_settin
     dm = MotionLanguageDataModule(source="kitml", path=str(tiny_release), cache_dir=None, root_features=True)
     dm.setup()
     module = TokenizerModule(dm.checkpoint_state(), root_weight=3.0, loss_beta=0.1)
-    assert module.feature_weights.tolist() == [1.0] * 44 + [3.0] * 4 and module.loss_beta == 0.1
-    betas = TokenizerModule(dm.checkpoint_state(), root_beta=0.05).loss_beta  # the root block's own
+    assert module.feature_weights.tolist() == [1.0] * 44 + [3.0] * 4 and module.smooth_l1_beta == 0.1
+    betas = TokenizerModule(dm.checkpoint_state(), root_beta=0.05).smooth_l1_beta  # the root block's own
     assert torch.allclose(betas, torch.tensor([1.0] * 44 + [0.05] * 4))
     with pytest.raises(ConfigError, match="model.loss_beta must be > 0"):
         TokenizerModule(dm.checkpoint_state(), loss_beta=0.0)

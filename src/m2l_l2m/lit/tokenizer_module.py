@@ -67,20 +67,26 @@ class TokenizerModule(SequenceModule):
         weights = torch.ones(self.layout.width)
         weights[joints:] = root_weight
         self.register_buffer("feature_weights", weights, persistent=False)
-        self.loss_beta: float | torch.Tensor = loss_beta
+        self.loss_beta = loss_beta
+        betas = None  # one beta per feature only where the root block has its own (a buffer: it moves with the module)
         if root_beta is not None and root_beta != loss_beta and self.layout.has_root:
             betas = torch.full((self.layout.width,), float(loss_beta))
             betas[joints:] = root_beta
-            self.loss_beta = betas
+        self.register_buffer("feature_betas", betas, persistent=False)
         self.val_frame_loss, self.val_velocity_loss = MeanMetric(), MeanMetric()
         self._val_codes: list[torch.Tensor] = []
+
+    @property
+    def smooth_l1_beta(self) -> float | torch.Tensor:
+        """``loss_beta``, or [F] betas where the root block has its own (``root_beta``)."""
+        return self.loss_beta if self.feature_betas is None else self.feature_betas
 
     def _losses(self, batch: MotionLanguageBatch) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
         """(frame loss, velocity loss, commitment loss, codes [B, N]) of a batch."""
         frames, lengths = batch.motion[..., :-1], batch.motion_lengths.to(batch.motion.device)
         rebuilt, quantized = self.model(frames, lengths)
         frame_loss, velocity_loss = reconstruction_loss(rebuilt, frames, lengths, self.velocity_weight,
-                                                        self.velocity_features, self.loss_beta,
+                                                        self.velocity_features, self.smooth_l1_beta,
                                                         self.feature_weights)  # fmt: skip
         return frame_loss, velocity_loss, quantized.commitment, quantized.codes
 

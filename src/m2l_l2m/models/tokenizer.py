@@ -347,7 +347,6 @@ def _smooth_l1(x: torch.Tensor, y: torch.Tensor, beta: float | torch.Tensor) -> 
     if not isinstance(beta, torch.Tensor):
         return F.smooth_l1_loss(x, y, reduction="none", beta=beta)
     error = (x - y).abs()
-    beta = beta.to(error)
     return torch.where(error < beta, 0.5 * error**2 / beta, error - 0.5 * beta)
 
 
