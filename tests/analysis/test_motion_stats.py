@@ -113,3 +113,10 @@ def test_the_cycle_counter_rounds_halves_up():
     counter.rules["jump"] = CycleRule(joint=0, per=2, smooth=1, hysteresis=0.3, start_below=False)
     five = -np.cos(2 * np.pi * 5 * np.arange(50) / 50)[:, None]  # five crossings
     assert counter.count(five, "jump") == 3  # 2.5 -> 3, where round() gives 2
+
+
+def test_repetitions_round_halves_up_for_ints_and_arrays():
+    from m2l_l2m.analysis.motion_stats import repetitions
+
+    assert int(repetitions(5, 2)) == 3 and int(repetitions(4, 2)) == 2 and int(repetitions(3, 1)) == 3
+    assert repetitions(np.array([1, 2, 3, 5]), 2).tolist() == [1.0, 1.0, 2.0, 3.0]

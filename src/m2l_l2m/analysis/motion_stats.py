@@ -94,6 +94,12 @@ def count_cycles(
     return 0 if curve is None else _crossings(curve, hysteresis)[int(start_below)]
 
 
+def repetitions(crossings: int | np.ndarray, per: int) -> np.ndarray:
+    """Repetitions from upward crossings (an int or [N]) at ``per`` crossings a repetition, halves
+    up (``round()`` takes 2.5 to 2): the one reading the counter's fit and its reads share."""
+    return np.floor(np.asarray(crossings) / per + 0.5)
+
+
 def _centred_curve(x: np.ndarray, smooth: int) -> np.ndarray | None:
     """A joint's curve [T] after a ``smooth``-step moving average, less its mean (None under 3 steps)."""
     if x.shape[0] < 3:
@@ -174,7 +180,7 @@ class CycleCounter:
                     for hysteresis in self.HYSTERESIS:
                         crossings = np.array([(0, 0) if c is None else _crossings(c, hysteresis) for c in curves])
                         for per, start_below in itertools.product((1, 2), (False, True)):
-                            reads = np.floor(crossings[:, int(start_below)] / per + 0.5)
+                            reads = repetitions(crossings[:, int(start_below)], per)
                             hits = float(np.mean(reads == truth))
                             rule = CycleRule(joint, per, smooth, hysteresis, start_below)
                             # ties go to the rule least moved by jitter: fewer crossings a repetition,
@@ -201,7 +207,7 @@ class CycleCounter:
     def _read(self, motion: np.ndarray, rule: CycleRule) -> int:
         x = np.asarray(motion)
         crossings = count_cycles(x, self._column(x, rule.joint), rule.hysteresis, rule.smooth, rule.start_below)
-        return int(np.floor(crossings / rule.per + 0.5))  # halves up (round() takes 2.5 to 2)
+        return int(repetitions(crossings, rule.per))
 
 
 def count_fidelity(
