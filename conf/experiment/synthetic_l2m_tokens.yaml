@@ -15,6 +15,8 @@ data:
   root_features: true
   train_offsets: [0, 5]
 model:
+  generation:
+    top_p: 0.8            # nucleus 0.9 -> 0.8 on six seeds' checkpoints: speed 13 of 15 on six (five), kinds >= 95 % on five (four), the five ranks keep the kind 86.6 -> 88.2 % (docs/experiments.md)
   token_noise: 0.2        # T2M-GPT's corruption of the teacher-forced codes: kinds 92.5 -> 97.7 % (seed 7: 91.5 -> 98.1 %; docs/experiments.md)
   net:
     progress_input: true  # with count_input: counts 31.7 -> 38.0 % over four seeds (3 of 4 up), speed 11.25 -> 12.0 kinds (docs/experiments.md)
