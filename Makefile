@@ -8,6 +8,9 @@ BIN := $(VENV)/bin
 # into .venv before `make setup`.
 TORCH_SPEC ?= torch==2.13.0
 STAMP := $(VENV)/.installed
+# what `make train` needs: the package and its requirements, without the test tools and the demo
+# page (a third of the set-up's time)
+TRAIN_STAMP := $(VENV)/.installed-train
 # one folder per `make train`, fixed when make starts (simple expansion)
 RUN_DIR := outputs/make_train/$(shell date +%Y-%m-%d_%H-%M-%S)
 
@@ -16,13 +19,17 @@ RUN_DIR := outputs/make_train/$(shell date +%Y-%m-%d_%H-%M-%S)
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/'
 
-$(STAMP): pyproject.toml
+$(TRAIN_STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	@$(BIN)/python -c "import torch" 2>/dev/null || $(BIN)/pip install $(TORCH_SPEC)
+	$(BIN)/pip install -e .
+	@touch $(TRAIN_STAMP)
+
+$(STAMP): $(TRAIN_STAMP)
 	$(BIN)/pip install -e ".[dev,demo]"
 	@touch $(STAMP)
 
-setup: $(STAMP) ## create .venv and install the package with its dev tools (quick when done)
+setup: $(STAMP) ## create .venv and install the package with its dev tools and the demo page (quick when done)
 
 # `make train`: the stages below, two at a time (JOBS), each on one torch thread (TRAIN_THREADS): on
 # 2 cores two small recurrent models train side by side nearly as fast as one alone. Each stage
@@ -52,7 +59,7 @@ else \
 fi
 endef
 
-train: setup ## both directions on the embedded synthetic corpus, the root-block describer, the protocol's evaluator, the tokenizer and the token model: train, evaluate, compare (outputs/make_train/)
+train: $(TRAIN_STAMP) ## both directions on the embedded synthetic corpus, the root-block describer, the protocol's evaluator, the tokenizer and the token model: train, evaluate, compare (outputs/make_train/)
 	@mkdir -p $(RUN_DIR)/logs $(DONE); test -f $(DONE)/started || date +%s > $(DONE)/started
 	@echo "make train: $(RUN_DIR), $(JOBS) stages at a time"
 	@$(MAKE) --no-print-directory -j$(JOBS) RUN_DIR=$(RUN_DIR) $(RUN_DIR)/comparison.md $(LAST_EVALS)

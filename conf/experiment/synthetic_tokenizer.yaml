@@ -13,6 +13,9 @@ data:
   root_features: true
   train_offsets: [0, 3, 6]   # three of the ten 10 Hz phases of each 100 Hz recording
   val_views: [annotations]
+model:
+  net:
+    root_gate: true   # a still root stays still: the judge on the test reconstructions 76.3 -> 93.5 %, on the token model's motions 75.6 -> 93.0 % (docs/experiments.md)
 trainer:
   max_epochs: 10
 callbacks:

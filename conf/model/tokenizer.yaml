@@ -10,6 +10,7 @@ net:
   decay: 0.99             # EMA of the codebook
   commitment: 0.02        # weight of the commitment loss (T2M-GPT)
   dead_after: 20          # training steps without a use before a code is reset to a random encoder output
+  root_gate: false        # the decoder also says whether the root moves at all; a still root stays exactly still (needs the root block)
 optim:
   lr: 1.0e-3
   betas: [0.9, 0.999]
@@ -19,3 +20,4 @@ velocity_on: all          # the differences of all features, or of the joints al
 loss_beta: 1.0            # where both smooth-L1 terms turn from squared to absolute error (z units)
 root_weight: 1.0          # weight of the root block's errors in both terms (the joints' are 1)
 root_beta: null           # the root block's own loss_beta (null: the joints')
+root_gate_weight: 0.1     # weight of the root gate's cross entropy (with net.root_gate)

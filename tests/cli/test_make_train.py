@@ -55,3 +55,18 @@ def test_a_rerun_skips_the_finished_stages(tmp_path: Path) -> None:
     assert "train:synthetic_m2l" not in stages and "eval:m2l" not in stages
     assert "train:synthetic_tokenizer" not in stages
     assert "eval:tokenizer" in stages and "train:synthetic_l2m" in stages
+
+
+def _set_up_commands(target: str, venv: Path) -> list[str]:
+    """The pip installs ``make -n TARGET`` would run into a ``venv`` that does not exist yet."""
+    out = subprocess.run(["make", "-n", target, f"VENV={venv}", f"RUN_DIR={venv.parent / 'run'}", "JOBS=1"],
+                         cwd=ROOT, check=True, capture_output=True, text=True).stdout  # fmt: skip
+    return [line.split("pip install", 1)[1].strip() for line in out.splitlines() if "/bin/pip install" in line]
+
+
+def test_train_installs_the_package_alone_and_setup_adds_the_test_tools_and_the_demo(tmp_path: Path) -> None:
+    venv = tmp_path / ".venv"
+    torch_pin = "torch==2.13.0"
+    assert _set_up_commands("train", venv) == [torch_pin, "-e ."]
+    assert _set_up_commands("setup", venv) == [torch_pin, "-e .", '-e ".[dev,demo]"']
+    assert _set_up_commands("test", venv) == [torch_pin, "-e .", '-e ".[dev,demo]"']

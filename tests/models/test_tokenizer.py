@@ -11,6 +11,8 @@ from m2l_l2m.models.tokenizer import (
     code_lengths,
     perplexity,
     reconstruction_loss,
+    root_gate_loss,
+    root_moves,
     with_active_flag,
 )
 
@@ -25,7 +27,7 @@ def _tokenizer(levels: int = 1, features: int = 6, seed: int = 0, posture: bool 
 def test_shapes_and_code_counts(levels: int):
     model = _tokenizer(levels).eval()
     frames, lengths = torch.randn(3, 13, 6), torch.tensor([13, 9, 1])
-    rebuilt, quantized = model(frames, lengths)
+    rebuilt, quantized, _ = model(frames, lengths)
     assert rebuilt.shape == frames.shape
     stride = 2**levels
     assert code_lengths(lengths, stride).tolist() == [-(-n // stride) for n in (13, 9, 1)]
@@ -174,7 +176,7 @@ def test_a_few_steps_of_training_reconstruct_a_motion():
     optimiser = torch.optim.Adam(model.parameters(), lr=3e-3)
     first = None
     for _ in range(150):
-        rebuilt, quantized = model(motion, lengths)
+        rebuilt, quantized, _ = model(motion, lengths)
         frame_loss, velocity_loss = reconstruction_loss(rebuilt, motion, lengths, 0.5)
         loss = frame_loss + 0.5 * velocity_loss + 0.02 * quantized.commitment
         first = first if first is not None else loss.item()
@@ -204,3 +206,74 @@ def test_the_tokenizer_module_weights_the_root_block_and_rejects_bad_loss_settin
         TokenizerModule(dm.checkpoint_state(), root_weight=-1.0)
     with pytest.raises(ConfigError, match="model.root_beta must be > 0"):
         TokenizerModule(dm.checkpoint_state(), root_beta=0.0)
+
+
+def test_root_moves_tells_a_still_root_from_a_moving_one_over_real_frames():
+    frames = torch.randn(3, 6, 5)
+    frames[0, :, 3:] = torch.tensor([0.7, -1.2])  # a still root block (constant features)
+    frames[2, :4, 3:] = 2.0  # still over its 4 real frames; its padding differs
+    lengths = torch.tensor([6, 6, 4])
+    assert root_moves(frames, lengths, 2).tolist() == [False, True, False]
+    target = torch.tensor([0.0, 1.0, 0.0])
+    logits = torch.tensor([-3.0, 2.0, 0.5])
+    expected = torch.nn.functional.binary_cross_entropy_with_logits(logits, target)
+    torch.testing.assert_close(root_gate_loss(logits, frames, lengths, 2), expected)
+
+
+def test_the_root_gate_holds_a_still_root_at_its_mean_and_leaves_the_joints_alone():
+    torch.manual_seed(0)
+    cfg = TokenizerConfig(motion_features=6, codes=16, code_size=8, width=16, root_columns=2, root_gate=True)
+    model = MotionTokenizer(cfg)
+    frames, lengths = torch.randn(2, 8, 6), torch.tensor([8, 6])
+    out = model(frames, lengths)  # training: the root ungated, the gate's logits beside
+    assert out.frames.shape == frames.shape and out.root_moving.shape == (2,)
+    model.eval()
+    with torch.no_grad():
+        model.decoder.out[1].bias[-1] = -1e3  # every motion's root still
+    tokens = model.encode(frames, lengths)
+    still = model.decode(tokens)
+    for row, n in enumerate((8, 6)):
+        torch.testing.assert_close(still[row, :n, 4:], tokens.posture[row, 4:].expand(n, 2))
+    with torch.no_grad():
+        model.decoder.out[1].bias[-1] = 1e3  # every root moving: the root block as the decoder wrote it
+    moving = model.decode(tokens)
+    torch.testing.assert_close(moving[..., :4], still[..., :4])
+    assert not torch.allclose(moving[0, :, 4:], still[0, :, 4:])
+    eval_out = model(frames, lengths)  # out of training forward gates as decode does
+    assert eval_out.root_moving.gt(0).all()
+
+
+def test_the_root_gate_needs_a_root_block_and_a_posture():
+    with pytest.raises(ValueError, match="model.net.root_gate needs the root block"):
+        TokenizerConfig(motion_features=6, root_gate=True)
+    with pytest.raises(ValueError, match="model.net.root_gate needs"):
+        TokenizerConfig(motion_features=6, root_columns=2, root_gate=True, posture=False)
+    with pytest.raises(ValueError, match="model.net.root_columns must be in"):
+        TokenizerConfig(motion_features=6, root_columns=7)
+
+
+def test_the_tokenizer_module_trains_the_root_gate_on_the_root_block(tiny_release):
+    from m2l_l2m.data.datamodule import MotionLanguageDataModule
+    from m2l_l2m.errors import ConfigError
+    from m2l_l2m.lit.tokenizer_module import TokenizerModule
+
+    dm = MotionLanguageDataModule(source="kitml", path=str(tiny_release), cache_dir=None, root_features=True,
+                                  batch_size=4)  # fmt: skip
+    dm.setup()
+    net = {"codes": 16, "code_size": 8, "width": 16, "root_gate": True}
+    module = TokenizerModule(dm.checkpoint_state(), net=net, root_gate_weight=0.5)
+    assert module.model.cfg.root_columns == 4 and module.model.cfg.root_gate
+    batch = next(iter(dm.train_dataloader()))
+    module.train()
+    module._losses(batch)  # the codebook starts from the data in its first training step
+    module.eval()  # no codebook update: the two calls below see the same codebook
+    frame_loss, velocity_loss, commitment, gate_loss, _ = module._losses(batch)
+    assert gate_loss.item() > 0  # an untrained gate's cross entropy
+    expected = frame_loss + 0.5 * velocity_loss + 0.02 * commitment + 0.5 * gate_loss
+    torch.testing.assert_close(module.training_step(batch, 0), expected)
+    with pytest.raises(ConfigError, match="model.root_gate_weight must be >= 0"):
+        TokenizerModule(dm.checkpoint_state(), net=net, root_gate_weight=-1.0)
+    dm_plain = MotionLanguageDataModule(source="kitml", path=str(tiny_release), cache_dir=None)
+    dm_plain.setup()
+    with pytest.raises(ConfigError, match="root_gate needs the root block"):
+        TokenizerModule(dm_plain.checkpoint_state(), net=net)

@@ -17,6 +17,7 @@ from m2l_l2m.models.tokenizer import (
     code_lengths,
     perplexity,
     reconstruction_loss,
+    root_gate_loss,
     step_mask,
     with_active_flag,
 )
@@ -32,6 +33,7 @@ class TokenizerModule(SequenceModule):
     :param loss_beta: where both smooth-L1 terms turn from squared to absolute error (z units).
     :param root_weight: weight of the root block's errors in both terms (the joints' are 1).
     :param root_beta: the root block's own ``loss_beta`` (None: the same as the joints').
+    :param root_gate_weight: weight of the root gate's cross entropy (with ``net.root_gate``).
     """
 
     task = "tokenizer"
@@ -46,6 +48,7 @@ class TokenizerModule(SequenceModule):
         loss_beta: float = 1.0,
         root_weight: float = 1.0,
         root_beta: float | None = None,
+        root_gate_weight: float = 0.1,
     ) -> None:
         super().__init__()
         if velocity_weight < 0:
@@ -56,11 +59,15 @@ class TokenizerModule(SequenceModule):
             raise ConfigError(f"model.root_weight must be >= 0, got {root_weight}")
         if root_beta is not None and root_beta <= 0:
             raise ConfigError(f"model.root_beta must be > 0 (or null: loss_beta), got {root_beta}")
+        if root_gate_weight < 0:
+            raise ConfigError(f"model.root_gate_weight must be >= 0, got {root_gate_weight}")
         if velocity_on not in ("all", "joints"):
             raise ConfigError(f"model.velocity_on must be all or joints, got {velocity_on!r}")
         self.save_hyperparameters()
         self._init_common(data_state, optim)
-        self.model = MotionTokenizer(TokenizerConfig(motion_features=self.layout.width, **(net or {})))
+        self.model = MotionTokenizer(TokenizerConfig(**dict(net or {}, motion_features=self.layout.width,
+                                                            root_columns=len(self.layout.root))))  # fmt: skip
+        self.root_gate_weight = root_gate_weight
         self.velocity_weight = velocity_weight
         self.velocity_features = len(self.layout.joints) if velocity_on == "joints" else None
         joints = len(self.layout.joints)  # the root block follows, where the layout has one
@@ -81,18 +88,24 @@ class TokenizerModule(SequenceModule):
         """``loss_beta``, or [F] betas where the root block has its own (``root_beta``)."""
         return self.loss_beta if self.feature_betas is None else self.feature_betas
 
-    def _losses(self, batch: MotionLanguageBatch) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
-        """(frame loss, velocity loss, commitment loss, codes [B, N]) of a batch."""
+    def _losses(self, batch: MotionLanguageBatch) -> tuple[torch.Tensor, ...]:
+        """(frame loss, velocity loss, commitment loss, root gate loss (0 without a gate), codes
+        [B, N]) of a batch."""
         frames, lengths = batch.motion[..., :-1], batch.motion_lengths.to(batch.motion.device)
-        rebuilt, quantized = self.model(frames, lengths)
+        rebuilt, quantized, root_moving = self.model(frames, lengths)
         frame_loss, velocity_loss = reconstruction_loss(rebuilt, frames, lengths, self.velocity_weight,
                                                         self.velocity_features, self.smooth_l1_beta,
                                                         self.feature_weights)  # fmt: skip
-        return frame_loss, velocity_loss, quantized.commitment, quantized.codes
+        gate_loss = frame_loss.new_zeros(()) if root_moving is None else \
+            root_gate_loss(root_moving, frames, lengths, self.model.cfg.root_columns)  # fmt: skip
+        return frame_loss, velocity_loss, quantized.commitment, gate_loss, quantized.codes
 
     def training_step(self, batch: MotionLanguageBatch, batch_idx: int) -> torch.Tensor:
-        frame_loss, velocity_loss, commitment, _ = self._losses(batch)
+        frame_loss, velocity_loss, commitment, gate_loss, _ = self._losses(batch)
         loss = frame_loss + self.velocity_weight * velocity_loss + self.model.cfg.commitment * commitment
+        if self.model.cfg.root_gate:
+            loss = loss + self.root_gate_weight * gate_loss
+            self.log("train/root_gate_loss", gate_loss, batch_size=len(batch), on_epoch=True, sync_dist=True)
         self._check_finite(loss, batch_idx, batch.motion_ids)
         n = len(batch)
         self.log("train/loss", loss, prog_bar=True, batch_size=n, on_step=True, on_epoch=True, sync_dist=True)
@@ -103,7 +116,7 @@ class TokenizerModule(SequenceModule):
     def validation_step(self, batch: MotionLanguageBatch, batch_idx: int, dataloader_idx: int = 0) -> None:
         if dataloader_idx != 0:
             return  # the motions view serves motion to language
-        frame_loss, velocity_loss, _, codes = self._losses(batch)
+        frame_loss, velocity_loss, _, _, codes = self._losses(batch)
         frames = batch.motion_lengths.sum().to(frame_loss)
         self.val_frame_loss.update(frame_loss, weight=frames)
         self.val_velocity_loss.update(velocity_loss, weight=frames)

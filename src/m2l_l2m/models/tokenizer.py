@@ -43,12 +43,20 @@ class TokenizerConfig:
     commitment: float = 0.02
     dead_after: int = 20  # training steps without a use before a code is reset
     posture: bool = True  # each motion's mean frame travels beside its codes (see MotionTokenizer)
+    root_columns: int = 0  # the last this many features are the root block (set from the data layout)
+    root_gate: bool = False  # the decoder also says whether the root moves at all (see MotionTokenizer)
 
     def __post_init__(self) -> None:
         for name in ("motion_features", "codes", "code_size", "width", "levels", "depth", "dead_after"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ConfigError(f"model.net.{name} must be a positive integer, got {value!r}")
+        columns = self.root_columns
+        if isinstance(columns, bool) or not isinstance(columns, int) or not 0 <= columns <= self.motion_features:
+            raise ConfigError(f"model.net.root_columns must be in [0, {self.motion_features}], got {columns!r}")
+        if self.root_gate and not (self.root_columns and self.posture):
+            raise ConfigError("model.net.root_gate needs the root block (data.root_features=true) and "
+                              "model.net.posture=true: it gates the root's motion about its mean")  # fmt: skip
         if not 0.0 < self.decay < 1.0:
             raise ConfigError(f"model.net.decay must be in (0, 1), got {self.decay}")
         if self.commitment < 0:
@@ -124,10 +132,15 @@ class MotionDecoder1D(nn.Module):
             nn.ModuleList(ResidualBlock(cfg.width, 3**d) for d in reversed(range(cfg.depth))) for _ in range(cfg.levels)
         )
         self.up = nn.ModuleList(nn.Conv1d(cfg.width, cfg.width, 3, padding=1) for _ in range(cfg.levels))
-        self.out = nn.Sequential(nn.ReLU(), nn.Conv1d(cfg.width, cfg.motion_features, 3, padding=1))
+        outputs = cfg.motion_features + int(cfg.root_gate)
+        self.out = nn.Sequential(nn.ReLU(), nn.Conv1d(cfg.width, outputs, 3, padding=1))
 
     def forward(self, vectors: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
-        """:param lengths: [B] codes per row; the frames after ``lengths * stride`` are zeros."""
+        """:param lengths: [B] codes per row; the frames after ``lengths * stride`` are zeros.
+
+        :return: [B, N * stride, F], with ``root_gate`` [B, N * stride, F + 1] (the last channel a
+            per-frame logit of the root's moving).
+        """
         x = vectors.transpose(1, 2)
         mask = step_mask(lengths, x.shape[-1])
         x = F.relu(self.inp(x * mask)) * mask
@@ -230,6 +243,19 @@ def _random_rows(flat: torch.Tensor, count: int) -> torch.Tensor:
     return flat[index] + 1e-3 * torch.randn(count, flat.shape[1], device=flat.device, dtype=flat.dtype)
 
 
+class Reconstruction(NamedTuple):
+    """What :meth:`MotionTokenizer.forward` makes of a batch.
+
+    :ivar frames: [B, T, F] the rebuilt frames (in training the root ungated).
+    :ivar quantized: the codebook's :class:`Quantized`.
+    :ivar root_moving: [B] logits of each motion's root moving, or None without ``root_gate``.
+    """
+
+    frames: torch.Tensor
+    quantized: Quantized
+    root_moving: torch.Tensor | None = None
+
+
 class Tokens(NamedTuple):
     """A motion as the tokenizer writes it.
 
@@ -257,6 +283,12 @@ class MotionTokenizer(nn.Module):
     added to it. On the synthetic corpus 63 % of the variance of the z-scored features lies between
     motions (each motion's own stance, and its mean speed and turn rate), which a code of 8 bits per
     0.2 s cannot carry; the mean frame carries it exactly (docs/tokens.md).
+
+    With ``root_gate`` the decoder also writes a logit of the root's moving at all (the mean of a
+    per-frame channel over the motion's frames); where it is negative the root block is its mean, a
+    still root exactly still. The synthetic recordings of kinds done on the spot hold the root
+    exactly still, which a reconstruction's jitter of a few hundredths of z unsettles
+    (docs/experiments.md); the gate is trained by :func:`root_gate_loss`.
     """
 
     def __init__(self, cfg: TokenizerConfig) -> None:
@@ -272,15 +304,32 @@ class MotionTokenizer(nn.Module):
         posture = mean_frame(frames, lengths)
         return (frames - posture[:, None]) * step_mask(lengths, frames.shape[1]).transpose(1, 2), posture
 
-    def forward(self, frames: torch.Tensor, lengths: torch.Tensor) -> tuple[torch.Tensor, Quantized]:
-        """Reconstruct frames [B, T, F] with [B] lengths: ([B, T, F] frames, the quantisation)."""
+    def _gated(
+        self, decoded: torch.Tensor, lengths: torch.Tensor, gate: bool
+    ) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """Decoder output [B, T, F(+1)] of motions of [B] frames -> ([B, T, F] frames about the
+        posture, [B] root-moving logits or None); ``gate``: the root of a still motion set to 0."""
+        if not self.cfg.root_gate:
+            return decoded, None
+        mask = step_mask(lengths, decoded.shape[1])[:, 0, :]  # [B, T]
+        logits = (decoded[..., -1] * mask).sum(1) / mask.sum(1).clamp(min=1)
+        frames = decoded[..., :-1]
+        if gate:
+            split = frames.shape[-1] - self.cfg.root_columns
+            moving = (logits > 0).to(frames.dtype)[:, None, None]
+            frames = torch.cat([frames[..., :split], frames[..., split:] * moving], dim=-1)
+        return frames, logits
+
+    def forward(self, frames: torch.Tensor, lengths: torch.Tensor) -> Reconstruction:
+        """Reconstruct frames [B, T, F] with [B] lengths (out of training with the root gated)."""
         n = code_lengths(lengths, self.cfg.stride)
         centred, posture = self._centred(frames, lengths)
         quantized = self.codebook(self.encoder(centred, lengths), n)
-        rebuilt = self.decoder(quantized.vectors, n)[:, : frames.shape[1]]
+        decoded = self.decoder(quantized.vectors, n)[:, : frames.shape[1]]
+        rebuilt, root_moving = self._gated(decoded, lengths, gate=not self.training)
         if posture is not None:
             rebuilt = rebuilt + posture[:, None]
-        return rebuilt * step_mask(lengths, frames.shape[1]).transpose(1, 2), quantized
+        return Reconstruction(rebuilt * step_mask(lengths, frames.shape[1]).transpose(1, 2), quantized, root_moving)
 
     @torch.no_grad()
     def encode(self, frames: torch.Tensor, lengths: torch.Tensor) -> Tokens:
@@ -301,7 +350,7 @@ class MotionTokenizer(nn.Module):
         """
         codes, counts = tokens.codes, tokens.counts
         vectors = self.codebook.embedding[codes] * step_mask(counts, codes.shape[1]).transpose(1, 2)
-        frames = self.decoder(vectors, counts)
+        frames, _ = self._gated(self.decoder(vectors, counts), counts * self.cfg.stride, gate=True)
         if self.cfg.posture:
             if tokens.posture is None:
                 raise ValueError("this tokenizer's motions need a posture (each motion's mean frame) beside the codes")
@@ -340,6 +389,28 @@ def reconstruction_loss(
         beta = beta[: frames.shape[-1]]
     diff = _smooth_l1(rebuilt.diff(dim=1), frames.diff(dim=1), beta) * pair * weights
     return frame_loss, diff.sum() / (pair.sum() * frames.shape[-1]).clamp(min=1)
+
+
+STILL_ROOT = 1e-4
+"""The largest |root feature - its mean| (z units) of a motion whose root :func:`root_moves` says
+is still: a still root's features are constant, so about it they are zero to float precision."""
+
+
+def root_moves(frames: torch.Tensor, lengths: torch.Tensor, root_columns: int) -> torch.Tensor:
+    """[B, T, F] frames with [B] lengths -> [B] bool: does the last ``root_columns`` features'
+    block leave its mean by more than :data:`STILL_ROOT` at any real frame."""
+    mask = step_mask(lengths, frames.shape[1]).transpose(1, 2)  # [B, T, 1]
+    root = frames[..., frames.shape[-1] - root_columns :]
+    about = (root - mean_frame(root, lengths)[:, None]).abs() * mask
+    return about.flatten(1).amax(1) > STILL_ROOT
+
+
+def root_gate_loss(
+    root_moving: torch.Tensor, frames: torch.Tensor, lengths: torch.Tensor, columns: int
+) -> torch.Tensor:
+    """Binary cross entropy of [B] root-moving logits against :func:`root_moves` of the frames."""
+    target = root_moves(frames, lengths, columns).to(root_moving.dtype)
+    return F.binary_cross_entropy_with_logits(root_moving, target)
 
 
 def _smooth_l1(x: torch.Tensor, y: torch.Tensor, beta: float | torch.Tensor) -> torch.Tensor:
