@@ -94,6 +94,8 @@ def load_module(path: str | Path, task: str | None = None, device: str | torch.d
     """
     import importlib
 
+    if task is not None and task not in _DIRECTIONS:
+        raise ValueError(f"task must be one of {', '.join(_DIRECTIONS)} (or None), got {task!r}")
     info = read_checkpoint_info(path)
     found = info.get("task")
     if found not in _MODULES:

@@ -87,3 +87,8 @@ def test_plain_checkpoints_still_load(tmp_path: Path):
     (tmp_path / "junk.ckpt").write_bytes(b"not a checkpoint")
     with pytest.raises(CheckpointError, match="cannot read checkpoint"):
         load_plain_checkpoint(tmp_path / "junk.ckpt")
+
+
+def test_load_module_names_the_directions_it_takes(tmp_path: Path):
+    with pytest.raises(ValueError, match="task must be one of m2l, l2m, tokenizer, evaluator .*got 'l2m_tokens'"):
+        load_module(tmp_path / "none.ckpt", "l2m_tokens")  # a checkpoint task, not a direction
