@@ -11,6 +11,7 @@ net:
   commitment: 0.02        # weight of the commitment loss (T2M-GPT)
   dead_after: 20          # training steps without a use before a code is reset to a random encoder output
   root_gate: false        # the decoder also says whether the root moves at all; a still root stays exactly still (needs the root block)
+  root_gate_input: decoder  # the gate as one more decoder channel (decoder), or a head of its own on the detached codes (codes)
 optim:
   lr: 1.0e-3
   betas: [0.9, 0.999]

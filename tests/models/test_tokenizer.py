@@ -277,3 +277,31 @@ def test_the_tokenizer_module_trains_the_root_gate_on_the_root_block(tiny_releas
     dm_plain.setup()
     with pytest.raises(ConfigError, match="root_gate needs the root block"):
         TokenizerModule(dm_plain.checkpoint_state(), net=net)
+
+
+def test_a_root_gate_on_the_codes_leaves_the_reconstruction_the_ungated_tokenizers():
+    sizes = {"motion_features": 6, "codes": 16, "code_size": 8, "width": 16, "root_columns": 2}
+    torch.manual_seed(0)
+    plain = MotionTokenizer(TokenizerConfig(**sizes))
+    after_plain = torch.rand(1)
+    torch.manual_seed(0)
+    gated = MotionTokenizer(TokenizerConfig(**sizes, root_gate=True, root_gate_input="codes"))
+    assert torch.equal(torch.rand(1), after_plain)  # its head drew from a forked random state
+    assert gated.gate_head is not None and gated.decoder.out[1].out_channels == 6
+    frames, lengths = torch.randn(2, 8, 6), torch.tensor([8, 6])
+    torch.manual_seed(1)  # the codebook's first step draws its codes from the batch
+    out = gated(frames, lengths)
+    torch.manual_seed(1)
+    torch.testing.assert_close(out.frames, plain(frames, lengths).frames)  # training: both ungated
+    (out.root_moving.sum() * 10).backward()  # the gate's loss alone
+    assert all(p.grad is None for p in [*gated.encoder.parameters(), *gated.decoder.parameters()])
+    assert gated.gate_head.weight.grad is not None
+    gated.eval()
+    with torch.no_grad():
+        gated.gate_head.bias.fill_(-1e3)  # every root still
+    tokens = gated.encode(frames, lengths)
+    still = gated.decode(tokens)
+    torch.testing.assert_close(still[0, :, 4:], tokens.posture[0, 4:].expand(8, 2))
+    torch.testing.assert_close(still[..., :4], plain.eval().decode(tokens)[..., :4])
+    with pytest.raises(ValueError, match="model.net.root_gate_input must be one of decoder, codes"):
+        TokenizerConfig(**sizes, root_gate=True, root_gate_input="frames")

@@ -24,6 +24,10 @@ from torch.nn import functional as F
 
 from m2l_l2m.errors import ConfigError
 
+ROOT_GATE_INPUTS = ("decoder", "codes")
+"""What the root gate reads: the decoder (one more output channel, trained with it) or the codes
+(a head of its own on the code vectors, detached: the reconstruction is the ungated tokenizer's)."""
+
 
 @dataclass(frozen=True)
 class TokenizerConfig:
@@ -45,6 +49,7 @@ class TokenizerConfig:
     posture: bool = True  # each motion's mean frame travels beside its codes (see MotionTokenizer)
     root_columns: int = 0  # the last this many features are the root block (set from the data layout)
     root_gate: bool = False  # the decoder also says whether the root moves at all (see MotionTokenizer)
+    root_gate_input: str = "decoder"  # the gate as one more decoder channel, or a head of its own on the codes
 
     def __post_init__(self) -> None:
         for name in ("motion_features", "codes", "code_size", "width", "levels", "depth", "dead_after"):
@@ -54,6 +59,9 @@ class TokenizerConfig:
         columns = self.root_columns
         if isinstance(columns, bool) or not isinstance(columns, int) or not 0 <= columns <= self.motion_features:
             raise ConfigError(f"model.net.root_columns must be in [0, {self.motion_features}], got {columns!r}")
+        if self.root_gate_input not in ROOT_GATE_INPUTS:
+            raise ConfigError(f"model.net.root_gate_input must be one of {', '.join(ROOT_GATE_INPUTS)}, "
+                              f"got {self.root_gate_input!r}")  # fmt: skip
         if self.root_gate and not (self.root_columns and self.posture):
             raise ConfigError("model.net.root_gate needs the root block (data.root_features=true) and "
                               "model.net.posture=true: it gates the root's motion about its mean")  # fmt: skip
@@ -132,14 +140,14 @@ class MotionDecoder1D(nn.Module):
             nn.ModuleList(ResidualBlock(cfg.width, 3**d) for d in reversed(range(cfg.depth))) for _ in range(cfg.levels)
         )
         self.up = nn.ModuleList(nn.Conv1d(cfg.width, cfg.width, 3, padding=1) for _ in range(cfg.levels))
-        outputs = cfg.motion_features + int(cfg.root_gate)
+        outputs = cfg.motion_features + int(cfg.root_gate and cfg.root_gate_input == "decoder")
         self.out = nn.Sequential(nn.ReLU(), nn.Conv1d(cfg.width, outputs, 3, padding=1))
 
     def forward(self, vectors: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
         """:param lengths: [B] codes per row; the frames after ``lengths * stride`` are zeros.
 
-        :return: [B, N * stride, F], with ``root_gate`` [B, N * stride, F + 1] (the last channel a
-            per-frame logit of the root's moving).
+        :return: [B, N * stride, F], with the decoder's root gate [B, N * stride, F + 1] (the last
+            channel a per-frame logit of the root's moving).
         """
         x = vectors.transpose(1, 2)
         mask = step_mask(lengths, x.shape[-1])
@@ -288,7 +296,10 @@ class MotionTokenizer(nn.Module):
     per-frame channel over the motion's frames); where it is negative the root block is its mean, a
     still root exactly still. The synthetic recordings of kinds done on the spot hold the root
     exactly still, which a reconstruction's jitter of a few hundredths of z unsettles
-    (docs/experiments.md); the gate is trained by :func:`root_gate_loss`.
+    (docs/experiments.md); the gate is trained by :func:`root_gate_loss`. With ``root_gate_input``
+    ``codes`` the logit comes from a head of its own over the code vectors, detached, so that the
+    gate's loss never reaches the encoder or the decoder (and its initialisation draws from a
+    forked random state: the tokenizer trains as the ungated one does).
     """
 
     def __init__(self, cfg: TokenizerConfig) -> None:
@@ -297,6 +308,10 @@ class MotionTokenizer(nn.Module):
         self.encoder = MotionEncoder1D(cfg)
         self.codebook = EMACodebook(cfg.codes, cfg.code_size, cfg.decay, cfg.dead_after)
         self.decoder = MotionDecoder1D(cfg)
+        self.gate_head = None
+        if cfg.root_gate and cfg.root_gate_input == "codes":
+            with torch.random.fork_rng(devices=[]):
+                self.gate_head = nn.Conv1d(cfg.code_size, 1, 3, padding=1)
 
     def _centred(self, frames: torch.Tensor, lengths: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
         if not self.cfg.posture:
@@ -305,15 +320,21 @@ class MotionTokenizer(nn.Module):
         return (frames - posture[:, None]) * step_mask(lengths, frames.shape[1]).transpose(1, 2), posture
 
     def _gated(
-        self, decoded: torch.Tensor, lengths: torch.Tensor, gate: bool
+        self, decoded: torch.Tensor, lengths: torch.Tensor, vectors: torch.Tensor, counts: torch.Tensor, gate: bool
     ) -> tuple[torch.Tensor, torch.Tensor | None]:
-        """Decoder output [B, T, F(+1)] of motions of [B] frames -> ([B, T, F] frames about the
-        posture, [B] root-moving logits or None); ``gate``: the root of a still motion set to 0."""
+        """Decoder output [B, T, F(+1)] of motions of [B] frames, from code vectors [B, N, D] of [B]
+        codes -> ([B, T, F] frames about the posture, [B] root-moving logits or None); ``gate``: the
+        root of a still motion set to 0."""
         if not self.cfg.root_gate:
             return decoded, None
-        mask = step_mask(lengths, decoded.shape[1])[:, 0, :]  # [B, T]
-        logits = (decoded[..., -1] * mask).sum(1) / mask.sum(1).clamp(min=1)
-        frames = decoded[..., :-1]
+        if self.gate_head is not None:
+            mask = step_mask(counts, vectors.shape[1])  # [B, 1, N]
+            per_code = self.gate_head(vectors.detach().transpose(1, 2) * mask)[:, 0] * mask[:, 0]
+            logits, frames = per_code.sum(1) / mask[:, 0].sum(1).clamp(min=1), decoded
+        else:
+            mask = step_mask(lengths, decoded.shape[1])[:, 0, :]  # [B, T]
+            logits = (decoded[..., -1] * mask).sum(1) / mask.sum(1).clamp(min=1)
+            frames = decoded[..., :-1]
         if gate:
             split = frames.shape[-1] - self.cfg.root_columns
             moving = (logits > 0).to(frames.dtype)[:, None, None]
@@ -326,7 +347,7 @@ class MotionTokenizer(nn.Module):
         centred, posture = self._centred(frames, lengths)
         quantized = self.codebook(self.encoder(centred, lengths), n)
         decoded = self.decoder(quantized.vectors, n)[:, : frames.shape[1]]
-        rebuilt, root_moving = self._gated(decoded, lengths, gate=not self.training)
+        rebuilt, root_moving = self._gated(decoded, lengths, quantized.vectors, n, gate=not self.training)
         if posture is not None:
             rebuilt = rebuilt + posture[:, None]
         return Reconstruction(rebuilt * step_mask(lengths, frames.shape[1]).transpose(1, 2), quantized, root_moving)
@@ -350,7 +371,7 @@ class MotionTokenizer(nn.Module):
         """
         codes, counts = tokens.codes, tokens.counts
         vectors = self.codebook.embedding[codes] * step_mask(counts, codes.shape[1]).transpose(1, 2)
-        frames, _ = self._gated(self.decoder(vectors, counts), counts * self.cfg.stride, gate=True)
+        frames, _ = self._gated(self.decoder(vectors, counts), counts * self.cfg.stride, vectors, counts, gate=True)
         if self.cfg.posture:
             if tokens.posture is None:
                 raise ValueError("this tokenizer's motions need a posture (each motion's mean frame) beside the codes")
