@@ -24,6 +24,7 @@ generation:              # language to motion; null: the checkpoint's own settin
   strategy: null         # the token model: beam | sample, and its sampling settings
   top_k: null
   top_p: null
+  repeat_penalty: null
   min_length: null
   length_penalty: null
 decoding:                # motion to language; null: the checkpoint's own settings

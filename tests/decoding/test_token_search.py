@@ -7,6 +7,7 @@ from oracles import beam_search_reference
 
 from m2l_l2m.data.text import EOS_ID, PAD_ID, SOS_ID
 from m2l_l2m.decoding.config import TokenGenerationConfig
+from m2l_l2m.decoding.search import BeamResult
 from m2l_l2m.decoding.token_generate import search_tokens
 from m2l_l2m.decoding.token_sampling import sample_search, truncated_distribution
 from m2l_l2m.errors import ConfigError
@@ -208,6 +209,41 @@ def test_sample_search_refuses_bad_settings():
     state, _ = model.initial_state(words, lengths)
     with pytest.raises(ValueError, match="top_p"):
         sample_search(model.step, reorder_state, state, 1, 2, 5, SOS_ID, EOS_ID, PAD_ID, top_p=0.0)
+
+
+def _sticky_step(tokens: torch.Tensor, state: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """A decoder over 4 codes after the special tokens that repeats its last code with p 0.91 (0.03
+    for each other code and for EOS); after the start token the codes are equally likely."""
+    vocab = CODE_OFFSET + 4
+    probs = torch.full((tokens.shape[0], vocab), 0.03)
+    probs[:, [PAD_ID, SOS_ID]] = 0.0
+    repeat = tokens >= CODE_OFFSET
+    probs[repeat, tokens[repeat]] = 0.91
+    probs[~repeat, CODE_OFFSET:] = 0.97 / 4
+    return probs.log(), state
+
+
+def test_the_repeat_penalty_lowers_the_last_codes_chance_of_coming_again():
+    state = torch.zeros(2, 1)
+
+    def repeats(penalty: float) -> tuple[float, BeamResult]:
+        result = sample_search(_sticky_step, lambda s, i: s[i], state, 2, 5, 12, SOS_ID, EOS_ID, PAD_ID,
+                               min_length=12, repeat_penalty=penalty)  # fmt: skip
+        codes = result.tokens[..., :-1]  # EOS is forced at the last step
+        return float((codes[..., 1:] == codes[..., :-1]).float().mean()), result
+
+    assert repeats(0.0)[0] > 0.8
+    assert repeats(50.0)[0] == 0.0  # the last code's share falls to 0.91 e^-50
+    # exp(-3.41) x 0.91 = 0.03 against 0.03 x 3 other codes (EOS is refused before min_length): 1 in 4
+    assert 0.05 < repeats(3.41)[0] < 0.45
+    # the scores stay the model's own log probabilities: 0.97 / 4 first, then 0.03 per other code, EOS
+    _, never = repeats(50.0)
+    expected = torch.tensor(0.97 / 4).log() + 10 * torch.tensor(0.03).log() + torch.tensor(0.03).log()
+    torch.testing.assert_close(never.scores, expected.expand(2, 5))
+    with pytest.raises(ValueError, match="repeat_penalty"):
+        sample_search(_sticky_step, lambda s, i: s[i], state, 2, 5, 12, SOS_ID, EOS_ID, PAD_ID, repeat_penalty=-1.0)
+    with pytest.raises(ValueError, match="model.generation.repeat_penalty"):
+        TokenGenerationConfig(repeat_penalty=-0.5)
 
 
 def test_token_layout_round_trips():

@@ -149,6 +149,8 @@ class TokenGenerationConfig(CheckedConfig):
     :ivar top_k: sampling from the k most likely codes only (0: no cut).
     :ivar top_p: nucleus: sampling from the smallest set of codes holding this share of the probability.
     :ivar seed: of the sampling (per input and step, so independent of the batching).
+    :ivar repeat_penalty: sampling: taken from the log probability of the code drawn at the step
+        before (0: none; the ranking keeps the model's own log probabilities).
     :ivar length_penalty: GNMT alpha for the final ranking (0: total log probability).
     :ivar end: ``eos`` (a motion ends where the model writes EOS) or ``duration`` (with a duration
         head: EOS is refused before ``1 - duration_slack`` times the predicted count of codes and
@@ -163,6 +165,7 @@ class TokenGenerationConfig(CheckedConfig):
     top_k: int = 0
     top_p: float = 0.9
     seed: int = 0
+    repeat_penalty: float = 0.0
     length_penalty: float = 0.0
     end: str = "duration"
     duration_slack: float = 0.15
@@ -176,6 +179,7 @@ class TokenGenerationConfig(CheckedConfig):
             self._integer(name, low)
         self._number("temperature", 0.0, low_open=True)
         self._number("top_p", 0.0, 1.0, low_open=True)
+        self._number("repeat_penalty", 0.0)
         self._number("length_penalty", 0.0)
         if self.min_length >= self.max_length:
             raise ConfigError(f"{self.prefix}.min_length ({self.min_length}) must be below max_length "

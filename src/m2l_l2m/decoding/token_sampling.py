@@ -58,6 +58,7 @@ def sample_search(
     length_penalty: float = 0.0,
     min_length: int | torch.Tensor = 1,
     stop_at: torch.Tensor | None = None,
+    repeat_penalty: float = 0.0,
 ) -> BeamResult:
     """W independent samples per input, best first by (length-normalised) log probability.
 
@@ -67,10 +68,14 @@ def sample_search(
 
     :param min_length: tokens before EOS may be drawn (EOS is refused before); an int or [B].
     :param stop_at: [B] per input the step at which EOS is the only choice (None: ``max_length`` only).
+    :param repeat_penalty: subtracted from the log probability of the token drawn at the step
+        before, in the distribution sampled from only (0: none): an autoregressive decoder repeats
+        its last token more often than its training sequences do.
     """
     check_sizes(width, max_length)
-    if temperature <= 0 or top_k < 0 or not 0.0 < top_p <= 1.0:
-        raise ValueError(f"need temperature > 0, top_k >= 0 and 0 < top_p <= 1; got {temperature}, {top_k}, {top_p}")
+    if temperature <= 0 or top_k < 0 or not 0.0 < top_p <= 1.0 or repeat_penalty < 0:
+        raise ValueError(f"need temperature > 0, top_k >= 0, 0 < top_p <= 1 and repeat_penalty >= 0; got "
+                         f"{temperature}, {top_k}, {top_p}, {repeat_penalty}")  # fmt: skip
     device = device_of(state)
     rows = batch_size * width
     inputs = torch.arange(batch_size, device=device).repeat_interleave(width)
@@ -85,9 +90,8 @@ def sample_search(
         log_probs = log_probs.float().clone()
         log_probs[:, [pad_id, sos_id]] = float("-inf")
         limit_lengths(log_probs, t, inputs, eos_id, min_length, stop_at)
-        drawn = _draw(truncated_distribution(log_probs, temperature, top_k, top_p), seed, t).masked_fill(
-            finished, pad_id
-        )
+        drawn = _draw(truncated_distribution(_penalised(log_probs, last, t, repeat_penalty), temperature, top_k,
+                                             top_p), seed, t).masked_fill(finished, pad_id)  # fmt: skip
         gained = log_probs.gather(1, drawn[:, None])[:, 0]
         scores = scores + torch.where(finished, torch.zeros_like(gained), gained)
         lengths = lengths + (~finished).long()
@@ -100,6 +104,14 @@ def sample_search(
     result = BeamResult(torch.stack(tokens, 1).reshape(*shape, -1), lengths.reshape(shape), scores.reshape(shape),
                         finished.reshape(shape))  # fmt: skip
     return sort_hypotheses(result, length_penalty)
+
+
+def _penalised(log_probs: torch.Tensor, last: torch.Tensor, step: int, penalty: float) -> torch.Tensor:
+    """Log probabilities [N, V] with ``penalty`` taken from each row's ``last`` [N] token (from the
+    second step: the first ``last`` is the start token)."""
+    if penalty == 0 or step == 0:
+        return log_probs
+    return log_probs.scatter_add(1, last[:, None], torch.full_like(log_probs[:, :1], -penalty))
 
 
 def _draw(probs: torch.Tensor, seed: int, step: int) -> torch.Tensor:

@@ -1,0 +1,143 @@
+"""Does the token model repeat its codes more than its recordings do, and does a kind it writes too
+slowly use slower codes or the right ones too often in a row? Per kind, the rank-1 code sequences
+of the split's sentences against the tokenizer's codes of the split's recorded motions: the share
+of codes that repeat the one before, the share of distinct codes, the number of codes, and the
+joints' movement of the decoded motions against the recordings' (the tokenizer's reconstructions'
+beside it: the ceiling).
+
+    python -m m2l_l2m.analysis.code_repeats <l2m_tokens run> [split] [KEY=VALUE ...]
+
+KEY=VALUE are generation settings (``repeat_penalty=2.0``, ``top_p=0.9``). The movement is the mean
+|frame difference| over the joint angles in z units per 10 Hz step, so each joint weighs alike (the
+velocity rows of ``m2l-eval`` weigh them otherwise). Synthetic corpus only (the kinds are the
+generator's).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections import defaultdict
+from collections.abc import Iterable
+from typing import Any
+
+import numpy as np
+import torch
+
+
+def sequence_records(codes: torch.Tensor, counts: torch.Tensor) -> list[dict[str, float]]:
+    """Codes [B, N] with [B] counts -> per sequence ``{"repeats", "distinct", "codes"}``: the share
+    of its codes after the first that equal the one before (0 for one code), the share of distinct
+    codes, and its number of codes."""
+    records = []
+    for row, n in zip(codes.tolist(), counts.tolist()):
+        real = row[:n]
+        repeats = sum(a == b for a, b in zip(real, real[1:])) / (n - 1) if n > 1 else 0.0
+        records.append({"repeats": repeats, "distinct": len(set(real)) / n, "codes": float(n)})
+    return records
+
+
+def joint_movement(frames: torch.Tensor, lengths: torch.Tensor, joints: int) -> list[float]:
+    """Frames [B, T, F] with [B] lengths -> per motion the mean |frame difference| of its first
+    ``joints`` columns over its real frames (0 for a motion of one frame)."""
+    return [float(frames[i, :n, :joints].diff(dim=0).abs().mean()) if n > 1 else 0.0
+            for i, n in enumerate(lengths.tolist())]  # fmt: skip
+
+
+def repeat_table(generated: Iterable[tuple[str, dict[str, float]]], recorded: Iterable[tuple[str, dict[str, float]]]
+                 ) -> list[dict[str, Any]]:  # fmt: skip
+    """(kind, record) pairs -> one row per kind, sorted. A generated record holds
+    :func:`sequence_records`' keys and ``movement``; a recorded one also ``rebuilt`` (the movement
+    of its reconstruction) beside ``movement`` (the recording's). Per kind: ``n_generated``,
+    ``n_recorded``, the means ``{repeats,distinct,codes}_{generated,recorded}``, and
+    ``movement_ratio`` / ``rebuilt_ratio`` (generated / recorded and reconstructed / recorded; None
+    where a side is empty or the recordings do not move)."""
+    sides: dict[str, dict[str, list[dict[str, float]]]] = defaultdict(lambda: {"generated": [], "recorded": []})
+    for side, pairs in (("generated", generated), ("recorded", recorded)):
+        for kind, record in pairs:
+            sides[kind][side].append(record)
+    rows = []
+    for kind, by in sorted(sides.items()):
+        gen, rec = by["generated"], by["recorded"]
+        row: dict[str, Any] = {"kind": kind, "n_generated": len(gen), "n_recorded": len(rec)}
+        for key in ("repeats", "distinct", "codes"):
+            for side, records in (("generated", gen), ("recorded", rec)):
+                row[f"{key}_{side}"] = round(float(np.mean([r[key] for r in records])), 3) if records else None
+        real = float(np.mean([r["movement"] for r in rec])) if rec else 0.0
+        for name, records, key in (("movement_ratio", gen, "movement"), ("rebuilt_ratio", rec, "rebuilt")):
+            row[name] = round(float(np.mean([r[key] for r in records])) / real, 3) if records and real > 0 else None
+        rows.append(row)
+    return rows
+
+
+def code_repeats(tokens_run: str, split: str = "test", **generation: Any) -> dict[str, Any]:
+    """``{"split", "generation", "rows": repeat_table(...)}`` for a token run's rank-1 sequences of
+    the split's sentences (with ``generation`` overriding its settings) and the split's recordings."""
+    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.decoding.token_generate import search_tokens
+    from m2l_l2m.evaluation.common import datamodule_for
+    from m2l_l2m.models.l2m_tokens import tokens_to_codes
+    from m2l_l2m.models.tokenizer import Tokens
+
+    module = load_module(resolve_checkpoint_path(tokens_run), "l2m").eval()
+    cfg = module.generation_config.replace(**generation)
+    dm = datamodule_for(module.hparams.data_state["data_config"], {}, 64)
+    kind_of = {m: meta["synthetic"]["kind"] for m, meta in zip(dm.corpus.motion_ids, dm.corpus.meta)}
+    joints, tokenizer = len(module.layout.joints), module.tokenizer
+    stride = tokenizer.cfg.stride
+    generated, recorded = [], []
+    with torch.no_grad():
+        for batch in dm.eval_dataloader(split, "annotations", shard=False):
+            result, posture = search_tokens(module.model, batch.words, batch.word_lengths, cfg)
+            codes, counts = tokens_to_codes(result.tokens[:, 0], result.lengths[:, 0], result.finished[:, 0])
+            moved = joint_movement(tokenizer.decode(Tokens(codes, counts, posture)), counts * stride, joints)
+            for m, record, movement in zip(batch.motion_ids, sequence_records(codes, counts), moved):
+                generated.append((kind_of[m], {**record, "movement": movement}))
+        for batch in dm.eval_dataloader(split, "motions", shard=False):
+            frames = batch.motion[..., :-1]  # the active flag is not the tokenizer's
+            tokens = tokenizer.encode(frames, batch.motion_lengths)
+            rebuilt = joint_movement(tokenizer.decode(tokens), tokens.counts * stride, joints)
+            real = joint_movement(frames, batch.motion_lengths, joints)
+            for m, record, movement, again in zip(batch.motion_ids, sequence_records(tokens.codes, tokens.counts),
+                                                  real, rebuilt):  # fmt: skip
+                recorded.append((kind_of[m], {**record, "movement": movement, "rebuilt": again}))
+    return {"split": split, "generation": generation, "rows": repeat_table(generated, recorded)}
+
+
+def _setting(text: str) -> tuple[str, Any]:
+    key, sep, value = text.partition("=")
+    if not sep:
+        raise ValueError(f"a generation setting is KEY=VALUE, got {text!r}")
+    for kind in (int, float):
+        try:
+            return key, kind(value)
+        except ValueError:
+            pass
+    return key, value
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    positional = [a for a in args if "=" not in a]
+    if len(positional) not in (1, 2):
+        print("usage: python -m m2l_l2m.analysis.code_repeats TOKENS_RUN [SPLIT] [KEY=VALUE ...]", file=sys.stderr)
+        return 2
+    result = code_repeats(*positional, **dict(_setting(a) for a in args if "=" in a))
+    print(
+        f"{result['split']}: rank-1 code sequences of its sentences against its recorded motions' codes"
+        + (f" ({', '.join(f'{k}={v}' for k, v in result['generation'].items())})" if result["generation"] else "")
+    )
+    print(
+        "| kind | sentences | motions | repeats, generated / recorded | distinct | codes | joints' movement, "
+        "generated / recorded | reconstructed / recorded |\n|---|---:|---:|---|---|---|---:|---:|"
+    )
+    for r in result["rows"]:
+        print(
+            f"| {r['kind']} | {r['n_generated']} | {r['n_recorded']} | {r['repeats_generated']} / "
+            f"{r['repeats_recorded']} | {r['distinct_generated']} / {r['distinct_recorded']} | "
+            f"{r['codes_generated']} / {r['codes_recorded']} | {r['movement_ratio']} | {r['rebuilt_ratio']} |"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

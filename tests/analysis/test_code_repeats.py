@@ -1,0 +1,57 @@
+"""The code-repeat check: how often generated and recorded code sequences repeat a code, and how
+much their decoded joints move."""
+
+import pytest
+import torch
+
+from m2l_l2m.analysis.code_repeats import _setting, code_repeats, joint_movement, repeat_table, sequence_records
+
+
+def test_sequence_records_count_repeats_and_distinct_codes_over_real_codes():
+    codes = torch.tensor([[3, 3, 3, 5], [7, 1, 7, 9], [4, 0, 0, 0]])
+    first, second, third = sequence_records(codes, torch.tensor([4, 3, 1]))
+    assert first == {"repeats": 2 / 3, "distinct": 0.5, "codes": 4.0}
+    assert second == {"repeats": 0.0, "distinct": 2 / 3, "codes": 3.0}  # the 9 is padding
+    assert third == {"repeats": 0.0, "distinct": 1.0, "codes": 1.0}
+
+
+def test_joint_movement_reads_the_joints_over_real_frames():
+    frames = torch.zeros(2, 4, 3)
+    frames[0, :, 0] = torch.tensor([0.0, 2.0, 0.0, 2.0])  # joint 0 swings by 2; column 2 is not a joint
+    frames[0, :, 2] = torch.tensor([0.0, 9.0, 0.0, 9.0])
+    frames[1, 1:, 1] = 5.0  # only padding after its one frame
+    assert joint_movement(frames, torch.tensor([4, 1]), joints=2) == [1.0, 0.0]
+
+
+def test_repeat_table_sets_each_kind_against_its_recordings():
+    def gen(repeats: float, movement: float) -> dict:
+        return {"repeats": repeats, "distinct": 0.5, "codes": 10.0, "movement": movement}
+
+    generated = [("walk", gen(0.4, 0.3)), ("walk", gen(0.2, 0.5))]
+    recorded = [("walk", {**gen(0.1, 0.5), "rebuilt": 0.45}), ("wave", {**gen(0.3, 0.0), "rebuilt": 0.0})]
+    walk, wave = repeat_table(generated, recorded)
+    assert walk["repeats_generated"] == 0.3 and walk["repeats_recorded"] == 0.1
+    assert walk["movement_ratio"] == 0.8 and walk["rebuilt_ratio"] == 0.9
+    assert (walk["n_generated"], walk["n_recorded"]) == (2, 1)
+    assert wave["n_generated"] == 0 and wave["repeats_generated"] is None
+    assert wave["movement_ratio"] is None and wave["rebuilt_ratio"] is None  # its recordings do not move
+
+
+def test_generation_settings_parse_to_numbers_or_text():
+    assert _setting("repeat_penalty=2") == ("repeat_penalty", 2)
+    assert _setting("top_p=0.8") == ("top_p", 0.8)
+    assert _setting("strategy=beam") == ("strategy", "beam")
+    with pytest.raises(ValueError, match="KEY=VALUE"):
+        _setting("beam")
+
+
+def test_code_repeats_on_a_token_run(tokens_run):
+    plain = code_repeats(str(tokens_run), "test")
+    rows = plain["rows"]
+    assert rows and all(r["n_recorded"] > 0 for r in rows)
+    assert sum(r["n_generated"] for r in rows) > 0
+    generated = [r for r in rows if r["n_generated"]]
+    assert all(0.0 <= r["repeats_generated"] <= 1.0 and 0.0 < r["distinct_generated"] <= 1.0 for r in generated)
+    never = code_repeats(str(tokens_run), "test", repeat_penalty=1e4)  # a code never follows itself
+    assert all(r["repeats_generated"] == 0.0 for r in never["rows"] if r["n_generated"])
+    assert never["generation"] == {"repeat_penalty": 1e4}
