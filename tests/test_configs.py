@@ -93,7 +93,9 @@ def test_every_experiment_composes_and_instantiates(experiment: str, task: str, 
     if cfg.data.source == "kitml":
         OmegaConf.update(cfg, "data.path", str(tiny_release))
     assert isinstance(instantiate(cfg.data), MotionLanguageDataModule)
-    dm = MotionLanguageDataModule(source="kitml", path=str(tiny_release), cache_dir=None)
+    # the experiment's motion columns (the tokenizer's root gate needs the root block)
+    dm = MotionLanguageDataModule(source="kitml", path=str(tiny_release), cache_dir=None,
+                                  root_features=bool(cfg.data.get("root_features", False)))  # fmt: skip
     dm.setup()
     if task == "l2m_tokens":  # needs a trained tokenizer: tests/lit/test_tokens.py trains one and this experiment
         assert OmegaConf.is_missing(cfg.model, "tokenizer_ckpt") and cfg.model.token_noise == 0.2

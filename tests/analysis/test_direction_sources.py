@@ -49,3 +49,10 @@ def test_another_split_and_an_empty_one() -> None:
     assert out["silent_ceiling"] == 0.5  # a: backward (the majority), c: forward
     empty = direction_sources(ROWS, TRUTHS, split="val")
     assert empty["all"] == {"hits": 0, "n": 0, "share": None} and empty["all_ceiling"] is None
+
+
+def test_without_train_rows_there_is_no_prior_and_no_ceiling() -> None:
+    test_only = [r for r in ROWS if r["split"] == "test"]
+    out = direction_sources(test_only, TRUTHS)
+    assert out["all"] == {"hits": 2, "n": 4, "share": 0.5}  # the scores do not need the prior
+    assert out["silent_ceiling"] is None and out["all_ceiling"] is None

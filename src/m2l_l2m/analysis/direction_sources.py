@@ -41,7 +41,9 @@ def direction_sources(
         description names a direction (as the round trip's score counts them); ``all``: the two
         together (the round trip's direction score); ``silent_ceiling``: the share of the silent
         rows whose recording went the kind's most common way among ``train``'s silent sentences;
-        ``all_ceiling``: ``all`` with every named row right and the silent rows at that ceiling.
+        ``all_ceiling``: ``all`` with every named row right and the silent rows at that ceiling;
+        both None where ``rows`` hold no ``train`` row (an evaluation of other splits only: no
+        prior to guess from).
     """
     rows = list(rows)
     prior: dict[str, Counter] = defaultdict(Counter)
@@ -67,8 +69,9 @@ def direction_sources(
     n_all = counts["named", "n"] + counts["silent", "n"]
     hits_all = counts["named", "hits"] + counts["silent", "hits"]
     out["all"] = {"hits": hits_all, "n": n_all, "share": _share(hits_all, n_all)}
-    out["silent_ceiling"] = _share(counts["silent", "prior_hits"], counts["silent", "n"])
-    out["all_ceiling"] = _share(counts["named", "n"] + counts["silent", "prior_hits"], n_all)
+    has_prior = any(r["split"] == "train" for r in rows)
+    out["silent_ceiling"] = _share(counts["silent", "prior_hits"], counts["silent", "n"]) if has_prior else None
+    out["all_ceiling"] = _share(counts["named", "n"] + counts["silent", "prior_hits"], n_all) if has_prior else None
     return out
 
 
@@ -97,6 +100,8 @@ def main(argv: list[str] | None = None) -> int:
     with records.open() as f:
         rows = [json.loads(line) for line in f if line.strip()]
     result = direction_sources(rows, run_truths(run), *(args[2:] or ["test"]))
+    if result["silent_ceiling"] is None:
+        print(f"{records}: no train rows, so no ceiling (evaluate with splits=[train,test] for it)", file=sys.stderr)
     print(json.dumps(result, indent=1))
     return 0
 
