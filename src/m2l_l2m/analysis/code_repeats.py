@@ -16,12 +16,13 @@ generator's).
 from __future__ import annotations
 
 import sys
-from collections import defaultdict
 from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
 import torch
+
+from m2l_l2m.analysis.still_roots import pair_by_kind
 
 
 def sequence_records(codes: torch.Tensor, counts: torch.Tensor) -> list[dict[str, float]]:
@@ -51,13 +52,8 @@ def repeat_table(generated: Iterable[tuple[str, dict[str, float]]], recorded: It
     ``n_recorded``, the means ``{repeats,distinct,codes}_{generated,recorded}``, and
     ``movement_ratio`` / ``rebuilt_ratio`` (generated / recorded and reconstructed / recorded; None
     where a side is empty or the recordings do not move)."""
-    sides: dict[str, dict[str, list[dict[str, float]]]] = defaultdict(lambda: {"generated": [], "recorded": []})
-    for side, pairs in (("generated", generated), ("recorded", recorded)):
-        for kind, record in pairs:
-            sides[kind][side].append(record)
     rows = []
-    for kind, by in sorted(sides.items()):
-        gen, rec = by["generated"], by["recorded"]
+    for kind, gen, rec in pair_by_kind(generated, recorded):
         row: dict[str, Any] = {"kind": kind, "n_generated": len(gen), "n_recorded": len(rec)}
         for key in ("repeats", "distinct", "codes"):
             for side, records in (("generated", gen), ("recorded", rec)):

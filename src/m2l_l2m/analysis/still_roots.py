@@ -40,19 +40,26 @@ def motion_records(frames: torch.Tensor, lengths: torch.Tensor, joints: int) -> 
     return records
 
 
+def pair_by_kind(
+    generated: Iterable[tuple[str, dict[str, Any]]], recorded: Iterable[tuple[str, dict[str, Any]]]
+) -> list[tuple[str, list[dict[str, Any]], list[dict[str, Any]]]]:
+    """(kind, record) pairs of generated and of recorded motions -> (kind, generated records,
+    recorded records) per kind that either side has, sorted by kind."""
+    sides: dict[str, dict[str, list[dict[str, Any]]]] = defaultdict(lambda: {"generated": [], "recorded": []})
+    for side, pairs in (("generated", generated), ("recorded", recorded)):
+        for kind, record in pairs:
+            sides[kind][side].append(record)
+    return [(kind, by["generated"], by["recorded"]) for kind, by in sorted(sides.items())]
+
+
 def still_table(generated: Iterable[tuple[str, dict[str, Any]]], recorded: Iterable[tuple[str, dict[str, Any]]]
                 ) -> list[dict[str, Any]]:  # fmt: skip
     """(kind, :func:`motion_records` record) pairs of generated and of recorded motions -> one row
     per kind, sorted: ``n_generated``, ``n_recorded``, ``generated_still``, ``recorded_still`` (shares
     of still roots), ``joints_ratio`` and ``root_ratio`` (mean movement generated / recorded; None
     where the recordings' is 0 or a side has no motion of the kind)."""
-    sides: dict[str, dict[str, list[dict[str, Any]]]] = defaultdict(lambda: {"generated": [], "recorded": []})
-    for side, pairs in (("generated", generated), ("recorded", recorded)):
-        for kind, record in pairs:
-            sides[kind][side].append(record)
     rows = []
-    for kind, by in sorted(sides.items()):
-        gen, rec = by["generated"], by["recorded"]
+    for kind, gen, rec in pair_by_kind(generated, recorded):
         row: dict[str, Any] = {"kind": kind, "n_generated": len(gen), "n_recorded": len(rec)}
         for side, records in (("generated", gen), ("recorded", rec)):
             row[f"{side}_still"] = round(float(np.mean([r["still"] for r in records])), 3) if records else None
