@@ -81,6 +81,15 @@ $(DONE)/m2l:
 	$(call stage,m2l,$(TRAIN) experiment=synthetic_m2l hydra.run.dir=$(RUN_DIR)/m2l)
 $(DONE)/l2m: $(DONE)/m2l
 	$(call stage,l2m,$(TRAIN) experiment=synthetic_l2m roundtrip.m2l_ckpt=$(RUN_DIR)/m2l hydra.run.dir=$(RUN_DIR)/l2m)
+# With two stages at a time, two lanes of nearly equal length: m2l_root -> l2m_tokens -> evaluator ->
+# l2m_tokens-eval beside tokenizer -> m2l -> l2m -> the short evaluations -> l2m-eval. Left to itself
+# make started the evaluator and the short evaluations first and the mixture model's lane ended last,
+# 4 minutes after the other.
+ifeq ($(JOBS),2)
+$(DONE)/m2l: | $(DONE)/tokenizer
+$(DONE)/evaluator: | $(DONE)/l2m_tokens
+$(DONE)/m2l-eval $(DONE)/m2l_root-eval $(DONE)/tokenizer-eval: | $(DONE)/l2m $(DONE)/l2m_tokens
+endif
 
 $(DONE)/l2m_tokens-eval: $(DONE)/l2m_tokens $(DONE)/evaluator
 	$(call stage,l2m_tokens-eval,$(EVAL) ckpt_path=$(RUN_DIR)/l2m_tokens roundtrip.m2l_ckpt=$(RUN_DIR)/m2l_root \

@@ -10,7 +10,7 @@ data:
   batch_size: 128
   bucket_by_length: true
 trainer:
-  max_epochs: 5          # the validation loss is lowest at epoch 3 (of 0-7) on `small`, then rises
+  max_epochs: 4          # epochs 0-3: the validation loss is lowest at epoch 3 (of 0-7) on `small`, then rises
 model:
   bleu_every_n_epochs: 4
   decoding:

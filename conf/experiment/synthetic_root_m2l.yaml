@@ -10,7 +10,7 @@ defaults:
 data:
   root_features: true
 trainer:
-  max_epochs: 8             # its validation loss is lowest at epoch 6 (dropout 0.6)
+  max_epochs: 6             # epochs 0-5: its validation loss is lowest at epoch 5 of 0-7 (dropout 0.6), then rises; 8 -> 6 keeps that checkpoint
 model:
   net:
     dropout: 0.6
