@@ -39,7 +39,7 @@ protocol:                # language to motion: the field's protocol (R-precision
   repeats: 20            # each measure repeated, mean and 95 % interval
   mm_sentences: 32       # MultiModality: sentences ...
   mm_generations: 20     # ... and generations of each
-bootstrap:               # motion to language: intervals of rank-1 BLEU and its ratio to the nearest neighbour
+bootstrap:               # motion to language: intervals of rank-1 BLEU and its ratio to the nearest neighbour; a tokenizer: of its reconstructions' BLEU ratio
   resamples: 1000        # resamples of the split's motions (percentile bootstrap)
   level: 0.95
   seed: 0

@@ -4,7 +4,14 @@ much their decoded joints move."""
 import pytest
 import torch
 
-from m2l_l2m.analysis.code_repeats import _setting, code_repeats, joint_movement, repeat_table, sequence_records
+from m2l_l2m.analysis.code_repeats import (
+    _setting,
+    code_pairs,
+    code_repeats,
+    joint_movement,
+    repeat_table,
+    sequence_records,
+)
 
 
 def test_sequence_records_count_repeats_and_distinct_codes_over_real_codes():
@@ -13,6 +20,15 @@ def test_sequence_records_count_repeats_and_distinct_codes_over_real_codes():
     assert first == {"repeats": 2 / 3, "distinct": 0.5, "codes": 4.0}
     assert second == {"repeats": 0.0, "distinct": 2 / 3, "codes": 3.0}  # the 9 is padding
     assert third == {"repeats": 0.0, "distinct": 1.0, "codes": 1.0}
+
+
+def test_pairs_seen_in_training_are_counted_over_real_codes():
+    known = code_pairs(torch.tensor([[1, 2, 3, 9], [3, 3, 0, 0]]), torch.tensor([3, 2]))
+    assert known == {(1, 2), (2, 3), (3, 3)}  # (3, 9) is padding
+    first, second, third = sequence_records(torch.tensor([[1, 2, 4], [3, 3, 3], [7, 0, 0]]), torch.tensor([3, 3, 1]),
+                                            known)  # fmt: skip
+    assert first["seen"] == 0.5 and second["seen"] == 1.0 and third["seen"] == 1.0  # one code: no pair to miss
+    assert "seen" not in sequence_records(torch.tensor([[1, 2]]), torch.tensor([2]))[0]
 
 
 def test_joint_movement_reads_the_joints_over_real_frames():
@@ -32,6 +48,7 @@ def test_repeat_table_sets_each_kind_against_its_recordings():
     walk, wave = repeat_table(generated, recorded)
     assert walk["repeats_generated"] == 0.3 and walk["repeats_recorded"] == 0.1
     assert walk["movement_ratio"] == 0.8 and walk["rebuilt_ratio"] == 0.9
+    assert "seen_generated" not in walk  # no record holds it
     assert (walk["n_generated"], walk["n_recorded"]) == (2, 1)
     assert wave["n_generated"] == 0 and wave["repeats_generated"] is None
     assert wave["movement_ratio"] is None and wave["rebuilt_ratio"] is None  # its recordings do not move
@@ -52,6 +69,9 @@ def test_code_repeats_on_a_token_run(tokens_run):
     assert sum(r["n_generated"] for r in rows) > 0
     generated = [r for r in rows if r["n_generated"]]
     assert all(0.0 <= r["repeats_generated"] <= 1.0 and 0.0 < r["distinct_generated"] <= 1.0 for r in generated)
+    assert all(0.0 <= r["seen_recorded"] <= 1.0 for r in rows)
+    train = code_repeats(str(tokens_run), "train")["rows"]  # every recorded training pair is a training pair
+    assert all(r["seen_recorded"] == 1.0 for r in train)
     never = code_repeats(str(tokens_run), "test", repeat_penalty=1e4)  # a code never follows itself
     assert all(r["repeats_generated"] == 0.0 for r in never["rows"] if r["n_generated"])
     assert never["generation"] == {"repeat_penalty": 1e4}

@@ -31,6 +31,13 @@ def test_the_tokenizer_evaluation_writes_reconstruction_and_codebook_tables(smok
     assert results["codebook"]["test"]["used"] >= 1
     bleu = results["describer_bleu"]["test"]
     assert len(bleu["recorded"]) == len(bleu["rebuilt"]) == 5
+    ratio = bleu["ratio"]  # rank 1 rebuilt / recorded, with its paired bootstrap interval (None: recorded BLEU 0)
+    if bleu["recorded"][0] == 0:
+        assert ratio is None
+    else:
+        assert ratio["value"] == pytest.approx(bleu["rebuilt"][0] / bleu["recorded"][0], rel=1e-6)
+        assert ratio["low"] <= ratio["value"] <= ratio["high"] and ratio["level"] == 0.95
+        assert "interval of the ratio" in result.stdout
     semantics = results["describer_semantics"]["test"]  # the synthetic corpus: what each keeps
     assert set(semantics) == {"recorded", "rebuilt"} and semantics["recorded"]["n"] == semantics["rebuilt"]["n"] > 0
     assert 0.0 <= semantics["rebuilt"]["kind"] <= 1.0

@@ -1,9 +1,11 @@
 """Does the token model repeat its codes more than its recordings do, and does a kind it writes too
 slowly use slower codes or the right ones too often in a row? Per kind, the rank-1 code sequences
 of the split's sentences against the tokenizer's codes of the split's recorded motions: the share
-of codes that repeat the one before, the share of distinct codes, the number of codes, and the
-joints' movement of the decoded motions against the recordings' (the tokenizer's reconstructions'
-beside it: the ceiling).
+of codes that repeat the one before, the share of distinct codes, the number of codes, the share of
+its code pairs (a code and the next) that the training split's recorded code sequences hold (a
+sequence made of transitions the recordings never make decodes to frames the tokenizer's decoder
+has to blend), and the joints' movement of the decoded motions against the recordings' (the
+tokenizer's reconstructions' beside it: the ceiling).
 
     python -m m2l_l2m.analysis.code_repeats <l2m_tokens run> [split] [KEY=VALUE ...]
 
@@ -24,17 +26,29 @@ import torch
 
 from m2l_l2m.analysis.still_roots import pair_by_kind
 
+Pairs = set[tuple[int, int]]
 
-def sequence_records(codes: torch.Tensor, counts: torch.Tensor) -> list[dict[str, float]]:
+
+def sequence_records(codes: torch.Tensor, counts: torch.Tensor, known: Pairs | None = None) -> list[dict[str, float]]:
     """Codes [B, N] with [B] counts -> per sequence ``{"repeats", "distinct", "codes"}``: the share
     of its codes after the first that equal the one before (0 for one code), the share of distinct
-    codes, and its number of codes."""
+    codes, and its number of codes; with ``known`` (code pairs) also ``"seen"``, the share of its
+    consecutive pairs among them (1 for one code: no pair to miss)."""
     records = []
     for row, n in zip(codes.tolist(), counts.tolist()):
         real = row[:n]
-        repeats = sum(a == b for a, b in zip(real, real[1:])) / (n - 1) if n > 1 else 0.0
-        records.append({"repeats": repeats, "distinct": len(set(real)) / n, "codes": float(n)})
+        pairs = list(zip(real, real[1:]))
+        repeats = sum(a == b for a, b in pairs) / len(pairs) if pairs else 0.0
+        record = {"repeats": repeats, "distinct": len(set(real)) / n, "codes": float(n)}
+        if known is not None:
+            record["seen"] = sum(p in known for p in pairs) / len(pairs) if pairs else 1.0
+        records.append(record)
     return records
+
+
+def code_pairs(codes: torch.Tensor, counts: torch.Tensor) -> Pairs:
+    """Codes [B, N] with [B] counts -> the set of (code, next code) pairs over the real codes."""
+    return {pair for row, n in zip(codes.tolist(), counts.tolist()) for pair in zip(row[:n], row[1:n])}
 
 
 def joint_movement(frames: torch.Tensor, lengths: torch.Tensor, joints: int) -> list[float]:
@@ -49,15 +63,18 @@ def repeat_table(generated: Iterable[tuple[str, dict[str, float]]], recorded: It
     """(kind, record) pairs -> one row per kind, sorted. A generated record holds
     :func:`sequence_records`' keys and ``movement``; a recorded one also ``rebuilt`` (the movement
     of its reconstruction) beside ``movement`` (the recording's). Per kind: ``n_generated``,
-    ``n_recorded``, the means ``{repeats,distinct,codes}_{generated,recorded}``, and
+    ``n_recorded``, the means ``{repeats,distinct,codes[,seen]}_{generated,recorded}`` (``seen``
+    where the records hold it), and
     ``movement_ratio`` / ``rebuilt_ratio`` (generated / recorded and reconstructed / recorded; None
     where a side is empty or the recordings do not move)."""
     rows = []
     for kind, gen, rec in pair_by_kind(generated, recorded):
         row: dict[str, Any] = {"kind": kind, "n_generated": len(gen), "n_recorded": len(rec)}
-        for key in ("repeats", "distinct", "codes"):
+        for key in ("repeats", "distinct", "codes", "seen"):
             for side, records in (("generated", gen), ("recorded", rec)):
-                row[f"{key}_{side}"] = round(float(np.mean([r[key] for r in records])), 3) if records else None
+                values = [r[key] for r in records if key in r]
+                if key != "seen" or values:
+                    row[f"{key}_{side}"] = round(float(np.mean(values)), 3) if values else None
         real = float(np.mean([r["movement"] for r in rec])) if rec else 0.0
         for name, records, key in (("movement_ratio", gen, "movement"), ("rebuilt_ratio", rec, "rebuilt")):
             row[name] = round(float(np.mean([r[key] for r in records])) / real, 3) if records and real > 0 else None
@@ -81,20 +98,24 @@ def code_repeats(tokens_run: str, split: str = "test", **generation: Any) -> dic
     joints, tokenizer = len(module.layout.joints), module.tokenizer
     stride = tokenizer.cfg.stride
     generated, recorded = [], []
+    known: Pairs = set()
     with torch.no_grad():
+        for batch in dm.eval_dataloader("train", "motions", shard=False):
+            tokens = tokenizer.encode(batch.motion[..., :-1], batch.motion_lengths)
+            known |= code_pairs(tokens.codes, tokens.counts)
         for batch in dm.eval_dataloader(split, "annotations", shard=False):
             result, posture = search_tokens(module.model, batch.words, batch.word_lengths, cfg)
             codes, counts = tokens_to_codes(result.tokens[:, 0], result.lengths[:, 0], result.finished[:, 0])
             moved = joint_movement(tokenizer.decode(Tokens(codes, counts, posture)), counts * stride, joints)
-            for m, record, movement in zip(batch.motion_ids, sequence_records(codes, counts), moved):
+            for m, record, movement in zip(batch.motion_ids, sequence_records(codes, counts, known), moved):
                 generated.append((kind_of[m], {**record, "movement": movement}))
         for batch in dm.eval_dataloader(split, "motions", shard=False):
             frames = batch.motion[..., :-1]  # the active flag is not the tokenizer's
             tokens = tokenizer.encode(frames, batch.motion_lengths)
             rebuilt = joint_movement(tokenizer.decode(tokens), tokens.counts * stride, joints)
             real = joint_movement(frames, batch.motion_lengths, joints)
-            for m, record, movement, again in zip(batch.motion_ids, sequence_records(tokens.codes, tokens.counts),
-                                                  real, rebuilt):  # fmt: skip
+            records = sequence_records(tokens.codes, tokens.counts, known)
+            for m, record, movement, again in zip(batch.motion_ids, records, real, rebuilt):
                 recorded.append((kind_of[m], {**record, "movement": movement, "rebuilt": again}))
     return {"split": split, "generation": generation, "rows": repeat_table(generated, recorded)}
 
@@ -123,14 +144,16 @@ def main(argv: list[str] | None = None) -> int:
         + (f" ({', '.join(f'{k}={v}' for k, v in result['generation'].items())})" if result["generation"] else "")
     )
     print(
-        "| kind | sentences | motions | repeats, generated / recorded | distinct | codes | joints' movement, "
-        "generated / recorded | reconstructed / recorded |\n|---|---:|---:|---|---|---|---:|---:|"
+        "| kind | sentences | motions | repeats, generated / recorded | distinct | codes | pairs seen in training "
+        "| joints' movement, generated / recorded | reconstructed / recorded |\n"
+        "|---|---:|---:|---|---|---|---|---:|---:|"
     )
     for r in result["rows"]:
         print(
             f"| {r['kind']} | {r['n_generated']} | {r['n_recorded']} | {r['repeats_generated']} / "
             f"{r['repeats_recorded']} | {r['distinct_generated']} / {r['distinct_recorded']} | "
-            f"{r['codes_generated']} / {r['codes_recorded']} | {r['movement_ratio']} | {r['rebuilt_ratio']} |"
+            f"{r['codes_generated']} / {r['codes_recorded']} | {r['seen_generated']} / {r['seen_recorded']} | "
+            f"{r['movement_ratio']} | {r['rebuilt_ratio']} |"
         )
     return 0
 

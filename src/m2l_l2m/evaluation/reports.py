@@ -281,10 +281,19 @@ def tokenizer_markdown(results: dict[str, Any]) -> str:
             out += ["", "Taken for: " + ", ".join(f"{k} -> {t}" for k, t in sorted(wrong.items())) + "."]
     if results["describer_bleu"]:
         out += ["", f"## The describer on recorded and reconstructed motions (BLEU-4 rank 1; {results['describer']})",
-                "", "| split | recorded | reconstructed | ratio |", "|---|---:|---:|---:|"]  # fmt: skip
+                "", "| split | recorded | reconstructed | ratio | interval of the ratio |",
+                "|---|---:|---:|---:|---:|"]  # fmt: skip
+        level = None
         for s, b in results["describer_bleu"].items():
             a, r = b["recorded"][0], b["rebuilt"][0]
-            out.append(f"| {s.capitalize()} | {a:.4f} | {r:.4f} | {r / a if a else float('nan'):.3f} |")
+            interval = b.get("ratio")  # absent in the results of before the interval
+            span = "-" if interval is None else f"{interval['low']:.3f} to {interval['high']:.3f}"
+            level = interval["level"] if interval else level
+            out.append(f"| {s.capitalize()} | {a:.4f} | {r:.4f} | {r / a if a else float('nan'):.3f} | {span} |")
+        if level is not None:
+            out += ["", f"Interval: {100 * level:.0f} % paired bootstrap over the split's motions (the same motions "
+                    "drawn for both); a difference of two tokenizers inside it is what another draw of test motions "
+                    "would move."]  # fmt: skip
     if results.get("describer_semantics"):
         out += ["", "## What the describer names right, recorded against reconstructed (rank 1)", "",
                 "| split | motions | kind | side (named) | direction (named) | count (named) |",

@@ -16,6 +16,7 @@ from m2l_l2m.evaluation.common import datamodule_for, write_outputs
 from m2l_l2m.evaluation.reports import tokenizer_markdown
 from m2l_l2m.lit.l2m_module import reader_input
 from m2l_l2m.metrics.bleu import RankedBleu
+from m2l_l2m.metrics.bleu_intervals import bleu_from_statistics, bleu_statistics, paired_ratio_interval
 from m2l_l2m.metrics.reconstruction import ReconstructionErrors
 from m2l_l2m.models.tokenizer import perplexity
 
@@ -45,6 +46,7 @@ def evaluate_tokenizer(cfg: DictConfig, out_dir: Path, device: torch.device) -> 
         recorded_bleu, rebuilt_bleu = RankedBleu(width), RankedBleu(width)
         rank1: dict[str, list[str]] = {"recorded": [], "rebuilt": []}
         described_ids: list[str] = []
+        described_refs: list[list[str]] = []
         pairs: dict[str, list] = {"recorded": [], "rebuilt": [], "ids": []}
         for batch in dm.eval_dataloader(split, "motions"):
             motion, lengths = batch.motion.to(device), batch.motion_lengths.to(device)
@@ -65,6 +67,7 @@ def evaluate_tokenizer(cfg: DictConfig, out_dir: Path, device: torch.device) -> 
                     bleu.update([[d.text for d in r] for r in ranked], batch.references)
                     rank1[name] += [r[0].text for r in ranked]
                 described_ids += list(batch.motion_ids)
+                described_refs += [list(r) for r in batch.references]
         codes = torch.cat(all_codes)
         value, used = perplexity(codes[None], torch.tensor([codes.numel()]), size)
         results["reconstruction"][split] = errors.summary()
@@ -76,13 +79,26 @@ def evaluate_tokenizer(cfg: DictConfig, out_dir: Path, device: torch.device) -> 
             if judge is not None:
                 results["judge_by_kind"][split] = judge_by_kind(judge, pairs["rebuilt"], pairs["recorded"], kinds)
         if describer is not None:
-            results["describer_bleu"][split] = {"recorded": recorded_bleu.compute(), "rebuilt": rebuilt_bleu.compute()}
+            ratio = _ratio_interval(rank1, described_refs, cfg.bootstrap)
+            results["describer_bleu"][split] = {"recorded": recorded_bleu.compute(), "rebuilt": rebuilt_bleu.compute(),
+                                                "ratio": ratio}  # fmt: skip
             semantics = _semantics(dm, described_ids, rank1)
             if semantics is not None:
                 results["describer_semantics"][split] = semantics
     results["describer"] = str(cfg.roundtrip.m2l_ckpt) if describer is not None else None
     write_outputs(out_dir, results, tokenizer_markdown(results), "codes.jsonl", lines)
     return results
+
+
+def _ratio_interval(rank1: dict[str, list[str]], references: list[list[str]], bootstrap: DictConfig) -> Any:
+    """Rank-1 BLEU of the reconstructions over that of the recordings, with its paired bootstrap
+    interval over the split's motions (``{"value", "low", "high", "level"}``; None where the
+    recordings' BLEU is 0): how far a split of a hundred motions can tell two tokenizers apart."""
+    if float(bleu_from_statistics(bleu_statistics(rank1["recorded"], references).sum(axis=0))) == 0:
+        return None
+    interval = paired_ratio_interval(rank1["rebuilt"], rank1["recorded"], references, resamples=bootstrap.resamples,
+                                     level=bootstrap.level, seed=bootstrap.seed)  # fmt: skip
+    return {**interval.as_dict(), "level": bootstrap.level}
 
 
 def _truths(dm: Any, motion_ids: list[str]) -> list[dict[str, Any]] | None:
