@@ -1,13 +1,17 @@
 """The code-repeat check: how often generated and recorded code sequences repeat a code, and how
 much their decoded joints move."""
 
+from collections import Counter
+
 import pytest
 import torch
 
 from m2l_l2m.analysis.code_repeats import (
     _setting,
+    code_counts,
     code_pairs,
     code_repeats,
+    histogram_overlap,
     joint_movement,
     repeat_table,
     sequence_records,
@@ -75,3 +79,22 @@ def test_code_repeats_on_a_token_run(tokens_run):
     never = code_repeats(str(tokens_run), "test", repeat_penalty=1e4)  # a code never follows itself
     assert all(r["repeats_generated"] == 0.0 for r in never["rows"] if r["n_generated"])
     assert never["generation"] == {"repeat_penalty": 1e4}
+
+
+def test_code_counts_and_their_overlap():
+    pooled = code_counts(torch.tensor([[1, 1, 2, 9], [2, 0, 0, 0]]), torch.tensor([3, 1]))
+    assert pooled == Counter({1: 2, 2: 2})  # the 9 and the zeros are padding
+    assert histogram_overlap(pooled, Counter({1: 1, 3: 3})) == 0.25  # min(1/2, 1/4) on code 1
+    assert histogram_overlap(pooled, Counter({2: 5, 1: 5})) == 1.0
+    assert histogram_overlap(pooled, Counter({7: 1})) == 0.0
+    assert histogram_overlap(Counter(), pooled) is None
+
+
+def test_code_repeats_by_speed_groups_kind_and_speed(tokens_run):
+    rows = code_repeats(str(tokens_run), "test", by_speed=True)["rows"]
+    speeds = {r["kind"].rsplit(" ", 1)[1] for r in rows}
+    assert speeds <= {"slow", "normal", "fast"} and len(rows) > len({r["kind"].split()[0] for r in rows})
+    recorded = [r["overlap_recorded"] for r in rows if r["overlap_recorded"] is not None]
+    assert recorded and all(0.0 <= v <= 1.0 for v in recorded)
+    train = code_repeats(str(tokens_run), "train", by_speed=True)["rows"]  # its own distribution
+    assert all(r["overlap_recorded"] == 1.0 for r in train)

@@ -4,10 +4,14 @@ of the split's sentences against the tokenizer's codes of the split's recorded m
 of codes that repeat the one before, the share of distinct codes, the number of codes, the share of
 its code pairs (a code and the next) that the training split's recorded code sequences hold (a
 sequence made of transitions the recordings never make decodes to frames the tokenizer's decoder
-has to blend), and the joints' movement of the decoded motions against the recordings' (the
-tokenizer's reconstructions' beside it: the ceiling).
+has to blend), how much of its codes' distribution the training recordings of its group share
+(a kind written with codes its training recordings seldom use), and the joints' movement of the
+decoded motions against the recordings' (the tokenizer's reconstructions' beside it: the ceiling).
 
-    python -m m2l_l2m.analysis.code_repeats <l2m_tokens run> [split] [KEY=VALUE ...]
+    python -m m2l_l2m.analysis.code_repeats <l2m_tokens run> [split] [--by-speed] [KEY=VALUE ...]
+
+``--by-speed`` groups by kind and by the speed of the recording (``walk fast``) instead of by
+kind: the sentence of a generated motion names that speed or none.
 
 KEY=VALUE are generation settings (``repeat_penalty=2.0``, ``top_p=0.9``). The movement is the mean
 |frame difference| over the joint angles in z units per 10 Hz step, so each joint weighs alike (the
@@ -18,6 +22,7 @@ generator's).
 from __future__ import annotations
 
 import sys
+from collections import Counter, defaultdict
 from collections.abc import Iterable
 from typing import Any
 
@@ -51,6 +56,20 @@ def code_pairs(codes: torch.Tensor, counts: torch.Tensor) -> Pairs:
     return {pair for row, n in zip(codes.tolist(), counts.tolist()) for pair in zip(row[:n], row[1:n])}
 
 
+def code_counts(codes: torch.Tensor, counts: torch.Tensor) -> Counter[int]:
+    """Codes [B, N] with [B] counts -> how often each code occurs among the real codes."""
+    return Counter(code for row, n in zip(codes.tolist(), counts.tolist()) for code in row[:n])
+
+
+def histogram_overlap(a: Counter[int], b: Counter[int]) -> float | None:
+    """The intersection of two code distributions: sum over codes of min(a share, b share), 1 for
+    the same distribution, 0 for disjoint codes; None where either is empty."""
+    total_a, total_b = sum(a.values()), sum(b.values())
+    if not total_a or not total_b:
+        return None
+    return round(sum(min(n / total_a, b[code] / total_b) for code, n in a.items()), 3)
+
+
 def joint_movement(frames: torch.Tensor, lengths: torch.Tensor, joints: int) -> list[float]:
     """Frames [B, T, F] with [B] lengths -> per motion the mean |frame difference| of its first
     ``joints`` columns over its real frames (0 for a motion of one frame)."""
@@ -82,9 +101,12 @@ def repeat_table(generated: Iterable[tuple[str, dict[str, float]]], recorded: It
     return rows
 
 
-def code_repeats(tokens_run: str, split: str = "test", **generation: Any) -> dict[str, Any]:
+def code_repeats(tokens_run: str, split: str = "test", by_speed: bool = False, **generation: Any) -> dict[str, Any]:
     """``{"split", "generation", "rows": repeat_table(...)}`` for a token run's rank-1 sequences of
-    the split's sentences (with ``generation`` overriding its settings) and the split's recordings."""
+    the split's sentences (with ``generation`` overriding its settings) and the split's recordings,
+    grouped by kind (``by_speed``: by kind and speed, ``"walk fast"``); each row also holds
+    ``overlap_generated`` / ``overlap_recorded``: :func:`histogram_overlap` of the group's pooled
+    codes with those of the group's training recordings."""
     from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
     from m2l_l2m.decoding.token_generate import search_tokens
     from m2l_l2m.evaluation.common import datamodule_for
@@ -94,19 +116,22 @@ def code_repeats(tokens_run: str, split: str = "test", **generation: Any) -> dic
     module = load_module(resolve_checkpoint_path(tokens_run), "l2m").eval()
     cfg = module.generation_config.replace(**generation)
     dm = datamodule_for(module.hparams.data_state["data_config"], {}, 64)
-    kind_of = {m: meta["synthetic"]["kind"] for m, meta in zip(dm.corpus.motion_ids, dm.corpus.meta)}
+    kind_of = {m: _group(meta["synthetic"], by_speed) for m, meta in zip(dm.corpus.motion_ids, dm.corpus.meta)}
     joints, tokenizer = len(module.layout.joints), module.tokenizer
     stride = tokenizer.cfg.stride
     generated, recorded = [], []
     known: Pairs = set()
+    pooled: dict[str, dict[str, Counter[int]]] = defaultdict(lambda: defaultdict(Counter))  # side -> group -> codes
     with torch.no_grad():
         for batch in dm.eval_dataloader("train", "motions", shard=False):
             tokens = tokenizer.encode(batch.motion[..., :-1], batch.motion_lengths)
             known |= code_pairs(tokens.codes, tokens.counts)
+            _pool(pooled["training"], batch.motion_ids, kind_of, tokens.codes, tokens.counts)
         for batch in dm.eval_dataloader(split, "annotations", shard=False):
             result, posture = search_tokens(module.model, batch.words, batch.word_lengths, cfg)
             codes, counts = tokens_to_codes(result.tokens[:, 0], result.lengths[:, 0], result.finished[:, 0])
             moved = joint_movement(tokenizer.decode(Tokens(codes, counts, posture)), counts * stride, joints)
+            _pool(pooled["generated"], batch.motion_ids, kind_of, codes, counts)
             for m, record, movement in zip(batch.motion_ids, sequence_records(codes, counts, known), moved):
                 generated.append((kind_of[m], {**record, "movement": movement}))
         for batch in dm.eval_dataloader(split, "motions", shard=False):
@@ -115,9 +140,26 @@ def code_repeats(tokens_run: str, split: str = "test", **generation: Any) -> dic
             rebuilt = joint_movement(tokenizer.decode(tokens), tokens.counts * stride, joints)
             real = joint_movement(frames, batch.motion_lengths, joints)
             records = sequence_records(tokens.codes, tokens.counts, known)
+            _pool(pooled["recorded"], batch.motion_ids, kind_of, tokens.codes, tokens.counts)
             for m, record, movement, again in zip(batch.motion_ids, records, real, rebuilt):
                 recorded.append((kind_of[m], {**record, "movement": movement, "rebuilt": again}))
-    return {"split": split, "generation": generation, "rows": repeat_table(generated, recorded)}
+    rows = repeat_table(generated, recorded)
+    for row in rows:
+        for side in ("generated", "recorded"):
+            row[f"overlap_{side}"] = histogram_overlap(pooled[side][row["kind"]], pooled["training"][row["kind"]])
+    return {"split": split, "generation": generation, "rows": rows}
+
+
+def _group(truth: dict[str, Any], by_speed: bool) -> str:
+    """A recording's group: its kind, or its kind and speed (``"walk fast"``)."""
+    return f"{truth['kind']} {truth['speed']}" if by_speed else truth["kind"]
+
+
+def _pool(into: dict[str, Counter[int]], motion_ids: list[str], group_of: dict[str, str],
+          codes: torch.Tensor, counts: torch.Tensor) -> None:  # fmt: skip
+    """Adds each sequence's real codes (codes [B, N], counts [B]) to its motion's group."""
+    for i, m in enumerate(motion_ids):
+        into[group_of[m]].update(code_counts(codes[i : i + 1], counts[i : i + 1]))
 
 
 def _setting(text: str) -> tuple[str, Any]:
@@ -134,26 +176,28 @@ def _setting(text: str) -> tuple[str, Any]:
 
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
-    positional = [a for a in args if "=" not in a]
+    by_speed = "--by-speed" in args
+    positional = [a for a in args if "=" not in a and a != "--by-speed"]
     if len(positional) not in (1, 2):
-        print("usage: python -m m2l_l2m.analysis.code_repeats TOKENS_RUN [SPLIT] [KEY=VALUE ...]", file=sys.stderr)
+        print("usage: python -m m2l_l2m.analysis.code_repeats TOKENS_RUN [SPLIT] [--by-speed] [KEY=VALUE ...]",
+              file=sys.stderr)  # fmt: skip
         return 2
-    result = code_repeats(*positional, **dict(_setting(a) for a in args if "=" in a))
+    result = code_repeats(*positional, by_speed=by_speed, **dict(_setting(a) for a in args if "=" in a))
     print(
         f"{result['split']}: rank-1 code sequences of its sentences against its recorded motions' codes"
         + (f" ({', '.join(f'{k}={v}' for k, v in result['generation'].items())})" if result["generation"] else "")
     )
     print(
-        "| kind | sentences | motions | repeats, generated / recorded | distinct | codes | pairs seen in training "
-        "| joints' movement, generated / recorded | reconstructed / recorded |\n"
-        "|---|---:|---:|---|---|---|---|---:|---:|"
+        f"| {'kind and speed' if by_speed else 'kind'} | sentences | motions | repeats, generated / recorded "
+        "| distinct | codes | pairs seen in training | codes shared with training | joints' movement, "
+        "generated / recorded | reconstructed / recorded |\n|---|---:|---:|---|---|---|---|---|---:|---:|"
     )
     for r in result["rows"]:
         print(
             f"| {r['kind']} | {r['n_generated']} | {r['n_recorded']} | {r['repeats_generated']} / "
             f"{r['repeats_recorded']} | {r['distinct_generated']} / {r['distinct_recorded']} | "
             f"{r['codes_generated']} / {r['codes_recorded']} | {r['seen_generated']} / {r['seen_recorded']} | "
-            f"{r['movement_ratio']} | {r['rebuilt_ratio']} |"
+            f"{r['overlap_generated']} / {r['overlap_recorded']} | {r['movement_ratio']} | {r['rebuilt_ratio']} |"
         )
     return 0
 
