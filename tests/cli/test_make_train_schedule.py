@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 LINE = re.compile(r"^\d\d:\d\d:\d\d  (\S+): (started|done)")
 
 # a stage's stand-in duration in seconds: the lanes' order matters, not the lengths
