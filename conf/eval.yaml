@@ -25,6 +25,7 @@ generation:              # language to motion; null: the checkpoint's own settin
   top_k: null
   top_p: null
   repeat_penalty: null
+  repeat_grace: null
   min_length: null
   length_penalty: null
 decoding:                # motion to language; null: the checkpoint's own settings

@@ -246,6 +246,38 @@ def test_the_repeat_penalty_lowers_the_last_codes_chance_of_coming_again():
         TokenGenerationConfig(repeat_penalty=-0.5)
 
 
+def _longest_runs(codes: torch.Tensor) -> torch.Tensor:
+    """Codes [B, W, N] -> [B, W] the longest run of one code in a row."""
+    longest = torch.ones(codes.shape[:2], dtype=torch.long)
+    run = torch.ones_like(longest)
+    for t in range(1, codes.shape[-1]):
+        run = torch.where(codes[..., t] == codes[..., t - 1], run + 1, torch.ones_like(run))
+        longest = torch.maximum(longest, run)
+    return longest
+
+
+def test_the_repeat_grace_spares_a_codes_first_repeats():
+    state = torch.zeros(2, 1)
+
+    def codes(**settings) -> torch.Tensor:
+        result = sample_search(_sticky_step, lambda s, i: s[i], state, 2, 5, 12, SOS_ID, EOS_ID, PAD_ID,
+                               min_length=12, **settings)  # fmt: skip
+        return result.tokens[..., :-1]  # EOS is forced at the last step
+
+    torch.testing.assert_close(codes(repeat_penalty=50.0, repeat_grace=0), codes(repeat_penalty=50.0))
+    assert int(_longest_runs(codes(repeat_penalty=50.0)).max()) == 1
+    # a code may come twice (grace 1) or three times (grace 2) in a row, never more; the sticky
+    # decoder (p 0.91 of a repeat) goes up to the limit in nearly every sample
+    for grace in (1, 2):
+        longest = _longest_runs(codes(repeat_penalty=50.0, repeat_grace=grace))
+        assert int(longest.max()) == grace + 1 and float((longest == grace + 1).float().mean()) > 0.8
+    assert int(_longest_runs(codes()).max()) > 3  # no penalty: longer runs
+    with pytest.raises(ValueError, match="repeat_grace"):
+        sample_search(_sticky_step, lambda s, i: s[i], state, 2, 5, 12, SOS_ID, EOS_ID, PAD_ID, repeat_grace=-1)
+    with pytest.raises(ValueError, match="model.generation.repeat_grace"):
+        TokenGenerationConfig(repeat_grace=-1)
+
+
 def test_token_layout_round_trips():
     codes, counts = torch.tensor([[4, 0, 2], [1, 0, 0]]), torch.tensor([3, 1])
     tokens, lengths = code_sequences(codes, counts)

@@ -58,5 +58,5 @@ def search_tokens(
         return lean_beam_search(*args, cfg.length_penalty, min_length=min_length, stop_at=stop_at), posture
     result = sample_search(*args, temperature=cfg.temperature, top_k=cfg.top_k, top_p=cfg.top_p, seed=cfg.seed,
                            length_penalty=cfg.length_penalty, min_length=min_length, stop_at=stop_at,
-                           repeat_penalty=cfg.repeat_penalty)  # fmt: skip
+                           repeat_penalty=cfg.repeat_penalty, repeat_grace=cfg.repeat_grace)  # fmt: skip
     return result, posture
