@@ -116,7 +116,7 @@ def code_repeats(tokens_run: str, split: str = "test", by_speed: bool = False, *
     module = load_module(resolve_checkpoint_path(tokens_run), "l2m").eval()
     cfg = module.generation_config.replace(**generation)
     dm = datamodule_for(module.hparams.data_state["data_config"], {}, 64)
-    kind_of = {m: _group(meta["synthetic"], by_speed) for m, meta in zip(dm.corpus.motion_ids, dm.corpus.meta)}
+    group_of = {m: _group(meta["synthetic"], by_speed) for m, meta in zip(dm.corpus.motion_ids, dm.corpus.meta)}
     joints, tokenizer = len(module.layout.joints), module.tokenizer
     stride = tokenizer.cfg.stride
     generated, recorded = [], []
@@ -126,23 +126,23 @@ def code_repeats(tokens_run: str, split: str = "test", by_speed: bool = False, *
         for batch in dm.eval_dataloader("train", "motions", shard=False):
             tokens = tokenizer.encode(batch.motion[..., :-1], batch.motion_lengths)
             known |= code_pairs(tokens.codes, tokens.counts)
-            _pool(pooled["training"], batch.motion_ids, kind_of, tokens.codes, tokens.counts)
+            _pool(pooled["training"], batch.motion_ids, group_of, tokens.codes, tokens.counts)
         for batch in dm.eval_dataloader(split, "annotations", shard=False):
             result, posture = search_tokens(module.model, batch.words, batch.word_lengths, cfg)
             codes, counts = tokens_to_codes(result.tokens[:, 0], result.lengths[:, 0], result.finished[:, 0])
             moved = joint_movement(tokenizer.decode(Tokens(codes, counts, posture)), counts * stride, joints)
-            _pool(pooled["generated"], batch.motion_ids, kind_of, codes, counts)
+            _pool(pooled["generated"], batch.motion_ids, group_of, codes, counts)
             for m, record, movement in zip(batch.motion_ids, sequence_records(codes, counts, known), moved):
-                generated.append((kind_of[m], {**record, "movement": movement}))
+                generated.append((group_of[m], {**record, "movement": movement}))
         for batch in dm.eval_dataloader(split, "motions", shard=False):
             frames = batch.motion[..., :-1]  # the active flag is not the tokenizer's
             tokens = tokenizer.encode(frames, batch.motion_lengths)
             rebuilt = joint_movement(tokenizer.decode(tokens), tokens.counts * stride, joints)
             real = joint_movement(frames, batch.motion_lengths, joints)
             records = sequence_records(tokens.codes, tokens.counts, known)
-            _pool(pooled["recorded"], batch.motion_ids, kind_of, tokens.codes, tokens.counts)
+            _pool(pooled["recorded"], batch.motion_ids, group_of, tokens.codes, tokens.counts)
             for m, record, movement, again in zip(batch.motion_ids, records, real, rebuilt):
-                recorded.append((kind_of[m], {**record, "movement": movement, "rebuilt": again}))
+                recorded.append((group_of[m], {**record, "movement": movement, "rebuilt": again}))
     rows = repeat_table(generated, recorded)
     for row in rows:
         for side in ("generated", "recorded"):
