@@ -36,14 +36,21 @@ def _fake_bin(folder: Path) -> Path:
 
 
 def _make_train(bin_dir: Path, run_dir: Path, jobs: int = 2) -> list[tuple[str, str]]:
-    """Run `make train` with the stand-ins; the (stage, started|done) events in the order printed."""
+    """Run `make train` with the stand-ins; the (stage, started|done) events in the order printed.
+
+    The set-up stamp is a file of the test's own, newer than pyproject.toml: naming an existing file of
+    the checkout (Makefile) made make run the set-up recipe wherever pyproject.toml was checked out
+    after it (a fresh clone), with the stand-ins' BIN.
+    """
+    stamp = bin_dir.parent / "installed"
+    stamp.touch()
     out = subprocess.run(
         [
             "make",
             "--no-print-directory",
             "train",
             f"BIN={bin_dir}",
-            "TRAIN_STAMP=Makefile",
+            f"TRAIN_STAMP={stamp}",
             f"RUN_DIR={run_dir}",
             f"JOBS={jobs}",
         ],
@@ -51,8 +58,8 @@ def _make_train(bin_dir: Path, run_dir: Path, jobs: int = 2) -> list[tuple[str, 
         capture_output=True,
         text=True,
         timeout=120,
-        check=True,
     )
+    assert out.returncode == 0, f"make train exited {out.returncode}:\n{out.stdout}\n{out.stderr}"
     return [m.groups() for m in map(LINE.match, out.stdout.splitlines()) if m]
 
 
