@@ -49,6 +49,8 @@ data:                    # overrides of the checkpoint's data config (null: keep
   data_root: null
   cache_dir: null
   on_error: null
+  preset: null           # a tokenizer only: a fresh sample of the synthetic generator, every split unseen
+  seed: null             # (e.g. data.preset=kit data.seed=1 splits=[train,val,test]: ~2,900 motions)
 
 hydra:
   run:

@@ -52,6 +52,28 @@ def test_the_tokenizer_evaluation_writes_reconstruction_and_codebook_tables(smok
     assert codes and all(line["split"] == "test" for line in codes)
 
 
+def test_a_tokenizer_evaluates_on_a_fresh_sample_of_the_generator(smoke_run, tokenizer_run, tmp_path):
+    from m2l_l2m.evaluation.common import datamodule_for
+
+    out = tmp_path / "eval"
+    result = _run("m2l-eval", f"ckpt_path={tokenizer_run}", f"roundtrip.m2l_ckpt={smoke_run['run']}", "data.seed=1",
+                  "splits=[train,val,test]", f"hydra.run.dir={out}")  # fmt: skip
+    results = json.loads((out / "results.json").read_text())
+    assert results["corpus"] == "synthetic tiny seed 1" and "Corpus: synthetic tiny seed 1." in result.stdout
+    assert set(results["reconstruction"]) == set(results["describer_bleu"]) == {"train", "val", "test"}
+    assert all(0 < r["position_error_mm"] < 1000 for r in results["reconstruction"].values())
+    codes = [json.loads(line) for line in (out / "codes.jsonl").read_text().splitlines()]
+    config = load_module(tokenizer_run / "checkpoints" / "last.ckpt", "tokenizer").hparams.data_state["data_config"]
+    for seed in (0, 1):  # every motion of the seed-1 corpus once (the two ID lists overlap, they differ)
+        dm = datamodule_for(config, {"seed": seed}, 8)
+        ids = sorted(dm.corpus.motion_ids[i] for s in ("train", "val", "test") for i in dm.corpus.splits[s])
+        assert (sorted(line["id"] for line in codes) == ids) == (seed == 1)
+    # the other checkpoints read their own corpus's z-scores and words: refused, saying why
+    refused = _run("m2l-eval", f"ckpt_path={smoke_run['run']}", "data.seed=1", f"hydra.run.dir={tmp_path / 'm2l'}",
+                   check=False)  # fmt: skip
+    assert refused.returncode != 0 and "data.seed: another synthetic corpus is for a tokenizer" in refused.stderr
+
+
 def test_the_token_model_trains_with_the_round_trip_and_generates_from_its_checkpoint_alone(tokens_run, tmp_path):
     metrics = json.loads((tokens_run / "metrics.json").read_text())
     assert metrics["task"] == "l2m_tokens"

@@ -16,7 +16,7 @@ from omegaconf import DictConfig
 
 from m2l_l2m.checkpoints import CheckpointError, read_checkpoint_info, resolve_checkpoint_path
 from m2l_l2m.cli.hydra_app import config_dir, require_values
-from m2l_l2m.errors import M2LError
+from m2l_l2m.errors import ConfigError, M2LError
 from m2l_l2m.evaluation.common import device_for
 
 log = logging.getLogger("m2l_l2m.eval")
@@ -27,11 +27,19 @@ def evaluate(cfg: DictConfig, out_dir: Path) -> dict:
     """The evaluation of ``cfg.ckpt_path``'s kind of checkpoint; its results' dict.
 
     :raises CheckpointError: for a checkpoint of no known task.
+    :raises ConfigError: for another synthetic corpus (``data.preset``, ``data.seed``) with a
+        checkpoint other than a tokenizer's.
     """
     require_values(cfg)
     cfg.ckpt_path = str(resolve_checkpoint_path(cfg.ckpt_path))
     log.info("checkpoint: %s", cfg.ckpt_path)
     task = read_checkpoint_info(cfg.ckpt_path).get("task")
+    other_corpus = [f"data.{key}" for key in ("preset", "seed") if cfg.data.get(key) is not None]
+    if other_corpus and task != "tokenizer":
+        # the other models read z-scores under their own training statistics and words of their own
+        # vocabulary; only the tokenizer's evaluation converts the z-scores of another corpus
+        raise ConfigError(f"{', '.join(other_corpus)}: another synthetic corpus is for a tokenizer's evaluation, "
+                          f"not for a checkpoint of task {task!r} ({cfg.ckpt_path})")  # fmt: skip
     if task == "m2l":
         from m2l_l2m.evaluation.m2l import evaluate_m2l
 

@@ -251,6 +251,8 @@ def tokenizer_markdown(results: dict[str, Any]) -> str:
     splits = list(results["reconstruction"])
     groups = sorted({g for s in splits for g in results["reconstruction"][s]["rmse_degrees"]})
     out = ["# Motion tokenizer: reconstruction", ""]
+    if results.get("corpus"):
+        out += [f"Corpus: {results['corpus']}.", ""]
     head = "| split | RMSE (z) | " + " | ".join(f"RMSE {g} (deg)" for g in groups)
     out += [head + " | points (mm) | root path (mm) | root at the end (mm) |", "|---|" + "---:|" * (len(groups) + 4)]
     fmt = lambda v: "-" if v is None else f"{v:.1f}"  # noqa: E731

@@ -24,7 +24,12 @@ from m2l_l2m.models.tokenizer import perplexity
 def evaluate_tokenizer(cfg: DictConfig, out_dir: Path, device: torch.device) -> dict[str, Any]:
     """Reconstruction per split (each motion once, at the evaluation offset): the errors of
     :class:`~m2l_l2m.metrics.reconstruction.ReconstructionErrors`, codes used and their perplexity;
-    with a describer, its BLEU per rank on the recorded and on the reconstructed motions."""
+    with a describer, its BLEU per rank on the recorded and on the reconstructed motions.
+
+    ``data.preset`` / ``data.seed`` evaluate on another synthetic corpus (a fresh sample of the
+    generator, no split of it seen in training): its motions come z-scored under its own training
+    statistics and go to the tokenizer (and the describer) under theirs.
+    """
     from m2l_l2m.lit.l2m_module import load_roundtrip_describer
 
     module = load_module(cfg.ckpt_path, "tokenizer", device)
@@ -34,7 +39,8 @@ def evaluate_tokenizer(cfg: DictConfig, out_dir: Path, device: torch.device) -> 
     if cfg.roundtrip.m2l_ckpt:
         describer = load_roundtrip_describer(resolve_checkpoint_path(cfg.roundtrip.m2l_ckpt), device)
     size = module.model.cfg.codes
-    results: dict[str, Any] = {"task": "tokenizer", "checkpoint": str(cfg.ckpt_path), "reconstruction": {},
+    results: dict[str, Any] = {"task": "tokenizer", "checkpoint": str(cfg.ckpt_path), "corpus": _corpus_name(dm),
+                               "reconstruction": {},
                                "codebook": {"size": size}, "describer_bleu": {}, "describer_semantics": {},
                                "velocity_by_kind": {}, "judge_by_kind": {}}  # fmt: skip
     judge = _judge(dm)
@@ -50,11 +56,12 @@ def evaluate_tokenizer(cfg: DictConfig, out_dir: Path, device: torch.device) -> 
         pairs: dict[str, list] = {"recorded": [], "rebuilt": [], "ids": []}
         for batch in dm.eval_dataloader(split, "motions"):
             motion, lengths = batch.motion.to(device), batch.motion_lengths.to(device)
-            tokens = module.encode(motion, lengths)
+            tokens = module.encode(reader_input(motion, dm.layout, dm.norm, module.layout, module.norm), lengths)
             rebuilt = module.decode(tokens)[:, : motion.shape[1]]
             rebuilt[..., -1] = motion[..., -1]  # the recording's own length: compare frame by frame
+            rebuilt = reader_input(rebuilt, module.layout, module.norm, dm.layout, dm.norm)
             for i, n in enumerate(lengths.tolist()):
-                errors.add(motion[i, :n, :-1].cpu().numpy(), rebuilt[i, :n, :-1].cpu().numpy(), module.norm)
+                errors.add(motion[i, :n, :-1].cpu().numpy(), rebuilt[i, :n, :-1].cpu().numpy(), dm.norm)
                 all_codes.append(tokens.codes[i, : int(tokens.counts[i])].cpu())
                 pairs["recorded"].append(motion[i, :n, :-1].cpu().numpy())
                 pairs["rebuilt"].append(rebuilt[i, :n, :-1].cpu().numpy())
@@ -62,7 +69,7 @@ def evaluate_tokenizer(cfg: DictConfig, out_dir: Path, device: torch.device) -> 
                 lines.append(json.dumps({"id": batch.motion_ids[i], "split": split, "codes": all_codes[-1].tolist()}))
             if describer is not None:
                 for name, frames, bleu in (("recorded", motion, recorded_bleu), ("rebuilt", rebuilt, rebuilt_bleu)):
-                    z = reader_input(frames, module.layout, module.norm, describer.layout, describer.norm)
+                    z = reader_input(frames, dm.layout, dm.norm, describer.layout, describer.norm)
                     ranked = describer.describe(z, lengths)
                     bleu.update([[d.text for d in r] for r in ranked], batch.references)
                     rank1[name] += [r[0].text for r in ranked]
@@ -88,6 +95,11 @@ def evaluate_tokenizer(cfg: DictConfig, out_dir: Path, device: torch.device) -> 
     results["describer"] = str(cfg.roundtrip.m2l_ckpt) if describer is not None else None
     write_outputs(out_dir, results, tokenizer_markdown(results), "codes.jsonl", lines)
     return results
+
+
+def _corpus_name(dm: Any) -> str:
+    """What corpus the evaluation read: ``synthetic small seed 0``, or the release's path."""
+    return f"synthetic {dm.preset} seed {dm.seed}" if dm.source == "synthetic" else f"{dm.source} {dm.path}"
 
 
 def _ratio_interval(rank1: dict[str, list[str]], references: list[list[str]], bootstrap: DictConfig) -> Any:
