@@ -1,8 +1,9 @@
 """The pace check's table: periods of generated and recorded motions per kind and speed word."""
 
+import pytest
 import torch
 
-from m2l_l2m.analysis.pace_check import pace_table, periods
+from m2l_l2m.analysis.pace_check import _parse, pace_table, periods, scaled_pace
 
 
 def test_pace_table_groups_by_kind_and_speed_and_pairs_the_periods():
@@ -40,3 +41,42 @@ def test_periods_are_in_seconds_over_the_action():
     frames[0, 10:40, 0] = torch.sin(2 * torch.pi * t[:30] / 6.0)  # a 0.6 s cycle between rests
     out = periods(frames, torch.tensor([50, 50]))
     assert abs(out[0] - 0.6) < 0.02 and out[1] == 0.0
+
+
+def test_pace_table_keeps_the_sentences_that_name_a_count_apart():
+    records = [
+        {"kind": "wave", "speed": "-", "count": "named", "generated": 1.0, "recorded": 2.0},
+        {"kind": "wave", "speed": "-", "generated": 2.0, "recorded": 2.0},  # no count key: names none
+        {"kind": "wave", "speed": "-", "count": "-", "generated": 3.0, "recorded": 2.0},
+    ]
+    unnamed, named = pace_table(records)
+    assert (unnamed["count"], unnamed["n"], unnamed["ratio"]) == ("-", 2, 1.25)
+    assert (named["count"], named["n"], named["ratio"]) == ("named", 1, 0.5)
+
+
+class _PacedModel:
+    """A stand-in with the token model's ``predict``: the pace head's log period is log 4."""
+
+    def predict(self, context):
+        pace = torch.tensor([[1.0, float(torch.tensor(4.0).log())]]).expand(len(context), 2)
+        return None, None, None, pace
+
+
+def test_scaled_pace_multiplies_the_pace_heads_period_inside_the_block_only():
+    model = _PacedModel()
+    with scaled_pace(model, 1.5):
+        pace = model.predict(torch.zeros(3, 8))[3]
+        assert pace.shape == (3, 2) and torch.allclose(pace[:, 1].exp(), torch.full((3,), 6.0))
+        assert torch.equal(pace[:, 0], torch.ones(3))  # whether there is a cycle: unchanged
+    assert torch.allclose(model.predict(torch.zeros(1, 8))[3][0, 1].exp(), torch.tensor(4.0))
+    with pytest.raises(ValueError, match="pace scale must be > 0"), scaled_pace(model, 0.0):
+        pass
+
+
+def test_the_command_line_takes_a_pace_scale_and_generation_settings():
+    assert _parse(["run", "train", "--pace-scale", "0.67", "strategy=beam", "top_p=1.0", "repeat_penalty=0"]) == (
+        ["run", "train"], 0.67, {"strategy": "beam", "top_p": 1.0, "repeat_penalty": 0})  # fmt: skip
+    assert _parse(["run"]) == (["run"], 1.0, {})
+    for bad in ([], ["run", "--pace-scale"], ["run", "--pace-scale", "fast"], ["run", "--pace-scale", "-1"],
+                ["a", "b", "c"]):  # fmt: skip
+        assert _parse(bad) is None

@@ -195,6 +195,9 @@ def test_pace_check_and_the_counter_fit_benchmark_read_a_token_run(tokens_run):
     assert sum(r["n"] for r in rows) == sum(r["n"] for r in overall) > 0  # every test sentence once
     assert all(0.0 <= r["generated_cyclic"] <= 1.0 and (r["ratio"] is None or r["ratio"] > 0) for r in rows)
     assert not any("head_s" in r for r in rows)  # no pace head, no head columns
+    beam = pace_check(str(tokens_run), "test", pace_scale=2.0, generation={"strategy": "beam"})
+    assert beam["generation"] == {"strategy": "beam"} and beam["pace_scale"] == 2.0
+    assert sum(r["n"] for r in beam["rows"]) == sum(r["n"] for r in rows)
     assert main([]) == 2
     fit = counter_fit(str(tokens_run), repeats=1)
     assert fit["seconds"] > 0 and fit["motions"] > 0 and fit["kinds"] >= 1 and 0.0 <= fit["fit_accuracy"] <= 1.0
