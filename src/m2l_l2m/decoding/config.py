@@ -154,6 +154,9 @@ class TokenGenerationConfig(CheckedConfig):
     :ivar repeat_grace: repeats the penalty spares: it applies once the code drawn the step before
         ends a run longer than this (0: every repeat).
     :ivar length_penalty: GNMT alpha for the final ranking (0: total log probability).
+    :ivar guidance: classifier-free guidance scale s (0: none; needs a model trained with
+        ``model.net.guidance_dropout``): the search reads (1 + s) log p(. | sentence) - s log p(. |
+        null context), renormalised (:mod:`~m2l_l2m.decoding.guidance`).
     :ivar end: ``eos`` (a motion ends where the model writes EOS) or ``duration`` (with a duration
         head: EOS is refused before ``1 - duration_slack`` times the predicted count of codes and
         forced at ``1 + duration_slack`` times it).
@@ -170,6 +173,7 @@ class TokenGenerationConfig(CheckedConfig):
     repeat_penalty: float = 0.0
     repeat_grace: int = 0
     length_penalty: float = 0.0
+    guidance: float = 0.0
     end: str = "duration"
     duration_slack: float = 0.15
 
@@ -185,6 +189,7 @@ class TokenGenerationConfig(CheckedConfig):
         self._number("top_p", 0.0, 1.0, low_open=True)
         self._number("repeat_penalty", 0.0)
         self._number("length_penalty", 0.0)
+        self._number("guidance", 0.0)
         if self.min_length >= self.max_length:
             raise ConfigError(f"{self.prefix}.min_length ({self.min_length}) must be below max_length "
                               f"({self.max_length})")  # fmt: skip

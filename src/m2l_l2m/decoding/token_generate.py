@@ -7,6 +7,7 @@ import torch
 
 from m2l_l2m.data.text import EOS_ID, PAD_ID, SOS_ID
 from m2l_l2m.decoding.config import TokenGenerationConfig
+from m2l_l2m.decoding.guidance import guided, stack_states
 from m2l_l2m.decoding.lean_beam_search import lean_beam_search
 from m2l_l2m.decoding.search import BeamResult
 from m2l_l2m.decoding.token_sampling import sample_search
@@ -53,7 +54,15 @@ def search_tokens(
             # where the sentence names no count, the phase runs at the pace head's period
             named = model.paced_counts(named, cycles_from_pace(pace, spans))
         state = model.decoder.with_totals(state, totals, named, spans)
-    args = (model.step, reorder_state, state, words.shape[0], cfg.width, cfg.max_length, SOS_ID, EOS_ID, PAD_ID)
+    step, reorder = model.step, reorder_state
+    if cfg.guidance > 0:
+        # the same rows again with the null context (the same length, count and pace inputs)
+        unconditional = model.unconditional_state(words.shape[0])
+        if model.cfg.progress_input:
+            unconditional = model.decoder.with_totals(unconditional, totals, named, spans)
+        state = stack_states(state, unconditional)
+        step, reorder = guided(step, reorder, cfg.guidance)
+    args = (step, reorder, state, words.shape[0], cfg.width, cfg.max_length, SOS_ID, EOS_ID, PAD_ID)
     if cfg.strategy == "beam":
         return lean_beam_search(*args, cfg.length_penalty, min_length=min_length, stop_at=stop_at), posture
     result = sample_search(*args, temperature=cfg.temperature, top_k=cfg.top_k, top_p=cfg.top_p, seed=cfg.seed,

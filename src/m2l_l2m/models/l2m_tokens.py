@@ -48,6 +48,7 @@ class TokenL2MConfig:
     span_input: bool = False  # ... that phase over the action alone, a head predicting its span (needs count_input)
     pace_input: bool = False  # ... where no count is named, the motion's own period's cycles (needs span_input)
     pace_detached: bool = False  # the pace head's error stays out of the sentence encoder
+    guidance_dropout: float = 0.0  # share of training sentences the decoder reads as a learned null context (guidance)
 
     def __post_init__(self) -> None:
         if self.attention_kind not in ATTENTION_KINDS:
@@ -64,6 +65,11 @@ class TokenL2MConfig:
             raise ConfigError("model.net.span_input needs model.net.count_input (it places the count's phase)")
         if self.pace_input and not self.span_input:
             raise ConfigError("model.net.pace_input needs model.net.span_input (its cycles fill the action's span)")
+        if not (isinstance(self.guidance_dropout, (int, float)) and 0.0 <= self.guidance_dropout < 1.0):
+            raise ConfigError(f"model.net.guidance_dropout must be in [0, 1), got {self.guidance_dropout!r}")
+        if self.guidance_dropout > 0 and self.attention:
+            raise ConfigError("model.net.guidance_dropout: not with model.net.attention (the words' memory has no "
+                              "null form)")  # fmt: skip
 
     @property
     def token_vocab_size(self) -> int:
@@ -200,6 +206,9 @@ class TokenLanguageToMotion(nn.Module):
         self.duration = _head(context, cfg.posture_units, 1) if cfg.duration_head else None
         self.rests = _head(context, cfg.posture_units, 2) if cfg.span_input else None
         self.pace = _head(context, cfg.posture_units, 2) if cfg.pace_input else None
+        # classifier-free guidance (Ho and Salimans 2022, as T2M-GPT and MoMask): the context the
+        # decoder reads in place of a dropped sentence's, and in the guided search's second pass
+        self.null_context = nn.Parameter(torch.zeros(context)) if cfg.guidance_dropout > 0 else None
 
     def forward(
         self, words: torch.Tensor, word_lengths: torch.Tensor, tokens_in: torch.Tensor,
@@ -220,8 +229,28 @@ class TokenLanguageToMotion(nn.Module):
         else:
             context, values, mask = self.encoder.encode(words, word_lengths)
             memory = self.decoder.memory(values, mask)
-        logits = self.decoder(tokens_in, context, memory=memory, totals=counts, counts=named, spans=spans)[0]
+        logits = self.decoder(tokens_in, self.dropped_context(context), memory=memory, totals=counts, counts=named,
+                              spans=spans)[0]  # fmt: skip
         return TokenOutputs(logits, *self.predict(self.heads_context(words, word_lengths, context)))
+
+    def dropped_context(self, context: torch.Tensor) -> torch.Tensor:
+        """The contexts [B, C] the decoder reads in training: each sentence's, or for a share
+        ``cfg.guidance_dropout`` of them the learned null context (the heads always read the
+        sentence). Unchanged in eval mode and without guidance dropout (no random draw then)."""
+        if self.null_context is None or not self.training:
+            return context
+        dropped = torch.rand(context.shape[0], device=context.device) < self.cfg.guidance_dropout
+        return torch.where(dropped[:, None], self.null_context.expand_as(context), context)
+
+    def unconditional_state(self, rows: int) -> DecodingState:
+        """The search's state of ``rows`` rows that read the null context (no sentence), for
+        guidance; with the progress inputs it still needs ``decoder.with_totals``.
+
+        :raises ConfigError: for a model trained without guidance dropout.
+        """
+        if self.null_context is None:
+            raise ConfigError("generation.guidance needs a token model trained with model.net.guidance_dropout > 0")
+        return self.decoder.start(self.null_context.expand(rows, -1))
 
     @staticmethod
     def paced_counts(named: torch.Tensor, cycles: torch.Tensor) -> torch.Tensor:
