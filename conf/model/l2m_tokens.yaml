@@ -25,7 +25,7 @@ net:
   span_input: false       # true: ... that phase over the action alone (the recording's moving codes; in generation a head's share of N at rest before and after; needs count_input)
   pace_input: false       # true: where the sentence names no count, that phase runs at the motion's own period (the recording's, measured; in generation a pace head's; needs span_input)
   pace_detached: false    # true: the pace head reads the sentence context without passing its error back into the encoder
-  guidance_dropout: 0.0   # > 0: that share of training sentences reaches the decoder as a learned null context, for generation.guidance
+  guidance_dropout: 0.0   # > 0: that share of training sentences reaches the decoder as a learned null context, for generation.guidance (0.1 and guidance 1 over three seeds: the ranks agree more, the counts fall 7.6 points: off, docs/tokens.md)
 optim:
   lr: 1.0e-3
   betas: [0.9, 0.999]
