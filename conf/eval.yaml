@@ -25,10 +25,8 @@ generation:              # language to motion; null: the checkpoint's own settin
   top_k: null
   top_p: null
   repeat_penalty: null
-  repeat_grace: null
   min_length: null
   length_penalty: null
-  guidance: null         # the token model: classifier-free guidance scale (needs model.net.guidance_dropout > 0)
 decoding:                # motion to language; null: the checkpoint's own settings
   width: null
   max_length: null

@@ -14,7 +14,7 @@ data:
   train_offsets: [0, 5]
   val_views: [annotations]
 trainer:
-  max_epochs: 6             # validation loss is lowest at epoch 4 of 12 and R@3 stops rising (2026-12-16)
+  max_epochs: 6             # validation loss is lowest at epoch 4 of 12 and R@3 stops rising (docs/experiments.md)
 callbacks:
   model_checkpoint:
     monitor: val/r_precision_top3

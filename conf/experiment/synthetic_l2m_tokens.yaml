@@ -21,7 +21,7 @@ model:
   token_noise: 0.2        # T2M-GPT's corruption of the teacher-forced codes: kinds 92.5 -> 97.7 % (seed 7: 91.5 -> 98.1 %; docs/experiments.md)
   net:
     progress_input: true  # with count_input: counts 31.7 -> 38.0 % over four seeds (3 of 4 up), speed 11.25 -> 12.0 kinds (docs/experiments.md)
-    count_input: true     # (the old cycle counter's figures; read by today's counter, 43.3 % over the four seeds)
+    count_input: true     # (read by a cycle counter whose rules were fit per kind later: 40.3 -> 43.3 %)
     span_input: true      # the count's phase over the action alone: counts 43.3 -> 64.3 % over four seeds (all four up), directions -2.5 points
     pace_input: true      # where no count is named, that phase at the motion's own period: speed 11.75 -> 13.0 kinds over four seeds (all four 13), sides -5.6, kinds -1.8 points
 trainer:

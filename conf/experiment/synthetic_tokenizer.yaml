@@ -15,7 +15,7 @@ data:
   val_views: [annotations]
 model:
   net:
-    codes: 512        # T2M-GPT's size. Against 256, three seeds: the token model's directions where named 94.7 % on each (256: 88.2-93.3), speed 13 of 15 on two (256: none), the judge -1.1 points (docs/experiments.md, 2026-12-22)
+    codes: 512        # T2M-GPT's size. Against 256, three seeds: the token model's directions where named 94.7 % on each (256: 88.2-93.3), speed 13 of 15 on two (256: none), the judge -1.1 points (docs/experiments.md)
     root_gate: true   # a still root stays still: the judge on the test reconstructions 76.3 -> 93.5 %, on the token model's motions 75.6 -> 93.0 % (docs/experiments.md)
 trainer:
   max_epochs: 10

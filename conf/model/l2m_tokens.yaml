@@ -19,13 +19,10 @@ net:
   attention_kind: luong   # luong | bahdanau
   posture_units: 256      # the posture and duration heads' hidden layer
   duration_head: true     # predict the motion's log count of codes from the sentence (for generation.end=duration)
-  heads_encoder: false    # true: the two heads read a sentence encoder of their own (not the token decoder's)
   progress_input: false   # true: each decoder step reads t / N and (N - t) / N, N the motion's codes (the recording's, or the duration head's)
   count_input: false      # true: ... and the phase of the count the sentence names ("three times") over N (needs progress_input)
   span_input: false       # true: ... that phase over the action alone (the recording's moving codes; in generation a head's share of N at rest before and after; needs count_input)
   pace_input: false       # true: where the sentence names no count, that phase runs at the motion's own period (the recording's, measured; in generation a pace head's; needs span_input)
-  pace_detached: false    # true: the pace head reads the sentence context without passing its error back into the encoder
-  guidance_dropout: 0.0   # > 0: that share of training sentences reaches the decoder as a learned null context, for generation.guidance (0.1 and guidance 1 over three seeds: the ranks agree more, the counts fall 7.6 points: off, docs/tokens.md)
 optim:
   lr: 1.0e-3
   betas: [0.9, 0.999]

@@ -11,14 +11,9 @@ net:
   commitment: 0.02        # weight of the commitment loss (T2M-GPT)
   dead_after: 20          # training steps without a use before a code is reset to a random encoder output
   root_gate: false        # the decoder also says whether the root moves at all; a still root stays exactly still (needs the root block)
-  root_gate_input: decoder  # the gate as one more decoder channel (decoder), or a head of its own on the detached codes (codes)
 optim:
   lr: 1.0e-3
   betas: [0.9, 0.999]
   weight_decay: 0.0
 velocity_weight: 0.5      # smooth-L1 of frame differences beside that of the frames (T2M-GPT)
-velocity_on: all          # the differences of all features, or of the joints alone (not the root block)
-loss_beta: 1.0            # where both smooth-L1 terms turn from squared to absolute error (z units)
-root_weight: 1.0          # weight of the root block's errors in both terms (the joints' are 1)
-root_beta: null           # the root block's own loss_beta (null: the joints')
 root_gate_weight: 0.1     # weight of the root gate's cross entropy (with net.root_gate)

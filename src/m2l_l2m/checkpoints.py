@@ -68,51 +68,6 @@ def read_checkpoint_info(path: str | Path) -> dict[str, Any]:
     return info
 
 
-_DIRECTIONS = {"m2l": "motion-to-language", "l2m": "language-to-motion", "tokenizer": "motion tokenizer",
-               "evaluator": "text-motion evaluator"}  # fmt: skip
-# each checkpoint task: its LightningModule (module, class) and the direction it serves
-_MODULES = {
-    "m2l": ("m2l_l2m.lit.m2l_module", "M2LModule", "m2l"),
-    "l2m": ("m2l_l2m.lit.l2m_module", "L2MModule", "l2m"),
-    "l2m_tokens": ("m2l_l2m.lit.l2m_tokens_module", "L2MTokensModule", "l2m"),
-    "tokenizer": ("m2l_l2m.lit.tokenizer_module", "TokenizerModule", "tokenizer"),
-    "evaluator": ("m2l_l2m.lit.evaluator_module", "EvaluatorModule", "evaluator"),
-}
-
-
-def checkpoint_direction(task: str | None) -> str | None:
-    """The direction (``m2l``, ``l2m`` or ``tokenizer``) that a checkpoint task serves; None if unknown."""
-    return _MODULES[task][2] if task in _MODULES else None
-
-
-def load_module(path: str | Path, task: str | None = None, device: str | torch.device = "cpu"):  # noqa: ANN201
-    """The trained LightningModule of a checkpoint, in eval mode on ``device``.
-
-    :param task: ``"m2l"``, ``"l2m"`` or ``"tokenizer"`` to require that direction (a clear error for
-        another); ``"l2m"`` takes both language-to-motion models (the mixture-density one and the
-        token one). A language-to-motion module is loaded without its round-trip describer.
-    """
-    import importlib
-
-    if task is not None and task not in _DIRECTIONS:
-        raise ValueError(f"task must be one of {', '.join(_DIRECTIONS)} (or None), got {task!r}")
-    info = read_checkpoint_info(path)
-    found = info.get("task")
-    if found not in _MODULES:
-        raise CheckpointError(f"{path} names an unknown task {found!r}")
-    module_name, class_name, direction = _MODULES[found]
-    if task is not None and direction != task:
-        raise CheckpointError(
-            f"{path} is a {found!r} checkpoint; a {_DIRECTIONS[task]} ({task!r}) checkpoint is needed here"
-        )
-    cls = getattr(importlib.import_module(module_name), class_name)
-    extra = {"roundtrip_m2l_ckpt": None} if direction == "l2m" else {}
-    if found == "l2m_tokens":
-        extra["tokenizer_ckpt"] = None  # the tokenizer's weights are in the checkpoint
-    module = cls.load_from_checkpoint(path, map_location=device, weights_only=True, **extra)
-    return module.eval().to(device)
-
-
 class SafeCheckpointIO(TorchCheckpointIO):
     """The trainer's checkpoint reader and writer: reads only plain checkpoints (as
     :func:`load_plain_checkpoint`, so that resuming from a shared ``last.ckpt`` never runs code) and

@@ -18,9 +18,9 @@ from m2l_l2m.analysis.render import (
     render_animation,
     render_filmstrip,
 )
-from m2l_l2m.analysis.skeleton import POINT_INDEX, forward_kinematics
 from m2l_l2m.cli.main import main
 from m2l_l2m.data.joints import KITML_JOINTS, KITML_JOINTS_SHORT
+from m2l_l2m.data.kinematics import POINT_INDEX, forward_kinematics
 from m2l_l2m.data.mmm import MMMMotion, read_mmm, write_mmm
 
 

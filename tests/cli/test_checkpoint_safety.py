@@ -10,11 +10,11 @@ from helpers import REAL_MMM, run_tool
 from m2l_l2m.checkpoints import (
     CheckpointError,
     SafeCheckpointIO,
-    load_module,
     load_plain_checkpoint,
     read_checkpoint_info,
 )
 from m2l_l2m.lit.l2m_module import load_roundtrip_describer
+from m2l_l2m.lit.loading import load_module
 
 
 class _Payload:

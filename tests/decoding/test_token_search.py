@@ -21,13 +21,11 @@ from m2l_l2m.models.l2m_tokens import (
 from m2l_l2m.models.m2l import reorder_state
 
 
-def _model(
-    seed: int = 0, attention: bool = False, heads_encoder: bool = False, progress_input: bool = False
-) -> TokenLanguageToMotion:
+def _model(seed: int = 0, attention: bool = False, progress_input: bool = False) -> TokenLanguageToMotion:
     torch.manual_seed(seed)
     cfg = TokenL2MConfig(vocab_size=9, codes=6, encoder_units=8, embedding_size=8, decoder_units=16,
                          token_embedding_size=8, attention=attention, posture_features=3,
-                         heads_encoder=heads_encoder, progress_input=progress_input)  # fmt: skip
+                         progress_input=progress_input)  # fmt: skip
     model = TokenLanguageToMotion(cfg)
     with torch.no_grad():
         model.decoder.output.bias[EOS_ID] += 1.0  # so that sequences end inside max_length
@@ -116,24 +114,6 @@ def test_the_predicted_duration_bounds_every_motion(strategy: str):
     with pytest.raises(ValueError, match="duration head"):
         model.duration = None
         search_tokens(model, words, lengths, TokenGenerationConfig())
-
-
-def test_the_heads_own_encoder_keeps_their_errors_out_of_the_decoders_encoder():
-    model = _model(8, heads_encoder=True).train()
-    words, lengths = _sentences()
-    tokens_in = torch.full((3, 4), SOS_ID)
-    out = model(words, lengths, tokens_in)
-    assert out.posture.shape == (3, 3) and out.log_count.shape == (3,)
-    (out.posture.pow(2).sum() + out.log_count.sum()).backward()
-    assert all(p.grad is None for p in model.encoder.parameters())  # the decoder's encoder: untouched
-    assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in model.heads_encoder.parameters())
-    model.eval()
-    with torch.no_grad():  # generation predicts the heads from the same encoder as training
-        _, context = model.initial_state(words, lengths)
-        torch.testing.assert_close(context, model.heads_encoder(words, lengths))
-        result, posture = search_tokens(model, words, lengths, TokenGenerationConfig(width=2, max_length=10))
-        torch.testing.assert_close(posture, model.posture(model.heads_encoder(words, lengths)))
-    assert _model(8).heads_encoder is None
 
 
 @pytest.mark.parametrize("strategy", ["beam", "sample"])
@@ -246,38 +226,6 @@ def test_the_repeat_penalty_lowers_the_last_codes_chance_of_coming_again():
         TokenGenerationConfig(repeat_penalty=-0.5)
 
 
-def _longest_runs(codes: torch.Tensor) -> torch.Tensor:
-    """Codes [B, W, N] -> [B, W] the longest run of one code in a row."""
-    longest = torch.ones(codes.shape[:2], dtype=torch.long)
-    run = torch.ones_like(longest)
-    for t in range(1, codes.shape[-1]):
-        run = torch.where(codes[..., t] == codes[..., t - 1], run + 1, torch.ones_like(run))
-        longest = torch.maximum(longest, run)
-    return longest
-
-
-def test_the_repeat_grace_spares_a_codes_first_repeats():
-    state = torch.zeros(2, 1)
-
-    def codes(**settings) -> torch.Tensor:
-        result = sample_search(_sticky_step, lambda s, i: s[i], state, 2, 5, 12, SOS_ID, EOS_ID, PAD_ID,
-                               min_length=12, **settings)  # fmt: skip
-        return result.tokens[..., :-1]  # EOS is forced at the last step
-
-    torch.testing.assert_close(codes(repeat_penalty=50.0, repeat_grace=0), codes(repeat_penalty=50.0))
-    assert int(_longest_runs(codes(repeat_penalty=50.0)).max()) == 1
-    # a code may come twice (grace 1) or three times (grace 2) in a row, never more; the sticky
-    # decoder (p 0.91 of a repeat) goes up to the limit in nearly every sample
-    for grace in (1, 2):
-        longest = _longest_runs(codes(repeat_penalty=50.0, repeat_grace=grace))
-        assert int(longest.max()) == grace + 1 and float((longest == grace + 1).float().mean()) > 0.8
-    assert int(_longest_runs(codes()).max()) > 3  # no penalty: longer runs
-    with pytest.raises(ValueError, match="repeat_grace"):
-        sample_search(_sticky_step, lambda s, i: s[i], state, 2, 5, 12, SOS_ID, EOS_ID, PAD_ID, repeat_grace=-1)
-    with pytest.raises(ValueError, match="model.generation.repeat_grace"):
-        TokenGenerationConfig(repeat_grace=-1)
-
-
 def test_token_layout_round_trips():
     codes, counts = torch.tensor([[4, 0, 2], [1, 0, 0]]), torch.tensor([3, 1])
     tokens, lengths = code_sequences(codes, counts)
@@ -306,15 +254,14 @@ def test_generation_settings_are_checked_when_built():
         TokenGenerationConfig().replace(width=0)
 
 
-def _count_model(seed: int = 11, span_input: bool = False, pace_input: bool = False, pace_detached: bool = False):
+def _count_model(seed: int = 11, span_input: bool = False, pace_input: bool = False):
     from m2l_l2m.data.text import Vocabulary, count_lexicon
 
     vocab = Vocabulary(["PAD", "SOS", "EOS", "UNK", "a", "twice", "three", "times", "waves"])
     torch.manual_seed(seed)
     cfg = TokenL2MConfig(vocab_size=len(vocab), codes=6, encoder_units=8, embedding_size=8, decoder_units=16,
                          token_embedding_size=8, posture_features=3, progress_input=True,
-                         count_input=True, span_input=span_input, pace_input=pace_input,
-                         pace_detached=pace_detached)  # fmt: skip
+                         count_input=True, span_input=span_input, pace_input=pace_input)  # fmt: skip
     return TokenLanguageToMotion(cfg, count_lexicon(vocab)).eval(), vocab
 
 
@@ -358,7 +305,7 @@ def test_with_the_count_input_steps_equal_teacher_forcing_and_the_count_matters(
 
 
 def test_count_phase_features_exact_values():
-    from m2l_l2m.models.steps import count_phase_features
+    from m2l_l2m.models.phases import count_phase_features
 
     out = count_phase_features(
         torch.tensor([0.0, 1.0, 2.0]), torch.tensor([4.0, 4.0, 4.0]), torch.tensor([2.0, 2.0, 0.0])
@@ -368,7 +315,7 @@ def test_count_phase_features_exact_values():
 
 
 def test_count_phase_features_over_the_action_span():
-    from m2l_l2m.models.steps import count_phase_features
+    from m2l_l2m.models.phases import count_phase_features
 
     elapsed = torch.tensor([0.0, 2.0, 3.0, 4.0, 7.0])
     span = torch.tensor([2.0, 6.0]).expand(5, 2)  # the action: steps 2 to 6 of 8
@@ -378,7 +325,7 @@ def test_count_phase_features_over_the_action_span():
 
 
 def test_action_span_finds_the_moving_frames_between_rests():
-    from m2l_l2m.models.steps import action_span
+    from m2l_l2m.models.phases import action_span
 
     frames = torch.zeros(3, 24, 2)
     frames[0, 6:14, 0] = torch.tensor([1.0, -1.0] * 4)  # moves from frame 6 to 14, padded after 20
@@ -393,7 +340,7 @@ def test_action_span_finds_the_moving_frames_between_rests():
 
 
 def test_the_frame_span_in_steps_equals_the_action_span_at_every_stride():
-    from m2l_l2m.models.steps import action_span, span_in_steps
+    from m2l_l2m.models.phases import action_span, span_in_steps
 
     g = torch.Generator().manual_seed(3)
     frames = torch.randn(64, 30, 3, generator=g).cumsum(1) * (torch.rand(64, 30, 1, generator=g) > 0.5)
@@ -409,7 +356,7 @@ def test_the_frame_span_in_steps_equals_the_action_span_at_every_stride():
 
 
 def test_with_the_span_input_steps_equal_teacher_forcing_and_the_search_uses_the_rest_head():
-    from m2l_l2m.models.l2m_tokens import rest_shares, spans_from_rests
+    from m2l_l2m.models.phases import rest_shares, spans_from_rests
 
     model, vocab = _count_model(12, span_input=True)
     words = torch.tensor(
@@ -446,7 +393,7 @@ def test_with_the_span_input_steps_equal_teacher_forcing_and_the_search_uses_the
 
 
 def test_motion_period_exact_cases():
-    from m2l_l2m.models.steps import action_cycles, motion_period
+    from m2l_l2m.models.phases import action_cycles, motion_period
 
     t = torch.arange(60.0)
     cycle = torch.stack([torch.sin(2 * torch.pi * t / 7.5), torch.cos(2 * torch.pi * t / 7.5)], dim=-1)
@@ -469,7 +416,7 @@ def test_motion_period_exact_cases():
 
 
 def test_the_pace_head_outputs_cycles_and_its_loss():
-    from m2l_l2m.models.l2m_tokens import cycles_from_pace, pace_loss
+    from m2l_l2m.models.phases import cycles_from_pace, pace_loss, paced_counts
 
     pace = torch.tensor([[2.0, 0.0], [-1.0, 0.0], [3.0, float(torch.tensor(4.0).log())]])
     spans = torch.tensor([[1.0, 7.0], [0.0, 8.0], [2.0, 10.0]])
@@ -485,7 +432,7 @@ def test_the_pace_head_outputs_cycles_and_its_loss():
     none.backward()
     torch.testing.assert_close(none, torch.nn.functional.binary_cross_entropy_with_logits(pace[:, 0], torch.zeros(3)))
     assert torch.equal(still.grad[:, 1], torch.zeros(3))
-    assert TokenLanguageToMotion.paced_counts(torch.tensor([3.0, 0.0]), torch.tensor([1.5, 2.5])).tolist() == [3, 2.5]
+    assert paced_counts(torch.tensor([3.0, 0.0]), torch.tensor([1.5, 2.5])).tolist() == [3, 2.5]
 
 
 def test_with_the_pace_input_unnamed_sentences_run_at_the_pace_heads_period():
@@ -518,16 +465,22 @@ def test_with_the_pace_input_unnamed_sentences_run_at_the_pace_heads_period():
         TokenL2MConfig(vocab_size=9, codes=6, progress_input=True, count_input=True, pace_input=True)
 
 
-def test_a_detached_pace_head_keeps_its_error_out_of_the_sentence_encoder():
-    from m2l_l2m.models.l2m_tokens import pace_loss
+def test_the_pace_heads_error_reaches_the_sentence_encoder():
+    from m2l_l2m.models.phases import pace_loss
 
-    for detached in (False, True):
-        model, vocab = _count_model(14, span_input=True, pace_input=True, pace_detached=detached)
-        words = torch.tensor([vocab.encode(["a", "waves"])])
-        _, context = model.initial_state(words, torch.tensor([2]))
-        pace = model.predict(context)[3]
-        pace_loss(pace, torch.tensor([3.0])).backward()
-        encoder = [p.grad for p in model.encoder.parameters()]
-        reached = any(g is not None and bool(g.abs().sum() > 0) for g in encoder)
-        assert reached != detached  # the encoder learns from the pace head only when not detached
-        assert all(p.grad is not None for p in model.pace.parameters())
+    model, vocab = _count_model(14, span_input=True, pace_input=True)
+    words = torch.tensor([vocab.encode(["a", "waves"])])
+    _, context = model.initial_state(words, torch.tensor([2]))
+    pace = model.predict(context)[3]
+    pace_loss(pace, torch.tensor([3.0])).backward()
+    assert any(p.grad is not None and bool(p.grad.abs().sum() > 0) for p in model.encoder.parameters())
+    assert all(p.grad is not None for p in model.pace.parameters())
+
+
+def test_the_retired_token_model_options_load_at_their_neutral_value_only():
+    sizes = {"vocab_size": 9, "codes": 6}
+    old = {"heads_encoder": False, "pace_detached": False, "guidance_dropout": 0.0}  # an older checkpoint's
+    assert TokenL2MConfig.from_options(**sizes, **old) == TokenL2MConfig(**sizes)
+    for key, value in {"heads_encoder": True, "pace_detached": True, "guidance_dropout": 0.1}.items():
+        with pytest.raises(ConfigError, match=f"model.net.{key}={value!r} is retired"):
+            TokenL2MConfig.from_options(**sizes, **{key: value})

@@ -14,9 +14,10 @@ os.environ.setdefault("HF_HUB_DISABLE_TELEMETRY", "1")
 
 @pytest.fixture(scope="session")
 def demo_service(smoke_run, l2m_run, tmp_path_factory: pytest.TempPathFactory):
-    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.checkpoints import resolve_checkpoint_path
     from m2l_l2m.cli.demo_commands import corpus_of
     from m2l_l2m.demo.service import DemoService
+    from m2l_l2m.lit.loading import load_module
 
     m2l = load_module(resolve_checkpoint_path(smoke_run["run"]), "m2l")
     l2m = load_module(resolve_checkpoint_path(l2m_run), "l2m")

@@ -17,10 +17,11 @@ BOUND_MB = 0.05  # a smoke answer of two motions is tens of kB: the bound is met
 
 @pytest.fixture(scope="module")
 def bounded_page(smoke_run, l2m_run, tmp_path_factory: pytest.TempPathFactory):
-    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.checkpoints import resolve_checkpoint_path
     from m2l_l2m.demo.app import build_app
     from m2l_l2m.demo.queue import Admission
     from m2l_l2m.demo.service import DemoService
+    from m2l_l2m.lit.loading import load_module
 
     m2l = load_module(resolve_checkpoint_path(smoke_run["run"]), "m2l")
     l2m = load_module(resolve_checkpoint_path(l2m_run), "l2m")

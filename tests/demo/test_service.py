@@ -84,8 +84,9 @@ def test_each_generator_is_described_by_the_first_describer_that_reads_it():
 
 
 def test_a_page_with_two_generators_answers_with_the_chosen_one(smoke_run, l2m_run, tokens_run, tmp_path: Path):
-    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.checkpoints import resolve_checkpoint_path
     from m2l_l2m.demo.service import DemoService, generator_label
+    from m2l_l2m.lit.loading import load_module
 
     m2l = load_module(resolve_checkpoint_path(smoke_run["run"]), "m2l")
     mixture = load_module(resolve_checkpoint_path(l2m_run), "l2m")

@@ -78,11 +78,14 @@ def test_retired_options_load_at_their_neutral_value_and_are_refused_otherwise(d
     assert torch.equal(old.generate(batch.words, batch.word_lengths).frames,
                        new.generate(batch.words, batch.word_lengths).frames)  # fmt: skip
     for options, message in [
-        ({"net": {**SMALL_NET, "prenet": [16]}}, r"model.net.prenet=\[16\] was retired on 2026-12-17"),
-        ({"net": {**SMALL_NET, "latent_size": 4}}, "model.net.latent_size=4 was retired"),
-        ({"net": SMALL_NET, "scheduled_sampling": 0.5}, "model.scheduled_sampling=0.5 was retired"),
-        ({"net": SMALL_NET, "loss": "exact"}, "model.loss='exact' was retired"),
-        ({"net": SMALL_NET, "generation": {"latent_scale": 0.0}}, "model.generation.latent_scale=0.0 was retired"),
+        (
+            {"net": {**SMALL_NET, "prenet": [16]}},
+            r"model.net.prenet=\[16\] is retired .* the last commit that has it is f6cd456",
+        ),
+        ({"net": {**SMALL_NET, "latent_size": 4}}, "model.net.latent_size=4 is retired"),
+        ({"net": SMALL_NET, "scheduled_sampling": 0.5}, "model.scheduled_sampling=0.5 is retired"),
+        ({"net": SMALL_NET, "loss": "exact"}, "model.loss='exact' is retired"),
+        ({"net": SMALL_NET, "generation": {"latent_scale": 0.0}}, "model.generation.latent_scale=0.0 is retired"),
     ]:
         with pytest.raises(ValueError, match=message):
             L2MModule(dm.checkpoint_state(), **options)

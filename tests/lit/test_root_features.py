@@ -124,7 +124,7 @@ def test_export_integrates_the_root_block():
 def test_the_joint_angle_judge_of_a_root_model_is_the_judge_of_a_plain_one(dm, tiny_release: Path):
     """``m2l-eval``'s "joint angles only" row judges a root model's motions as a model without root
     features would be judged: the same forest, the same verdicts."""
-    from m2l_l2m.analysis.generation import recorded_motions, train_kind_judge
+    from m2l_l2m.evaluation.kind_judging import recorded_motions, train_kind_judge
     from m2l_l2m.evaluation.reports import fidelity_markdown
 
     plain = MotionLanguageDataModule(source="kitml", path=str(tiny_release), cache_dir=None, train_offsets=[0])

@@ -7,7 +7,7 @@ import pytest
 import torch
 from helpers import run_tool as _run
 
-from m2l_l2m.checkpoints import load_module
+from m2l_l2m.lit.loading import load_module
 
 
 def test_the_tokenizer_trains_and_reports_its_codebook(tokenizer_run):
@@ -110,7 +110,7 @@ def test_the_progress_count_span_and_pace_inputs_train_and_generate_from_the_che
     # the pace check reads the head's period in seconds: log period in codes, codes of `stride` frames at 10 Hz
     from types import SimpleNamespace
 
-    from m2l_l2m.analysis.pace_check import head_periods
+    from m2l_l2m.research.pace_check import head_periods
 
     lengths = torch.tensor([5, 5])
     pace = module.model.predict(module.model.initial_state(words, lengths)[1])[3].detach()
@@ -140,13 +140,13 @@ def test_token_model_errors_are_clear(smoke_run, tokenizer_run, tmp_path):
     other_data = _run("m2l-train", "experiment=smoke", "task=l2m_tokens", f"model.tokenizer_ckpt={tokenizer_run}",
                       "data.root_features=true", f"hydra.run.dir={tmp_path / 'c'}", check=False)  # fmt: skip
     assert other_data.returncode != 0 and "root_features" in other_data.stderr
-    bad_loss = _run("m2l-train", "experiment=smoke", "task=tokenizer", "model.velocity_on=root",
-                    f"hydra.run.dir={tmp_path / 'd'}", check=False)  # fmt: skip
-    assert bad_loss.returncode != 0 and "model.velocity_on must be all or joints" in bad_loss.stderr
+    retired = _run("m2l-train", "experiment=smoke", "task=tokenizer", "+model.velocity_on=joints",
+                   f"hydra.run.dir={tmp_path / 'd'}", check=False)  # fmt: skip
+    assert retired.returncode != 0 and "model.velocity_on='joints' is retired" in retired.stderr
 
 
 def test_the_token_oracles_split_what_the_posture_the_codes_and_the_length_lose(smoke_run, tokens_run):
-    from m2l_l2m.analysis.token_oracles import token_oracles
+    from m2l_l2m.research.token_oracles import token_oracles
 
     result = token_oracles(str(tokens_run), str(smoke_run["run"]), "test")
     assert set(result) == {"generated", "recorded_posture", "recorded_codes", "recorded_length", "recorded"}
@@ -161,7 +161,7 @@ def test_the_token_oracles_split_what_the_posture_the_codes_and_the_length_lose(
 
 
 def test_count_samples_reads_every_sample_at_the_recordings_length(tokens_run):
-    from m2l_l2m.analysis.count_samples import count_samples
+    from m2l_l2m.research.count_samples import count_samples
 
     result = count_samples(str(tokens_run), "test", "beam")
     assert result["strategy"] == "beam" and result["n"] == len(result["sentences"])
@@ -172,7 +172,7 @@ def test_count_samples_reads_every_sample_at_the_recordings_length(tokens_run):
 
 
 def test_counter_check_reads_the_recordings_of_each_split(tokens_run):
-    from m2l_l2m.analysis.counter_check import counter_check, main
+    from m2l_l2m.research.counter_check import counter_check, main
 
     result = counter_check(str(tokens_run), ("train", "test"))
     assert set(result) == {"rules", "train", "test"} and result["rules"]
@@ -186,8 +186,8 @@ def test_counter_check_reads_the_recordings_of_each_split(tokens_run):
 
 
 def test_pace_check_and_the_counter_fit_benchmark_read_a_token_run(tokens_run):
-    from m2l_l2m.analysis.pace_check import main, pace_check
-    from m2l_l2m.perf.counter_fit import counter_fit
+    from m2l_l2m.research.counter_fit import counter_fit
+    from m2l_l2m.research.pace_check import main, pace_check
 
     result = pace_check(str(tokens_run), "test")
     rows, overall = result["rows"], result["all_kinds"]
@@ -201,3 +201,51 @@ def test_pace_check_and_the_counter_fit_benchmark_read_a_token_run(tokens_run):
     assert main([]) == 2
     fit = counter_fit(str(tokens_run), repeats=1)
     assert fit["seconds"] > 0 and fit["motions"] > 0 and fit["kinds"] >= 1 and 0.0 <= fit["fit_accuracy"] <= 1.0
+
+
+def test_bench_speed_times_each_trained_generator(l2m_run, tokens_run):
+    result = _run("m2l", "bench", "speed", str(l2m_run), str(tokens_run), "--sentences", "4", "--repeats", "1",
+                  "--json")  # fmt: skip
+    rows = [json.loads(line) for line in result.stdout.splitlines() if line.startswith("{")]
+    assert [r["model"] for r in rows] == ["l2m", "l2m_tokens"]
+    assert all(r["sentences"] == 4 and r["seconds"] > 0 and r["motions_per_s"] == 4 * r["width"] / r["seconds"]
+               for r in rows)  # fmt: skip
+
+
+def _with_old_options(checkpoint_path, tmp_path, name, edit):
+    """A copy of a checkpoint whose hyperparameters ``edit`` changes in place (as an older commit wrote them)."""
+    checkpoint = torch.load(checkpoint_path, map_location="cpu", weights_only=True)
+    edit(checkpoint["hyper_parameters"])
+    path = tmp_path / name
+    torch.save(checkpoint, path)
+    return path
+
+
+def test_checkpoints_written_with_the_retired_options_still_load_and_generate_alike(tokenizer_run, tokens_run,
+                                                                                   tmp_path):  # fmt: skip
+    from m2l_l2m.errors import ConfigError
+
+    def old_tokenizer(h):
+        h.update(velocity_on="all", loss_beta=1.0, root_weight=1.0, root_beta=None)
+        h["net"] = {**(h.get("net") or {}), "root_gate_input": "decoder"}
+
+    def old_token_model(h):
+        h["net"] = {**(h.get("net") or {}), "heads_encoder": False, "pace_detached": False, "guidance_dropout": 0.0}
+        h["generation"] = {**h["generation"], "repeat_grace": 0, "guidance": 0.0}
+        h["tokenizer_net"] = {**h["tokenizer_net"], "root_gate_input": "decoder"}
+
+    old = load_module(_with_old_options(tokenizer_run / "checkpoints" / "last.ckpt", tmp_path, "t.ckpt",
+                                        old_tokenizer), "tokenizer")  # fmt: skip
+    assert old.model.cfg == load_module(tokenizer_run / "checkpoints" / "last.ckpt", "tokenizer").model.cfg
+    new = load_module(tokens_run / "checkpoints" / "last.ckpt", "l2m")
+    old = load_module(_with_old_options(tokens_run / "checkpoints" / "last.ckpt", tmp_path, "m.ckpt",
+                                        old_token_model), "l2m")  # fmt: skip
+    assert old.generation_config == new.generation_config and old.model.cfg == new.model.cfg
+    words, lengths = torch.tensor([[4, 5, 6]]), torch.tensor([3])
+    torch.testing.assert_close(old.generate(words, lengths).frames, new.generate(words, lengths).frames)
+
+    def guided(h):
+        h["generation"] = {**h["generation"], "guidance": 1.0}
+
+    with pytest.raises(ConfigError, match="model.generation.guidance=1.0 is retired"):
+        load_module(_with_old_options(tokens_run / "checkpoints" / "last.ckpt", tmp_path, "g.ckpt", guided), "l2m")

@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from m2l_l2m.analysis.generation import recorded_motions
 from m2l_l2m.data.datamodule import MotionLanguageDataModule
 from m2l_l2m.data.synthetic import generate_release
+from m2l_l2m.evaluation.kind_judging import recorded_motions
 from m2l_l2m.metrics.kind_judge import KindJudge, kind_features, kind_fidelity
 
 

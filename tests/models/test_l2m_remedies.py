@@ -145,7 +145,7 @@ def test_length_normalised_ranking_sorts_by_score_per_frame():
 
 
 def test_progress_features_and_their_requirement():
-    from m2l_l2m.models.l2m import progress_features
+    from m2l_l2m.models.phases import progress_features
 
     out = progress_features(torch.tensor([0.0, 2.0, 4.0]), torch.tensor([4.0, 4.0, 4.0]))
     assert out.tolist() == [[0.0, 1.0], [0.5, 0.5], [1.0, 0.0]]

@@ -4,17 +4,10 @@ short training that reconstructs a motion."""
 import pytest
 import torch
 
-from m2l_l2m.models.tokenizer import (
-    EMACodebook,
-    MotionTokenizer,
-    TokenizerConfig,
-    code_lengths,
-    perplexity,
-    reconstruction_loss,
-    root_gate_loss,
-    root_moves,
-    with_active_flag,
-)
+from m2l_l2m.models.masks import code_lengths
+from m2l_l2m.models.quantizer import EMACodebook, perplexity
+from m2l_l2m.models.tokenizer import MotionTokenizer, TokenizerConfig, root_moves, with_active_flag
+from m2l_l2m.models.tokenizer_losses import reconstruction_loss, root_gate_loss
 
 
 def _tokenizer(levels: int = 1, features: int = 6, seed: int = 0, posture: bool = True) -> MotionTokenizer:
@@ -118,34 +111,8 @@ def test_reconstruction_loss_masks_padding_and_counts_differences():
     assert frame_loss.item() == pytest.approx(0.125 * 2 / 6)
     assert velocity_loss.item() == pytest.approx(0.125 * 4 / 4)
     rebuilt[0, 1] = torch.tensor([0.0, 0.5])  # only the second feature (a root column) is off
-    _, velocity_loss = reconstruction_loss(rebuilt, frames, torch.tensor([3]), 0.5, velocity_features=1)
-    assert velocity_loss.item() == 0.0  # the differences of the first feature alone
     _, velocity_loss = reconstruction_loss(rebuilt, frames, torch.tensor([3]), 0.5)
     assert velocity_loss.item() == pytest.approx(0.125 * 2 / 4)
-
-
-def test_reconstruction_loss_beta_and_feature_weights():
-    frames = torch.zeros(1, 3, 2)
-    rebuilt = torch.zeros(1, 3, 2)
-    rebuilt[0, 1] = torch.tensor([0.0, 0.5])  # the second feature (a root column) off by 0.5 in frame 1
-    # beta 0.1: past the bend the absolute error less half of beta, 0.5 - 0.05
-    frame_loss, velocity_loss = reconstruction_loss(rebuilt, frames, torch.tensor([3]), 0.5, beta=0.1)
-    assert frame_loss.item() == pytest.approx(0.45 / 6) and velocity_loss.item() == pytest.approx(2 * 0.45 / 4)
-    # one beta per feature: the root column's 0.1, the joint's 1.0 (whose error is 0 here)
-    per_feature = reconstruction_loss(rebuilt, frames, torch.tensor([3]), 0.5, beta=torch.tensor([1.0, 0.1]))
-    assert [v.item() for v in per_feature] == pytest.approx([frame_loss.item(), velocity_loss.item()])
-    squared = reconstruction_loss(rebuilt, frames, torch.tensor([3]), 0.5, beta=torch.tensor([0.1, 1.0]))
-    assert [v.item() for v in squared] == pytest.approx([0.125 / 6, 2 * 0.125 / 4])  # smooth L1 of 0.5 at beta 1
-    # weights scale each feature's errors in both terms; weights of 1 are the unweighted loss
-    weighted = reconstruction_loss(rebuilt, frames, torch.tensor([3]), 0.5, feature_weights=torch.tensor([1.0, 4.0]))
-    plain = reconstruction_loss(rebuilt, frames, torch.tensor([3]), 0.5)
-    assert [w.item() for w in weighted] == pytest.approx([4 * p.item() for p in plain])
-    ones = reconstruction_loss(rebuilt, frames, torch.tensor([3]), 0.5, feature_weights=torch.ones(2))
-    assert [w.item() for w in ones] == [p.item() for p in plain]
-    # with the joints' differences alone the root column's weight drops out of the velocity term
-    _, velocity_loss = reconstruction_loss(rebuilt, frames, torch.tensor([3]), 0.5, velocity_features=1,
-                                           feature_weights=torch.tensor([1.0, 4.0]))  # fmt: skip
-    assert velocity_loss.item() == 0.0
 
 
 def test_perplexity_and_usage():
@@ -189,23 +156,23 @@ def test_a_few_steps_of_training_reconstruct_a_motion():
     assert rmse < 0.15, rmse  # the motion's own std is about 0.7
 
 
-def test_the_tokenizer_module_weights_the_root_block_and_rejects_bad_loss_settings(tiny_release):
+def test_the_tokenizer_module_loads_retired_options_at_their_neutral_value_only(tiny_release):
     from m2l_l2m.data.datamodule import MotionLanguageDataModule
     from m2l_l2m.errors import ConfigError
     from m2l_l2m.lit.tokenizer_module import TokenizerModule
 
     dm = MotionLanguageDataModule(source="kitml", path=str(tiny_release), cache_dir=None, root_features=True)
     dm.setup()
-    module = TokenizerModule(dm.checkpoint_state(), root_weight=3.0, loss_beta=0.1)
-    assert module.feature_weights.tolist() == [1.0] * 44 + [3.0] * 4 and module.smooth_l1_beta == 0.1
-    betas = TokenizerModule(dm.checkpoint_state(), root_beta=0.05).smooth_l1_beta  # the root block's own
-    assert torch.allclose(betas, torch.tensor([1.0] * 44 + [0.05] * 4))
-    with pytest.raises(ConfigError, match="model.loss_beta must be > 0"):
-        TokenizerModule(dm.checkpoint_state(), loss_beta=0.0)
-    with pytest.raises(ConfigError, match="model.root_weight must be >= 0"):
-        TokenizerModule(dm.checkpoint_state(), root_weight=-1.0)
-    with pytest.raises(ConfigError, match="model.root_beta must be > 0"):
-        TokenizerModule(dm.checkpoint_state(), root_beta=0.0)
+    old = {"velocity_on": "all", "loss_beta": 1.0, "root_weight": 1.0, "root_beta": None}  # an older checkpoint's
+    module = TokenizerModule(dm.checkpoint_state(), net={"root_gate_input": "decoder"}, **old)
+    assert not hasattr(module, "feature_weights") and "root_gate_input" not in module.model.cfg.to_dict()
+    for key, value in {"loss_beta": 0.1, "root_weight": 3.0, "root_beta": 0.05, "velocity_on": "joints"}.items():
+        with pytest.raises(ConfigError, match=f"model.{key}={value!r} is retired .* the last commit that has it is"):
+            TokenizerModule(dm.checkpoint_state(), **{key: value})
+    with pytest.raises(ConfigError, match="model.net.root_gate_input='codes' is retired"):
+        TokenizerModule(dm.checkpoint_state(), net={"root_gate_input": "codes"})
+    with pytest.raises(TypeError, match="unknown tokenizer option"):
+        TokenizerModule(dm.checkpoint_state(), loss_weight=1.0)
 
 
 def test_root_moves_tells_a_still_root_from_a_moving_one_over_real_frames():
@@ -277,31 +244,3 @@ def test_the_tokenizer_module_trains_the_root_gate_on_the_root_block(tiny_releas
     dm_plain.setup()
     with pytest.raises(ConfigError, match="root_gate needs the root block"):
         TokenizerModule(dm_plain.checkpoint_state(), net=net)
-
-
-def test_a_root_gate_on_the_codes_leaves_the_reconstruction_the_ungated_tokenizers():
-    sizes = {"motion_features": 6, "codes": 16, "code_size": 8, "width": 16, "root_columns": 2}
-    torch.manual_seed(0)
-    plain = MotionTokenizer(TokenizerConfig(**sizes))
-    after_plain = torch.rand(1)
-    torch.manual_seed(0)
-    gated = MotionTokenizer(TokenizerConfig(**sizes, root_gate=True, root_gate_input="codes"))
-    assert torch.equal(torch.rand(1), after_plain)  # its head drew from a forked random state
-    assert gated.gate_head is not None and gated.decoder.out[1].out_channels == 6
-    frames, lengths = torch.randn(2, 8, 6), torch.tensor([8, 6])
-    torch.manual_seed(1)  # the codebook's first step draws its codes from the batch
-    out = gated(frames, lengths)
-    torch.manual_seed(1)
-    torch.testing.assert_close(out.frames, plain(frames, lengths).frames)  # training: both ungated
-    (out.root_moving.sum() * 10).backward()  # the gate's loss alone
-    assert all(p.grad is None for p in [*gated.encoder.parameters(), *gated.decoder.parameters()])
-    assert gated.gate_head.weight.grad is not None
-    gated.eval()
-    with torch.no_grad():
-        gated.gate_head.bias.fill_(-1e3)  # every root still
-    tokens = gated.encode(frames, lengths)
-    still = gated.decode(tokens)
-    torch.testing.assert_close(still[0, :, 4:], tokens.posture[0, 4:].expand(8, 2))
-    torch.testing.assert_close(still[..., :4], plain.eval().decode(tokens)[..., :4])
-    with pytest.raises(ValueError, match="model.net.root_gate_input must be one of decoder, codes"):
-        TokenizerConfig(**sizes, root_gate=True, root_gate_input="frames")

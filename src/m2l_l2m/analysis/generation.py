@@ -3,7 +3,7 @@
 For a language-to-motion checkpoint on one split:
 
 - per kind, generated (rank 1) vs recorded duration, temporal std, mean |velocity| and dominant
-  frequency of the kind's moving joints (:func:`~m2l_l2m.analysis.motion_stats.compare_by_kind`);
+  frequency of the kind's moving joints (:func:`~m2l_l2m.metrics.motion_stats.compare_by_kind`);
 - the context swap: the teacher-forced log likelihood per active frame with each sentence's own
   context and with another sentence's (if they barely differ, the decoder ignores the sentence);
 - the mirror swap: the same with the sentence's sides and directions swapped ("left" for "right",
@@ -25,13 +25,13 @@ import numpy as np
 import torch
 
 from m2l_l2m.analysis.figures import pyplot, save_figure
-from m2l_l2m.analysis.motion_stats import RATE_HZ, STAT_NAMES, compare_by_kind
 from m2l_l2m.data.datamodule import MotionLanguageDataModule
 from m2l_l2m.data.mirror import MIRROR_WORDS
-from m2l_l2m.data.motion import downsample
 from m2l_l2m.decoding.generate import ranked_joints
 from m2l_l2m.errors import UsageError
-from m2l_l2m.metrics.kind_judge import KindJudge, kind_fidelity
+from m2l_l2m.evaluation.kind_judging import recorded_motions, train_kind_judge
+from m2l_l2m.metrics.kind_judge import kind_fidelity
+from m2l_l2m.metrics.motion_stats import RATE_HZ, STAT_NAMES, compare_by_kind
 from m2l_l2m.models.mdn import MixtureParams, component_log_densities
 from m2l_l2m.models.steps import frame_joint_mask, frames_to_steps, steps_to_frames
 
@@ -211,33 +211,6 @@ def _other_kind_rows(kinds: Sequence[str]) -> torch.Tensor:
         different = [j for j in candidates if kinds[j] != kinds[i]]
         out.append((different or candidates or [i])[0])
     return torch.tensor(out)
-
-
-def synthetic_kinds(corpus, indices: list[int]) -> list[str] | None:  # noqa: ANN001 - PreparedCorpus
-    """The true kinds of the corpus's motions at ``indices`` (synthetic data), else None."""
-    truths = [corpus.meta[i].get("synthetic") for i in indices]
-    if not truths or any(t is None for t in truths):
-        return None
-    return [t["kind"] for t in truths]
-
-
-def recorded_motions(dm: MotionLanguageDataModule, split: str, offsets: tuple[int, ...] = (0,)):  # noqa: ANN201
-    """The split's recorded motions (z-scored joints at 10 Hz, numpy [T, J]) and their true kinds."""
-    corpus = dm.corpus
-    indices = corpus.splits[split]
-    kinds = synthetic_kinds(corpus, indices) or []
-    motions = [downsample(corpus.joints[i], dm.factor, o).numpy() for i in indices for o in offsets]
-    return motions, [k for k in kinds for _ in offsets]
-
-
-def train_kind_judge(dm: MotionLanguageDataModule, columns: int | None = None) -> KindJudge:
-    """The independent judge: a random forest on the training split's recorded motions (2 offsets).
-
-    :param columns: only the first ``columns`` features (the joints of a model with a root block,
-        so that it judges the joint angles alone); None: all.
-    """
-    motions, kinds = recorded_motions(dm, "train", offsets=(0, 5))
-    return KindJudge().fit([m[:, :columns] for m in motions], kinds)
 
 
 def diagnosis_markdown(d: dict[str, Any], title: str = "") -> str:

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from m2l_l2m.analysis.skeleton import BONES, POINT_INDEX, forward_kinematics
+from m2l_l2m.data.kinematics import BONES, POINT_INDEX, forward_kinematics
 from m2l_l2m.data.mmm import MMMMotion
 from m2l_l2m.errors import MissingToolError, UsageError
 
@@ -25,7 +25,7 @@ _LEFT, _RIGHT, _CENTRE = "#1f77b4", "#d62728", "#333333"
 class MotionClip:
     """One figure to draw.
 
-    :ivar positions: [T, P, 3] metres (:func:`~m2l_l2m.analysis.skeleton.forward_kinematics`).
+    :ivar positions: [T, P, 3] metres (:func:`~m2l_l2m.data.kinematics.forward_kinematics`).
     :ivar frame_rate: frames per second of ``positions``.
     :ivar title: shown above the figure.
     """

@@ -40,8 +40,9 @@ def _tsne_arguments(args: argparse.Namespace) -> argparse.Namespace:
 
 def cmd_analyze_tsne(args: argparse.Namespace) -> int:
     from m2l_l2m.analysis.tsne import tsne_pictures
-    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.checkpoints import resolve_checkpoint_path
     from m2l_l2m.evaluation.common import datamodule_for
+    from m2l_l2m.lit.loading import load_module
 
     args = _tsne_arguments(args)
     ckpt = resolve_checkpoint_path(args.ckpt)
@@ -73,9 +74,10 @@ def log_pictures_to_wandb(paths: Sequence[Path], out: Path, config: dict) -> Pat
 
 def cmd_analyze_generation(args: argparse.Namespace) -> int:
     from m2l_l2m.analysis.generation import diagnose, diagnosis_markdown, plot_diagnosis
-    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.checkpoints import resolve_checkpoint_path
     from m2l_l2m.evaluation.common import datamodule_for
     from m2l_l2m.jsonfile import write_json
+    from m2l_l2m.lit.loading import load_module
 
     ckpt = resolve_checkpoint_path(args.ckpt)
     module = load_module(ckpt, "l2m")
@@ -99,8 +101,9 @@ def cmd_analyze_generation(args: argparse.Namespace) -> int:
 
 def _synthetic_checkpoint(path: str, command: str):  # noqa: ANN202
     """(checkpoint path, module, set-up DataModule of its corpus, truths of the given motion IDs)."""
-    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.checkpoints import resolve_checkpoint_path
     from m2l_l2m.evaluation.common import datamodule_for
+    from m2l_l2m.lit.loading import load_module
 
     ckpt = resolve_checkpoint_path(path)
     module = load_module(ckpt)
@@ -175,9 +178,10 @@ def cmd_analyze_attention(args: argparse.Namespace) -> int:
     import torch
 
     from m2l_l2m.analysis.attention import attention_map, plot_attention
-    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.checkpoints import resolve_checkpoint_path
     from m2l_l2m.data.inputs import checkpoint_downsampling
     from m2l_l2m.data.motion import downsample, pad_motions
+    from m2l_l2m.lit.loading import load_module
 
     ckpt = resolve_checkpoint_path(args.ckpt)
     module = load_module(ckpt, "m2l")

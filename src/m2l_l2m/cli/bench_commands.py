@@ -1,5 +1,6 @@
-"""``m2l bench decode|generate|train|demo``: benchmarks that print figures (the timing code is in
-:mod:`m2l_l2m.perf`: ``decode_bench``, ``generate_bench``, ``train_bench``, ``demo_load``)."""
+"""``m2l bench decode|generate|speed|train|demo``: benchmarks that print figures (the timing code is in
+:mod:`m2l_l2m.perf`: ``decode_bench``, ``generate_bench``, ``generation_speed``, ``train_bench``,
+``demo_load``)."""
 
 from __future__ import annotations
 
@@ -26,6 +27,19 @@ def cmd_bench_generate(args: argparse.Namespace) -> int:
                             single_items=args.single_items, threads=args.threads,
                             compile_cells=args.compile, ckpt=args.ckpt)  # fmt: skip
     print_generate_bench(result, args.json)
+    return 0
+
+
+def cmd_bench_speed(args: argparse.Namespace) -> int:
+    from m2l_l2m.perf.generation_speed import generation_speed
+
+    for run in args.runs:
+        r = generation_speed(run, args.sentences, args.repeats)
+        if args.json:
+            print(json.dumps(r))
+        else:
+            print(f"{r['model']}: {r['seconds']:.2f} s for {r['sentences']} sentences x {r['width']} motions = "
+                  f"{r['motions_per_s']:.1f} motions/s (best of {args.repeats})")  # fmt: skip
     return 0
 
 
@@ -93,6 +107,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     generate.add_argument("--compile", action="store_true", help="also time the torch.compile'd LN-GRU steps")
     generate.add_argument("--threads", type=int, default=None)
     generate.set_defaults(func=cmd_bench_generate)
+    _add_speed(bench)
     train = bench.add_parser("train", help="full training steps at paper size on KIT-ML-like lengths")
     train.add_argument("--task", choices=("m2l", "l2m"), default="l2m")
     train.add_argument("--json", action="store_true")
@@ -115,3 +130,14 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     demo.add_argument("--max-wait", type=float, default=600.0, help="seconds (high: a load test wants answers)")
     demo.add_argument("--workdir", default=None, help="the page's work directory (default: a temporary folder)")
     demo.set_defaults(func=cmd_bench_demo)
+
+
+def _add_speed(bench: argparse._SubParsersAction) -> None:
+    """``m2l bench speed``: trained generators side by side."""
+    speed = bench.add_parser("speed", help="trained language-to-motion models side by side: W ranked motions for "
+                             "a batch of test sentences (example: m2l bench speed RUN/l2m RUN/l2m_tokens)")  # fmt: skip
+    speed.add_argument("runs", nargs="+", help="language-to-motion checkpoints or run folders")
+    speed.add_argument("--json", action="store_true")
+    speed.add_argument("--sentences", type=int, default=64)
+    speed.add_argument("--repeats", type=int, default=3, help="timed runs (the best is reported)")
+    speed.set_defaults(func=cmd_bench_speed)

@@ -64,8 +64,9 @@ def corpus_of(module) -> Path | None:  # noqa: ANN001
 
 def _load_generators(paths: list[Path]) -> dict[str, object]:
     """The language-to-motion modules by the page's name for them, the best by the measured judge first."""
-    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.checkpoints import resolve_checkpoint_path
     from m2l_l2m.demo.service import generator_label
+    from m2l_l2m.lit.loading import load_module
 
     loaded = [(measured_judge(p), generator_label(m, p), m)
               for p in paths for m in [load_module(resolve_checkpoint_path(p), "l2m")]]  # fmt: skip
@@ -81,10 +82,11 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
     require_gradio()  # before the models load: a missing extra is a one-line message
     os.environ.setdefault("GRADIO_ANALYTICS_ENABLED", "False")  # nothing leaves the machine
-    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.checkpoints import resolve_checkpoint_path
     from m2l_l2m.demo.app import build_app
     from m2l_l2m.demo.queue import Admission
     from m2l_l2m.demo.service import MAX_UPLOAD_BYTES, DemoService
+    from m2l_l2m.lit.loading import load_module
 
     describer_paths = [Path(args.m2l)] if args.m2l else default_runs(DESCRIBER_TASKS)
     generator_paths = [Path(p) for p in args.l2m] if args.l2m else default_runs(GENERATOR_TASKS)

@@ -26,6 +26,7 @@ EXAMPLES = {
     "sweep summary": "m2l sweep summary outputs/multirun/<date>/<time>",
     "bench decode": "m2l bench decode --batch 64 --beam 5",
     "bench generate": "m2l bench generate --ckpt <run>/l2m --batch 16",
+    "bench speed": "m2l bench speed <run>/l2m <run>/l2m_tokens",
     "bench train": "m2l bench train --task m2l --batch 64",
     "bench demo": "m2l bench demo --clients 4 --calls 12 --max-workdir-mb 4",
     "demo": "m2l demo --host 0.0.0.0 --max-workdir-mb 300",

@@ -18,10 +18,11 @@ MAX_SIDE_BY_SIDE = 10
 def cmd_generate(args: argparse.Namespace) -> int:
     import torch
 
-    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.checkpoints import resolve_checkpoint_path
     from m2l_l2m.data.mmm import write_mmm
     from m2l_l2m.data.text import tokenize
     from m2l_l2m.decoding.generate import to_mmm, to_radians
+    from m2l_l2m.lit.loading import load_module
 
     ckpt = resolve_checkpoint_path(args.ckpt)
     tokens = tokenize(args.sentence)
@@ -65,9 +66,10 @@ WINDOW_BATCHES = 8  # m2l describe batches the motions of a window of this many 
 
 
 def cmd_describe(args: argparse.Namespace) -> int:
-    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.checkpoints import resolve_checkpoint_path
     from m2l_l2m.data.inputs import iter_motion_inputs
     from m2l_l2m.data.kitml import SkippedRecord
+    from m2l_l2m.lit.loading import load_module
 
     if args.batch_size < 1:
         raise UsageError(f"--batch-size must be at least 1, got {args.batch_size}")

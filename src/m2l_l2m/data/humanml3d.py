@@ -1,5 +1,5 @@
 """Read motions and captions in the HumanML3D layout (Guo et al., CVPR 2022), the way most
-researchers hold KIT-ML today.
+researchers hold KIT-ML.
 
 A folder holds::
 

@@ -1,7 +1,7 @@
 """Write a KIT-ML release (or the synthetic corpus) in the HumanML3D layout of Guo et al.
 
 Each motion's 44 joint angles and root trajectory go through the project's forward kinematics
-(:mod:`m2l_l2m.analysis.skeleton`) to 21 joints in KIT-ML's order (:data:`KIT_SKELETON`), re-sampled
+(:mod:`m2l_l2m.data.kinematics`) to 21 joints in KIT-ML's order (:data:`KIT_SKELETON`), re-sampled
 from 100 Hz to 12.5 Hz, y up, in millimetres, every subject at one height (Guo et al. retarget every
 motion to one skeleton too), then to Guo's 251-d feature vector
 (:mod:`m2l_l2m.data.humanml3d_features`). Where this differs from their processing: the joint
@@ -56,7 +56,7 @@ class ExportSummary:
 def kit_joints(motion: MMMMotion, frame_rate: float = KIT_SKELETON.frame_rate) -> tuple[np.ndarray, np.ndarray]:
     """A motion's 21 KIT-ML joints at ``frame_rate``: ([T, 21, 3] millimetres, y up, canonical;
     [T, 21, 3, 3] world rotations in the same axes)."""
-    from m2l_l2m.analysis.skeleton import POINT_INDEX, forward_kinematics_frames
+    from m2l_l2m.data.kinematics import POINT_INDEX, forward_kinematics_frames
 
     times = np.arange(0.0, motion.duration + 1e-9, 1.0 / frame_rate) + float(motion.timesteps[0])
     rows = np.clip(np.searchsorted(motion.timesteps, times - 1e-9), 0, motion.num_frames - 1)

@@ -151,12 +151,7 @@ class TokenGenerationConfig(CheckedConfig):
     :ivar seed: of the sampling (per input and step, so independent of the batching).
     :ivar repeat_penalty: sampling: taken from the log probability of the code drawn at the step
         before (0: none; the ranking keeps the model's own log probabilities).
-    :ivar repeat_grace: repeats the penalty spares: it applies once the code drawn the step before
-        ends a run longer than this (0: every repeat).
     :ivar length_penalty: GNMT alpha for the final ranking (0: total log probability).
-    :ivar guidance: classifier-free guidance scale s (0: none; needs a model trained with
-        ``model.net.guidance_dropout``): the search reads (1 + s) log p(. | sentence) - s log p(. |
-        null context), renormalised (:mod:`~m2l_l2m.decoding.guidance`).
     :ivar end: ``eos`` (a motion ends where the model writes EOS) or ``duration`` (with a duration
         head: EOS is refused before ``1 - duration_slack`` times the predicted count of codes and
         forced at ``1 + duration_slack`` times it).
@@ -171,9 +166,7 @@ class TokenGenerationConfig(CheckedConfig):
     top_p: float = 0.9
     seed: int = 0
     repeat_penalty: float = 0.0
-    repeat_grace: int = 0
     length_penalty: float = 0.0
-    guidance: float = 0.0
     end: str = "duration"
     duration_slack: float = 0.15
 
@@ -182,14 +175,13 @@ class TokenGenerationConfig(CheckedConfig):
         if not (isinstance(self.duration_slack, (int, float)) and 0.0 <= self.duration_slack < 1.0):
             raise ConfigError(f"{self.prefix}.duration_slack must be in [0, 1), got {self.duration_slack!r}")
         self._choice("strategy", TOKEN_STRATEGIES)
-        integers = (("width", 1), ("max_length", 1), ("min_length", 0), ("top_k", 0), ("seed", 0), ("repeat_grace", 0))
+        integers = (("width", 1), ("max_length", 1), ("min_length", 0), ("top_k", 0), ("seed", 0))
         for name, low in integers:
             self._integer(name, low)
         self._number("temperature", 0.0, low_open=True)
         self._number("top_p", 0.0, 1.0, low_open=True)
         self._number("repeat_penalty", 0.0)
         self._number("length_penalty", 0.0)
-        self._number("guidance", 0.0)
         if self.min_length >= self.max_length:
             raise ConfigError(f"{self.prefix}.min_length ({self.min_length}) must be below max_length "
                               f"({self.max_length})")  # fmt: skip

@@ -7,13 +7,13 @@ import torch
 
 from m2l_l2m.data.text import EOS_ID, PAD_ID, SOS_ID
 from m2l_l2m.decoding.config import TokenGenerationConfig
-from m2l_l2m.decoding.guidance import guided, stack_states
 from m2l_l2m.decoding.lean_beam_search import lean_beam_search
 from m2l_l2m.decoding.search import BeamResult
 from m2l_l2m.decoding.token_sampling import sample_search
 from m2l_l2m.errors import ConfigError
-from m2l_l2m.models.l2m_tokens import TokenLanguageToMotion, cycles_from_pace, spans_from_rests
+from m2l_l2m.models.l2m_tokens import TokenLanguageToMotion
 from m2l_l2m.models.m2l import reorder_state
+from m2l_l2m.models.phases import cycles_from_pace, paced_counts, spans_from_rests
 
 
 @torch.no_grad()
@@ -52,20 +52,12 @@ def search_tokens(
         spans = spans_from_rests(rests, totals) if model.cfg.span_input else None
         if model.cfg.pace_input:
             # where the sentence names no count, the phase runs at the pace head's period
-            named = model.paced_counts(named, cycles_from_pace(pace, spans))
+            named = paced_counts(named, cycles_from_pace(pace, spans))
         state = model.decoder.with_totals(state, totals, named, spans)
-    step, reorder = model.step, reorder_state
-    if cfg.guidance > 0:
-        # the same rows again with the null context (the same length, count and pace inputs)
-        unconditional = model.unconditional_state(words.shape[0])
-        if model.cfg.progress_input:
-            unconditional = model.decoder.with_totals(unconditional, totals, named, spans)
-        state = stack_states(state, unconditional)
-        step, reorder = guided(step, reorder, cfg.guidance)
-    args = (step, reorder, state, words.shape[0], cfg.width, cfg.max_length, SOS_ID, EOS_ID, PAD_ID)
+    args = (model.step, reorder_state, state, words.shape[0], cfg.width, cfg.max_length, SOS_ID, EOS_ID, PAD_ID)
     if cfg.strategy == "beam":
         return lean_beam_search(*args, cfg.length_penalty, min_length=min_length, stop_at=stop_at), posture
     result = sample_search(*args, temperature=cfg.temperature, top_k=cfg.top_k, top_p=cfg.top_p, seed=cfg.seed,
                            length_penalty=cfg.length_penalty, min_length=min_length, stop_at=stop_at,
-                           repeat_penalty=cfg.repeat_penalty, repeat_grace=cfg.repeat_grace)  # fmt: skip
+                           repeat_penalty=cfg.repeat_penalty)  # fmt: skip
     return result, posture

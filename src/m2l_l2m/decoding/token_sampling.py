@@ -42,25 +42,11 @@ def truncated_distribution(log_probs: torch.Tensor, temperature: float, top_k: i
 
 
 def sample_search(
-    step: StepFn,
-    reorder: ReorderFn,
-    state: S,
-    batch_size: int,
-    width: int,
-    max_length: int,
-    sos_id: int,
-    eos_id: int,
-    pad_id: int = 0,
-    temperature: float = 1.0,
-    top_k: int = 0,
-    top_p: float = 1.0,
-    seed: int = 0,
-    length_penalty: float = 0.0,
-    min_length: int | torch.Tensor = 1,
-    stop_at: torch.Tensor | None = None,
+    step: StepFn, reorder: ReorderFn, state: S, batch_size: int, width: int, max_length: int, sos_id: int,
+    eos_id: int, pad_id: int = 0, temperature: float = 1.0, top_k: int = 0, top_p: float = 1.0, seed: int = 0,
+    length_penalty: float = 0.0, min_length: int | torch.Tensor = 1, stop_at: torch.Tensor | None = None,
     repeat_penalty: float = 0.0,
-    repeat_grace: int = 0,
-) -> BeamResult:
+) -> BeamResult:  # fmt: skip
     """W independent samples per input, best first by (length-normalised) log probability.
 
     Each step's draw uses a generator seeded by (``seed``, step) on the CPU, so a call is
@@ -72,15 +58,11 @@ def sample_search(
     :param repeat_penalty: subtracted from the log probability of the token drawn at the step
         before, in the distribution sampled from only (0: none): an autoregressive decoder repeats
         its last token more often than its training sequences do.
-    :param repeat_grace: repeats of a token that the penalty spares: it applies once the token
-        drawn the step before ends a run longer than this (0: every repeat; 2: a code may come three
-        times in a row unpenalised, as a recording's held pose does).
     """
     check_sizes(width, max_length)
-    if temperature <= 0 or top_k < 0 or not 0.0 < top_p <= 1.0 or repeat_penalty < 0 or repeat_grace < 0:
-        raise ValueError(f"need temperature > 0, top_k >= 0, 0 < top_p <= 1, repeat_penalty >= 0 and "
-                         f"repeat_grace >= 0; got {temperature}, {top_k}, {top_p}, {repeat_penalty}, "
-                         f"{repeat_grace}")  # fmt: skip
+    if temperature <= 0 or top_k < 0 or not 0.0 < top_p <= 1.0 or repeat_penalty < 0:
+        raise ValueError(f"need temperature > 0, top_k >= 0, 0 < top_p <= 1 and repeat_penalty >= 0; got "
+                         f"{temperature}, {top_k}, {top_p}, {repeat_penalty}")  # fmt: skip
     device = device_of(state)
     rows = batch_size * width
     inputs = torch.arange(batch_size, device=device).repeat_interleave(width)
@@ -89,14 +71,13 @@ def sample_search(
     finished = torch.zeros(rows, dtype=torch.bool, device=device)
     lengths = torch.zeros(rows, dtype=torch.long, device=device)
     scores = torch.zeros(rows, device=device)
-    run = torch.zeros(rows, dtype=torch.long, device=device)  # how many times in a row ``last`` came
     tokens = []
     for t in range(max_length):
         log_probs, state = step(last, state)
         log_probs = log_probs.float().clone()
         log_probs[:, [pad_id, sos_id]] = float("-inf")
         limit_lengths(log_probs, t, inputs, eos_id, min_length, stop_at)
-        penalised = _penalised(log_probs, last, t, repeat_penalty * (run > repeat_grace).float())
+        penalised = _penalised(log_probs, last, t, repeat_penalty)
         drawn = _draw(truncated_distribution(penalised, temperature, top_k, top_p), seed, t)
         drawn = drawn.masked_fill(finished, pad_id)
         gained = log_probs.gather(1, drawn[:, None])[:, 0]
@@ -104,7 +85,6 @@ def sample_search(
         lengths = lengths + (~finished).long()
         finished = finished | (drawn == eos_id)
         tokens.append(drawn)
-        run = torch.where(drawn == last, run + 1, torch.ones_like(run))
         last = drawn
         if bool(finished.all()):
             break
@@ -114,12 +94,12 @@ def sample_search(
     return sort_hypotheses(result, length_penalty)
 
 
-def _penalised(log_probs: torch.Tensor, last: torch.Tensor, step: int, penalty: torch.Tensor) -> torch.Tensor:
-    """Log probabilities [N, V] with each row's ``penalty`` [N] taken from its ``last`` [N] token
-    (from the second step: the first ``last`` is the start token)."""
-    if step == 0 or not bool((penalty != 0).any()):
+def _penalised(log_probs: torch.Tensor, last: torch.Tensor, step: int, penalty: float) -> torch.Tensor:
+    """Log probabilities [N, V] with ``penalty`` taken from each row's ``last`` [N] token (from the
+    second step: the first ``last`` is the start token)."""
+    if step == 0 or penalty == 0:
         return log_probs
-    return log_probs.scatter_add(1, last[:, None], -penalty[:, None].to(log_probs.dtype))
+    return log_probs.scatter_add(1, last[:, None], log_probs.new_full((log_probs.shape[0], 1), -penalty))
 
 
 def _draw(probs: torch.Tensor, seed: int, step: int) -> torch.Tensor:

@@ -9,9 +9,10 @@ from typing import Any
 
 import torch
 
-from m2l_l2m.checkpoints import CheckpointError, load_module
+from m2l_l2m.checkpoints import CheckpointError
 from m2l_l2m.data.datamodule import MotionLanguageDataModule
 from m2l_l2m.jsonfile import write_json
+from m2l_l2m.lit.loading import load_module
 
 
 def device_for(name: str) -> torch.device:

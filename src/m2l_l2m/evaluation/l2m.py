@@ -11,12 +11,11 @@ from typing import Any
 import torch
 from omegaconf import DictConfig, OmegaConf
 
-from m2l_l2m.analysis.generation import recorded_motions, synthetic_kinds, train_kind_judge
-from m2l_l2m.analysis.motion_stats import CycleCounter, compare_by_kind, count_fidelity
-from m2l_l2m.checkpoints import CheckpointError, load_module, resolve_checkpoint_path
+from m2l_l2m.checkpoints import CheckpointError, resolve_checkpoint_path
 from m2l_l2m.decoding.generate import ranked_joints
 from m2l_l2m.errors import ConfigError
 from m2l_l2m.evaluation.common import check_vocabulary, datamodule_for, device_for, progress_over, write_outputs
+from m2l_l2m.evaluation.kind_judging import recorded_motions, synthetic_kinds, train_kind_judge
 from m2l_l2m.evaluation.protocol import (
     ProtocolCollector,
     is_published,
@@ -27,8 +26,10 @@ from m2l_l2m.evaluation.protocol import (
 )
 from m2l_l2m.evaluation.reports import protocol_markdown, roundtrip_markdown
 from m2l_l2m.lit.l2m_module import reader_input
+from m2l_l2m.lit.loading import load_module
 from m2l_l2m.metrics.bleu import RankedBleu
 from m2l_l2m.metrics.kind_judge import kind_fidelity, rank_spread
+from m2l_l2m.metrics.motion_stats import CycleCounter, compare_by_kind, count_fidelity
 
 
 def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
@@ -140,7 +141,7 @@ def _round_trip(cfg: DictConfig, module: Any, describer: Any, dm: Any, split: st
 def _sentence_directions(trip: RoundTrip) -> dict[str, Any]:
     """The direction score over the sentences that name a direction only (``sentence_direction``,
     ``sentence_direction_named``): a sentence that names none cannot tell the generator which way
-    its recording went, yet the direction score asks for it (``analysis/direction_sources.py``)."""
+    its recording went, yet the direction score asks for it (``research/direction_sources.py``)."""
     from m2l_l2m.data.synthetic import semantic_accuracy
 
     rows = [i for i, direction in enumerate(trip.named_directions) if direction is not None]

@@ -11,11 +11,12 @@ import numpy as np
 import torch
 from omegaconf import OmegaConf
 
-from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+from m2l_l2m.checkpoints import resolve_checkpoint_path
 from m2l_l2m.errors import UsageError
 from m2l_l2m.evaluation.common import datamodule_for, write_outputs
 from m2l_l2m.evaluation.reports import evaluator_markdown
 from m2l_l2m.lit.l2m_module import reader_input
+from m2l_l2m.lit.loading import load_module
 from m2l_l2m.metrics.protocol import BATCH, MULTIMODALITY_PAIRS, protocol_row
 
 

@@ -10,15 +10,16 @@ from typing import Any
 import torch
 from omegaconf import DictConfig, OmegaConf
 
-from m2l_l2m.analysis.motion_stats import compare_by_kind
-from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+from m2l_l2m.checkpoints import resolve_checkpoint_path
 from m2l_l2m.evaluation.common import datamodule_for, write_outputs
 from m2l_l2m.evaluation.reports import tokenizer_markdown
 from m2l_l2m.lit.l2m_module import reader_input
+from m2l_l2m.lit.loading import load_module
 from m2l_l2m.metrics.bleu import RankedBleu
 from m2l_l2m.metrics.bleu_intervals import bleu_from_statistics, bleu_statistics, paired_ratio_interval
+from m2l_l2m.metrics.motion_stats import compare_by_kind
 from m2l_l2m.metrics.reconstruction import ReconstructionErrors
-from m2l_l2m.models.tokenizer import perplexity
+from m2l_l2m.models.quantizer import perplexity
 
 
 def evaluate_tokenizer(cfg: DictConfig, out_dir: Path, device: torch.device) -> dict[str, Any]:
@@ -44,57 +45,66 @@ def evaluate_tokenizer(cfg: DictConfig, out_dir: Path, device: torch.device) -> 
                                "codebook": {"size": size}, "describer_bleu": {}, "describer_semantics": {},
                                "velocity_by_kind": {}, "judge_by_kind": {}}  # fmt: skip
     judge = _judge(dm)
-    lines = []
+    lines: list[str] = []
     for split in cfg.splits:
-        errors = ReconstructionErrors(module.layout)
-        all_codes = []
-        width = describer.decoding_config.width if describer is not None else 1
-        recorded_bleu, rebuilt_bleu = RankedBleu(width), RankedBleu(width)
-        rank1: dict[str, list[str]] = {"recorded": [], "rebuilt": []}
-        described_ids: list[str] = []
-        described_refs: list[list[str]] = []
-        pairs: dict[str, list] = {"recorded": [], "rebuilt": [], "ids": []}
-        for batch in dm.eval_dataloader(split, "motions"):
-            motion, lengths = batch.motion.to(device), batch.motion_lengths.to(device)
-            tokens = module.encode(reader_input(motion, dm.layout, dm.norm, module.layout, module.norm), lengths)
-            rebuilt = module.decode(tokens)[:, : motion.shape[1]]
-            rebuilt[..., -1] = motion[..., -1]  # the recording's own length: compare frame by frame
-            rebuilt = reader_input(rebuilt, module.layout, module.norm, dm.layout, dm.norm)
-            for i, n in enumerate(lengths.tolist()):
-                errors.add(motion[i, :n, :-1].cpu().numpy(), rebuilt[i, :n, :-1].cpu().numpy(), dm.norm)
-                all_codes.append(tokens.codes[i, : int(tokens.counts[i])].cpu())
-                pairs["recorded"].append(motion[i, :n, :-1].cpu().numpy())
-                pairs["rebuilt"].append(rebuilt[i, :n, :-1].cpu().numpy())
-                pairs["ids"].append(batch.motion_ids[i])
-                lines.append(json.dumps({"id": batch.motion_ids[i], "split": split, "codes": all_codes[-1].tolist()}))
-            if describer is not None:
-                for name, frames, bleu in (("recorded", motion, recorded_bleu), ("rebuilt", rebuilt, rebuilt_bleu)):
-                    z = reader_input(frames, dm.layout, dm.norm, describer.layout, describer.norm)
-                    ranked = describer.describe(z, lengths)
-                    bleu.update([[d.text for d in r] for r in ranked], batch.references)
-                    rank1[name] += [r[0].text for r in ranked]
-                described_ids += list(batch.motion_ids)
-                described_refs += [list(r) for r in batch.references]
-        codes = torch.cat(all_codes)
-        value, used = perplexity(codes[None], torch.tensor([codes.numel()]), size)
-        results["reconstruction"][split] = errors.summary()
-        results["codebook"][split] = {"used": used, "perplexity": value, "tokens": int(codes.numel())}
-        truths = _truths(dm, pairs["ids"])
-        if truths is not None:
-            kinds = [t["kind"] for t in truths]
-            results["velocity_by_kind"][split] = _velocity_by_kind(pairs["rebuilt"], pairs["recorded"], kinds)
-            if judge is not None:
-                results["judge_by_kind"][split] = judge_by_kind(judge, pairs["rebuilt"], pairs["recorded"], kinds)
-        if describer is not None:
-            ratio = _ratio_interval(rank1, described_refs, cfg.bootstrap)
-            results["describer_bleu"][split] = {"recorded": recorded_bleu.compute(), "rebuilt": rebuilt_bleu.compute(),
-                                                "ratio": ratio}  # fmt: skip
-            semantics = _semantics(dm, described_ids, rank1)
-            if semantics is not None:
-                results["describer_semantics"][split] = semantics
+        _evaluate_split(module, dm, split, describer, judge, cfg.bootstrap, device, results, lines)
     results["describer"] = str(cfg.roundtrip.m2l_ckpt) if describer is not None else None
     write_outputs(out_dir, results, tokenizer_markdown(results), "codes.jsonl", lines)
     return results
+
+
+def _evaluate_split(
+    module: Any, dm: Any, split: str, describer: Any, judge: Any, bootstrap: Any, device: torch.device,
+    results: dict[str, Any], lines: list[str],
+) -> None:  # fmt: skip
+    """One split of :func:`evaluate_tokenizer`: its entries added to ``results``, a JSON line of
+    codes per motion to ``lines``."""
+    errors = ReconstructionErrors(module.layout)
+    all_codes = []
+    width = describer.decoding_config.width if describer is not None else 1
+    recorded_bleu, rebuilt_bleu = RankedBleu(width), RankedBleu(width)
+    rank1: dict[str, list[str]] = {"recorded": [], "rebuilt": []}
+    described_ids: list[str] = []
+    described_refs: list[list[str]] = []
+    pairs: dict[str, list] = {"recorded": [], "rebuilt": [], "ids": []}
+    for batch in dm.eval_dataloader(split, "motions"):
+        motion, lengths = batch.motion.to(device), batch.motion_lengths.to(device)
+        tokens = module.encode(reader_input(motion, dm.layout, dm.norm, module.layout, module.norm), lengths)
+        rebuilt = module.decode(tokens)[:, : motion.shape[1]]
+        rebuilt[..., -1] = motion[..., -1]  # the recording's own length: compare frame by frame
+        rebuilt = reader_input(rebuilt, module.layout, module.norm, dm.layout, dm.norm)
+        for i, n in enumerate(lengths.tolist()):
+            errors.add(motion[i, :n, :-1].cpu().numpy(), rebuilt[i, :n, :-1].cpu().numpy(), dm.norm)
+            all_codes.append(tokens.codes[i, : int(tokens.counts[i])].cpu())
+            pairs["recorded"].append(motion[i, :n, :-1].cpu().numpy())
+            pairs["rebuilt"].append(rebuilt[i, :n, :-1].cpu().numpy())
+            pairs["ids"].append(batch.motion_ids[i])
+            lines.append(json.dumps({"id": batch.motion_ids[i], "split": split, "codes": all_codes[-1].tolist()}))
+        if describer is not None:
+            for name, frames, bleu in (("recorded", motion, recorded_bleu), ("rebuilt", rebuilt, rebuilt_bleu)):
+                z = reader_input(frames, dm.layout, dm.norm, describer.layout, describer.norm)
+                ranked = describer.describe(z, lengths)
+                bleu.update([[d.text for d in r] for r in ranked], batch.references)
+                rank1[name] += [r[0].text for r in ranked]
+            described_ids += list(batch.motion_ids)
+            described_refs += [list(r) for r in batch.references]
+    codes = torch.cat(all_codes)
+    value, used = perplexity(codes[None], torch.tensor([codes.numel()]), module.model.cfg.codes)
+    results["reconstruction"][split] = errors.summary()
+    results["codebook"][split] = {"used": used, "perplexity": value, "tokens": int(codes.numel())}
+    truths = _truths(dm, pairs["ids"])
+    if truths is not None:
+        kinds = [t["kind"] for t in truths]
+        results["velocity_by_kind"][split] = _velocity_by_kind(pairs["rebuilt"], pairs["recorded"], kinds)
+        if judge is not None:
+            results["judge_by_kind"][split] = judge_by_kind(judge, pairs["rebuilt"], pairs["recorded"], kinds)
+    if describer is not None:
+        ratio = _ratio_interval(rank1, described_refs, bootstrap)
+        results["describer_bleu"][split] = {"recorded": recorded_bleu.compute(), "rebuilt": rebuilt_bleu.compute(),
+                                            "ratio": ratio}  # fmt: skip
+        semantics = _semantics(dm, described_ids, rank1)
+        if semantics is not None:
+            results["describer_semantics"][split] = semantics
 
 
 def _corpus_name(dm: Any) -> str:
@@ -124,7 +134,7 @@ def _truths(dm: Any, motion_ids: list[str]) -> list[dict[str, Any]] | None:
 def _judge(dm: Any) -> Any:
     """The independent kind judge of ``m2l-eval`` on language to motion (fit on the training
     split's recordings), or None on a corpus without kinds."""
-    from m2l_l2m.analysis.generation import synthetic_kinds, train_kind_judge
+    from m2l_l2m.evaluation.kind_judging import synthetic_kinds, train_kind_judge
 
     if not synthetic_kinds(dm.corpus, dm.corpus.splits["train"]):
         return None
@@ -150,7 +160,7 @@ def judge_by_kind(judge: Any, rebuilt: list, recorded: list, kinds: list[str]) -
 
 def _velocity_by_kind(rebuilt: list, recorded: list, kinds: list[str]) -> dict[str, Any]:
     """Per kind the reconstructions' mean |velocity| over the recordings' (on the kind's moving
-    joints, :func:`~m2l_l2m.analysis.motion_stats.compare_by_kind`), and the share of kinds within
+    joints, :func:`~m2l_l2m.metrics.motion_stats.compare_by_kind`), and the share of kinds within
     25 %: the ceiling of what a token model can reach on the velocity target with these codes."""
     by_kind = compare_by_kind(rebuilt, kinds, recorded, kinds)
     ratios = {k: v["ratio"]["mean_abs_velocity"] for k, v in sorted(by_kind.items()) if k != "all"}

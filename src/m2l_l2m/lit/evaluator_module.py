@@ -14,6 +14,7 @@ from m2l_l2m.data.motion import pad_words
 from m2l_l2m.lit.base import SequenceModule
 from m2l_l2m.metrics.protocol import BATCH, r_precision
 from m2l_l2m.models.evaluator import EvaluatorConfig, TextMotionEvaluator, normalized
+from m2l_l2m.models.parameters import parameter_count
 
 
 def same_motion_mask(motion_ids: list[str], device: torch.device | None = None) -> torch.Tensor:
@@ -93,5 +94,5 @@ class EvaluatorModule(SequenceModule):
         return normalized(self.model.motion(motion, lengths))
 
     def parameter_report(self) -> dict[str, int]:
-        count = lambda m: sum(p.numel() for p in m.parameters())  # noqa: E731
+        count = parameter_count
         return {"text": count(self.model.text), "motion": count(self.model.motion)}

@@ -9,7 +9,7 @@ from typing import Any
 import torch
 from torchmetrics import MeanMetric
 
-from m2l_l2m.checkpoints import load_module, load_plain_checkpoint, resolve_checkpoint_path
+from m2l_l2m.checkpoints import load_plain_checkpoint, resolve_checkpoint_path
 from m2l_l2m.data.datasets import MotionLanguageBatch
 from m2l_l2m.data.motion import NormStats
 from m2l_l2m.data.root import MotionLayout
@@ -19,8 +19,9 @@ from m2l_l2m.decoding.sampling_beam_search import SampledBeamResult
 from m2l_l2m.errors import ConfigError
 from m2l_l2m.lit.base import SequenceModule
 from m2l_l2m.metrics.bleu import RankedBleu
-from m2l_l2m.models.l2m import L2MConfig, LanguageToMotion, parameter_report
+from m2l_l2m.models.l2m import RETIRED_IN, L2MConfig, LanguageToMotion, parameter_report
 from m2l_l2m.models.mdn import mdn_loss
+from m2l_l2m.models.retired import drop_retired
 from m2l_l2m.models.steps import frame_joint_mask, frames_to_steps
 
 log = logging.getLogger(__name__)
@@ -36,6 +37,8 @@ def load_roundtrip_describer(path: str | Path, device: torch.device | str = "cpu
     task = (checkpoint.get("m2l_l2m") or {}).get("task")
     if task != "m2l":
         raise ConfigError(f"roundtrip.m2l_ckpt must be a motion-to-language checkpoint, {path} is {task!r}")
+    from m2l_l2m.lit.loading import load_module  # here: loading imports this module
+
     module = load_module(path, "m2l", device)
     for p in module.parameters():
         p.requires_grad_(False)
@@ -76,23 +79,9 @@ class RoundTripMixin:
 
 RETIRED_MODULE_OPTIONS = {"loss": "surrogate", "scheduled_sampling": 0.0, "scheduled_sampling_mode": "parallel",
                           "kl_weight": 1.0}  # fmt: skip
-"""``model.*`` options retired on 2026-12-17 (measured without a gain; the last commit that had them:
-f6cd456), with the value at which each did nothing: what older checkpoints hold."""
+"""``model.*`` options measured without a gain (docs/models.md, "Retired options"), with the value at
+which each did nothing: what older checkpoints hold (the last commit that has them: ``RETIRED_IN``)."""
 RETIRED_GENERATION_OPTIONS = {"latent_scale": 1.0}
-
-
-def _drop_retired(options: dict[str, Any], retired: dict[str, Any], prefix: str) -> dict[str, Any]:
-    """``options`` without the retired keys that hold their neutral value.
-
-    :raises ValueError: naming a retired option set to something else.
-    """
-    kept = dict(options)
-    for key in [k for k in kept if k in retired]:
-        value = kept.pop(key)
-        if value != retired[key]:
-            raise ConfigError(f"{prefix}{key}={value!r} was retired on 2026-12-17 (measured without a gain; "
-                             "docs/experiments.md); the last commit that has it is f6cd456")  # fmt: skip
-    return kept
 
 
 class L2MModule(RoundTripMixin, SequenceModule):
@@ -125,7 +114,7 @@ class L2MModule(RoundTripMixin, SequenceModule):
         unknown = sorted(set(retired) - set(RETIRED_MODULE_OPTIONS))
         if unknown:
             raise TypeError(f"unknown language-to-motion option(s): {', '.join(unknown)}")
-        _drop_retired(retired, RETIRED_MODULE_OPTIONS, "model.")
+        drop_retired(retired, RETIRED_MODULE_OPTIONS, "model.", RETIRED_IN)
         if not 0.0 <= beta_nll <= 1.0:
             raise ConfigError(f"model.beta_nll must be in [0, 1], got {beta_nll}")
         self.beta_nll = beta_nll
@@ -133,7 +122,7 @@ class L2MModule(RoundTripMixin, SequenceModule):
         self._init_common(data_state, optim)
         cfg = L2MConfig.from_options(len(self.vocab), self.motion_features, **dict(net or {}))
         self.model = LanguageToMotion(cfg)
-        given = _drop_retired(dict(generation or {}), RETIRED_GENERATION_OPTIONS, "model.generation.")
+        given = drop_retired(dict(generation or {}), RETIRED_GENERATION_OPTIONS, "model.generation.", RETIRED_IN)
         self.generation_config = MotionGenerationConfig.from_dict(given)  # refused here, not epochs later
         self._store_settings("generation", self.generation_config)
         if self.generation_config.end == "duration" and self.model.duration is None:

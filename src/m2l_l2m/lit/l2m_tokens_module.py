@@ -8,7 +8,7 @@ from typing import Any
 import torch
 from torchmetrics import MeanMetric
 
-from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+from m2l_l2m.checkpoints import resolve_checkpoint_path
 from m2l_l2m.data.datasets import MotionLanguageBatch
 from m2l_l2m.data.text import count_lexicon
 from m2l_l2m.decoding.config import TokenGenerationConfig
@@ -23,13 +23,17 @@ from m2l_l2m.models.l2m_tokens import (
     TokenL2MConfig,
     TokenLanguageToMotion,
     code_sequences,
-    pace_loss,
-    rest_shares,
     tokens_to_codes,
 )
 from m2l_l2m.models.m2l import masked_cross_entropy
-from m2l_l2m.models.steps import action_cycles, action_span, motion_period, span_in_steps
+from m2l_l2m.models.parameters import parameter_count
+from m2l_l2m.models.phases import action_cycles, action_span, motion_period, pace_loss, rest_shares, span_in_steps
+from m2l_l2m.models.retired import RETIRED_IN, drop_retired
 from m2l_l2m.models.tokenizer import MotionTokenizer, TokenizerConfig, Tokens, with_active_flag
+
+RETIRED_GENERATION_OPTIONS = {"repeat_grace": 0, "guidance": 0.0}
+"""``model.generation`` settings measured without a gain (docs/models.md, "Retired options"), with
+the value at which each did nothing: what older checkpoints hold."""
 
 
 def load_tokenizer(path: str) -> tuple[dict[str, Any], dict[str, torch.Tensor], dict[str, Any]]:
@@ -37,6 +41,8 @@ def load_tokenizer(path: str) -> tuple[dict[str, Any], dict[str, torch.Tensor], 
 
     :raises ValueError: when ``path`` is not a tokenizer checkpoint (naming what it is).
     """
+    from m2l_l2m.lit.loading import load_module  # here: loading imports this module
+
     module = load_module(resolve_checkpoint_path(path), "tokenizer")
     return module.model.cfg.to_dict(), module.model.state_dict(), module.hparams.data_state
 
@@ -81,18 +87,19 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
             _check_same_motions(data_state, tokenizer_data, tokenizer_ckpt)
         if tokenizer_net is None:
             raise ConfigError("the token model needs model.tokenizer_ckpt: a tokenizer checkpoint or run folder")
-        self.generation_config = TokenGenerationConfig.from_dict(generation)  # refused here, not epochs later
+        given = drop_retired(dict(generation or {}), RETIRED_GENERATION_OPTIONS, "model.generation.", RETIRED_IN)
+        self.generation_config = TokenGenerationConfig.from_dict(given)  # refused here, not epochs later
         self.save_hyperparameters(ignore=["tokenizer_ckpt"])
         self.hparams["tokenizer_net"] = tokenizer_net
         self._store_settings("generation", self.generation_config)
         self._init_common(data_state, optim)
-        self.tokenizer = MotionTokenizer(TokenizerConfig(**tokenizer_net))
+        self.tokenizer = MotionTokenizer(TokenizerConfig.from_options(**tokenizer_net))
         if weights is not None:
             self.tokenizer.load_state_dict(weights)
         self.tokenizer.requires_grad_(False)
         posture = self.tokenizer.cfg.motion_features if self.tokenizer.cfg.posture else 0
-        cfg = TokenL2MConfig(vocab_size=len(self.vocab), codes=self.tokenizer.cfg.codes, posture_features=posture,
-                             **(net or {}))  # fmt: skip
+        cfg = TokenL2MConfig.from_options(vocab_size=len(self.vocab), codes=self.tokenizer.cfg.codes,
+                                          posture_features=posture, **(net or {}))  # fmt: skip
         self.model = TokenLanguageToMotion(cfg, count_lexicon(self.vocab) if cfg.count_input else None)
         self.token_noise, self.head_weight = token_noise, head_weight
         self.roundtrip_every, self.roundtrip_max = roundtrip_every_n_epochs, roundtrip_max_sentences
@@ -125,7 +132,7 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
         return self
 
     def parameter_report(self) -> dict[str, int]:
-        count = lambda m: sum(p.numel() for p in m.parameters())  # noqa: E731
+        count = parameter_count
         return {"encoder": count(self.model.encoder), "decoder": count(self.model.decoder),
                 "tokenizer (frozen)": count(self.tokenizer)}  # fmt: skip
 
@@ -135,7 +142,7 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
         tokens) of a batch, teacher-forced on the tokens of its recorded motions. The heads' loss is
         the posture's mean squared error (z units) plus that of the log count of codes (and, with
         the span input, that of the shares of the codes at rest before and after the action; with
-        the pace input, :func:`~m2l_l2m.models.l2m_tokens.pace_loss`)."""
+        the pace input, :func:`~m2l_l2m.models.phases.pace_loss`)."""
         target = self.tokenizer.encode(batch.motion[..., :-1], batch.motion_lengths.to(batch.motion.device))
         tokens, lengths = code_sequences(target.codes, target.counts)
         inputs = tokens[:, :-1]

@@ -10,17 +10,16 @@ from torchmetrics import MeanMetric
 from m2l_l2m.data.datasets import MotionLanguageBatch
 from m2l_l2m.errors import ConfigError
 from m2l_l2m.lit.base import SequenceModule
-from m2l_l2m.models.tokenizer import (
-    MotionTokenizer,
-    TokenizerConfig,
-    Tokens,
-    code_lengths,
-    perplexity,
-    reconstruction_loss,
-    root_gate_loss,
-    step_mask,
-    with_active_flag,
-)
+from m2l_l2m.models.masks import code_lengths, step_mask
+from m2l_l2m.models.parameters import parameter_count
+from m2l_l2m.models.quantizer import perplexity
+from m2l_l2m.models.retired import RETIRED_IN, drop_retired
+from m2l_l2m.models.tokenizer import MotionTokenizer, TokenizerConfig, Tokens, with_active_flag
+from m2l_l2m.models.tokenizer_losses import reconstruction_loss, root_gate_loss
+
+RETIRED_MODULE_OPTIONS = {"velocity_on": "all", "loss_beta": 1.0, "root_weight": 1.0, "root_beta": None}
+"""``model.*`` options measured without a gain (docs/models.md, "Retired options"), with the value at
+which each did nothing: what older checkpoints hold."""
 
 
 class TokenizerModule(SequenceModule):
@@ -29,11 +28,9 @@ class TokenizerModule(SequenceModule):
 
     :param net: sizes and codebook settings (:class:`TokenizerConfig`).
     :param velocity_weight: weight of the frame-difference loss beside the frames' smooth L1.
-    :param velocity_on: ``all`` features or the ``joints`` alone (not the root block) in that loss.
-    :param loss_beta: where both smooth-L1 terms turn from squared to absolute error (z units).
-    :param root_weight: weight of the root block's errors in both terms (the joints' are 1).
-    :param root_beta: the root block's own ``loss_beta`` (None: the same as the joints').
     :param root_gate_weight: weight of the root gate's cross entropy (with ``net.root_gate``).
+    :param retired: options of older checkpoints (:data:`RETIRED_MODULE_OPTIONS`), accepted at the
+        value at which they did nothing.
     """
 
     task = "tokenizer"
@@ -44,58 +41,33 @@ class TokenizerModule(SequenceModule):
         net: dict[str, Any] | None = None,
         optim: dict[str, Any] | None = None,
         velocity_weight: float = 0.5,
-        velocity_on: str = "all",
-        loss_beta: float = 1.0,
-        root_weight: float = 1.0,
-        root_beta: float | None = None,
         root_gate_weight: float = 0.1,
+        **retired: Any,
     ) -> None:
         super().__init__()
+        unknown = sorted(set(retired) - set(RETIRED_MODULE_OPTIONS))
+        if unknown:
+            raise TypeError(f"unknown tokenizer option(s): {', '.join(unknown)}")
+        drop_retired(retired, RETIRED_MODULE_OPTIONS, "model.", RETIRED_IN)
         if velocity_weight < 0:
             raise ConfigError(f"model.velocity_weight must be >= 0, got {velocity_weight}")
-        if loss_beta <= 0:
-            raise ConfigError(f"model.loss_beta must be > 0, got {loss_beta}")
-        if root_weight < 0:
-            raise ConfigError(f"model.root_weight must be >= 0, got {root_weight}")
-        if root_beta is not None and root_beta <= 0:
-            raise ConfigError(f"model.root_beta must be > 0 (or null: loss_beta), got {root_beta}")
         if root_gate_weight < 0:
             raise ConfigError(f"model.root_gate_weight must be >= 0, got {root_gate_weight}")
-        if velocity_on not in ("all", "joints"):
-            raise ConfigError(f"model.velocity_on must be all or joints, got {velocity_on!r}")
         self.save_hyperparameters()
         self._init_common(data_state, optim)
-        self.model = MotionTokenizer(TokenizerConfig(**dict(net or {}, motion_features=self.layout.width,
-                                                            root_columns=len(self.layout.root))))  # fmt: skip
+        sizes = dict(net or {}, motion_features=self.layout.width, root_columns=len(self.layout.root))
+        self.model = MotionTokenizer(TokenizerConfig.from_options(**sizes))
         self.root_gate_weight = root_gate_weight
         self.velocity_weight = velocity_weight
-        self.velocity_features = len(self.layout.joints) if velocity_on == "joints" else None
-        joints = len(self.layout.joints)  # the root block follows, where the layout has one
-        weights = torch.ones(self.layout.width)
-        weights[joints:] = root_weight
-        self.register_buffer("feature_weights", weights, persistent=False)
-        self.loss_beta = loss_beta
-        betas = None  # one beta per feature only where the root block has its own (a buffer: it moves with the module)
-        if root_beta is not None and root_beta != loss_beta and self.layout.has_root:
-            betas = torch.full((self.layout.width,), float(loss_beta))
-            betas[joints:] = root_beta
-        self.register_buffer("feature_betas", betas, persistent=False)
         self.val_frame_loss, self.val_velocity_loss = MeanMetric(), MeanMetric()
         self._val_codes: list[torch.Tensor] = []
-
-    @property
-    def smooth_l1_beta(self) -> float | torch.Tensor:
-        """``loss_beta``, or [F] betas where the root block has its own (``root_beta``)."""
-        return self.loss_beta if self.feature_betas is None else self.feature_betas
 
     def _losses(self, batch: MotionLanguageBatch) -> tuple[torch.Tensor, ...]:
         """(frame loss, velocity loss, commitment loss, root gate loss (0 without a gate), codes
         [B, N]) of a batch."""
         frames, lengths = batch.motion[..., :-1], batch.motion_lengths.to(batch.motion.device)
         rebuilt, quantized, root_moving = self.model(frames, lengths)
-        frame_loss, velocity_loss = reconstruction_loss(rebuilt, frames, lengths, self.velocity_weight,
-                                                        self.velocity_features, self.smooth_l1_beta,
-                                                        self.feature_weights)  # fmt: skip
+        frame_loss, velocity_loss = reconstruction_loss(rebuilt, frames, lengths, self.velocity_weight)
         gate_loss = frame_loss.new_zeros(()) if root_moving is None else \
             root_gate_loss(root_moving, frames, lengths, self.model.cfg.root_columns)  # fmt: skip
         return frame_loss, velocity_loss, quantized.commitment, gate_loss, quantized.codes
@@ -148,6 +120,6 @@ class TokenizerModule(SequenceModule):
         return with_active_flag(self.model.decode(tokens), tokens.counts * self.model.cfg.stride)
 
     def parameter_report(self) -> dict[str, int]:
-        count = lambda m: sum(p.numel() for p in m.parameters())  # noqa: E731
+        count = parameter_count
         return {"encoder": count(self.model.encoder), "decoder": count(self.model.decoder),
                 "codebook": self.model.codebook.embedding.numel()}  # fmt: skip

@@ -96,7 +96,7 @@ def rank_spread(
         return float(d[np.triu_indices(len(group), 1)].mean())
 
     ranks = [v for motions in ranked_motions if (v := mean_pairwise(motions)) is not None]
-    by_kind = [mean_pairwise([m for m, k in zip(recorded, recorded_kinds) if k == kind]) for kind in set(kinds)]
+    by_kind = [mean_pairwise([m for m, k in zip(recorded, recorded_kinds) if k == kind]) for kind in sorted(set(kinds))]
     same_kind = [v for v in by_kind if v is not None]
     a = float(np.mean(ranks)) if ranks else float("nan")
     b = float(np.mean(same_kind)) if same_kind else float("nan")

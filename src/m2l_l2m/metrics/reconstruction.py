@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from m2l_l2m.analysis.skeleton import forward_kinematics
+from m2l_l2m.data.kinematics import forward_kinematics
 from m2l_l2m.data.motion import NormStats
 from m2l_l2m.data.root import MotionLayout, integrate_root
 

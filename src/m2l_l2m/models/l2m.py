@@ -12,15 +12,18 @@ from m2l_l2m.errors import ConfigError
 from m2l_l2m.models.attention import length_mask
 from m2l_l2m.models.gru import LayerNormBiGRU, LayerNormGRUCell
 from m2l_l2m.models.mdn import MixtureDensityHead, MixtureParams
-from m2l_l2m.models.steps import progress_features
+from m2l_l2m.models.parameters import parameter_count
+from m2l_l2m.models.phases import progress_features
+from m2l_l2m.models.retired import drop_retired
 
 RETIRED_OPTIONS = {
     "prenet": [], "prenet_dropout": 0.0, "prenet_dropout_at_inference": True, "input_noise": 0.0,
     "attention": False, "attention_kind": "luong", "compile": False, "latent_size": 0, "latent_units": 64,
     "context_to_head": False,
 }  # fmt: skip
-"""``model.net`` options measured without a gain and retired on 2026-12-17 (the last commit that had
-them: f6cd456; docs/experiments.md keeps their rows), with the value at which each did nothing."""
+"""``model.net`` options measured without a gain (docs/models.md, "Retired options"), with the value at
+which each did nothing: what older checkpoints hold."""
+RETIRED_IN = "f6cd456"  # the last commit that has them
 
 
 @dataclass(frozen=True)
@@ -56,12 +59,8 @@ class L2MConfig:
 
         :raises ValueError: naming a retired option set to something else.
         """
-        for key in [k for k in net if k in RETIRED_OPTIONS]:
-            value = net.pop(key)
-            if value != RETIRED_OPTIONS[key] and not (key == "prenet" and not value):
-                raise ConfigError(f"model.net.{key}={value!r} was retired on 2026-12-17 (measured without a gain; "
-                                 "docs/experiments.md); the last commit that has it is f6cd456")  # fmt: skip
-        return cls(vocab_size=vocab_size, motion_features=motion_features, **net)
+        kept = drop_retired(net, RETIRED_OPTIONS, "model.net.", RETIRED_IN)
+        return cls(vocab_size=vocab_size, motion_features=motion_features, **kept)
 
     @property
     def context_size(self) -> int:
@@ -270,7 +269,7 @@ def parameter_report(model: LanguageToMotion) -> dict[str, int]:
     """Trainable parameters per component; ``embedding_and_head`` is the paper-comparable figure."""
 
     def count(module: nn.Module) -> int:
-        return sum(p.numel() for p in module.parameters() if p.requires_grad)
+        return parameter_count(module, trainable_only=True)
 
     report = {
         "embedding": count(model.encoder.embedding),

@@ -18,9 +18,15 @@ from m2l_l2m.errors import ConfigError
 from m2l_l2m.models.attention import ATTENTION_KINDS
 from m2l_l2m.models.l2m import L2MConfig, SentenceEncoder
 from m2l_l2m.models.m2l import DecodingState, M2LConfig, WordDecoder
+from m2l_l2m.models.phases import paced_counts
+from m2l_l2m.models.retired import RETIRED_IN, drop_retired
 
 CODE_OFFSET = 3
 """Token id of code 0: after PAD, SOS and EOS."""
+
+RETIRED_OPTIONS = {"heads_encoder": False, "pace_detached": False, "guidance_dropout": 0.0}
+"""``model.net`` options measured without a gain (docs/models.md, "Retired options"), with the value at
+which each did nothing: what older checkpoints hold."""
 
 
 @dataclass(frozen=True)
@@ -42,13 +48,10 @@ class TokenL2MConfig:
     posture_features: int = 0  # F of the tokenizer's posture (each motion's mean frame); 0: none
     posture_units: int = 256  # the hidden layer of the posture head and of the duration head
     duration_head: bool = True  # predict the motion's log token count from the sentence context
-    heads_encoder: bool = False  # the posture and duration heads read a sentence encoder of their own
     progress_input: bool = False  # the decoder reads how far it is into the motion's codes (needs duration_head)
     count_input: bool = False  # ... and the phase of the count the sentence names (needs progress_input)
     span_input: bool = False  # ... that phase over the action alone, a head predicting its span (needs count_input)
     pace_input: bool = False  # ... where no count is named, the motion's own period's cycles (needs span_input)
-    pace_detached: bool = False  # the pace head's error stays out of the sentence encoder
-    guidance_dropout: float = 0.0  # share of training sentences the decoder reads as a learned null context (guidance)
 
     def __post_init__(self) -> None:
         if self.attention_kind not in ATTENTION_KINDS:
@@ -65,11 +68,6 @@ class TokenL2MConfig:
             raise ConfigError("model.net.span_input needs model.net.count_input (it places the count's phase)")
         if self.pace_input and not self.span_input:
             raise ConfigError("model.net.pace_input needs model.net.span_input (its cycles fill the action's span)")
-        if not (isinstance(self.guidance_dropout, (int, float)) and 0.0 <= self.guidance_dropout < 1.0):
-            raise ConfigError(f"model.net.guidance_dropout must be in [0, 1), got {self.guidance_dropout!r}")
-        if self.guidance_dropout > 0 and self.attention:
-            raise ConfigError("model.net.guidance_dropout: not with model.net.attention (the words' memory has no "
-                              "null form)")  # fmt: skip
 
     @property
     def token_vocab_size(self) -> int:
@@ -93,38 +91,11 @@ class TokenL2MConfig:
     def to_dict(self) -> dict:
         return asdict(self)
 
-
-def rest_shares(spans: torch.Tensor, counts: torch.Tensor) -> torch.Tensor:
-    """Action spans [B, 2] (start, end, in codes) of motions of ``counts`` [B] codes -> the shares of
-    the codes before the action and after it [B, 2], what the rest head predicts."""
-    total = counts.clamp(min=1).to(spans)
-    return torch.stack([spans[:, 0], total - spans[:, 1]], dim=-1) / total[:, None]
-
-
-def spans_from_rests(rests: torch.Tensor, totals: torch.Tensor) -> torch.Tensor:
-    """The inverse of :func:`rest_shares` for lengths ``totals`` [B] (float): spans [B, 2]."""
-    totals = totals.to(rests)
-    return torch.stack([rests[:, 0] * totals, (1 - rests[:, 1]) * totals], dim=-1)
-
-
-def cycles_from_pace(pace: torch.Tensor, spans: torch.Tensor) -> torch.Tensor:
-    """The pace head's outputs [B, 2] (the logit that the motion has a cycle, its log period in
-    codes) -> the cycles that fill the action ``spans`` [B, 2] (codes): [B], 0 where the head
-    judges the motion to have no cycle (probability 0.5 or less)."""
-    periodic = pace[:, 0] > 0
-    cycles = (spans[:, 1] - spans[:, 0]).to(pace) / pace[:, 1].exp()
-    return torch.where(periodic, cycles, torch.zeros_like(cycles))
-
-
-def pace_loss(pace: torch.Tensor, cycle_codes: torch.Tensor) -> torch.Tensor:
-    """The pace head's error: binary cross entropy of its logit against whether the recording has a
-    cycle (``cycle_codes`` [B] > 0: its period in codes, :func:`~m2l_l2m.models.steps.motion_period`
-    over the stride), plus the squared error of its log period on the motions that have one (a
-    masked mean: no host sync; 0 where none has one)."""
-    periodic = (cycle_codes > 0).to(pace)
-    loss = nn.functional.binary_cross_entropy_with_logits(pace[:, 0], periodic)
-    log_period = torch.where(cycle_codes > 0, cycle_codes.to(pace), torch.ones_like(pace[:, 1])).log()
-    return loss + (((pace[:, 1] - log_period) ** 2) * periodic).sum() / periodic.sum().clamp(min=1)
+    @classmethod
+    def from_options(cls, **net: object) -> TokenL2MConfig:
+        """From ``model.net`` (or a checkpoint's): retired options dropped where they hold their
+        neutral value, refused otherwise."""
+        return cls(**drop_retired(net, RETIRED_OPTIONS, "model.net.", RETIRED_IN))
 
 
 def code_sequences(codes: torch.Tensor, lengths: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -200,15 +171,10 @@ class TokenLanguageToMotion(nn.Module):
         self.encoder = SentenceEncoder(cfg.sentence_config())
         self.decoder = WordDecoder(cfg.decoder_config())
         context = 2 * cfg.encoder_units
-        # its own encoder keeps the heads' errors out of the encoder that the token decoder reads
-        self.heads_encoder = SentenceEncoder(cfg.sentence_config()) if cfg.heads_encoder else None
         self.posture = _head(context, cfg.posture_units, cfg.posture_features) if cfg.posture_features else None
         self.duration = _head(context, cfg.posture_units, 1) if cfg.duration_head else None
         self.rests = _head(context, cfg.posture_units, 2) if cfg.span_input else None
         self.pace = _head(context, cfg.posture_units, 2) if cfg.pace_input else None
-        # classifier-free guidance (Ho and Salimans 2022, as T2M-GPT and MoMask): the context the
-        # decoder reads in place of a dropped sentence's, and in the guided search's second pass
-        self.null_context = nn.Parameter(torch.zeros(context)) if cfg.guidance_dropout > 0 else None
 
     def forward(
         self, words: torch.Tensor, word_lengths: torch.Tensor, tokens_in: torch.Tensor,
@@ -217,60 +183,30 @@ class TokenLanguageToMotion(nn.Module):
         """Teacher-forced outputs for ``tokens_in`` [B, L] (SOS t_1 ... t_{L-1}) of motions of
         ``counts`` [B] codes (needed with the progress input) whose action spans the codes ``spans``
         [B, 2] (start, end; needed with the span input) and holds ``cycles`` [B] of their own period
-        (0: none; :func:`~m2l_l2m.models.steps.action_cycles`, needed with the pace input)."""
+        (0: none; :func:`~m2l_l2m.models.phases.action_cycles`, needed with the pace input)."""
         named = self.named_counts(words) if self.cfg.count_input else None
         if self.cfg.pace_input:
             if cycles is None:
                 raise ValueError("a token model with the pace input needs each motion's cycles")
-            named = self.paced_counts(named, cycles)
+            named = paced_counts(named, cycles)
         memory = None
         if self.decoder.attention is None:
             context = self.encoder(words, word_lengths)
         else:
             context, values, mask = self.encoder.encode(words, word_lengths)
             memory = self.decoder.memory(values, mask)
-        logits = self.decoder(tokens_in, self.dropped_context(context), memory=memory, totals=counts, counts=named,
-                              spans=spans)[0]  # fmt: skip
-        return TokenOutputs(logits, *self.predict(self.heads_context(words, word_lengths, context)))
-
-    def dropped_context(self, context: torch.Tensor) -> torch.Tensor:
-        """The contexts [B, C] the decoder reads in training: each sentence's, or for a share
-        ``cfg.guidance_dropout`` of them the learned null context (the heads always read the
-        sentence). Unchanged in eval mode and without guidance dropout (no random draw then)."""
-        if self.null_context is None or not self.training:
-            return context
-        dropped = torch.rand(context.shape[0], device=context.device) < self.cfg.guidance_dropout
-        return torch.where(dropped[:, None], self.null_context.expand_as(context), context)
-
-    def unconditional_state(self, rows: int) -> DecodingState:
-        """The search's state of ``rows`` rows that read the null context (no sentence), for
-        guidance; with the progress inputs it still needs ``decoder.with_totals``.
-
-        :raises ConfigError: for a model trained without guidance dropout.
-        """
-        if self.null_context is None:
-            raise ConfigError("generation.guidance needs a token model trained with model.net.guidance_dropout > 0")
-        return self.decoder.start(self.null_context.expand(rows, -1))
-
-    @staticmethod
-    def paced_counts(named: torch.Tensor, cycles: torch.Tensor) -> torch.Tensor:
-        """The count the phase input runs by [B]: the sentence's ``named`` count [B], else the
-        motion's own ``cycles`` [B] over the action (0: no cycle)."""
-        return torch.where(named > 0, named, cycles.to(named))
-
-    def heads_context(self, words: torch.Tensor, word_lengths: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
-        """What the heads read [B, C]: the decoder's sentence context [B, C], or their own encoder's."""
-        return context if self.heads_encoder is None else self.heads_encoder(words, word_lengths)
+        logits = self.decoder(tokens_in, context, memory=memory, totals=counts, counts=named, spans=spans)[0]
+        return TokenOutputs(logits, *self.predict(context))
 
     def predict(self, context: torch.Tensor) -> tuple[torch.Tensor | None, ...]:
-        """From the heads' sentence contexts [B, C] (:meth:`heads_context`): the motion's mean frame
+        """From the sentence contexts [B, C]: the motion's mean frame
         [B, F], its log token count [B], the shares of its codes at rest before and after the
         action [B, 2] (in (0, 1)) and the pace [B, 2] (:func:`cycles_from_pace`; each None without
         its head)."""
         posture = None if self.posture is None else self.posture(context)
         log_count = None if self.duration is None else self.duration(context)[:, 0]
         rests = None if self.rests is None else torch.sigmoid(self.rests(context))
-        pace = None if self.pace is None else self.pace(context.detach() if self.cfg.pace_detached else context)
+        pace = None if self.pace is None else self.pace(context)
         return posture, log_count, rests, pace
 
     def initial_state(self, words: torch.Tensor, word_lengths: torch.Tensor) -> tuple[DecodingState, torch.Tensor]:
@@ -282,7 +218,7 @@ class TokenLanguageToMotion(nn.Module):
         else:
             context, values, mask = self.encoder.encode(words, word_lengths)
             state = self.decoder.start(context, self.decoder.memory(values, mask))
-        return state, self.heads_context(words, word_lengths, context)
+        return state, context
 
     def named_counts(self, words: torch.Tensor) -> torch.Tensor:
         """The count each sentence [B, L] (word ids) names, as :func:`~m2l_l2m.data.text.named_count`

@@ -14,7 +14,8 @@ from torch import nn
 from m2l_l2m.errors import ConfigError
 from m2l_l2m.models.attention import ATTENTION_KINDS, Attention, Memory, length_mask
 from m2l_l2m.models.bigru import bidirectional_gru
-from m2l_l2m.models.steps import count_phase_features, progress_features
+from m2l_l2m.models.parameters import parameter_count
+from m2l_l2m.models.phases import COUNT_FEATURES, PROGRESS_FEATURES, phase_inputs
 
 
 @dataclass(frozen=True)
@@ -57,12 +58,6 @@ class M2LConfig:
         return asdict(self)
 
 
-PROGRESS_FEATURES = 2
-"""Inputs the progress adds to a decoder step (:func:`~m2l_l2m.models.steps.progress_features`)."""
-COUNT_FEATURES = 3
-"""Inputs the named count adds (:func:`~m2l_l2m.models.steps.count_phase_features`)."""
-
-
 class MotionEncoder(nn.Module):
     """Stacked bidirectional GRU; forward and backward outputs are concatenated between layers."""
 
@@ -98,11 +93,11 @@ class WordDecoder(nn.Module):
     all layers' outputs.
 
     With ``progress_input`` each step also reads how far it is into a sequence of known length N
-    (:func:`~m2l_l2m.models.steps.progress_features` of t tokens emitted: t / N, (N - t) / N), as
+    (:func:`~m2l_l2m.models.phases.progress_features` of t tokens emitted: t / N, (N - t) / N), as
     the mixture-density decoder's progress input: the token model's N is the number of codes, the
     recording's in training, the duration head's prediction in generation. With ``count_input`` it
     also reads the phase of the count its sentence names, spread over N
-    (:func:`~m2l_l2m.models.steps.count_phase_features`).
+    (:func:`~m2l_l2m.models.phases.count_phase_features`).
     """
 
     def __init__(self, cfg: M2LConfig) -> None:
@@ -146,7 +141,7 @@ class WordDecoder(nn.Module):
             input; input i has emitted i tokens).
         :param counts: [B] each sentence's named count, 0 where none (needed with the count input).
         :param spans: [B, 2] the steps where each sequence's action starts and ends (needed with the
-            span input; :func:`~m2l_l2m.models.steps.action_span`).
+            span input; :func:`~m2l_l2m.models.phases.action_span`).
         :return: (logits [B, L, V], new state [layers, B, units]).
         """
         outputs, states = self._layers(words, context, state, totals, counts, spans)
@@ -173,7 +168,7 @@ class WordDecoder(nn.Module):
             emitted = torch.arange(steps, device=words.device, dtype=context.dtype)[None, :].expand(b, steps)
             per_step = lambda t: None if t is None else t.to(context)[:, None].expand(b, steps)  # noqa: E731
             span = None if spans is None else spans.to(context)[:, None, :].expand(b, steps, 2)
-            parts.append(self._extras(emitted, per_step(totals), per_step(counts), span))
+            parts.append(phase_inputs(self.cfg, emitted, per_step(totals), per_step(counts), span))
         step_input = torch.cat(parts, dim=-1)
         outputs, states, below = [], [], None
         for i, layer in enumerate(self.layers):
@@ -214,20 +209,6 @@ class WordDecoder(nn.Module):
         spans = None if spans is None else spans.to(state.hidden)
         return state._replace(elapsed=torch.zeros_like(totals), total=totals, counts=counts, span=spans)
 
-    def _extras(
-        self, elapsed: torch.Tensor, total: torch.Tensor, counts: torch.Tensor | None, span: torch.Tensor | None
-    ) -> torch.Tensor:
-        """The step's inputs beside token and context, [..., step_extras], from [...] tensors (``span``
-        [..., 2])."""
-        extras = [progress_features(elapsed, total)] if self.cfg.progress_input else []
-        if self.cfg.count_input:
-            if counts is None:
-                raise ValueError("a decoder with the count input needs each sentence's named count (counts)")
-            if self.cfg.span_input and span is None:
-                raise ValueError("a decoder with the span input needs each sequence's action span (spans)")
-            extras.append(count_phase_features(elapsed, total, counts, span if self.cfg.span_input else None))
-        return torch.cat(extras, dim=-1)
-
     def step(self, tokens: torch.Tensor, state: DecodingState) -> tuple[torch.Tensor, DecodingState]:
         """One step of the search (no dropout): log-probabilities [N, V] of the token after ``tokens`` [N]."""
         hidden, context_proj, token_proj, memory = state[:4]
@@ -237,7 +218,7 @@ class WordDecoder(nn.Module):
         if extra:
             if state.total is None:
                 raise ValueError("a decoder with the progress input needs its state's totals (with_totals)")
-            extras = self._extras(state.elapsed, state.total, state.counts, state.span)
+            extras = phase_inputs(self.cfg, state.elapsed, state.total, state.counts, state.span)
         new_hidden, below = [], None
         for i, layer in enumerate(self.layers):
             gi = token_proj[i].index_select(0, tokens) + context_proj[i]
@@ -364,7 +345,7 @@ def parameter_report(model: MotionToLanguage) -> dict[str, int]:
     """
 
     def count(module: nn.Module) -> int:
-        return sum(p.numel() for p in module.parameters() if p.requires_grad)
+        return parameter_count(module, trainable_only=True)
 
     cfg = model.cfg
     extra_bias = 3 * (2 * cfg.encoder_layers * cfg.encoder_units + cfg.decoder_layers * cfg.decoder_units)

@@ -149,8 +149,9 @@ def _inputs(ckpt: str | None, motions: str | None, limit: int, batch: int, steps
     torch.manual_seed(seed)
     if ckpt is None:
         return MotionToLanguage(M2LConfig(vocab_size=vocab_size)).eval(), list(torch.randn(batch, steps, 44))
-    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.checkpoints import resolve_checkpoint_path
     from m2l_l2m.data.inputs import checkpoint_model_input, iter_motion_inputs
+    from m2l_l2m.lit.loading import load_module
 
     if motions is None:
         raise UsageError("--ckpt needs --motions: an MMM file, or a KIT-ML release folder or zip")

@@ -99,9 +99,10 @@ def _inputs(ckpt: str | None, batch: int, vocab_size: int):  # noqa: ANN202
         with torch.no_grad():
             model.decoder.head.linear.bias[-1] = 30.0  # always active: every motion is `steps` long
         return model, torch.randint(4, vocab_size, (batch, 8)), torch.full((batch,), 8)
-    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.checkpoints import resolve_checkpoint_path
     from m2l_l2m.data.motion import pad_words
     from m2l_l2m.data.text import tokenize
+    from m2l_l2m.lit.loading import load_module
 
     module = load_module(resolve_checkpoint_path(ckpt), "l2m")
     sentences = [BENCH_SENTENCES[i % len(BENCH_SENTENCES)] for i in range(batch)]

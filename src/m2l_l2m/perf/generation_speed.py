@@ -1,20 +1,18 @@
 """Seconds to generate W ranked motions for a batch of test sentences, for any language-to-motion
 checkpoints (the mixture-density model and the token model alike), in the same process:
-
-    python -m m2l_l2m.perf.generation_speed RUN [RUN ...] [--sentences 64] [--repeats 3]
-"""
+``m2l bench speed RUN [RUN ...] [--sentences 64] [--repeats 3]``."""
 
 from __future__ import annotations
 
-import argparse
 import time
 
 
 def generation_speed(path: str, sentences: int = 64, repeats: int = 3) -> dict[str, float | int | str]:
     """Best-of-``repeats`` seconds for one batch of ``sentences`` test sentences of the checkpoint's
     own corpus, after a warm-up; ``motions_per_s`` counts every rank."""
-    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
+    from m2l_l2m.checkpoints import resolve_checkpoint_path
     from m2l_l2m.evaluation.common import datamodule_for
+    from m2l_l2m.lit.loading import load_module
 
     module = load_module(resolve_checkpoint_path(path), "l2m")
     dm = datamodule_for(module.hparams.data_state["data_config"], {}, sentences)
@@ -27,19 +25,3 @@ def generation_speed(path: str, sentences: int = 64, repeats: int = 3) -> dict[s
         times.append(time.perf_counter() - start)
     best, n, width = min(times), batch.words.shape[0], result.frames.shape[1]
     return {"model": module.task, "sentences": n, "width": width, "seconds": best, "motions_per_s": n * width / best}
-
-
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("runs", nargs="+", help="language-to-motion checkpoints or run folders")
-    parser.add_argument("--sentences", type=int, default=64)
-    parser.add_argument("--repeats", type=int, default=3)
-    args = parser.parse_args()
-    for run in args.runs:
-        r = generation_speed(run, args.sentences, args.repeats)
-        print(f"{r['model']}: {r['seconds']:.2f} s for {r['sentences']} sentences x {r['width']} motions = "
-              f"{r['motions_per_s']:.1f} motions/s (best of {args.repeats})")  # fmt: skip
-
-
-if __name__ == "__main__":
-    main()

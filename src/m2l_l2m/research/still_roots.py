@@ -2,7 +2,7 @@
 kind the share of rank-1 motions whose root block never leaves its mean, beside the recordings'
 share, and how much the joints and the root move, generated against recorded.
 
-    python -m m2l_l2m.analysis.still_roots <l2m_tokens run> [split]
+    python -m m2l_l2m.research.still_roots <l2m_tokens run> [split]
 
 A still root is :func:`~m2l_l2m.models.tokenizer.root_moves`'s (the test the tokenizer's root gate
 is trained on); the movement is the mean |frame difference| over the joint angles and over the root
@@ -73,13 +73,11 @@ def still_table(generated: Iterable[tuple[str, dict[str, Any]]], recorded: Itera
 def still_roots(tokens_run: str, split: str = "test") -> dict[str, Any]:
     """``{"split", "rows": still_table(...)}`` for the rank-1 motions of a token run's sentences
     (generated) and the split's recorded motions."""
-    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
-    from m2l_l2m.evaluation.common import datamodule_for
+    from m2l_l2m.research.runs import load_generator
 
-    module = load_module(resolve_checkpoint_path(tokens_run), "l2m").eval()
+    module, dm = load_generator(tokens_run)
     if not module.layout.has_root:
         raise ValueError(f"{tokens_run} writes no root block (data.root_features=false): no root to hold still")
-    dm = datamodule_for(module.hparams.data_state["data_config"], {}, 64)
     kind_of = {m: meta["synthetic"]["kind"] for m, meta in zip(dm.corpus.motion_ids, dm.corpus.meta)}
     joints = len(module.layout.joints)
     generated, recorded = [], []
@@ -94,11 +92,12 @@ def still_roots(tokens_run: str, split: str = "test") -> dict[str, Any]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
-    if len(args) not in (1, 2):
-        print("usage: python -m m2l_l2m.analysis.still_roots TOKENS_RUN [SPLIT]", file=sys.stderr)
+    from m2l_l2m.research.runs import parse_arguments
+
+    args = parse_arguments(argv, "python -m m2l_l2m.research.still_roots TOKENS_RUN [SPLIT]", (1, 2))
+    if args is None:
         return 2
-    result = still_roots(*args)
+    result = still_roots(*args.positional)
     print(f"{result['split']}: rank-1 motions of its sentences against its recorded motions")
     print("| kind | generated | recorded | still root, generated | recorded | joints' movement, generated / recorded "
           "| root's |\n|---|---:|---:|---:|---:|---:|---:|")  # fmt: skip

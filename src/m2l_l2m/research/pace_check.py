@@ -1,10 +1,10 @@
 """Does the token model move at the pace its sentence asks for? The period of each rank-1 motion's
 cycle against its recording's, per kind and per speed word the sentence names.
 
-    python -m m2l_l2m.analysis.pace_check <l2m_tokens run> [split] [--pace-scale F] [KEY=VALUE ...]
+    python -m m2l_l2m.research.pace_check <l2m_tokens run> [split] [--pace-scale F] [KEY=VALUE ...]
 
-Periods come from :func:`~m2l_l2m.models.steps.motion_period` over the action
-(:func:`~m2l_l2m.models.steps.action_span`): the same measure on both sides. A model that ignores
+Periods come from :func:`~m2l_l2m.models.phases.motion_period` over the action
+(:func:`~m2l_l2m.models.phases.action_span`): the same measure on both sides. A model that ignores
 "slowly" writes the same period for slow, unnamed and fast sentences while the recordings' differ;
 the mean |velocity| per kind (``m2l-eval``) then misses for the kinds whose test sentences lean
 to one speed. With the pace input the pace head's own period (what the search paces an unnamed
@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from m2l_l2m.analysis.motion_stats import RATE_HZ
+from m2l_l2m.metrics.motion_stats import RATE_HZ
 
 NO_WORD = "-"
 """The speed of a sentence that names none."""
@@ -74,7 +74,7 @@ def _against(group: list[dict[str, Any]], key: str, rec: np.ndarray) -> dict[str
 
 def periods(frames: torch.Tensor, lengths: torch.Tensor) -> list[float]:
     """Each motion's period in seconds (0: none) over its action: frames [B, T, F] (no flag)."""
-    from m2l_l2m.models.steps import action_span, motion_period
+    from m2l_l2m.models.phases import action_span, motion_period
 
     lengths = lengths.to(frames.device)
     return [float(p) / RATE_HZ for p in motion_period(frames, lengths, action_span(frames, lengths))]
@@ -118,8 +118,9 @@ def pace_check(tokens_run: str, split: str = "test", pace_scale: float = 1.0,
     """``{"split", "pace_scale", "generation", "rows": pace_table(...), "all_kinds": the same over
     all kinds, per speed word}`` for the rank-1 motions of a token run's sentences, with the pace
     head's periods times ``pace_scale`` and the ``generation`` overrides (None: the run's own)."""
-    from m2l_l2m.analysis.token_oracles import _variants, load_synthetic_run
     from m2l_l2m.data.synthetic import attributes
+    from m2l_l2m.research.runs import load_synthetic_run
+    from m2l_l2m.research.token_oracles import _variants
 
     module, dm, _ = load_synthetic_run(tokens_run)
     if generation:
@@ -143,35 +144,16 @@ def pace_check(tokens_run: str, split: str = "test", pace_scale: float = 1.0,
             "all_kinds": pace_table({**r, "kind": ALL_KINDS} for r in records)}  # fmt: skip
 
 
-def _parse(args: list[str]) -> tuple[list[str], float, dict[str, Any]] | None:
-    """(positional arguments, pace scale, generation overrides) of the command line; None: bad."""
-    positional, scale, generation = [], 1.0, {}
-    rest = iter(args)
-    for arg in rest:
-        if arg == "--pace-scale":
-            try:
-                scale = float(next(rest))
-            except (StopIteration, ValueError):
-                return None
-        elif "=" in arg:
-            key, value = arg.split("=", 1)
-            try:
-                generation[key] = json.loads(value)  # numbers, true/false, null
-            except json.JSONDecodeError:
-                generation[key] = value  # a word: strategy=beam
-        else:
-            positional.append(arg)
-    return (positional, scale, generation) if len(positional) in (1, 2) and scale > 0 else None
-
-
 def main(argv: list[str] | None = None) -> int:
-    parsed = _parse(sys.argv[1:] if argv is None else argv)
-    if parsed is None:
-        print("usage: python -m m2l_l2m.analysis.pace_check TOKENS_RUN [SPLIT] [--pace-scale F] [KEY=VALUE ...]",
-              file=sys.stderr)  # fmt: skip
+    from m2l_l2m.research.runs import parse_arguments
+
+    usage = "python -m m2l_l2m.research.pace_check TOKENS_RUN [SPLIT] [--pace-scale F] [KEY=VALUE ...]"
+    args = parse_arguments(argv, usage, (1, 2), options={"--pace-scale": (float, 1.0)}, settings=True)
+    if args is None or args.options["pace_scale"] <= 0:
+        if args is not None:
+            print("the pace scale must be > 0", file=sys.stderr)
         return 2
-    positional, scale, generation = parsed
-    result = pace_check(*positional, pace_scale=scale, generation=generation)
+    result = pace_check(*args.positional, pace_scale=args.options["pace_scale"], generation=args.settings)
     print(json.dumps(result, indent=1))
     print(f"{'kind':>10} {'speed':>6} {'count':>6} {'n':>4}  period generated / recorded (s)  ratio"
           "  cyclic gen / rec  pace head (s)  ratio")  # fmt: skip

@@ -3,11 +3,9 @@ much their decoded joints move."""
 
 from collections import Counter
 
-import pytest
 import torch
 
-from m2l_l2m.analysis.code_repeats import (
-    _setting,
+from m2l_l2m.research.code_repeats import (
     code_counts,
     code_pairs,
     code_repeats,
@@ -56,14 +54,6 @@ def test_repeat_table_sets_each_kind_against_its_recordings():
     assert (walk["n_generated"], walk["n_recorded"]) == (2, 1)
     assert wave["n_generated"] == 0 and wave["repeats_generated"] is None
     assert wave["movement_ratio"] is None and wave["rebuilt_ratio"] is None  # its recordings do not move
-
-
-def test_generation_settings_parse_to_numbers_or_text():
-    assert _setting("repeat_penalty=2") == ("repeat_penalty", 2)
-    assert _setting("top_p=0.8") == ("top_p", 0.8)
-    assert _setting("strategy=beam") == ("strategy", "beam")
-    with pytest.raises(ValueError, match="KEY=VALUE"):
-        _setting("beam")
 
 
 def test_code_repeats_on_a_token_run(tokens_run):

@@ -8,7 +8,7 @@ has to blend), how much of its codes' distribution the training recordings of it
 (a kind written with codes its training recordings seldom use), and the joints' movement of the
 decoded motions against the recordings' (the tokenizer's reconstructions' beside it: the ceiling).
 
-    python -m m2l_l2m.analysis.code_repeats <l2m_tokens run> [split] [--by-speed] [KEY=VALUE ...]
+    python -m m2l_l2m.research.code_repeats <l2m_tokens run> [split] [--by-speed] [KEY=VALUE ...]
 
 ``--by-speed`` groups by kind and by the speed of the recording (``walk fast``) instead of by
 kind: the sentence of a generated motion names that speed or none.
@@ -29,7 +29,8 @@ from typing import Any
 import numpy as np
 import torch
 
-from m2l_l2m.analysis.still_roots import pair_by_kind
+from m2l_l2m.research.runs import load_generator, parse_arguments
+from m2l_l2m.research.still_roots import pair_by_kind
 
 Pairs = set[tuple[int, int]]
 
@@ -107,15 +108,12 @@ def code_repeats(tokens_run: str, split: str = "test", by_speed: bool = False, *
     grouped by kind (``by_speed``: by kind and speed, ``"walk fast"``); each row also holds
     ``overlap_generated`` / ``overlap_recorded``: :func:`histogram_overlap` of the group's pooled
     codes with those of the group's training recordings."""
-    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
     from m2l_l2m.decoding.token_generate import search_tokens
-    from m2l_l2m.evaluation.common import datamodule_for
     from m2l_l2m.models.l2m_tokens import tokens_to_codes
     from m2l_l2m.models.tokenizer import Tokens
 
-    module = load_module(resolve_checkpoint_path(tokens_run), "l2m").eval()
+    module, dm = load_generator(tokens_run)
     cfg = module.generation_config.replace(**generation)
-    dm = datamodule_for(module.hparams.data_state["data_config"], {}, 64)
     group_of = {m: _group(meta["synthetic"], by_speed) for m, meta in zip(dm.corpus.motion_ids, dm.corpus.meta)}
     joints, tokenizer = len(module.layout.joints), module.tokenizer
     stride = tokenizer.cfg.stride
@@ -162,27 +160,13 @@ def _pool(into: dict[str, Counter[int]], motion_ids: list[str], group_of: dict[s
         into[group_of[m]].update(code_counts(codes[i : i + 1], counts[i : i + 1]))
 
 
-def _setting(text: str) -> tuple[str, Any]:
-    key, sep, value = text.partition("=")
-    if not sep:
-        raise ValueError(f"a generation setting is KEY=VALUE, got {text!r}")
-    for kind in (int, float):
-        try:
-            return key, kind(value)
-        except ValueError:
-            pass
-    return key, value
-
-
 def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
-    by_speed = "--by-speed" in args
-    positional = [a for a in args if "=" not in a and a != "--by-speed"]
-    if len(positional) not in (1, 2):
-        print("usage: python -m m2l_l2m.analysis.code_repeats TOKENS_RUN [SPLIT] [--by-speed] [KEY=VALUE ...]",
-              file=sys.stderr)  # fmt: skip
+    args = parse_arguments(argv, "python -m m2l_l2m.research.code_repeats TOKENS_RUN [SPLIT] [--by-speed] "
+                           "[KEY=VALUE ...]", (1, 2), flags=("--by-speed",), settings=True)  # fmt: skip
+    if args is None:
         return 2
-    result = code_repeats(*positional, by_speed=by_speed, **dict(_setting(a) for a in args if "=" in a))
+    by_speed = "by_speed" in args.flags
+    result = code_repeats(*args.positional, by_speed=by_speed, **args.settings)
     print(
         f"{result['split']}: rank-1 code sequences of its sentences against its recorded motions' codes"
         + (f" ({', '.join(f'{k}={v}' for k, v in result['generation'].items())})" if result["generation"] else "")

@@ -2,7 +2,7 @@
 on every one of the W samples of each sentence that names a count, generated at the recording's
 own number of codes.
 
-    python -m m2l_l2m.analysis.count_samples <l2m_tokens run> [split] [strategy]
+    python -m m2l_l2m.research.count_samples <l2m_tokens run> [split] [strategy]
 
 If the W samples disagree, the decoder has no firm count (sampling noise); if they agree on a
 wrong one, it paces the sentence wrongly (a systematic error per sentence). ``split`` train tells
@@ -25,11 +25,11 @@ def count_samples(tokens_run: str, split: str = "test", strategy: str | None = N
     counter on the recording and on the W samples, best first) under ``sentences``, and the shares:
     ``rank1`` (rank 1 right), ``any`` (one of the W right), ``agree`` (all W read alike) and
     ``spread`` ({max - min of the W reads: sentences})."""
-    from m2l_l2m.analysis.token_oracles import load_synthetic_run
     from m2l_l2m.data.synthetic import attributes
     from m2l_l2m.decoding.token_generate import search_tokens
     from m2l_l2m.models.l2m_tokens import tokens_to_codes
     from m2l_l2m.models.tokenizer import Tokens
+    from m2l_l2m.research.runs import load_synthetic_run
 
     module, dm, counter = load_synthetic_run(tokens_run)
     cfg = module.generation_config if strategy is None else dataclasses.replace(module.generation_config,
@@ -70,11 +70,12 @@ def sample_shares(sentences: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
-    if not 1 <= len(args) <= 3:
-        print("usage: python -m m2l_l2m.analysis.count_samples TOKENS_RUN [SPLIT] [beam|sample]", file=sys.stderr)
+    from m2l_l2m.research.runs import parse_arguments
+
+    args = parse_arguments(argv, "python -m m2l_l2m.research.count_samples TOKENS_RUN [SPLIT] [beam|sample]", (1, 3))
+    if args is None:
         return 2
-    result = count_samples(*args)
+    result = count_samples(*args.positional)
     for s in result["sentences"]:
         print(f"{s['kind']:>10} named {s['named']} recording {s['recorded']} samples {s['samples']}  | {s['text']}")
     print(json.dumps({k: v for k, v in result.items() if k != "sentences"}))

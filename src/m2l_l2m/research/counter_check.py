@@ -1,7 +1,7 @@
 """How well the cycle counter reads recordings, whose true counts the generator knows: the ceiling of
 every count figure (``count_fidelity``, ``token_oracles``, ``count_samples``).
 
-    python -m m2l_l2m.analysis.counter_check <l2m or l2m_tokens run> [split ...]
+    python -m m2l_l2m.research.counter_check <l2m or l2m_tokens run> [split ...]
 
 The counter is fit on the run's recorded training motions, as ``m2l-eval`` fits it; then it reads
 each split's recorded motions that have a count. Synthetic corpus only.
@@ -11,16 +11,15 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import sys
 from typing import Any
 
 
 def counter_check(run: str, splits: tuple[str, ...] = ("train", "val", "test")) -> dict[str, Any]:
     """``{"rules": {kind: the counter's rule}, split: {"n", "right" (share), "kinds": {kind: [n,
     share]}}}`` for each split."""
-    from m2l_l2m.analysis.generation import recorded_motions
-    from m2l_l2m.analysis.token_oracles import load_synthetic_run
+    from m2l_l2m.evaluation.kind_judging import recorded_motions
     from m2l_l2m.evaluation.l2m import synthetic_counts
+    from m2l_l2m.research.runs import load_synthetic_run
 
     _, dm, counter = load_synthetic_run(run)
     out: dict[str, Any] = {"rules": {k: dataclasses.asdict(r) for k, r in counter.rules.items()}}
@@ -40,11 +39,13 @@ def counter_check(run: str, splits: tuple[str, ...] = ("train", "val", "test")) 
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
-    if not args:
-        print("usage: python -m m2l_l2m.analysis.counter_check RUN [SPLIT ...]", file=sys.stderr)
+    from m2l_l2m.research.runs import parse_arguments
+
+    args = parse_arguments(argv, "python -m m2l_l2m.research.counter_check RUN [SPLIT ...]", (1, 4))
+    if args is None:
         return 2
-    result = counter_check(args[0], tuple(args[1:]) or ("train", "val", "test"))
+    run, *splits = args.positional
+    result = counter_check(run, tuple(splits) or ("train", "val", "test"))
     print(json.dumps(result, indent=1))
     for split, r in result.items():
         if split != "rules":

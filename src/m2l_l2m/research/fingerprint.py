@@ -1,7 +1,7 @@
 """A seeded fingerprint of language-to-motion training and generation, to check that a refactor
 changes no figure: run it on two commits and compare the JSON files to the last digit.
 
-    python -m m2l_l2m.analysis.fingerprint outputs/fingerprint-new.json
+    python -m m2l_l2m.research.fingerprint outputs/fingerprint-new.json
 
 Each configuration (the paper's model, and ``experiment=synthetic_l2m``'s options at a small size)
 trains 4 batches of the ``tiny`` synthetic corpus with a fixed seed, deterministically, then
@@ -57,12 +57,13 @@ def fingerprint(data_root: str = "outputs/data") -> dict[str, dict]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
-    if len(args) != 1:
-        print("usage: python -m m2l_l2m.analysis.fingerprint OUT.json", file=sys.stderr)
+    from m2l_l2m.research.runs import parse_arguments
+
+    args = parse_arguments(argv, "python -m m2l_l2m.research.fingerprint OUT.json", (1, 1))
+    if args is None:
         return 2
     result = fingerprint()
-    Path(args[0]).write_text(json.dumps(result, indent=1))
+    Path(args.positional[0]).write_text(json.dumps(result, indent=1))
     for name, row in result.items():
         print(f"{name}: val/loss {row['val_loss']!r}, frames sum {row['frames_sum']!r}")
     return 0

@@ -3,7 +3,7 @@
 import pytest
 import torch
 
-from m2l_l2m.analysis.pace_check import _parse, pace_table, periods, scaled_pace
+from m2l_l2m.research.pace_check import pace_table, periods, scaled_pace
 
 
 def test_pace_table_groups_by_kind_and_speed_and_pairs_the_periods():
@@ -71,12 +71,3 @@ def test_scaled_pace_multiplies_the_pace_heads_period_inside_the_block_only():
     assert torch.allclose(model.predict(torch.zeros(1, 8))[3][0, 1].exp(), torch.tensor(4.0))
     with pytest.raises(ValueError, match="pace scale must be > 0"), scaled_pace(model, 0.0):
         pass
-
-
-def test_the_command_line_takes_a_pace_scale_and_generation_settings():
-    assert _parse(["run", "train", "--pace-scale", "0.67", "strategy=beam", "top_p=1.0", "repeat_penalty=0"]) == (
-        ["run", "train"], 0.67, {"strategy": "beam", "top_p": 1.0, "repeat_penalty": 0})  # fmt: skip
-    assert _parse(["run"]) == (["run"], 1.0, {})
-    for bad in ([], ["run", "--pace-scale"], ["run", "--pace-scale", "fast"], ["run", "--pace-scale", "-1"],
-                ["a", "b", "c"]):  # fmt: skip
-        assert _parse(bad) is None

@@ -6,7 +6,7 @@ recording went; for those the best a sentence-conditioned generator can do is th
 direction of the kind (among the training sentences that name none), which this reports as their
 ceiling, beside the score of the sentences that do name one.
 
-    python -m m2l_l2m.analysis.direction_sources <l2m run> [<its m2l-eval folder>] [split]
+    python -m m2l_l2m.research.direction_sources <l2m run> [<its m2l-eval folder>] [split]
 
 The eval folder defaults to ``<run>/eval`` (its ``roundtrip.jsonl``). Synthetic corpus only (the
 truths are the generator's).
@@ -77,11 +77,9 @@ def direction_sources(
 
 def run_truths(run: str) -> dict[str, Mapping[str, Any]]:
     """{motion id: synthetic truth} of the corpus a language-to-motion run was trained on."""
-    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
-    from m2l_l2m.evaluation.common import datamodule_for
+    from m2l_l2m.research.runs import load_generator
 
-    module = load_module(resolve_checkpoint_path(run), "l2m")
-    dm = datamodule_for(module.hparams.data_state["data_config"], {}, 64)
+    _, dm = load_generator(run)
     truths = {m: dm.corpus.meta[i].get("synthetic") for i, m in enumerate(dm.corpus.motion_ids)}
     if any(t is None for t in truths.values()):
         raise UsageError("direction_sources needs the synthetic corpus: its motions carry their true directions")
@@ -89,10 +87,12 @@ def run_truths(run: str) -> dict[str, Mapping[str, Any]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
-    if not 1 <= len(args) <= 3:
-        print("usage: python -m m2l_l2m.analysis.direction_sources L2M_RUN [EVAL_DIR] [SPLIT]", file=sys.stderr)
+    from m2l_l2m.research.runs import parse_arguments
+
+    parsed = parse_arguments(argv, "python -m m2l_l2m.research.direction_sources L2M_RUN [EVAL_DIR] [SPLIT]", (1, 3))
+    if parsed is None:
         return 2
+    args = parsed.positional
     run = args[0]
     records = Path(args[1] if len(args) > 1 else Path(run) / "eval") / "roundtrip.jsonl"
     if not records.is_file():

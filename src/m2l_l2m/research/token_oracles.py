@@ -4,7 +4,7 @@ predicted one, with the recording's own codes under the predicted posture, and g
 recording's own number of codes (``recorded_length``); beside each, how often the cycle counter
 reads the count its sentence names (``repeats``, over the sentences that name one).
 
-    python -m m2l_l2m.analysis.token_oracles <l2m_tokens run> <m2l_root run> [split]
+    python -m m2l_l2m.research.token_oracles <l2m_tokens run> <m2l_root run> [split]
 
 If the recorded posture lifts the directions, the posture head loses them; if the recorded codes
 do, the token decoder does; if the recorded length lifts the repeats, the duration head loses
@@ -28,11 +28,12 @@ def token_oracles(tokens_run: str, describer_run: str, split: str = "test") -> d
     (``velocity_ratio``, generated / recorded, and ``velocity_within_25pct``, the share of kinds)} for
     ``generated``, ``recorded_posture``, ``recorded_codes``, ``recorded_length`` and ``recorded``
     (the recordings themselves)."""
-    from m2l_l2m.analysis.generation import recorded_motions
-    from m2l_l2m.analysis.motion_stats import compare_by_kind
     from m2l_l2m.checkpoints import resolve_checkpoint_path
     from m2l_l2m.data.synthetic import attributes, semantic_accuracy
+    from m2l_l2m.evaluation.kind_judging import recorded_motions
     from m2l_l2m.lit.l2m_module import load_roundtrip_describer, reader_input
+    from m2l_l2m.metrics.motion_stats import compare_by_kind
+    from m2l_l2m.research.runs import load_synthetic_run
 
     module, dm, counter = load_synthetic_run(tokens_run)
     describer = load_roundtrip_describer(resolve_checkpoint_path(describer_run))
@@ -68,21 +69,6 @@ def token_oracles(tokens_run: str, describer_run: str, split: str = "test") -> d
         out[name]["velocity_ratio"] = {k: round(v["ratio"]["mean_abs_velocity"], 3)
                                        for k, v in sorted(by_kind.items()) if k != "all"}  # fmt: skip
     return out
-
-
-def load_synthetic_run(tokens_run: str) -> tuple[Any, Any, Any]:
-    """A token run's module (eval mode), its DataModule and the cycle counter fit on the recorded
-    training motions (as ``m2l-eval`` fits it)."""
-    from m2l_l2m.analysis.generation import recorded_motions
-    from m2l_l2m.analysis.motion_stats import CycleCounter
-    from m2l_l2m.checkpoints import load_module, resolve_checkpoint_path
-    from m2l_l2m.evaluation.common import datamodule_for
-    from m2l_l2m.evaluation.l2m import synthetic_counts
-
-    module = load_module(resolve_checkpoint_path(tokens_run), "l2m").eval()
-    dm = datamodule_for(module.hparams.data_state["data_config"], {}, 64)
-    train_motions, train_kinds = recorded_motions(dm, "train")
-    return module, dm, CycleCounter().fit(train_motions, train_kinds, synthetic_counts(dm.corpus, "train"))
 
 
 def repeat_summary(pairs: list[tuple[int, int]]) -> dict[str, Any]:
@@ -131,11 +117,12 @@ def _variants(module: Any, batch: Any) -> dict[str, tuple[torch.Tensor, torch.Te
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
-    if len(args) not in (2, 3):
-        print("usage: python -m m2l_l2m.analysis.token_oracles TOKENS_RUN M2L_ROOT_RUN [SPLIT]", file=sys.stderr)
+    from m2l_l2m.research.runs import parse_arguments
+
+    args = parse_arguments(argv, "python -m m2l_l2m.research.token_oracles TOKENS_RUN M2L_ROOT_RUN [SPLIT]", (2, 3))
+    if args is None:
         return 2
-    result = token_oracles(*args)
+    result = token_oracles(*args.positional)
     print(json.dumps(result, indent=1))
     for name, a in result.items():
         print(f"{name:>17}: kind {a['kind']:.3f}, side {a['side']}, direction {a['direction']} "

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from m2l_l2m.analysis.motion_stats import compare_by_kind, motion_statistics, moving_joints
+from m2l_l2m.metrics.motion_stats import compare_by_kind, motion_statistics, moving_joints
 
 
 def _sine(hz: float, seconds: float, amplitude: float = 1.0) -> np.ndarray:
@@ -33,7 +33,7 @@ def test_moving_joints_and_ratios_by_kind():
 
 
 def test_count_cycles_reads_the_repetitions_of_a_joint():
-    from m2l_l2m.analysis.motion_stats import count_cycles
+    from m2l_l2m.metrics.motion_stats import count_cycles
 
     t = np.arange(60) / 10.0
     for cycles in (1, 2, 3, 5):
@@ -45,7 +45,7 @@ def test_count_cycles_reads_the_repetitions_of_a_joint():
 
 
 def test_the_cycle_counter_learns_each_kinds_joint_and_crossings():
-    from m2l_l2m.analysis.motion_stats import CycleCounter, count_fidelity
+    from m2l_l2m.metrics.motion_stats import CycleCounter, count_fidelity
 
     t = np.arange(40) / 10.0
 
@@ -73,7 +73,7 @@ def _from_rest(cycles: int, steps: int = 60, rest: int = 8) -> np.ndarray:
 
 
 def test_count_cycles_options_for_a_rise_from_rest_and_a_fast_wave():
-    from m2l_l2m.analysis.motion_stats import count_cycles
+    from m2l_l2m.metrics.motion_stats import count_cycles
 
     for cycles in (1, 3, 4):
         motion = _from_rest(cycles)[:, None]
@@ -85,8 +85,8 @@ def test_count_cycles_options_for_a_rise_from_rest_and_a_fast_wave():
 
 
 def test_the_cycle_counter_reads_a_one_sided_kind_on_the_side_that_moves():
-    from m2l_l2m.analysis.motion_stats import CycleCounter
     from m2l_l2m.data.joints import KITML_JOINTS_SHORT
+    from m2l_l2m.metrics.motion_stats import CycleCounter
 
     left, right = KITML_JOINTS_SHORT.index("LSz"), KITML_JOINTS_SHORT.index("RSz")
 
@@ -106,7 +106,7 @@ def test_the_cycle_counter_reads_a_one_sided_kind_on_the_side_that_moves():
 
 
 def test_the_cycle_counter_rounds_halves_up():
-    from m2l_l2m.analysis.motion_stats import CycleCounter, CycleRule
+    from m2l_l2m.metrics.motion_stats import CycleCounter, CycleRule
 
     counter = CycleCounter()
     counter.partners = np.arange(1)
@@ -116,7 +116,7 @@ def test_the_cycle_counter_rounds_halves_up():
 
 
 def test_repetitions_round_halves_up_for_ints_and_arrays():
-    from m2l_l2m.analysis.motion_stats import repetitions
+    from m2l_l2m.metrics.motion_stats import repetitions
 
     assert int(repetitions(5, 2)) == 3 and int(repetitions(4, 2)) == 2 and int(repetitions(3, 1)) == 3
     assert repetitions(np.array([1, 2, 3, 5]), 2).tolist() == [1.0, 1.0, 2.0, 3.0]

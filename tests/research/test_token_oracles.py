@@ -2,9 +2,9 @@
 
 import numpy as np
 
-from m2l_l2m.analysis.count_samples import sample_shares
-from m2l_l2m.analysis.token_oracles import repeat_summary
 from m2l_l2m.evaluation.tokenizer import _velocity_by_kind, judge_by_kind
+from m2l_l2m.research.count_samples import sample_shares
+from m2l_l2m.research.token_oracles import repeat_summary
 
 
 def test_repeat_summary_counts_hits_bias_and_confusion():

@@ -3,7 +3,7 @@
 import pytest
 import torch
 
-from m2l_l2m.analysis.still_roots import motion_records, still_table
+from m2l_l2m.research.still_roots import motion_records, still_table
 
 
 def test_motion_records_read_a_still_root_and_the_movement_over_real_frames():

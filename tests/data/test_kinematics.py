@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from m2l_l2m.analysis.skeleton import DEFAULT_HEIGHT_M, FOOT_POINTS, POINT_INDEX, POINT_NAMES, forward_kinematics
 from m2l_l2m.data.joints import KITML_JOINTS, KITML_JOINTS_SHORT
+from m2l_l2m.data.kinematics import DEFAULT_HEIGHT_M, FOOT_POINTS, POINT_INDEX, POINT_NAMES, forward_kinematics
 from m2l_l2m.data.mmm import read_mmm
 
 FIXTURE = Path(__file__).parents[1] / "fixtures" / "00001_mmm.xml"

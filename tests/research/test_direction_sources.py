@@ -2,7 +2,7 @@
 
 import pytest
 
-from m2l_l2m.analysis.direction_sources import direction_sources
+from m2l_l2m.research.direction_sources import direction_sources
 
 
 def _row(motion: str, split: str, sentence: str, rank1: str) -> dict:
