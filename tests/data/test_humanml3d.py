@@ -210,7 +210,7 @@ def test_an_export_of_the_synthetic_corpus_reads_back(tiny_release: Path, tmp_pa
     joints = np.load(out / "new_joints" / f"{ids[0]}.npy")
     assert features.shape == (joints.shape[0] - 1, 251) and joints.shape[1:] == (21, 3)
     np.testing.assert_allclose(recover_from_ric(features, 21), joints[:-1], atol=0.05)  # mm
-    assert 800 < features[:, 3].mean() < 1100  # the pelvis about 0.53 x 1.75 m above the floor
+    assert 450 < features[:, 3].mean() < 650  # the pelvis about 0.53 of the 1 m reference body above the floor
     assert (out / "texts" / f"{ids[0]}.txt").read_text().split("\n")[0].endswith("#0#0")
     corpus = build_corpus(CorpusConfig(path=str(out), layout="humanml3d"))
     assert set(corpus.motion_ids) <= set(ids) and corpus.norm.mean.shape == (251,)

@@ -203,3 +203,82 @@ def test_protocol_folders_cut_caption_spans_at_the_layouts_frame_rate(tmp_path: 
     assert motions[-1].shape == (25 - 12, 251)  # frames 12.5 * 1 .. 12.5 * 2, as Guo's loader cuts them
     train, _ = _in_split(pairs, str(folder), "train")
     assert train == texts[:2]  # the first half of the motions is listed in train.txt
+
+
+def test_m2l_protocol_warns_when_the_generated_motions_are_in_other_units(tiny_release, tmp_path: Path, capsys):
+    """A scaled copy of an export (every position 1.7x: a 1.75 m body against the 1 m reference
+    body) against the evaluator's Mean of the export itself: one warning line per guarded block,
+    and the tables are still written."""
+    import json
+    import re
+    import shutil
+
+    from m2l_l2m.cli.main import main
+    from m2l_l2m.data.humanml3d_export import export_humanml3d
+    from m2l_l2m.data.humanml3d_units import block_slices
+
+    real = export_humanml3d(tiny_release, tmp_path / "real").out
+    _checkpoint(tmp_path / "kit")
+    meta = tmp_path / "kit" / "text_mot_match" / "meta"
+    shutil.copy(real / "Mean.npy", meta / "mean.npy")
+    shutil.copy(real / "Std.npy", meta / "std.npy")
+    scaled = tmp_path / "scaled"
+    shutil.copytree(real, scaled)
+    cuts = block_slices(251)
+    for path in (scaled / "new_joint_vecs").glob("*.npy"):
+        features = np.load(path)
+        for block in ("root height", "ric", "root linear velocity", "local velocities"):
+            features[:, cuts[block]] *= 1.7
+        np.save(path, features)
+    common = ["--real", str(real), "--evaluator", str(tmp_path / "kit"), "--word-vectors", str(_glove(tmp_path / "g")),
+              "--split", "train", "--repeats", "2"]  # fmt: skip
+    assert main(["protocol", str(real), *common, "--out", str(tmp_path / "same")]) == 0
+    assert "warning" not in capsys.readouterr().err
+    assert main(["protocol", str(scaled), *common, "--out", str(tmp_path / "out")]) == 0
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 2 and all(line.startswith("m2l: warning: the generated motions' ") for line in lines)
+    # the Mean is the training split's, the folder every motion's: about 1.7
+    assert re.search(r"root height is 1\.[67]\dx the evaluator's Mean", lines[0])
+    assert re.search(r"ric is 1\.[67]\dx", lines[1])
+    protocol = json.loads((tmp_path / "out" / "protocol.json").read_text())
+    assert len(protocol["units_warnings"]) == 2 and "top3" in protocol["models"]["scaled"]
+    assert "**Units warning:** the generated motions' root height" in (tmp_path / "out" / "protocol.md").read_text()
+
+
+def test_the_collector_checks_the_generated_motions_units_against_the_judges_mean(tmp_path: Path):
+    """m2l-eval's path: the rank-1 generated motions, un-z-scored into the judge's raw features,
+    against the judge's Mean (here the published KIT-ML statistics)."""
+    from types import SimpleNamespace
+
+    from helpers import FIXTURES
+
+    from m2l_l2m.data.humanml3d_features import feature_names
+    from m2l_l2m.data.humanml3d_units import block_slices
+    from m2l_l2m.data.motion import NormStats
+    from m2l_l2m.data.root import MotionLayout
+    from m2l_l2m.evaluation.protocol import ProtocolCollector
+
+    _checkpoint(tmp_path / "kit")
+    meta = tmp_path / "kit" / "text_mot_match" / "meta"
+    mean = np.load(FIXTURES / "kitml-statistics" / "kit_mean.npy").astype(np.float32)
+    std = np.load(FIXTURES / "kitml-statistics" / "kit_std.npy").astype(np.float32)
+    np.save(meta / "mean.npy", mean)
+    np.save(meta / "std.npy", std)
+    judge = load_published_judge(tmp_path / "kit", _glove(tmp_path / "glove"), None, torch.device("cpu"))
+
+    def collect(scale: float) -> list[str]:
+        layout, norm = MotionLayout(feature_names(251)), NormStats(mean, std)
+        collector = ProtocolCollector(judge, layout, norm, torch.device("cpu"))
+        raw = np.tile(mean, (2, 3, 20, 1)).astype(np.float64)
+        for block in ("root height", "ric"):
+            raw[..., block_slices(251)[block]] *= scale
+        z = torch.from_numpy(((raw - mean) / std).astype(np.float32))
+        frames = torch.cat([z, torch.ones(2, 3, 20, 1)], -1)
+        batch = SimpleNamespace(texts=["a man walk", "a man walk left"], motion=frames[:, 0],
+                                motion_lengths=torch.tensor([20, 12]))  # fmt: skip
+        collector.add(batch, SimpleNamespace(frames=frames, lengths=torch.tensor([[20] * 3, [12] * 3])))
+        return collector.units_warnings()
+
+    assert collect(1.0) == []
+    lines = collect(1.75)
+    assert len(lines) == 2 and "root height is 1.75x" in lines[0] and "ric is 1.75x" in lines[1]

@@ -92,10 +92,11 @@ def cmd_data_export_humanml3d(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     with _records_bar(f"export {Path(release).name}", interactive()) as callback:
         summary = export_humanml3d(release, args.out, on_error=args.on_error, split_seed=args.split_seed,
-                                   force=args.force, progress=callback)  # fmt: skip
+                                   force=args.force, progress=callback, units=args.units)  # fmt: skip
     sizes = " / ".join(f"{name} {n}" for name, n in summary.splits.items())
     seconds = time.perf_counter() - started
-    print(f"wrote {summary.motions} motions ({sizes}) to {summary.out} in {seconds:.1f} s; {summary.without_captions} "
+    print(f"wrote {summary.motions} motions ({sizes}) in {args.units} units to {summary.out} in {seconds:.1f} s; "
+          f"{summary.without_captions} "
           f"without annotation and {len(summary.skipped)} bad record(s) passed over")  # fmt: skip
     for s in summary.skipped:
         print(f"  {s.id}: {s.reason}")
@@ -175,6 +176,10 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     export.add_argument("--split-seed", type=int, default=0, help="seed of the train/val/test split")
     export.add_argument("--on-error", choices=("raise", "skip"), default="raise")
     export.add_argument("--force", action="store_true", help="overwrite a non-empty OUT")
+    export.add_argument("--units", choices=("kit", "physical"), default="kit",
+                        help="kit (default): the published KIT-ML files' units, millimetres of the 1 m MMM reference "
+                        "body, Guo et al.'s contact threshold; physical: millimetres of a 1.75 m body, contacts "
+                        "below 0.894 m/s (docs/data.md)")  # fmt: skip
     export.set_defaults(func=cmd_data_export_humanml3d)
 
     synth = data.add_parser("synth", help="write the synthetic corpus in the KIT-ML layout")

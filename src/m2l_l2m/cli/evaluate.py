@@ -70,6 +70,8 @@ def main(cfg: DictConfig) -> None:
         sys.exit(f"m2l-eval: error: {err}")
     print((out_dir / "results.md").read_text())
     print(f"results: {out_dir / 'results.json'} (and results.md, {LISTINGS.get(results['task'], 'roundtrip.jsonl')})")
+    for line in (results.get("protocol") or {}).get("units_warnings", []):
+        print(f"m2l-eval: warning: {line}", file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -21,6 +21,10 @@ def cmd_protocol(args: argparse.Namespace) -> int:
     (out / "protocol.md").write_text(markdown)
     print(markdown)
     print(f"protocol: {out / 'protocol.json'} (and protocol.md)")
+    from m2l_l2m.cli.console import warn
+
+    for line in protocol.get("units_warnings", []):
+        warn(line)
     return 0
 
 

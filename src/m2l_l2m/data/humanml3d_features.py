@@ -25,11 +25,22 @@ of that name): it is how a test checks that the blocks agree with each other.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 UP = np.array([0.0, 1.0, 0.0])
+
+
+KIT_CONTACT_STEP = 0.05
+"""Guo et al.'s KIT-ML threshold on a foot point's squared step per frame (``process_file(source_data,
+0.05)`` in their ``motion_process.py``), in the units of the positions: on millimetres almost only a
+foot that does not move at all."""
+
+
+def speed_of_step(squared_step: float, frame_rate: float) -> float:
+    """A threshold on the squared step per frame as a speed (units per second)."""
+    return float(np.sqrt(squared_step) * frame_rate)
 
 
 @dataclass(frozen=True)
@@ -68,10 +79,15 @@ KIT_SKELETON = Skeleton(
     face=(11, 16, 5, 8),
     feet=((19, 20), (14, 15)),
     frame_rate=12.5,
-    # Guo's threshold, 0.002 m^2 per frame at 20 Hz, is a speed of 0.894 m/s; here in mm/s
-    contact_speed=894.4,
+    contact_speed=speed_of_step(KIT_CONTACT_STEP, 12.5),
 )  # fmt: skip
-"""KIT-ML's 21 joints in Guo's order (``paramUtil.kit_kinematic_chain``), millimetres at 12.5 Hz."""
+"""KIT-ML's 21 joints in Guo's order (``paramUtil.kit_kinematic_chain``), 12.5 Hz, in the published
+KIT-ML units: millimetres of the MMM reference body (1 m tall), contacts where a foot point's
+squared step is below :data:`KIT_CONTACT_STEP` (docs/data.md, "Units of the export")."""
+
+KIT_PHYSICAL_SKELETON = replace(KIT_SKELETON, contact_speed=894.4)
+"""The same joints in physical units: millimetres of the recorded body, contacts below 0.894 m/s
+(HumanML3D's threshold, 0.002 m^2 per frame at 20 Hz, as a speed)."""
 
 
 def feature_width(joints: int) -> int:

@@ -12,6 +12,7 @@ import torch
 from omegaconf import OmegaConf
 
 from m2l_l2m.checkpoints import resolve_checkpoint_path
+from m2l_l2m.data.humanml3d_units import column_means, units_warnings
 from m2l_l2m.errors import UsageError
 from m2l_l2m.evaluation.common import datamodule_for, write_outputs
 from m2l_l2m.evaluation.reports import evaluator_markdown
@@ -35,13 +36,35 @@ class ProtocolCollector:
         self.text: list[torch.Tensor] = []
         self.real: list[torch.Tensor] = []
         self.generated: list[torch.Tensor] = []
+        self.generated_sums: np.ndarray | None = None  # the generated frames' raw features, summed per column
+        self.generated_frames = 0
 
-    def embed_motions(self, motion: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
-        """Unit embeddings [N, E] of the generator's motions [N, T, F+1] with [N] lengths."""
+    def embed_motions(self, motion: torch.Tensor, lengths: torch.Tensor, generated: bool = False) -> torch.Tensor:
+        """Unit embeddings [N, E] of the generator's motions [N, T, F+1] with [N] lengths;
+        ``generated``: their raw features also go into the units check (:meth:`units_warnings`)."""
         e = self.evaluator
         frames = reader_input(motion.float().cpu(), self.layout, self.norm, e.layout, e.norm)
+        if generated:
+            self._add_to_units(frames[..., : e.layout.width], lengths)
         with torch.no_grad():
             return e.embed_motions(frames.to(self.device), lengths.clamp(min=1).to(self.device)).cpu()
+
+    def _add_to_units(self, frames: torch.Tensor, lengths: torch.Tensor) -> None:
+        """Sums of the raw features (the evaluator's z-scores [N, T, D] undone) over real frames."""
+        mean, std = (torch.as_tensor(np.asarray(v), dtype=torch.float64) for v in (self.evaluator.norm.mean,
+                                                                                  self.evaluator.norm.std))  # fmt: skip
+        real = (torch.arange(frames.shape[1])[None, :] < lengths.cpu()[:, None])[..., None]
+        raw = (frames.double() * std[: frames.shape[-1]] + mean[: frames.shape[-1]]) * real
+        sums = raw.sum((0, 1)).numpy()
+        self.generated_sums = sums if self.generated_sums is None else self.generated_sums + sums
+        self.generated_frames += int(real.sum())
+
+    def units_warnings(self) -> list[str]:
+        """:func:`~m2l_l2m.data.humanml3d_units.units_warnings` of the generated motions so far
+        against the evaluator's Mean (none outside Guo's layout or before any generated frame)."""
+        if self.generated_sums is None or not self.generated_frames:
+            return []
+        return units_warnings(self.generated_sums / self.generated_frames, np.asarray(self.evaluator.norm.mean))
 
     def add_recorded(self, batch: Any) -> None:
         """A batch's sentences and their recorded motions."""
@@ -53,7 +76,7 @@ class ProtocolCollector:
         """A round-trip batch and the generator's result for it (frames [B, W, T, F+1], lengths [B, W]):
         its sentences, recorded motions and rank-1 generated motions."""
         self.add_recorded(batch)
-        self.generated.append(self.embed_motions(result.frames[:, 0], result.lengths[:, 0]))
+        self.generated.append(self.embed_motions(result.frames[:, 0], result.lengths[:, 0], generated=True))
 
     def recorded(self) -> tuple[np.ndarray, np.ndarray]:
         """Embeddings [N, E] of the sentences and of their recorded motions, so far."""
@@ -70,6 +93,7 @@ class ProtocolCollector:
             "times": times,
             "real": protocol_row(text, real, reference, times=times),
             "models": {name: protocol_row(text, generated, real, groups=groups, times=times)},
+            "units_warnings": self.units_warnings(),
         }
 
 
@@ -234,6 +258,7 @@ def protocol_of_folders(generated: str, real: str, evaluator: Any, evaluator_pat
         "models": {Path(generated).name: protocol_row(gen_text, gen, recorded, groups=groups, times=times)},
         "evaluator": evaluator_path,
         "published": is_published(evaluator),
+        "units_warnings": units_warnings(column_means(gen_motions), np.asarray(evaluator.norm.mean)),
     }
 
 

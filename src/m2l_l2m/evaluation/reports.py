@@ -211,7 +211,8 @@ def protocol_markdown(protocol: dict[str, Any]) -> list[str]:
     out += ["", f"{judge} Real: the recorded motions of the same sentences, FID against the recorded training "
             f"motions. Diversity over {DIVERSITY_PAIRS} pairs; MultiModality over {MULTIMODALITY_PAIRS} pairs "
             "of one sentence's generations.", ""]  # fmt: skip
-    return out
+    out += [f"**Units warning:** {line}." for line in protocol.get("units_warnings", [])]
+    return out + ([""] if protocol.get("units_warnings") else [])
 
 
 def _cell(value: dict[str, float] | None) -> str:
