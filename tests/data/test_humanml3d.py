@@ -258,3 +258,28 @@ def test_the_paper_model_trains_on_the_layout(exported: Path, tmp_path: Path):
              "trainer.max_epochs=1", "trainer.limit_train_batches=2", "trainer.limit_val_batches=1",
              f"paths.output_root={tmp_path}", f"hydra.run.dir={run}")  # fmt: skip
     assert (run / "checkpoints" / "last.ckpt").is_file()
+
+
+def test_a_real_humanml3d_motion_reads_back_to_its_published_joints(tmp_path: Path):
+    """The published HumanML3D motion 012314 (tests/fixtures/humanml3d-sample, PROVENANCE.md): read
+    through the layout's reader and the corpus of ``data=humanml3d``, its 263 features give its
+    published joint positions through ``recover_from_ric`` to 1e-5 m. It has no caption file in
+    the repository; the test writes one, its words ours."""
+    import shutil
+
+    from helpers import FIXTURES
+
+    from m2l_l2m.data.humanml3d_features import recover_from_ric
+
+    sample = FIXTURES / "humanml3d-sample"
+    folder = tmp_path / "HumanML3D"
+    shutil.copytree(sample, folder)
+    (folder / "texts").mkdir()
+    (folder / "texts" / "012314.txt").write_text("a person serves a tennis ball#a/DET person/NOUN#0.0#0.0\n")
+    (record,) = list(iter_humanml3d(folder))
+    joints = np.load(sample / "new_joints" / "012314.npy")
+    assert record.features.shape == (170, 263) and joints.shape == (170, 22, 3)
+    np.testing.assert_allclose(recover_from_ric(record.features, 22), joints, atol=1e-5, rtol=0)
+    corpus = build_corpus(CorpusConfig(path=str(folder), layout="humanml3d"))
+    assert corpus.motion_ids == ["012314"] and corpus.norm.mean.shape == (263,)
+    np.testing.assert_allclose(corpus.norm.mean, np.load(sample / "Mean.npy"), rtol=1e-6)  # its own statistics
