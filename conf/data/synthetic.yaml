@@ -5,5 +5,5 @@ defaults:
 
 source: synthetic
 path: null          # unused: the corpus is generated under data_root
-preset: small        # tiny (CI, ~60 motions) | small (make train) | kit (size of release 2016-10-10)
+preset: small        # tiny (CI, ~60 motions) | small (make train) | kit (size of release 2016-10-10); tiny_steps, small_steps, kit_steps: the same with 30 % motions of several steps
 seed: 0              # the corpus's seed (data.split_seed seeds the split)

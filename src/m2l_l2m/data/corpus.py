@@ -320,7 +320,7 @@ def _split(got: _Collected, config: CorpusConfig) -> tuple[dict[str, list[str]],
 
         lists = read_splits(config.path)
     if lists is None:
-        return split_by_motion(got.ids, config.split_fractions, config.split_seed), 0
+        return _held_out_to_test(split_by_motion(got.ids, config.split_fractions, config.split_seed), got), 0
     named = {m: name for name in SPLITS for m in lists[name]}
     splits: dict[str, list[str]] = {name: [] for name in SPLITS}
     for m in got.ids:
@@ -330,6 +330,16 @@ def _split(got: _Collected, config: CorpusConfig) -> tuple[dict[str, list[str]],
         raise ConfigError(f"none of the training IDs in {config.split_ids or config.path} is in {config.path}")
     splits = {name: sorted(ids) for name, ids in splits.items()}
     return splits, len(got.ids) - sum(map(len, splits.values()))
+
+
+def _held_out_to_test(splits: dict[str, list[str]], got: _Collected) -> dict[str, list[str]]:
+    """The synthetic motions whose order of steps is held out (``synthetic.held_out`` in their meta,
+    data/synthetic/steps.py) moved from train and val to test: no model trains or selects on them."""
+    held = {m for m, meta in zip(got.ids, got.metas) if (meta.get("synthetic") or {}).get("held_out")}
+    if not held:
+        return splits
+    return {"train": [m for m in splits["train"] if m not in held], "val": [m for m in splits["val"] if m not in held],
+            "test": sorted({*splits["test"], *held})}  # fmt: skip
 
 
 def _save(corpus: PreparedCorpus, path: Path) -> None:

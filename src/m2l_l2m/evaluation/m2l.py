@@ -76,15 +76,29 @@ def evaluate_m2l(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
         results["uncertainty"][split] = bleu_uncertainty(rank1, neighbours, refs, cfg.bootstrap, nearest > 0)
         truths = [corpus.meta[i].get("synthetic") for i in indices]
         if truths and all(t is not None for t in truths):
-            from m2l_l2m.data.synthetic import ATTRIBUTES, confusion, semantic_accuracy
-
-            semantic[split] = semantic_accuracy(rank1, truths)
-            confusions[split] = {key: confusion(rank1, truths, key) for key in ATTRIBUTES}
+            semantic[split], confusions[split], steps = _semantics(rank1, truths)
+            if steps is not None:
+                results.setdefault("step_accuracy", {})[split] = steps
     results["baselines"]["most_frequent_sentence_text"] = constant
     results["semantic_accuracy"] = semantic
     results["confusion"] = confusions
     write_outputs(out_dir, results, results_markdown(results, width), "hypotheses.jsonl", lines)
     return results
+
+
+def _semantics(rank1: list[str], truths: list[dict[str, Any]]) -> tuple[dict, dict, dict | None]:
+    """What the rank-1 descriptions name: the single-step motions' parameters (semantic accuracy and
+    confusion tables) and, where the corpus has motions of several steps, whether their steps are
+    named in order (seen and held-out orders apart; None without such motions)."""
+    from m2l_l2m.data.synthetic import ATTRIBUTES, confusion, semantic_accuracy
+    from m2l_l2m.data.synthetic.language import step_accuracy
+
+    single = [(d, t) for d, t in zip(rank1, truths) if not t.get("steps")]
+    texts, single_truths = [d for d, _ in single], [t for _, t in single]
+    semantic = semantic_accuracy(texts, single_truths)
+    confusions = {key: confusion(texts, single_truths, key) for key in ATTRIBUTES}
+    steps = step_accuracy(rank1, truths) if len(single) < len(rank1) else None
+    return semantic, confusions, steps
 
 
 def _describe_split(

@@ -86,10 +86,26 @@ def results_markdown(results: dict[str, Any], width: int) -> str:
             "Semantic accuracy of the rank-1 description (synthetic corpus)",
             "kind: share of all motions; others: share right where the description names it (count named).",
         )
+    out += steps_markdown(results.get("step_accuracy") or {})
     for split, tables in (results.get("confusion") or {}).items():
         if split != "train":
             out += confusion_markdown(tables, split)
     return "\n".join(out)
+
+
+def steps_markdown(steps: dict[str, dict[str, dict[str, Any]]]) -> list[str]:
+    """The motions of several steps: how often the rank-1 description names their steps in order,
+    for orders seen in training and held out of it (the semantic table above is single-step only)."""
+    if not steps:
+        return []
+    out = ["## Motions of several steps: the steps named in order (rank 1)", "",
+           "| split | seen orders | in order | every kind | held-out orders | in order | every kind |",
+           "|---|---:|---:|---:|---:|---:|---:|"]  # fmt: skip
+    for split, groups in steps.items():
+        seen, held = groups["seen"], groups["held_out"]
+        cells = [f"{g['n']} | {_pct(g['in_order'])} | {_pct(g['both_kinds'])}" for g in (seen, held)]
+        out.append(f"| {split} | " + " | ".join(cells) + " |")
+    return [*out, "", "The semantic accuracy above counts the motions of one action only.", ""]
 
 
 def confusion_markdown(tables: dict[str, dict[str, dict[str, int]]], split: str) -> list[str]:

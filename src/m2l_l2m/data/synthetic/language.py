@@ -222,3 +222,93 @@ def confusion(
         column = "(none)" if named is None else str(named)
         row[column] = row.get(column, 0) + 1
     return {t: dict(sorted(row.items())) for t, row in sorted(table.items())}
+
+
+# -- motions of several steps ---------------------------------------------------------------------------
+
+GERUNDS: dict[str, str] = {
+    "walk": "walking", "jog": "jogging", "run": "running", "wave": "waving", "wipe": "wiping",
+    "stir": "stirring", "throw": "throwing", "raise_arms": "raising", "kick": "kicking", "stomp": "stomping",
+    "squat": "squatting down", "bow": "bowing", "jump": "jumping", "turn": "turning", "pushed": "being pushed",
+}  # fmt: skip
+PRONOUN_SUBJECTS = ("he", "she", "the person")
+STOP_TAILS = (" and stops", " and then stands still")
+TWO_STEPS = ("{s} {a} and then {b}", "{s} {a}, then {b}", "{s} first {a}, then {b}", "{s} {a}. afterwards {p} {b}",
+             "after {ga}, {s} {b}", "{s} {a} and {b}", "{s} {a} and afterwards {b}")  # fmt: skip
+THREE_STEPS = ("{s} {a}, {b} and finally {c}", "{s} {a}, then {b} and then {c}", "{s} first {a}, then {b}, and "
+               "finally {c}", "{s} {a}, {b} and {c}", "{s} {a} and then {b}. finally {p} {c}")  # fmt: skip
+
+
+def step_clause(spec: MotionSpec, rng: np.random.Generator, turn_angle: float | None = None,
+                last: bool = True) -> tuple[str, str]:  # fmt: skip
+    """(the step as a verb phrase without its subject, "turns to the left slowly"; the same with the
+    verb as a gerund, "turning to the left slowly"). Only the last step may end in "and stops"."""
+    sentence = clean_description(spec, rng)
+    subject = next(s for s in sorted(SUBJECTS, key=len, reverse=True) if sentence.startswith(s + " "))
+    phrase = sentence[len(subject) + 1 :]
+    if not last:
+        phrase = next((phrase.removesuffix(t) for t in STOP_TAILS if phrase.endswith(t)), phrase)
+    present, progressive = VERBS[spec.kind]
+    turned_around = spec.kind == "turn" and turn_angle is not None and turn_angle > 3.0 and "around" not in phrase
+    if turned_around and rng.random() < 0.6:  # a turn of 180 degrees: "turns around"
+        phrase = phrase.replace(present, f"{present} around", 1).replace(progressive, f"{progressive} around", 1)
+    verb = progressive if phrase.startswith(progressive) else present
+    return phrase, GERUNDS[spec.kind] + phrase[len(verb) :]
+
+
+def describe_steps(specs: Sequence[MotionSpec], rng: np.random.Generator,
+                   turn_angles: Sequence[float | None] | None = None) -> str:  # fmt: skip
+    """One noisy annotation of a motion of 2 or 3 steps, the steps in order joined as annotators
+    join them ("X and then Y", "first X, then Y", "after X-ing, Y", "X, Y and finally Z", ...)."""
+    angles = list(turn_angles or [None] * len(specs))
+    clauses = [step_clause(s, rng, a, last=i == len(specs) - 1) for i, (s, a) in enumerate(zip(specs, angles))]
+    templates = TWO_STEPS if len(specs) == 2 else THREE_STEPS
+    if len(specs) not in (2, 3):
+        raise ValueError(f"a description joins 2 or 3 steps, got {len(specs)}")
+    template = templates[int(rng.integers(len(templates)))]
+    fields = {"s": SUBJECTS[int(rng.integers(len(SUBJECTS)))], "p": PRONOUN_SUBJECTS[int(rng.integers(3))],
+              "a": clauses[0][0], "ga": clauses[0][1], "b": clauses[1][0]}  # fmt: skip
+    if len(specs) == 3:
+        fields["c"] = clauses[2][0]
+    return add_noise(template.format(**fields), rng)
+
+
+def read_steps(sentence: str) -> list[dict[str, str | int | None]]:
+    """The steps a sentence names, in order: a step starts at each word of a kind, and what follows
+    up to the next one is read by :func:`attributes`.
+
+    >>> [s["kind"] for s in read_steps("A person walks forward, turns around and walks back.")]
+    ['walk', 'turn', 'walk']
+    """
+    tokens = tokenize(sentence)
+    starts = [i for i, t in enumerate(tokens) if t in KIND_LEXICON]
+    if not starts:
+        return []
+    bounds = [*starts[1:], len(tokens)]
+    return [attributes(" ".join(tokens[a:b])) for a, b in zip(starts, bounds)]
+
+
+def steps_in_order(sentence: str, truths: Sequence[Mapping[str, str | int | None]]) -> bool:
+    """Whether a sentence names exactly the true steps' kinds, in their order."""
+    return [s["kind"] for s in read_steps(sentence)] == [t["kind"] for t in truths]
+
+
+def step_accuracy(
+    descriptions: Sequence[str], truths: Sequence[Mapping[str, object]]
+) -> dict[str, dict[str, float | int | None]]:
+    """How often descriptions of motions of several steps name their steps in order (every kind,
+    nothing more, in the true order: :func:`steps_in_order`), over the motions whose order training
+    saw (``seen``) and over those it kept out (``held_out``): ``{group: {"n", "in_order", "both_kinds"
+    (every true kind named, in any order)}}``; ``in_order`` None for a group without motions."""
+    groups: dict[str, list[tuple[bool, bool]]] = {"seen": [], "held_out": []}
+    for description, truth in zip(descriptions, truths, strict=True):
+        steps = truth.get("steps")
+        if not steps:
+            continue
+        named = [s["kind"] for s in read_steps(description)]
+        kinds = [s["kind"] for s in steps]  # type: ignore[index]
+        hit = (named == kinds, set(kinds) <= set(named))
+        groups["held_out" if truth.get("held_out") else "seen"].append(hit)
+    return {name: {"n": len(hits), "in_order": float(np.mean([h[0] for h in hits])) if hits else None,
+                   "both_kinds": float(np.mean([h[1] for h in hits])) if hits else None}
+            for name, hits in groups.items()}  # fmt: skip

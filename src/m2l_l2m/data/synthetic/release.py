@@ -10,16 +10,18 @@ import shutil
 import tempfile
 import zipfile
 from collections.abc import Callable, Iterator
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from filelock import FileLock
 
 from m2l_l2m.data.mmm import format_mmm
-from m2l_l2m.data.synthetic.animate import action_duration, animate, motion_frames
-from m2l_l2m.data.synthetic.language import describe
+from m2l_l2m.data.synthetic.animate import action_duration, animate, animate_steps, motion_frames
+from m2l_l2m.data.synthetic.language import describe, describe_steps
 from m2l_l2m.data.synthetic.spec import MotionSpec
+from m2l_l2m.data.synthetic.steps import is_held_out, sample_steps, sequence_kind, step_records
 from m2l_l2m.data.text import tokenize
 from m2l_l2m.errors import ConfigError
 
@@ -33,12 +35,15 @@ class Preset:
     """Size and shape of a generated corpus.
 
     :ivar annotation_counts: probabilities of 1, 2, 3, 4 annotations for an annotated motion.
+    :ivar p_sequence: share of motions of 2 or 3 steps (:mod:`~m2l_l2m.data.synthetic.steps`); 0: every
+        motion one action, the records as before.
     """
 
     motions: int
     p_unannotated: float
     p_long: float
     annotation_counts: tuple[float, float, float, float] = (0.3, 0.35, 0.2, 0.15)
+    p_sequence: float = 0.0
 
 
 PRESETS: dict[str, Preset] = {
@@ -47,6 +52,9 @@ PRESETS: dict[str, Preset] = {
     # Release 2016-10-10: 3,911 motions, 6,278 annotations, about a quarter not annotated yet.
     "kit": Preset(motions=3911, p_unannotated=0.265, p_long=0.015),
 }
+# the same corpora with motions of several steps (about 30 %, as in KIT-ML's test split): the
+# single-step motions' generator unchanged, orders of steps held out of training (data/synthetic/steps.py)
+PRESETS |= {f"{name}_steps": replace(p, p_sequence=0.3) for name, p in dict(PRESETS).items()}
 
 
 @dataclass(frozen=True)
@@ -80,16 +88,29 @@ def record_spec(preset: Preset, seed: int, index: int) -> MotionSpec:
     return MotionSpec.sample(record_rng(seed, index), p_long=preset.p_long)
 
 
+def _draw(preset: Preset, spec: MotionSpec, rng: np.random.Generator) -> tuple[Any, Callable[[], str], dict]:
+    """(the motion, a function writing one annotation of it, its truth for the meta file) of a record
+    that starts with ``spec``: one action, or with ``preset.p_sequence`` several steps."""
+    if preset.p_sequence > 0 and rng.random() < preset.p_sequence:  # no draw without sequences: records as before
+        steps, angles = sample_steps(spec, rng)
+        motion, spans = animate_steps(steps, rng, angles)
+        kinds = [s.kind for s in steps]
+        truth = {**dict.fromkeys(spec.attributes()), "kind": sequence_kind(kinds),
+                 "steps": step_records(steps, angles, spans), "held_out": is_held_out(kinds)}  # fmt: skip
+        return motion, lambda: describe_steps(steps, rng, angles), truth
+    return animate(spec, rng), lambda: describe(spec, rng), spec.attributes()
+
+
 def generate_record(preset: Preset, seed: int, index: int, motion_id: str) -> list[GeneratedFile]:
     """The three files of motion number ``index``; depends only on (preset, seed, index)."""
     rng = record_rng(seed, index)
     spec = MotionSpec.sample(rng, p_long=preset.p_long)
-    motion = animate(spec, rng)
+    motion, say, truth = _draw(preset, spec, rng)
     if rng.random() < preset.p_unannotated:
         annotations: list[str] = []
     else:
         n = 1 + int(rng.choice(4, p=preset.annotation_counts))
-        annotations = [describe(spec, rng) for _ in range(n)]
+        annotations = [say() for _ in range(n)]
     first_annotation_id = 1 + index * 4
     meta = {
         "motion_annotation_tool": {
@@ -104,7 +125,7 @@ def generate_record(preset: Preset, seed: int, index: int, motion_id: str) -> li
         "annotation_perplexities": [round(float(rng.uniform(1.5, 12.0)), 4) for _ in annotations],
         "synthetic": {
             "generator_version": GENERATOR_VERSION,
-            **spec.attributes(),
+            **truth,
             "long": spec.long,
             "duration": round(motion.duration, 2),
             "subject": spec.to_dict()["subject"],
@@ -194,7 +215,10 @@ def generate_release(
 def default_release_dir(preset: str, seed: int, root: str | Path = "outputs/data") -> Path:
     """Where ``ensure_release`` keeps a corpus: named by preset, seed and a hash of the preset's
     definition and the generator version, so that a changed generator never reuses a stale corpus."""
-    definition = json.dumps([GENERATOR_VERSION, asdict(check_arguments(preset, seed))], sort_keys=True)
+    fields = asdict(check_arguments(preset, seed))
+    if not fields["p_sequence"]:
+        del fields["p_sequence"]  # the corpora of one action per motion keep their folders
+    definition = json.dumps([GENERATOR_VERSION, fields], sort_keys=True)
     digest = hashlib.sha256(definition.encode()).hexdigest()[:8]
     return Path(root) / f"synthetic-{preset}-seed{seed}-{digest}"
 
@@ -224,7 +248,8 @@ def motion_frames_of(preset: Preset, seed: int, index: int) -> tuple[MotionSpec,
 
 
 def preset_lengths(preset: str, seed: int = 0) -> list[tuple[int, int]]:
-    """(motion frames at 100 Hz, words) of every annotation of a corpus like the preset's, without
+    """(motion frames at 100 Hz, words) of every annotation of a corpus like the preset's (its
+    single-step motions: a ``_steps`` preset's sequences are counted as their first step), without
     drawing the motions (a second for ``kit``, against a minute to generate it): for benchmarks that
     need the corpus's length distribution.
 
