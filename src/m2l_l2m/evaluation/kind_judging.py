@@ -6,6 +6,7 @@ from __future__ import annotations
 from m2l_l2m.data.datamodule import MotionLanguageDataModule
 from m2l_l2m.data.motion import downsample
 from m2l_l2m.metrics.kind_judge import KindJudge
+from m2l_l2m.metrics.step_reader import StepReader
 
 
 def synthetic_kinds(corpus, indices: list[int]) -> list[str] | None:  # noqa: ANN001 - PreparedCorpus
@@ -33,3 +34,45 @@ def train_kind_judge(dm: MotionLanguageDataModule, columns: int | None = None) -
     """
     motions, kinds = recorded_motions(dm, "train", offsets=(0, 5))
     return KindJudge().fit([m[:, :columns] for m in motions], kinds)
+
+
+def frame_kinds(truth: dict, frames: int, factor: int = 10, offset: int = 0) -> list[str]:
+    """The kind of each of a recorded motion's ``frames`` frames after down-sampling by ``factor``
+    from ``offset``: its kind throughout for one action; for several steps the step whose span (in
+    the 100 Hz frames of the meta) holds the frame, the later one where two overlap, the first step's
+    before it and the last step's after it."""
+    steps = truth.get("steps")
+    if not steps:
+        return [str(truth["kind"])] * frames
+    out = []
+    for t in range(frames):
+        original = offset + t * factor
+        inside = [s["kind"] for s in steps if s["span"][0] <= original < s["span"][1]]
+        if inside:
+            out.append(str(inside[-1]))
+        else:
+            out.append(str(steps[0]["kind"] if original < steps[0]["span"][0] else steps[-1]["kind"]))
+    return out
+
+
+def recorded_steps(dm: MotionLanguageDataModule, split: str, offsets: tuple[int, ...] = (0,)):  # noqa: ANN201
+    """The split's recorded motions (numpy [T, F]), their kinds frame by frame (:func:`frame_kinds`)
+    and their true steps in order (``["walk", "turn"]``; one kind for one action), synthetic corpus."""
+    corpus = dm.corpus
+    motions, labels, steps = [], [], []
+    for i in corpus.splits[split]:
+        truth = corpus.meta[i].get("synthetic")
+        if truth is None:
+            raise ValueError(f"motion {corpus.motion_ids[i]} has no synthetic truth: the steps need the generator's")
+        for offset in offsets:
+            motion = downsample(corpus.joints[i], dm.factor, offset).numpy()
+            motions.append(motion)
+            labels.append(frame_kinds(truth, len(motion), dm.factor, offset))
+            steps.append([s["kind"] for s in truth["steps"]] if truth.get("steps") else [str(truth["kind"])])
+    return motions, labels, steps
+
+
+def train_step_reader(dm: MotionLanguageDataModule) -> StepReader:
+    """The step reader fit on the training split's recorded motions (2 offsets)."""
+    motions, labels, _ = recorded_steps(dm, "train", offsets=(0, 5))
+    return StepReader().fit(motions, labels)
