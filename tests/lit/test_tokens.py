@@ -249,3 +249,11 @@ def test_checkpoints_written_with_the_retired_options_still_load_and_generate_al
 
     with pytest.raises(ConfigError, match="model.generation.guidance=1.0 is retired"):
         load_module(_with_old_options(tokens_run / "checkpoints" / "last.ckpt", tmp_path, "g.ckpt", guided), "l2m")
+
+
+def test_step_generation_counts_no_sentence_of_several_steps_on_a_corpus_of_single_actions(tokens_run):
+    from m2l_l2m.research.step_generation import step_generation
+
+    result = step_generation(str(tokens_run), "test")
+    assert result["seen"] == {"n": 0, "generated": None, "recorded": None}
+    assert result["held_out"]["n"] == 0 and set(result["transitions"]) == {"generated", "recorded"}

@@ -1,0 +1,87 @@
+"""Why does a describer name one step of a motion of several? Teacher-forced on the references of
+the test motions of several steps, where the first step's clause ends: how likely the model finds
+the end of the sentence (EOS) against the reference's next word (its connective, "and", ",",
+"then", ...), and against every word that starts a continuation in the training captions.
+
+    python -m m2l_l2m.research.second_step M2L_RUN [SPLIT]
+
+If the model puts more probability on going on than on EOS but EOS is its single most likely word,
+the search's choice of the most likely word ends the sentence (a mode of a spread distribution); if
+EOS carries most of the probability, the model does not see that the motion goes on.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import numpy as np
+import torch
+
+CONTINUATIONS = ("and", "then", "afterwards", "finally")
+
+
+def first_clause_end(tokens: list[str]) -> int | None:
+    """The index of the first token after the first step's clause (where the second kind word's
+    clause begins, less its connective), or None for a sentence of one step."""
+    from m2l_l2m.data.synthetic.language import KIND_LEXICON
+
+    kinds = [i for i, t in enumerate(tokens) if t in KIND_LEXICON]
+    if len(kinds) < 2:
+        return None
+    end = kinds[1]
+    joining = {*CONTINUATIONS, "first", "after", "he", "she", "the", "person"}  # "... afterwards the person turns"
+    while end > kinds[0] + 1 and tokens[end - 1] in joining:
+        end -= 1
+    return end
+
+
+def second_step(run: str, split: str = "test") -> dict[str, Any]:
+    """Means over the split's references of motions of several steps, at the end of their first
+    clause: ``p_eos``, ``p_next`` (the reference's next word), ``p_continue`` (any of
+    :data:`CONTINUATIONS`), ``eos_top`` (the share where EOS is the most likely word) and
+    ``continue_over_eos`` (the share where going on is likelier than ending)."""
+    from m2l_l2m.checkpoints import resolve_checkpoint_path
+    from m2l_l2m.data.text import EOS_ID
+    from m2l_l2m.evaluation.common import datamodule_for
+    from m2l_l2m.lit.loading import load_module
+
+    module = load_module(resolve_checkpoint_path(run), "m2l").eval()
+    dm = datamodule_for(module.hparams.data_state["data_config"], {}, 64)
+    vocab = module.vocab
+    continue_ids = [vocab.index[w] for w in CONTINUATIONS if w in vocab]
+    rows: list[dict[str, float]] = []
+    position = {m: i for i, m in enumerate(dm.corpus.motion_ids)}
+    for batch in dm.eval_dataloader(split, "annotations", shard=False):
+        with torch.no_grad():
+            probs = module.model(batch.motion, batch.motion_lengths, batch.words[:, :-1]).softmax(-1)
+        for b, motion_id in enumerate(batch.motion_ids):
+            if not (dm.corpus.meta[position[motion_id]].get("synthetic") or {}).get("steps"):
+                continue
+            tokens = [vocab.words[i] for i in batch.words[b, 1 : int(batch.word_lengths[b]) - 1].tolist()]
+            end = first_clause_end(tokens)
+            if end is None:
+                continue
+            p = probs[b, end]  # the prediction of the token after tokens[:end]
+            nxt = int(batch.words[b, end + 1])
+            rows.append({"p_eos": float(p[EOS_ID]), "p_next": float(p[nxt]), "p_continue": float(p[continue_ids].sum()),
+                         "eos_top": float(int(p.argmax()) == EOS_ID)})  # fmt: skip
+    if not rows:
+        raise ValueError(f"no reference of a motion of several steps in split {split!r}")
+    out = {key: round(float(np.mean([r[key] for r in rows])), 4) for key in rows[0]}
+    out["continue_over_eos"] = round(float(np.mean([r["p_continue"] > r["p_eos"] for r in rows])), 4)
+    return {"split": split, "references": len(rows), **out}
+
+
+def main(argv: list[str] | None = None) -> int:
+    from m2l_l2m.research.runs import parse_arguments
+
+    args = parse_arguments(argv, "python -m m2l_l2m.research.second_step M2L_RUN [SPLIT]", (1, 2))
+    if args is None:
+        return 2
+    print(json.dumps(second_step(*args.positional), indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
