@@ -257,3 +257,12 @@ def test_step_generation_counts_no_sentence_of_several_steps_on_a_corpus_of_sing
     result = step_generation(str(tokens_run), "test")
     assert result["seen"] == {"n": 0, "generated": None, "recorded": None}
     assert result["held_out"]["n"] == 0 and set(result["transitions"]) == {"generated", "recorded"}
+
+
+def test_the_paraphrase_set_is_generated_and_judged_with_its_unknown_words(tokens_run):
+    from m2l_l2m.research.paraphrases import paraphrases
+
+    result = paraphrases(str(tokens_run))
+    assert result["n"] >= 60 and 0.0 <= result["judge"] <= 1.0 and 0.0 < result["unknown_share"] < 1.0
+    strolls = next(r for r in result["rows"] if r["text"] == "a person strolls forward")
+    assert strolls["unknown"] == ["strolls"] and strolls["kind"] == "walk"

@@ -1,0 +1,72 @@
+"""Does a language-to-motion run follow sentences in words the corpus never wrote? The paraphrase set
+(``tests/fixtures/language/paraphrases.json``: 61 sentences, every kind, in verbs and phrasings the
+synthetic grammar never writes, "strolls", "performs a squat", "gets shoved"), each generated once
+and its rank-1 motion named by the independent judge (the random forest fit on the run's recorded
+training motions); beside it the words the run's vocabulary does not know.
+
+    python -m m2l_l2m.research.paraphrases L2M_RUN [PARAPHRASES.json]
+
+The share per kind and its mean over kinds; the grammar's own sentences of the same kinds are
+``m2l-eval``'s judge figure.
+"""
+
+from __future__ import annotations
+
+import json
+from collections import defaultdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+FIXTURE = Path(__file__).resolve().parents[3] / "tests" / "fixtures" / "language" / "paraphrases.json"
+
+
+def paraphrases(run: str, path: str | Path = FIXTURE) -> dict[str, Any]:
+    """``{"n", "judge", "mean_over_kinds", "per_kind": {kind: share}, "unknown_share" (of the words),
+    "rows": [{"text", "kind", "judged", "unknown"}]}``."""
+    from m2l_l2m.data.text import tokenize
+    from m2l_l2m.evaluation.kind_judging import train_kind_judge
+    from m2l_l2m.research.runs import load_generator
+
+    entries = json.loads(Path(path).read_text())
+    module, dm = load_generator(run)
+    judge = train_kind_judge(dm)
+    rows, words, unknown_words = [], 0, 0
+    for entry in entries:
+        tokens = tokenize(entry["text"])
+        unknown = module.vocab.unknown(tokens)
+        words, unknown_words = words + len(tokens), unknown_words + len(unknown)
+        ids = torch.tensor([module.vocab.encode(tokens)])
+        with torch.no_grad():
+            result = module.generate(ids, torch.tensor([ids.shape[1]]))
+        n = max(int(result.lengths[0, 0]), 1)
+        judged = judge.predict([result.frames[0, 0, :n, :-1].cpu().numpy()])[0]
+        rows.append({"text": entry["text"], "kind": entry["kind"], "judged": judged, "unknown": unknown})
+    by_kind: dict[str, list[bool]] = defaultdict(list)
+    for row in rows:
+        by_kind[row["kind"]].append(row["judged"] == row["kind"])
+    per_kind = {k: round(float(np.mean(v)), 3) for k, v in sorted(by_kind.items())}
+    return {"n": len(rows), "judge": round(float(np.mean([r["judged"] == r["kind"] for r in rows])), 4),
+            "mean_over_kinds": round(float(np.mean(list(per_kind.values()))), 4), "per_kind": per_kind,
+            "unknown_share": round(unknown_words / max(words, 1), 4), "rows": rows}  # fmt: skip
+
+
+def main(argv: list[str] | None = None) -> int:
+    from m2l_l2m.research.runs import parse_arguments
+
+    args = parse_arguments(argv, "python -m m2l_l2m.research.paraphrases L2M_RUN [PARAPHRASES.json]", (1, 2))
+    if args is None:
+        return 2
+    result = paraphrases(*args.positional)
+    for row in result["rows"]:
+        mark = "ok " if row["judged"] == row["kind"] else "-- "
+        unknown = ", ".join(row["unknown"])
+        print(f"{mark}{row['kind']:>10} judged {row['judged']:>10} | {row['text']} | unknown: {unknown}")
+    print(json.dumps({k: v for k, v in result.items() if k != "rows"}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
