@@ -15,6 +15,7 @@ from m2l_l2m.checkpoints import CheckpointError, resolve_checkpoint_path
 from m2l_l2m.decoding.generate import ranked_joints
 from m2l_l2m.errors import ConfigError
 from m2l_l2m.evaluation.common import check_vocabulary, datamodule_for, device_for, progress_over, write_outputs
+from m2l_l2m.evaluation.count_reading import read_count
 from m2l_l2m.evaluation.kind_judging import recorded_motions, synthetic_kinds, train_kind_judge
 from m2l_l2m.evaluation.protocol import (
     ProtocolCollector,
@@ -129,7 +130,7 @@ def _round_trip(cfg: DictConfig, module: Any, describer: Any, dm: Any, split: st
             if truth is not None:
                 trip.kinds.append(truth["kind"])
                 named = attributes(text)
-                trip.named_counts.append(named["count"])
+                trip.named_counts.append(read_count(text))  # not the token model's count input's reading
                 trip.named_directions.append(named["direction"])
                 trip.truths.append({k: named[k] if named[k] is not None else truth.get(k) for k in named})
             described = [{"text": d.text, "log_prob": d.log_prob} for d in r]
