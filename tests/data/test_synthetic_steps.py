@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from m2l_l2m.data.synthetic.animate import FPS, animate_steps
+from m2l_l2m.data.synthetic.animate import FPS
+from m2l_l2m.data.synthetic.animate_steps import animate_steps
 from m2l_l2m.data.synthetic.language import describe_steps, read_steps, step_accuracy, steps_in_order
 from m2l_l2m.data.synthetic.release import PRESETS, default_release_dir, generate_release
 from m2l_l2m.data.synthetic.spec import MotionSpec, Subject

@@ -50,12 +50,10 @@ class ProtocolCollector:
             return e.embed_motions(frames.to(self.device), lengths.clamp(min=1).to(self.device)).cpu()
 
     def _add_to_units(self, frames: torch.Tensor, lengths: torch.Tensor) -> None:
-        """Sums of the raw features (the evaluator's z-scores [N, T, D] undone) over real frames."""
-        mean, std = (torch.as_tensor(np.asarray(v), dtype=torch.float64) for v in (self.evaluator.norm.mean,
-                                                                                  self.evaluator.norm.std))  # fmt: skip
+        """Sums per column of the evaluator's z-scores [N, T, D] over real frames (their raw means
+        follow from the mean z-score: z-scoring is linear)."""
         real = (torch.arange(frames.shape[1])[None, :] < lengths.cpu()[:, None])[..., None]
-        raw = (frames.double() * std[: frames.shape[-1]] + mean[: frames.shape[-1]]) * real
-        sums = raw.sum((0, 1)).numpy()
+        sums = (frames.double() * real).sum((0, 1)).numpy()
         self.generated_sums = sums if self.generated_sums is None else self.generated_sums + sums
         self.generated_frames += int(real.sum())
 
@@ -64,7 +62,10 @@ class ProtocolCollector:
         against the evaluator's Mean (none outside Guo's layout or before any generated frame)."""
         if self.generated_sums is None or not self.generated_frames:
             return []
-        return units_warnings(self.generated_sums / self.generated_frames, np.asarray(self.evaluator.norm.mean))
+        width = len(self.generated_sums)
+        norm = self.evaluator.norm
+        mean, std = (np.asarray(v, dtype=np.float64)[:width] for v in (norm.mean, norm.std))
+        return units_warnings(self.generated_sums / self.generated_frames * std + mean, mean)
 
     def add_recorded(self, batch: Any) -> None:
         """A batch's sentences and their recorded motions."""

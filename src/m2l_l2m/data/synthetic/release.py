@@ -18,7 +18,8 @@ import numpy as np
 from filelock import FileLock
 
 from m2l_l2m.data.mmm import format_mmm
-from m2l_l2m.data.synthetic.animate import action_duration, animate, animate_steps, motion_frames
+from m2l_l2m.data.synthetic.animate import action_duration, animate, motion_frames
+from m2l_l2m.data.synthetic.animate_steps import animate_steps
 from m2l_l2m.data.synthetic.language import describe, describe_steps
 from m2l_l2m.data.synthetic.spec import MotionSpec
 from m2l_l2m.data.synthetic.steps import is_held_out, sample_steps, sequence_kind, step_records
