@@ -14,7 +14,7 @@ TRAIN_STAMP := $(VENV)/.installed-train
 # one folder per `make train`, fixed when make starts (simple expansion)
 RUN_DIR := outputs/make_train/$(shell date +%Y-%m-%d_%H-%M-%S)
 
-.PHONY: help setup train test test-slow lint clean
+.PHONY: help setup train seeds test test-slow lint clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/'
@@ -40,6 +40,9 @@ JOBS ?= 2
 TRAIN_THREADS ?= 1
 TRAIN_ARGS ?=
 EVAL_ARGS ?=
+# added to one stage's m2l-train only (e.g. M2L_ROOT_ARGS=model.net.attention=true)
+M2L_ROOT_ARGS ?=
+L2M_TOKENS_ARGS ?=
 export WANDB_MODE ?= offline
 DONE = $(RUN_DIR)/.done
 TRAIN = $(BIN)/m2l-train $(TRAIN_ARGS)
@@ -69,12 +72,12 @@ train: $(TRAIN_STAMP) ## both directions on the embedded synthetic corpus, the r
 
 # the longest chain (m2l_root, l2m_tokens) first, so that make starts it first
 $(DONE)/m2l_root:
-	$(call stage,m2l_root,$(TRAIN) experiment=synthetic_root_m2l hydra.run.dir=$(RUN_DIR)/m2l_root)
+	$(call stage,m2l_root,$(TRAIN) experiment=synthetic_root_m2l $(M2L_ROOT_ARGS) hydra.run.dir=$(RUN_DIR)/m2l_root)
 $(DONE)/tokenizer:
 	$(call stage,tokenizer,$(TRAIN) experiment=synthetic_tokenizer hydra.run.dir=$(RUN_DIR)/tokenizer)
 $(DONE)/l2m_tokens: $(DONE)/m2l_root $(DONE)/tokenizer
 	$(call stage,l2m_tokens,$(TRAIN) experiment=synthetic_l2m_tokens model.tokenizer_ckpt=$(RUN_DIR)/tokenizer \
-		roundtrip.m2l_ckpt=$(RUN_DIR)/m2l_root hydra.run.dir=$(RUN_DIR)/l2m_tokens)
+		roundtrip.m2l_ckpt=$(RUN_DIR)/m2l_root $(L2M_TOKENS_ARGS) hydra.run.dir=$(RUN_DIR)/l2m_tokens)
 $(DONE)/evaluator:
 	$(call stage,evaluator,$(TRAIN) experiment=synthetic_evaluator hydra.run.dir=$(RUN_DIR)/evaluator)
 $(DONE)/m2l:
@@ -106,6 +109,22 @@ $(DONE)/%-eval: $(DONE)/%
 $(RUN_DIR)/comparison.md: $(DONE)/l2m_tokens-eval $(DONE)/l2m-eval
 	@$(BIN)/m2l compare $(RUN_DIR)/l2m/eval $(RUN_DIR)/l2m_tokens/eval \
 		--names "mixture density (l2m)" "motion tokens (l2m_tokens)" --out $@ > /dev/null
+
+# `make seeds`: `make train` once per seed of SEEDS (the corpus's seed and the training seed) on
+# SEEDS_PRESET, a corpus with motions of several steps, the describer with SEEDS_M2L_ROOT_ARGS; then
+# one table of every figure's mean, range and per-seed value (`m2l seeds`). `make seeds
+# SEEDS_DIR=outputs/seeds/<date>` finishes an interrupted one.
+SEEDS ?= 0 1 2
+SEEDS_PRESET ?= small_steps
+SEEDS_M2L_ROOT_ARGS ?= model.net.attention=true
+SEEDS_DIR := outputs/seeds/$(shell date +%Y-%m-%d_%H-%M-%S)
+
+seeds: $(TRAIN_STAMP) ## make train on a corpus of steps for each of three seeds, then the table of each figure's mean and range (outputs/seeds/)
+	@for s in $(SEEDS); do \
+		$(MAKE) --no-print-directory train RUN_DIR=$(SEEDS_DIR)/seed$$s M2L_ROOT_ARGS="$(SEEDS_M2L_ROOT_ARGS)" \
+			TRAIN_ARGS="seed=$$s data.seed=$$s data.preset=$(SEEDS_PRESET) $(TRAIN_ARGS)" || exit 1; \
+	done
+	$(BIN)/m2l seeds $(foreach s,$(SEEDS),$(SEEDS_DIR)/seed$(s)) --out $(SEEDS_DIR)/seeds.md
 
 test: setup ## the default test suite (no slow tests)
 	WANDB_MODE=offline WANDB_SILENT=true $(BIN)/pytest -m "not slow" -q

@@ -19,6 +19,7 @@ train_offsets: null                # null: all of 0..9
 eval_offset: 0
 root_features: false               # true: + root velocity in the body frame and yaw rate (4 columns, not in the paper)
 mirror_augment: false              # true: training also sees each annotation's mirror image (left <-> right; not in the paper)
+repeat_steps: 1                    # > 1: each training motion of several steps (the synthetic _steps corpora) that many times per epoch
 pad_to: batch                      # batch | dataset (the paper: the corpus's longest, 300 steps) | N
 # loaders
 batch_size: 128

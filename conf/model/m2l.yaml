@@ -13,6 +13,7 @@ net:
   dropout: 0.4
   attention: false        # true: the decoder attends over the encoder's per-step outputs (not in the paper)
   attention_kind: luong   # luong (multiplicative) | bahdanau (additive)
+  input_feeding: false    # true (needs attention): each step also reads the step before's attended outputs (Luong et al. 2015)
 optim:                    # NAdam (Adam with Nesterov momentum)
   lr: 1.0e-3
   betas: [0.9, 0.999]

@@ -12,6 +12,7 @@ from PIL import Image
 
 from m2l_l2m.analysis.render import (
     MotionClip,
+    StepSpan,
     clip_from_mmm,
     facing_first_frame,
     frame_count,
@@ -60,6 +61,22 @@ def test_filmstrip_png_has_one_row_per_motion(tmp_path: Path) -> None:
     for colour in ("#1f77b4", "#d62728", "#cccccc"):
         rgb = np.array([int(colour[k : k + 2], 16) for k in (1, 3, 5)])
         assert (np.abs(pixels - rgb).max(1) <= 8).sum() > 200, colour
+
+
+def test_filmstrip_with_steps_draws_a_timeline_of_their_spans(tmp_path: Path) -> None:
+    steps = (StepSpan("walk", 0.0, 0.6), StepSpan("turn", 0.6, 1.0))
+    clip = clip_from_mmm(_walking_in_place(1.0), "two steps")
+    assert clip.step_at(0.3) == "" and MotionClip(clip.positions, 100.0, steps=steps).step_at(0.7) == "turn"
+    clip.steps = steps
+    out = render_filmstrip([clip], tmp_path / "steps.png", frames=3)
+    with Image.open(out) as png:
+        assert png.size == (720, 315)  # 3 x 2.4 inch columns; 2.4 + 0.3 + 0.45 inch (the timeline) at 100 dpi
+        pixels = np.asarray(png.convert("RGB")).astype(int)
+    # the steps' spans in their colours (alpha 0.8 on white), the first wider than the second
+    first, second = np.array([0x8D, 0xD3, 0xC7]), np.array([0xFD, 0xB4, 0x62])
+    on_white = lambda c: np.round(0.8 * c + 0.2 * 255)  # noqa: E731
+    share = [(np.abs(pixels - on_white(c)).max(-1) <= 6).sum() for c in (first, second)]
+    assert share[0] > 1.2 * share[1] > 0
 
 
 def test_bad_requests_are_refused_clearly(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -5,12 +5,10 @@ synthetic grammar writes, and it covers every kind."""
 import json
 from collections import Counter
 
-import numpy as np
 from helpers import FIXTURES
 
-from m2l_l2m.data.synthetic.language import describe, describe_steps
-from m2l_l2m.data.synthetic.spec import KINDS, MotionSpec
-from m2l_l2m.data.synthetic.steps import sample_steps
+from m2l_l2m.data.synthetic.spec import KINDS
+from m2l_l2m.data.synthetic.wording import grammar_words
 from m2l_l2m.data.text import tokenize
 
 PARAPHRASES = json.loads((FIXTURES / "language" / "paraphrases.json").read_text())
@@ -23,13 +21,6 @@ def test_the_paraphrases_cover_every_kind_with_at_least_four_sentences():
 
 
 def test_the_grammar_never_writes_a_paraphrase_verb():
-    rng = np.random.default_rng(0)
-    written: set[str] = set()
-    for _ in range(3000):
-        spec = MotionSpec.sample(rng)
-        written |= set(tokenize(describe(spec, rng)))
-        if rng.random() < 0.3:
-            steps, angles = sample_steps(spec, rng)
-            written |= set(tokenize(describe_steps(steps, rng, angles)))
+    written = grammar_words()
     leaked = sorted({p["verb"] for p in PARAPHRASES} & written)
     assert leaked == [], f"the grammar writes the paraphrases' verbs {leaked}: they would stop testing"

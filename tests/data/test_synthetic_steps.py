@@ -121,3 +121,24 @@ def test_the_corpora_of_one_action_per_motion_are_unchanged(tiny_release: Path):
     assert PRESETS["tiny"].p_sequence == 0 and PRESETS["tiny_steps"].p_sequence == 0.3
     assert default_release_dir("small", 0).name == "synthetic-small-seed0-2b96085b"  # the folder before sequences
     assert all("steps" not in json.loads(p.read_text())["synthetic"] for p in tiny_release.glob("*_meta.json"))
+
+
+def test_repeat_steps_repeats_the_training_motions_of_several_steps_only(tiny_steps: Path):
+    from m2l_l2m.data.datamodule import MotionLanguageDataModule
+    from m2l_l2m.errors import ConfigError
+
+    def train_ids(repeat: int) -> list[str]:
+        dm = MotionLanguageDataModule(source="kitml", path=str(tiny_steps), cache_dir=None, repeat_steps=repeat)
+        dm.setup()
+        data = dm.dataset("train", "train")
+        return [dm.corpus.motion_ids[m] for m, _, _, _ in data.items], dm
+
+    once, dm = train_ids(1)
+    thrice, _ = train_ids(3)
+    several = {dm.corpus.motion_ids[i] for i in dm.corpus.splits["train"]
+               if dm.corpus.meta[i]["synthetic"].get("steps")}  # fmt: skip
+    assert several and len(thrice) > len(once)
+    for motion_id in set(once):
+        assert thrice.count(motion_id) == once.count(motion_id) * (3 if motion_id in several else 1)
+    with pytest.raises(ConfigError, match="repeat_steps"):
+        MotionLanguageDataModule(source="kitml", path=str(tiny_steps), repeat_steps=0)

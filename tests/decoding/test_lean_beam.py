@@ -6,7 +6,8 @@ import torch
 from m2l_l2m.data.text import EOS_ID, PAD_ID, SOS_ID
 from m2l_l2m.decoding.beam_search import beam_search
 from m2l_l2m.decoding.lean_beam_search import lean_beam_search
-from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage, reorder_state
+from m2l_l2m.models.decoding_state import reorder_state
+from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage
 
 
 def _case(seed: int):

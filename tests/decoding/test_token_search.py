@@ -11,6 +11,7 @@ from m2l_l2m.decoding.search import BeamResult
 from m2l_l2m.decoding.token_generate import search_tokens
 from m2l_l2m.decoding.token_sampling import sample_search, truncated_distribution
 from m2l_l2m.errors import ConfigError
+from m2l_l2m.models.decoding_state import reorder_state
 from m2l_l2m.models.l2m_tokens import (
     CODE_OFFSET,
     TokenL2MConfig,
@@ -18,7 +19,6 @@ from m2l_l2m.models.l2m_tokens import (
     code_sequences,
     tokens_to_codes,
 )
-from m2l_l2m.models.m2l import reorder_state
 
 
 def _model(seed: int = 0, attention: bool = False, progress_input: bool = False) -> TokenLanguageToMotion:

@@ -49,6 +49,29 @@ def test_validation_logs_bleu_for_every_rank(dm: MotionLanguageDataModule, tmp_p
     assert {f"val/bleu_rank{k}" for k in range(1, 6)} <= set(metrics)
     assert all(0.0 <= float(metrics[f"val/bleu_rank{k}"]) <= 1.0 for k in range(1, 6))
     assert "val/loss" in metrics and torch.isfinite(metrics["val/loss"])
+    assert "val/steps_in_order" not in metrics  # a corpus of one action per motion
+
+
+def test_validation_logs_the_steps_named_in_order_on_a_corpus_of_steps(tmp_path: Path):
+    from m2l_l2m.data.synthetic import generate_release
+    from m2l_l2m.data.synthetic.language import step_accuracy
+
+    release = generate_release("tiny_steps", 0, tmp_path / "tiny_steps")
+    dm = MotionLanguageDataModule(source="kitml", path=str(release), cache_dir=None, batch_size=8)
+    dm.setup()
+    net = {**SMALL_NET, "attention": True, "input_feeding": True}
+    module = M2LModule(dm.checkpoint_state(), net=net, decoding={"width": 3, "max_length": 8})
+    trainer = L.Trainer(max_epochs=1, limit_train_batches=2, logger=False, enable_checkpointing=False,
+                        enable_progress_bar=False, default_root_dir=tmp_path)  # fmt: skip
+    trainer.fit(module, datamodule=dm)
+    module.eval()
+    rank1, truths = [], []
+    for batch in dm.eval_dataloader("val", "motions"):
+        rank1 += [r[0].text for r in module.describe(batch.motion, batch.motion_lengths)]
+        truths += [dm.corpus.meta[dm.corpus.motion_ids.index(m)]["synthetic"] for m in batch.motion_ids]
+    assert sum(bool(t.get("steps")) for t in truths) >= 1
+    expected = step_accuracy(rank1, truths)["seen"]["in_order"]
+    assert float(trainer.callback_metrics["val/steps_in_order"]) == pytest.approx(expected)
 
 
 def test_non_finite_loss_stops_with_the_batch_index(dm: MotionLanguageDataModule):

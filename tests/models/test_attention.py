@@ -37,19 +37,20 @@ def test_padded_memory_steps_change_nothing_and_get_no_weight(kind: str) -> None
         Attention(6, 8, "dot-product-ish")
 
 
-def _model(kind: str, seed: int = 0, vocab: int = 20) -> MotionToLanguage:
+def _model(kind: str, seed: int = 0, vocab: int = 20, input_feeding: bool = False) -> MotionToLanguage:
     torch.manual_seed(seed)
     cfg = M2LConfig(vocab_size=vocab, encoder_units=8, decoder_units=16, embedding_size=8, attention=True,
-                    attention_kind=kind)  # fmt: skip
+                    attention_kind=kind, input_feeding=input_feeding)  # fmt: skip
     model = MotionToLanguage(cfg).eval()
     with torch.no_grad():
         model.decoder.output.bias[EOS_ID] += 1.5  # so that hypotheses end inside max_length
     return model
 
 
+@pytest.mark.parametrize("feeding", [False, True])
 @pytest.mark.parametrize("kind", KINDS)
-def test_motion_padding_changes_no_logit_and_steps_equal_teacher_forcing(kind: str) -> None:
-    model = _model(kind)
+def test_motion_padding_changes_no_logit_and_steps_equal_teacher_forcing(kind: str, feeding: bool) -> None:
+    model = _model(kind, input_feeding=feeding)
     motion, lengths = torch.randn(3, 7, 45), torch.tensor([7, 4, 2])
     words = torch.randint(4, 20, (3, 5))
     full = torch.log_softmax(model(motion, lengths, words), -1)
@@ -62,10 +63,11 @@ def test_motion_padding_changes_no_logit_and_steps_equal_teacher_forcing(kind: s
         torch.testing.assert_close(lp, full[:, t], atol=1e-5, rtol=1e-5)
 
 
+@pytest.mark.parametrize("feeding", [False, True])
 @pytest.mark.parametrize("kind", KINDS)
 @pytest.mark.parametrize("seed", [0, 1])
-def test_batched_beam_search_with_attention_equals_per_example(kind: str, seed: int) -> None:
-    model = _model(kind, seed, vocab=12)
+def test_batched_beam_search_with_attention_equals_per_example(kind: str, seed: int, feeding: bool) -> None:
+    model = _model(kind, seed, vocab=12, input_feeding=feeding)
     g = torch.Generator().manual_seed(seed)
     lengths = torch.randint(2, 9, (4,), generator=g)
     motion = torch.randn(4, int(lengths.max()), 45, generator=g)
@@ -87,3 +89,24 @@ def test_parameter_report_lists_the_attention() -> None:
     assert luong["total"] == plain["total"] + luong["attention"] + 128 * 1344
     with pytest.raises(ValueError, match="attention_kind"):
         M2LConfig(vocab_size=10, attention=True, attention_kind="cosine")
+
+
+def test_input_feeding_reads_the_step_befores_attended_outputs() -> None:
+    model = _model("luong", input_feeding=True)
+    motion, lengths = torch.randn(2, 6, 45), torch.tensor([6, 4])
+    words = torch.randint(4, 20, (2, 4))
+    logits = model(motion, lengths, words)
+    weights = model.attention_weights(motion, lengths, words)
+    assert weights.shape == (2, 4, 6) and torch.all(weights[1, :, 4:] == 0)
+    torch.testing.assert_close(weights.sum(-1), torch.ones(2, 4))
+    fed_start = 8 + 16  # embedding, context: then the fed vector (16 = 2 x 8 encoder units)
+    with torch.no_grad():
+        model.decoder.layers[0].weight_ih_l0[:, fed_start : fed_start + 16] += 1.0
+    changed = model(motion, lengths, words)
+    torch.testing.assert_close(changed[:, 0], logits[:, 0])  # step 0 reads zeros
+    assert not torch.allclose(changed[:, 1:], logits[:, 1:])
+    plain = parameter_report(MotionToLanguage(M2LConfig(vocab_size=30, attention=True)))
+    fed = parameter_report(MotionToLanguage(M2LConfig(vocab_size=30, attention=True, input_feeding=True)))
+    assert fed["total"] == plain["total"] + 2 * 3 * 128 * 128  # both layers read the 128 attended outputs
+    with pytest.raises(ValueError, match="input_feeding needs model.net.attention"):
+        M2LConfig(vocab_size=10, input_feeding=True)

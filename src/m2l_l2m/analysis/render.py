@@ -21,6 +21,15 @@ from m2l_l2m.errors import MissingToolError, UsageError
 _LEFT, _RIGHT, _CENTRE = "#1f77b4", "#d62728", "#333333"
 
 
+@dataclass(frozen=True)
+class StepSpan:
+    """One step of a motion: its label (``turn``, ``walk forward``) and its start and end in seconds."""
+
+    label: str
+    start: float
+    end: float
+
+
 @dataclass
 class MotionClip:
     """One figure to draw.
@@ -28,15 +37,21 @@ class MotionClip:
     :ivar positions: [T, P, 3] metres (:func:`~m2l_l2m.data.kinematics.forward_kinematics`).
     :ivar frame_rate: frames per second of ``positions``.
     :ivar title: shown above the figure.
+    :ivar steps: the motion's steps in order, for a filmstrip's timeline (none: no timeline).
     """
 
     positions: np.ndarray
     frame_rate: float
     title: str = ""
+    steps: tuple[StepSpan, ...] = ()
 
     @property
     def duration(self) -> float:
         return self.positions.shape[0] / self.frame_rate
+
+    def step_at(self, seconds: float) -> str:
+        """The label of the step under ``seconds`` ("" where none is)."""
+        return next((s.label for s in self.steps if s.start <= seconds < s.end), "")
 
 
 def clip_from_mmm(
@@ -173,6 +188,25 @@ def _figure(columns: int, rows: int = 1, size: float = 3.2):  # noqa: ANN202 - m
     return plt.figure(figsize=(size * columns, size * rows + 0.3), dpi=100)
 
 
+_STEP_COLOURS = ("#8dd3c7", "#fdb462", "#bebada", "#fb8072", "#80b1d3")
+
+
+def _draw_timeline(ax, clip: MotionClip, times: Sequence[float]) -> None:  # noqa: ANN001 - matplotlib Axes
+    """The clip's steps as coloured spans with their labels, a line at each boundary between two
+    steps and a tick at each pose of the strip."""
+    ax.set_xlim(0, clip.duration)
+    ax.set_ylim(0, 1)
+    ax.set_yticks([])
+    for k, step in enumerate(clip.steps):
+        ax.axvspan(step.start, step.end, color=_STEP_COLOURS[k % len(_STEP_COLOURS)], alpha=0.8, lw=0)
+        ax.text((step.start + step.end) / 2, 0.5, step.label, ha="center", va="center", fontsize=7)
+        if k:
+            ax.axvline(step.start, color="black", lw=1.2)
+    ax.plot(times, [0.08] * len(times), "k^", markersize=4)
+    ax.tick_params(axis="x", labelsize=6, pad=1)
+    ax.set_xlabel("s" if clip.steps else "s (no steps given)", fontsize=6, labelpad=0)
+
+
 def render_animation(clips: Sequence[MotionClip], out: str | Path, fps: float = 10.0) -> Path:
     """Animate the clips side by side into ``out`` (``.gif`` or ``.mp4``) at ``fps`` frames per
     second of real time, :func:`frame_count` frames in all.
@@ -225,7 +259,9 @@ def render_animation(clips: Sequence[MotionClip], out: str | Path, fps: float = 
 def render_filmstrip(clips: Sequence[MotionClip], out: str | Path, frames: int = 6) -> Path:
     """A PNG with one row per clip and ``frames`` poses per row, evenly spaced over each clip
     (first and last pose included), the time under each; each panel's camera is centred on that
-    pose, the path walked so far drawn on the floor."""
+    pose, the path walked so far drawn on the floor. Where a clip has ``steps``, each pose's time
+    names its step and a timeline under the row shows the steps' spans, their boundaries and the
+    poses' times."""
     import matplotlib.pyplot as plt
 
     if not clips:
@@ -233,19 +269,27 @@ def render_filmstrip(clips: Sequence[MotionClip], out: str | Path, frames: int =
     if frames < 1:
         raise UsageError(f"a filmstrip needs at least one frame, got {frames}")
     out = Path(out)
+    timelines = any(c.steps for c in clips)
     fig = _figure(frames, len(clips), size=2.4)
+    if timelines:
+        fig.set_size_inches(fig.get_figwidth(), fig.get_figheight() + 0.45 * len(clips))
+    per_row = 2 if timelines else 1
+    grid = fig.add_gridspec(len(clips) * per_row, frames, height_ratios=[1, 0.16] * len(clips) if timelines else None,
+                            left=0, right=1, bottom=0.02, top=0.95, wspace=0, hspace=0.15)  # fmt: skip
     for row, clip in enumerate(clips):
         last = clip.positions.shape[0] - 1
-        for col in range(frames):
-            index = round(col * last / max(frames - 1, 1))
-            ax = fig.add_subplot(len(clips), frames, row * frames + col + 1, projection="3d")
+        times = [round(col * last / max(frames - 1, 1)) / clip.frame_rate for col in range(frames)]
+        for col, seconds in enumerate(times):
+            ax = fig.add_subplot(grid[row * per_row, col], projection="3d")
+            index = round(seconds * clip.frame_rate)
             _setup_axes(ax, MotionClip(clip.positions, clip.frame_rate, ""), view=_following(clip, index))
-            figure = _Figure(ax, clip)
-            figure.draw(index / clip.frame_rate)
-            ax.text2D(0.5, 0.02, f"{index / clip.frame_rate:.1f} s", transform=ax.transAxes, ha="center", fontsize=7)
+            _Figure(ax, clip).draw(seconds)
+            label = f"{seconds:.1f} s" + (f" · {clip.step_at(seconds)}" if clip.step_at(seconds) else "")
+            ax.text2D(0.5, 0.02, label, transform=ax.transAxes, ha="center", fontsize=7)
             if col == 0 and clip.title:
                 ax.text2D(0.03, 1.0, clip.title, transform=ax.transAxes, ha="left", va="bottom", fontsize=8)
-    fig.subplots_adjust(left=0, right=1, bottom=0, top=0.95, wspace=0, hspace=0.15)
+        if timelines:
+            _draw_timeline(fig.add_subplot(grid[row * per_row + 1, :]), clip, times)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out)
     plt.close(fig)

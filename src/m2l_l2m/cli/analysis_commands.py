@@ -218,18 +218,47 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from m2l_l2m.analysis.compare import comparison_markdown, load_results
 
     names = args.names or [Path(f).parent.name if Path(f).name == "eval" else Path(f).name for f in args.folders]
-    if len(names) != len(args.folders):
-        raise UsageError(f"--names gives {len(names)} names for {len(args.folders)} folders")
-    table = comparison_markdown([(n, load_results(f)) for n, f in zip(names, args.folders)], args.split)
+    _check_names(names, args.folders)
+    return _print_table(comparison_markdown([(n, load_results(f)) for n, f in zip(names, args.folders)], args.split),
+                        args.out)  # fmt: skip
+
+
+def cmd_seeds(args: argparse.Namespace) -> int:
+    from m2l_l2m.analysis.seeds import load_run, seeds_markdown
+
+    names = args.names or [Path(f).name for f in args.folders]
+    _check_names(names, args.folders)
+    return _print_table(seeds_markdown([(n, load_run(f)) for n, f in zip(names, args.folders)]), args.out)
+
+
+def _check_names(names: list[str], folders: list[str]) -> None:
+    if len(names) != len(folders):
+        raise UsageError(f"--names gives {len(names)} names for {len(folders)} folders")
+
+
+def _print_table(table: str, out: str | None) -> int:
+    """Print a markdown table, and write it to ``out`` too where given."""
     print(table, end="")
-    if args.out:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(table)
+    if out:
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
+        Path(out).write_text(table)
     return 0
 
 
+def add_seeds_command(commands: argparse._SubParsersAction) -> None:
+    """Add ``seeds`` (figures of several make-train runs, mean and range) to the ``m2l`` parser."""
+    seeds = commands.add_parser(
+        "seeds", help="one table of several seeds' figures (mean, range, each seed) from make-train folders",
+    )  # fmt: skip
+    seeds.add_argument("folders", nargs="+", help="make-train run folders (their <stage>/eval/results.json)")
+    seeds.add_argument("--names", nargs="+", default=None, help="column names (default: the folders' names)")
+    seeds.add_argument("--out", default=None, help="also write the table to this markdown file")
+    seeds.set_defaults(func=cmd_seeds)
+
+
 def add_commands(commands: argparse._SubParsersAction) -> None:
-    """Add the ``analyze`` and ``compare`` commands to the ``m2l`` parser."""
+    """Add the ``analyze``, ``compare`` and ``seeds`` commands to the ``m2l`` parser."""
+    add_seeds_command(commands)
     compare = commands.add_parser(
         "compare", help="language-to-motion models side by side, from their m2l-eval folders",
         description="One table of the round trip, the judge, speed, durations, counts and the ranks' spread.",

@@ -16,6 +16,7 @@ EXAMPLES = {
     "describe": "m2l describe <run>/m2l motion_mmm.xml",
     "render": "m2l render motion_mmm.xml --strip 8 --out strip.png",
     "compare": "m2l compare <run>/l2m/eval <run>/l2m_tokens/eval --names mixture tokens --out comparison.md",
+    "seeds": "m2l seeds outputs/seeds/<date>/seed0 outputs/seeds/<date>/seed1 outputs/seeds/<date>/seed2",
     "analyze tsne": "m2l analyze tsne <run>/m2l --split test",
     "analyze generation": "m2l analyze generation <run>/l2m --split test --max-sentences 64",
     "analyze oracle-gap": "m2l analyze oracle-gap <run>/m2l",

@@ -87,6 +87,8 @@ class MotionLanguageDataModule(L.LightningDataModule):
         :mod:`m2l_l2m.data.root` (velocity in the body frame, yaw rate), z-scored like the joints.
     :param mirror_augment: training also sees every annotation's mirror image (the motion mirrored
         across the body's sagittal plane, "left" and "right" swapped: :mod:`m2l_l2m.data.mirror`).
+    :param repeat_steps: each training motion of several steps (a synthetic ``_steps`` corpus's)
+        comes that many times per epoch; the others once.
     :param pad_to: ``batch`` (each batch's longest), ``dataset`` (the corpus's longest, as the
         paper: 300 steps at 10 Hz) or a number of steps.
     """
@@ -112,6 +114,7 @@ class MotionLanguageDataModule(L.LightningDataModule):
         eval_offset: int = 0,
         root_features: bool = False,
         mirror_augment: bool = False,
+        repeat_steps: int = 1,
         # the batching
         pad_to: str | int = "batch",
         batch_size: int = 128,
@@ -131,6 +134,9 @@ class MotionLanguageDataModule(L.LightningDataModule):
         self.source, self.path, self.preset, self.data_root, self.cache_dir = source, path, preset, data_root, cache_dir
         self.factor, self.train_offsets, self.eval_offset = downsample_factor, offsets, eval_offset
         self.mirror_augment = bool(mirror_augment)
+        if not isinstance(repeat_steps, int) or repeat_steps < 1:
+            raise ConfigError(f"data.repeat_steps must be a whole number >= 1, got {repeat_steps!r}")
+        self.repeat_steps = repeat_steps
         self.pad_to, self.batch_size, self.eval_batch_size = pad_to, batch_size, eval_batch_size or batch_size
         self.num_workers, self.bucket_by_length, self.val_views = num_workers, bucket_by_length, list(val_views)
         self.seed, self.shuffle_seed = seed, shuffle_seed
@@ -229,12 +235,21 @@ class MotionLanguageDataModule(L.LightningDataModule):
         indices = c.splits[split]
         if view == "train":
             mirror = NormalisedMirror.of(self.layout.names, c.norm) if self.mirror_augment else None
-            return AnnotationDataset(c, indices, self.train_offsets, self.factor, mirror=mirror)
+            return AnnotationDataset(c, self._repeated(indices), self.train_offsets, self.factor, mirror=mirror)
         if view == "annotations":
             return AnnotationDataset(c, indices, [self.eval_offset], self.factor)
         if view == "motions":
             return MotionDataset(c, indices, self.eval_offset, self.factor)
         raise ValueError(f"view must be 'train', 'annotations' or 'motions', got {view!r}")
+
+    def _repeated(self, indices: list[int]) -> list[int]:
+        """The training motions, each of several steps (synthetic ``steps`` in its meta) ``repeat_steps``
+        times: a larger share of their captions in every epoch."""
+        if self.repeat_steps == 1:
+            return indices
+        meta = self._require().meta
+        several = lambda i: bool((meta[i].get("synthetic") or {}).get("steps"))  # noqa: E731
+        return [i for i in indices for _ in range(self.repeat_steps if several(i) else 1)]
 
     def _loader(self, dataset: Dataset, batch_size: int, train: bool, shard: bool = True) -> DataLoader:
         """A loader sharded between distributed ranks (see :mod:`m2l_l2m.data.sharding`): training

@@ -14,7 +14,8 @@ from m2l_l2m.data.text import EOS_ID, PAD_ID, SOS_ID, Vocabulary
 from m2l_l2m.decoding.config import DescriptionConfig
 from m2l_l2m.decoding.lean_beam_search import lean_beam_search
 from m2l_l2m.decoding.search import BeamResult, DiscreteSearch
-from m2l_l2m.models.m2l import MotionToLanguage, reorder_state
+from m2l_l2m.models.decoding_state import reorder_state
+from m2l_l2m.models.m2l import MotionToLanguage
 
 
 @dataclass(frozen=True)

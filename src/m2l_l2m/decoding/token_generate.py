@@ -11,8 +11,8 @@ from m2l_l2m.decoding.lean_beam_search import lean_beam_search
 from m2l_l2m.decoding.search import BeamResult
 from m2l_l2m.decoding.token_sampling import sample_search
 from m2l_l2m.errors import ConfigError
+from m2l_l2m.models.decoding_state import reorder_state
 from m2l_l2m.models.l2m_tokens import TokenLanguageToMotion
-from m2l_l2m.models.m2l import reorder_state
 from m2l_l2m.models.phases import cycles_from_pace, paced_counts, spans_from_rests
 
 

@@ -4,7 +4,7 @@ motions' statistics, the protocol."""
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -16,7 +16,7 @@ from m2l_l2m.decoding.generate import ranked_joints
 from m2l_l2m.errors import ConfigError
 from m2l_l2m.evaluation.common import check_vocabulary, datamodule_for, device_for, progress_over, write_outputs
 from m2l_l2m.evaluation.count_reading import read_count
-from m2l_l2m.evaluation.kind_judging import recorded_motions, synthetic_kinds, train_kind_judge
+from m2l_l2m.evaluation.kind_judging import recorded_motions, synthetic_kinds, train_kind_judge, train_step_reader
 from m2l_l2m.evaluation.protocol import (
     ProtocolCollector,
     is_published,
@@ -26,6 +26,7 @@ from m2l_l2m.evaluation.protocol import (
     write_protocol,
 )
 from m2l_l2m.evaluation.reports import protocol_markdown, roundtrip_markdown
+from m2l_l2m.evaluation.step_generation import StepSentence, has_steps, step_generation_figures
 from m2l_l2m.lit.l2m_module import reader_input
 from m2l_l2m.lit.loading import load_module
 from m2l_l2m.metrics.bleu import RankedBleu
@@ -66,6 +67,9 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
         lines += trip.lines
         if judges.kinds is not None and len(trip.kinds) == len(trip.generated):
             judges.judge_split(results, dm, split, trip)
+        if judges.steps is not None and trip.step_sentences:
+            rows = [replace(s, generated=trip.generated[k][0]) for k, s in trip.step_sentences]
+            results.setdefault("step_generation", {})[split] = step_generation_figures(judges.steps, rows)
         results["roundtrip_bleu"][split] = trip.bleu.compute()
         results["m2l_bleu"][split] = _describer_bleu(module, describer, dm, split, device)
         best = max(results["m2l_bleu"][split])
@@ -101,6 +105,7 @@ class RoundTrip:
     kinds: list[str] = field(default_factory=list)
     named_counts: list[int | None] = field(default_factory=list)
     named_directions: list[str | None] = field(default_factory=list)
+    step_sentences: list[tuple[int, StepSentence]] = field(default_factory=list)  # (row, the sentence of steps)
     lines: list[str] = field(default_factory=list)
 
 
@@ -123,10 +128,11 @@ def _round_trip(cfg: DictConfig, module: Any, describer: Any, dm: Any, split: st
             collector.add(batch, result)
         trip.bleu.update([[d.text for d in r] for r in ranked], batch.references)
         trip.generated += ranked_joints(result)
-        for motion_id, text, refs, r in zip(batch.motion_ids, batch.texts, batch.references, ranked):
+        for row, (motion_id, text, refs, r) in enumerate(zip(batch.motion_ids, batch.texts, batch.references, ranked)):
+            truth = corpus.meta[position[motion_id]].get("synthetic")
+            _keep_steps(trip, truth, text, batch, row)
             trip.descriptions.append(r[0].text)
             trip.ranked_descriptions.append([d.text for d in r])
-            truth = corpus.meta[position[motion_id]].get("synthetic")
             if truth is not None:
                 trip.kinds.append(truth["kind"])
                 named = attributes(text)
@@ -137,6 +143,18 @@ def _round_trip(cfg: DictConfig, module: Any, describer: Any, dm: Any, split: st
             trip.lines.append(json.dumps({"id": motion_id, "split": split, "sentence": text, "references": refs,
                                           "roundtrip": described}))  # fmt: skip
     return trip
+
+
+def _keep_steps(trip: RoundTrip, truth: dict[str, Any] | None, text: str, batch: Any, row: int) -> None:
+    """A sentence of a motion of several steps that names two or more goes to ``step_sentences``
+    with its recording (the generated motion is added when the split's figures are made)."""
+    from m2l_l2m.data.synthetic.language import read_steps
+
+    named = [s["kind"] for s in read_steps(text)]
+    if truth is None or not truth.get("steps") or len(named) < 2:
+        return
+    recorded = batch.motion[row, : int(batch.motion_lengths[row]), :-1].cpu().numpy()
+    trip.step_sentences.append((len(trip.descriptions), StepSentence(named, bool(truth.get("held_out")), recorded)))
 
 
 def _sentence_directions(trip: RoundTrip) -> dict[str, Any]:
@@ -186,6 +204,7 @@ class Judges:
     joints: Any = None
     counter: CycleCounter | None = None
     n_joints: int = 0
+    steps: Any = None  # the step reader, on a corpus of motions of several steps
 
     @classmethod
     def fit(cls, dm: Any, layout: Any) -> Judges:
@@ -197,7 +216,7 @@ class Judges:
         counter = CycleCounter().fit(train_motions, train_kinds, synthetic_counts(corpus, "train"))
         n_joints = len(layout.joints)
         joints = train_kind_judge(dm, n_joints) if layout.has_root else None
-        return cls(kinds, joints, counter, n_joints)
+        return cls(kinds, joints, counter, n_joints, train_step_reader(dm) if has_steps(corpus) else None)
 
     def judge_split(self, results: dict[str, Any], dm: Any, split: str, trip: RoundTrip) -> None:
         """The split's kind fidelity, statistics by kind, rank spread and count fidelity, into ``results``."""

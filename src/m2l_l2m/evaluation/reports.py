@@ -204,8 +204,30 @@ def roundtrip_markdown(results: dict[str, Any], width: int) -> str:
                 width = len(s["kind_by_rank"])
                 out += [f"Kind per motion rank ({split}, the describer on each rank's motion): {ranks}; all "
                         f"{width} keep the kind for {_pct(s['kind_all_ranks'])} of the sentences.", ""]  # fmt: skip
+    out += step_generation_markdown(results.get("step_generation") or {})
     out += fidelity_markdown(results)
     return "\n".join(out)
+
+
+def step_generation_markdown(figures: dict[str, dict[str, Any]]) -> list[str]:
+    """The sentences of several steps: how often the step reader finds their steps in order in the
+    rank-1 generated motion (and in the recording), seen and held-out orders; the boundaries' jerk."""
+    if not figures:
+        return []
+    out = ["## Sentences of several steps: the steps in order in the rank-1 motion (the step reader)", "",
+           "| split | seen orders | generated | recorded | held-out orders | generated | recorded |"
+           " jerk at boundaries: peak, area (recorded) |",
+           "|---|---:|---:|---:|---:|---:|---:|---:|"]  # fmt: skip
+    for split, f in figures.items():
+        cells = [f"{g['n']} | {_pct(g['generated'])} | {_pct(g['recorded'])}" for g in (f["seen"], f["held_out"])]
+        gen, rec = f["transitions"]["generated"], f["transitions"]["recorded"]
+        jerk = f"{_num(gen['peak'])}, {_num(gen['area'])} ({_num(rec['peak'])}, {_num(rec['area'])})"
+        out.append(f"| {split} | " + " | ".join(cells) + f" | {jerk} |")
+    return [*out, "", "Recorded: the same sentences' recordings read the same way (the ceiling).", ""]
+
+
+def _num(value: float | None) -> str:
+    return "n/a" if value is None else f"{value:.0f}"
 
 
 def protocol_markdown(protocol: dict[str, Any]) -> list[str]:

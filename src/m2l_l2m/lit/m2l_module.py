@@ -9,6 +9,7 @@ import torch
 from torchmetrics import MeanMetric
 
 from m2l_l2m.data.datasets import MotionLanguageBatch
+from m2l_l2m.data.synthetic.language import step_accuracy
 from m2l_l2m.decoding.config import DescriptionConfig
 from m2l_l2m.decoding.describe import Description, describe, describe_motions
 from m2l_l2m.lit.base import SequenceModule
@@ -55,6 +56,7 @@ class M2LModule(SequenceModule):
         # count does not depend on how the split is cut into batches or shared between DDP ranks
         self.val_loss = MeanMetric()
         self._examples: list[dict[str, Any]] = []
+        self._rank1: dict[str, str] = {}  # validation motion id -> rank-1 description (steps in order)
 
     # -- steps --------------------------------------------------------------------------------------
     def _loss(self, batch: MotionLanguageBatch) -> torch.Tensor:
@@ -81,6 +83,7 @@ class M2LModule(SequenceModule):
         ranked = self.describe(batch.motion, batch.motion_lengths)
         self.val_bleu.update([[d.text for d in r] for r in ranked], batch.references)
         for motion_id, refs, r in zip(batch.motion_ids, batch.references, ranked):
+            self._rank1[motion_id] = r[0].text
             if len(self._examples) < self.log_examples:
                 self._examples.append({"id": motion_id, "references": refs, "hypotheses": r})
 
@@ -92,7 +95,23 @@ class M2LModule(SequenceModule):
         for k, value in enumerate(self.val_bleu.compute(), start=1):
             self.log(f"val/bleu_rank{k}", value, prog_bar=k == 1, sync_dist=True)
         self.val_bleu.reset()
+        self._log_steps_in_order()
         self._log_examples()
+
+    def _log_steps_in_order(self) -> None:
+        """``val/steps_in_order``: the share of validation motions of several steps (synthetic
+        corpus) whose rank-1 description names their steps in order (this rank's motions)."""
+        rank1, self._rank1 = self._rank1, {}
+        corpus = getattr(getattr(self.trainer, "datamodule", None), "corpus", None)
+        if corpus is None or not rank1:
+            return
+        position = {motion_id: i for i, motion_id in enumerate(corpus.motion_ids)}
+        truths = [(corpus.meta[position[m]].get("synthetic") or {}) if m in position else {} for m in rank1]
+        if not any(t.get("steps") for t in truths):
+            return
+        accuracy = step_accuracy(list(rank1.values()), truths)["seen"]  # validation holds seen orders only
+        if accuracy["in_order"] is not None:
+            self.log("val/steps_in_order", accuracy["in_order"], sync_dist=True)
 
     def _log_examples(self) -> None:
         rows = [

@@ -16,8 +16,9 @@ from torch import nn
 from m2l_l2m.data.text import EOS_ID, PAD_ID, SOS_ID
 from m2l_l2m.errors import ConfigError
 from m2l_l2m.models.attention import ATTENTION_KINDS
+from m2l_l2m.models.decoding_state import DecodingState
 from m2l_l2m.models.l2m import L2MConfig, SentenceEncoder
-from m2l_l2m.models.m2l import DecodingState, M2LConfig, WordDecoder
+from m2l_l2m.models.m2l import M2LConfig, WordDecoder
 from m2l_l2m.models.phases import paced_counts
 from m2l_l2m.models.retired import RETIRED_IN, drop_retired
 

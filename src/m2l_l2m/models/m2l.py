@@ -6,7 +6,6 @@ Plain ``torch.nn``; nothing here knows about Lightning.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-from typing import NamedTuple
 
 import torch
 from torch import nn
@@ -14,6 +13,8 @@ from torch import nn
 from m2l_l2m.errors import ConfigError
 from m2l_l2m.models.attention import ATTENTION_KINDS, Attention, Memory, length_mask
 from m2l_l2m.models.bigru import bidirectional_gru
+from m2l_l2m.models.decoding_state import DecodingState
+from m2l_l2m.models.input_feeding import input_fed_layers
 from m2l_l2m.models.parameters import parameter_count
 from m2l_l2m.models.phases import COUNT_FEATURES, PROGRESS_FEATURES, phase_inputs
 
@@ -32,6 +33,7 @@ class M2LConfig:
     dropout: float = 0.4
     attention: bool = False  # the paper has none: its future work
     attention_kind: str = "luong"  # or "bahdanau"
+    input_feeding: bool = False  # each step also reads the step before's attended outputs (needs attention)
     progress_input: bool = False  # the decoder also reads t / N and (N - t) / N (the token model; N: its codes)
     count_input: bool = False  # ... and the phase of the sentence's named count over N (needs progress_input)
     span_input: bool = False  # ... the count's phase over the action's span of steps alone (needs count_input)
@@ -40,6 +42,8 @@ class M2LConfig:
         if self.attention_kind not in ATTENTION_KINDS:
             raise ConfigError(f"model.net.attention_kind must be one of {', '.join(ATTENTION_KINDS)}, "
                              f"got {self.attention_kind!r}")  # fmt: skip
+        if self.input_feeding and not self.attention:
+            raise ConfigError("model.net.input_feeding needs model.net.attention (it feeds the attended outputs)")
         if self.count_input and not self.progress_input:
             raise ConfigError("model.net.count_input needs model.net.progress_input (both pace by the length)")
         if self.span_input and not self.count_input:
@@ -53,6 +57,11 @@ class M2LConfig:
     def step_extras(self) -> int:
         """Inputs a decoder step reads beside the token and the context (the progress, the count's phase)."""
         return (PROGRESS_FEATURES if self.progress_input else 0) + (COUNT_FEATURES if self.count_input else 0)
+
+    @property
+    def fed_size(self) -> int:
+        """The size of the attended outputs each step reads with input feeding (0 without)."""
+        return self.context_size if self.input_feeding else 0
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -103,7 +112,7 @@ class WordDecoder(nn.Module):
     def __init__(self, cfg: M2LConfig) -> None:
         super().__init__()
         self.cfg = cfg
-        step_input = cfg.embedding_size + cfg.context_size + cfg.step_extras
+        step_input = cfg.embedding_size + cfg.context_size + cfg.step_extras + cfg.fed_size
         self.embedding = nn.Embedding(cfg.vocab_size, cfg.embedding_size)
         self.layers = nn.ModuleList(
             nn.GRU(step_input + (cfg.decoder_units if i > 0 else 0), cfg.decoder_units, batch_first=True)
@@ -144,10 +153,14 @@ class WordDecoder(nn.Module):
             span input; :func:`~m2l_l2m.models.phases.action_span`).
         :return: (logits [B, L, V], new state [layers, B, units]).
         """
-        outputs, states = self._layers(words, context, state, totals, counts, spans)
-        if self.attention is not None:
-            if memory is None:
-                raise ValueError("a decoder with attention needs the encoder's outputs (memory)")
+        if self.attention is not None and memory is None:
+            raise ValueError("a decoder with attention needs the encoder's outputs (memory)")
+        if self.cfg.input_feeding:
+            outputs, states, attended, _ = self.fed_layers(words, context, state, memory, totals, counts, spans)
+            outputs.append(attended)
+        else:
+            outputs, states = self._layers(words, context, state, totals, counts, spans)
+        if self.attention is not None and not self.cfg.input_feeding:
             attended, _ = self.attention(outputs[-1], memory.keys, memory.values, memory.mask)
             outputs.append(attended)
         logits = self.output(torch.cat(outputs, dim=-1))
@@ -158,18 +171,9 @@ class WordDecoder(nn.Module):
         counts: torch.Tensor | None, spans: torch.Tensor | None = None,
     ) -> tuple[list[torch.Tensor], torch.Tensor]:  # fmt: skip
         """Each layer's outputs [B, L, units] (after dropout) and the new state [layers, B, units]."""
-        b, steps = words.shape
         if state is None:
-            state = self.initial_state(b, words.device)
-        parts = [self.dropout(self.embedding(words)), context.unsqueeze(1).expand(b, steps, context.shape[-1])]
-        if self.cfg.step_extras:
-            if totals is None:
-                raise ValueError("a decoder with the progress input needs each sequence's length (totals)")
-            emitted = torch.arange(steps, device=words.device, dtype=context.dtype)[None, :].expand(b, steps)
-            per_step = lambda t: None if t is None else t.to(context)[:, None].expand(b, steps)  # noqa: E731
-            span = None if spans is None else spans.to(context)[:, None, :].expand(b, steps, 2)
-            parts.append(phase_inputs(self.cfg, emitted, per_step(totals), per_step(counts), span))
-        step_input = torch.cat(parts, dim=-1)
+            state = self.initial_state(words.shape[0], words.device)
+        step_input = self._step_input(words, context, totals, counts, spans)
         outputs, states, below = [], [], None
         for i, layer in enumerate(self.layers):
             x = step_input if below is None else torch.cat([step_input, below], dim=-1)
@@ -178,6 +182,34 @@ class WordDecoder(nn.Module):
             outputs.append(below)
             states.append(h)
         return outputs, torch.cat(states, dim=0)
+
+    def fed_layers(
+        self, words: torch.Tensor, context: torch.Tensor, state: torch.Tensor | None, memory: Memory,
+        totals: torch.Tensor | None = None, counts: torch.Tensor | None = None, spans: torch.Tensor | None = None,
+    ) -> tuple[list[torch.Tensor], torch.Tensor, torch.Tensor, torch.Tensor]:  # fmt: skip
+        """With input feeding: each layer's outputs [B, L, units], the new state, the attended
+        outputs [B, L, C] and the weights [B, L, T] (:func:`~m2l_l2m.models.input_feeding.input_fed_layers`)."""
+        if state is None:
+            state = self.initial_state(words.shape[0], words.device)
+        step_input = self._step_input(words, context, totals, counts, spans)
+        return input_fed_layers(self.layers, self.dropout, self.attention, step_input, state, memory)
+
+    def _step_input(
+        self, words: torch.Tensor, context: torch.Tensor, totals: torch.Tensor | None, counts: torch.Tensor | None,
+        spans: torch.Tensor | None,
+    ) -> torch.Tensor:  # fmt: skip
+        """[B, L, I] every step's input but the fed vector: the word's embedding (after dropout),
+        the context and the phase inputs."""
+        b, steps = words.shape
+        parts = [self.dropout(self.embedding(words)), context.unsqueeze(1).expand(b, steps, context.shape[-1])]
+        if self.cfg.step_extras:
+            if totals is None:
+                raise ValueError("a decoder with the progress input needs each sequence's length (totals)")
+            emitted = torch.arange(steps, device=words.device, dtype=context.dtype)[None, :].expand(b, steps)
+            per_step = lambda t: None if t is None else t.to(context)[:, None].expand(b, steps)  # noqa: E731
+            span = None if spans is None else spans.to(context)[:, None, :].expand(b, steps, 2)
+            parts.append(phase_inputs(self.cfg, emitted, per_step(totals), per_step(counts), span))
+        return torch.cat(parts, dim=-1)
 
     def start(self, context: torch.Tensor, memory: Memory | None = None) -> DecodingState:
         """The search's state of B rows with context [B, C] (and, with attention, their memory).
@@ -194,7 +226,8 @@ class WordDecoder(nn.Module):
             token_proj.append(torch.addmm(layer.bias_ih_l0, embedding, w[:, :e].t()))
             context_proj.append(context @ w[:, e : e + c].t())
         hidden = self.initial_state(context.shape[0], context.device)
-        return DecodingState(hidden, torch.stack(context_proj), token_proj, memory)
+        fed = context.new_zeros(context.shape[0], c) if self.cfg.input_feeding else None
+        return DecodingState(hidden, torch.stack(context_proj), token_proj, memory, fed=fed)
 
     def with_totals(
         self, state: DecodingState, totals: torch.Tensor, counts: torch.Tensor | None = None,
@@ -224,6 +257,8 @@ class WordDecoder(nn.Module):
             gi = token_proj[i].index_select(0, tokens) + context_proj[i]
             if extras is not None:
                 gi = gi + extras @ layer.weight_ih_l0[:, start : start + extra].t()
+            if state.fed is not None:
+                gi = gi + state.fed @ layer.weight_ih_l0[:, start + extra : start + extra + self.cfg.fed_size].t()
             if below is not None:
                 gi = gi + below @ layer.weight_ih_l0[:, -units:].t()
             h = hidden[i]
@@ -235,14 +270,14 @@ class WordDecoder(nn.Module):
             h = n + z * (h - n)  # (1 - z) * n + z * h
             new_hidden.append(h)
             below = h
-        features = new_hidden
+        features, attended = new_hidden, None
         if memory is not None:
             attended, _ = self.attention(below, memory.keys, memory.values, memory.mask)
             features = [*new_hidden, attended]
         logits = self.output(torch.cat(features, dim=-1))
         elapsed = None if state.elapsed is None else state.elapsed + 1
         new_state = DecodingState(torch.stack(new_hidden), context_proj, token_proj, memory, elapsed, state.total,
-                                  state.counts, state.span)  # fmt: skip
+                                  state.counts, state.span, attended if state.fed is not None else None)  # fmt: skip
         return torch.log_softmax(logits.float(), dim=-1), new_state
 
 
@@ -275,6 +310,8 @@ class MotionToLanguage(nn.Module):
             raise ValueError("this model has no attention (model.net.attention=false)")
         context, values, mask = self.encoder.encode(motion, motion_lengths)
         memory = self.decoder.memory(values, mask)
+        if self.cfg.input_feeding:
+            return self.decoder.fed_layers(words_in, context, None, memory)[3]
         outputs, _ = self.decoder._layers(words_in, context, None, None, None)
         return self.decoder.attention(outputs[-1], memory.keys, memory.values, memory.mask)[1]
 
@@ -291,37 +328,6 @@ class MotionToLanguage(nn.Module):
             return self.decoder.start(self.encoder(motion, motion_lengths))
         context, values, mask = self.encoder.encode(motion, motion_lengths)
         return self.decoder.start(context, self.decoder.memory(values, mask))
-
-
-class DecodingState(NamedTuple):
-    """The search state of the discrete decoder (:class:`WordDecoder`: words, or motion tokens).
-
-    :ivar hidden: [layers, N, units]; :ivar context_proj: [layers, N, 3*units], the context's share of
-    each layer's input projection; :ivar token_proj: per layer [V, 3*units], shared by all rows;
-    :ivar memory: the attention's memory, rows [N, ...], or None without attention;
-    :ivar elapsed: [N] tokens emitted and :ivar total: [N] the sequence's length, for the progress
-    input (else None); :ivar counts: [N] the sentences' named counts (0: none), for the count input;
-    :ivar span: [N, 2] the steps where the action starts and ends, for the span input.
-    """
-
-    hidden: torch.Tensor
-    context_proj: torch.Tensor
-    token_proj: list[torch.Tensor]
-    memory: Memory | None = None
-    elapsed: torch.Tensor | None = None
-    total: torch.Tensor | None = None
-    counts: torch.Tensor | None = None
-    span: torch.Tensor | None = None
-
-
-def reorder_state(state: DecodingState, index: torch.Tensor) -> DecodingState:
-    """Select rows ``index`` [N'] of a decoding state (hidden and context rows are dimension 1, the
-    attention memory's dimension 0; word projections are shared)."""
-    memory = state.memory.select(index) if state.memory is not None else None
-    pick = lambda t: None if t is None else t.index_select(0, index)  # noqa: E731
-    return DecodingState(state.hidden.index_select(1, index), state.context_proj.index_select(1, index),
-                         state.token_proj, memory, pick(state.elapsed), pick(state.total),
-                         pick(state.counts), pick(state.span))  # fmt: skip
 
 
 def masked_cross_entropy(logits: torch.Tensor, targets: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:

@@ -26,12 +26,18 @@ FIXTURE = Path(__file__).resolve().parents[3] / "tests" / "fixtures" / "language
 def paraphrases(run: str, path: str | Path = FIXTURE) -> dict[str, Any]:
     """``{"n", "judge", "mean_over_kinds", "per_kind": {kind: share}, "unknown_share" (of the words),
     "rows": [{"text", "kind", "judged", "unknown"}]}``."""
-    from m2l_l2m.data.text import tokenize
-    from m2l_l2m.evaluation.kind_judging import train_kind_judge
     from m2l_l2m.research.runs import load_generator
 
-    entries = json.loads(Path(path).read_text())
     module, dm = load_generator(run)
+    return judge_sentences(module, dm, json.loads(Path(path).read_text()))
+
+
+def judge_sentences(module: Any, dm: Any, entries: list[dict[str, Any]]) -> dict[str, Any]:
+    """Each entry's ``text`` generated once by ``module``, its rank-1 motion named by the judge fit
+    on ``dm``'s recorded training motions, against the entry's ``kind`` (:func:`paraphrases`'s dict)."""
+    from m2l_l2m.data.text import tokenize
+    from m2l_l2m.evaluation.kind_judging import train_kind_judge
+
     judge = train_kind_judge(dm)
     rows, words, unknown_words = [], 0, 0
     for entry in entries:

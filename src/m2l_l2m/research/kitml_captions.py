@@ -1,0 +1,54 @@
+"""Real KIT-ML captions as the test of language (``tests/fixtures/language/kitml_train_captions.json``:
+246 captions of 107 train-split motions, labelled by hand): how much of their wording the synthetic
+grammar writes (the share of their word tokens and of their verbs), how many name an action the
+corpus has, and, given a language-to-motion run, how often the judge names the kind of the rank-1
+motion of each caption of one action, per kind and as the mean over kinds.
+
+    python -m m2l_l2m.research.kitml_captions [L2M_RUN]
+"""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+FIXTURE = Path(__file__).resolve().parents[3] / "tests" / "fixtures" / "language" / "kitml_train_captions.json"
+
+
+def caption_wording(path: str | Path = FIXTURE) -> dict[str, Any]:
+    """``{"captions", "motions", "kept" (one action of the corpus's kinds), "steps", "outside",
+    "kinds": {kind: captions}, "wording": {"all", "kept"}: wording_share}``."""
+    from m2l_l2m.data.synthetic.wording import grammar_words, wording_share
+
+    rows = json.loads(Path(path).read_text())["captions"]
+    words = grammar_words()
+    kept = [r for r in rows if "kind" in r]
+    share = lambda group: wording_share([r["text"] for r in group], [r["verbs"] for r in group], words)  # noqa: E731
+    return {"captions": len(rows), "motions": len({r["id"] for r in rows}), "kept": len(kept),
+            "steps": sum("steps" in r for r in rows), "outside": sum(bool(r.get("outside")) for r in rows),
+            "kinds": dict(Counter(r["kind"] for r in kept).most_common()),
+            "wording": {"all": share(rows), "kept": share([r for r in rows if not r.get("outside")])}}  # fmt: skip
+
+
+def main(argv: list[str] | None = None) -> int:
+    from m2l_l2m.research.runs import load_generator, parse_arguments
+
+    args = parse_arguments(argv, "python -m m2l_l2m.research.kitml_captions [L2M_RUN]", (0, 1))
+    if args is None:
+        return 2
+    out = caption_wording()
+    if args.positional:
+        from m2l_l2m.research.paraphrases import judge_sentences
+
+        module, dm = load_generator(args.positional[0])
+        rows = [r for r in json.loads(FIXTURE.read_text())["captions"] if "kind" in r]
+        judged = judge_sentences(module, dm, rows)
+        out["judge"] = {k: v for k, v in judged.items() if k != "rows"}
+    print(json.dumps(out, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,49 @@
+"""The figures of the sentences of several steps (evaluation/step_generation.py): exact shares per
+group, recordings beside the generated motions, the jerk at the boundaries read, and the table."""
+
+import numpy as np
+import pytest
+
+from m2l_l2m.evaluation.reports import step_generation_markdown
+from m2l_l2m.evaluation.step_generation import StepSentence, step_generation_figures
+
+KINDS = {0: "walk", 1: "turn", 2: "wave"}
+
+
+class CodedReader:
+    """A step reader that reads a frame's kind from its first feature (0 walk, 1 turn, 2 wave)."""
+
+    min_run = 2
+
+    def frame_kinds(self, motion: np.ndarray) -> list[str]:
+        return [KINDS[int(round(v))] for v in motion[:, 0]]
+
+
+def _motion(*codes: int, frames: int = 6) -> np.ndarray:
+    column = np.repeat(np.array(codes, float), frames)
+    return np.stack([column, np.sin(np.arange(len(column)))], 1)
+
+
+def test_shares_per_group_with_the_recordings_as_the_ceiling():
+    sentences = [
+        StepSentence(["walk", "turn"], False, _motion(0, 1), _motion(0, 1)),  # in order
+        StepSentence(["walk", "turn"], False, _motion(0, 1), _motion(1, 0)),  # reversed
+        StepSentence(["turn", "wave"], False, _motion(1, 2), _motion(1)),  # one step only
+        StepSentence(["wave", "walk", "turn"], True, _motion(2, 0, 1), _motion(2, 0, 1)),
+    ]
+    out = step_generation_figures(CodedReader(), sentences)
+    assert out["seen"] == {"n": 3, "generated": pytest.approx(1 / 3, abs=1e-4), "recorded": 1.0}
+    assert out["held_out"] == {"n": 1, "generated": 1.0, "recorded": 1.0}
+    # the one-step motion has no boundary: the jerk means are over the three that have one
+    assert out["transitions"]["generated"]["peak"] > 0 and out["transitions"]["recorded"]["area"] > 0
+    table = "\n".join(step_generation_markdown({"test": out}))
+    assert "| test | 3 | 33.3% | 100.0% | 1 | 100.0% | 100.0% |" in table
+
+
+def test_an_empty_group_has_no_share_and_a_missing_motion_is_refused():
+    out = step_generation_figures(CodedReader(), [StepSentence(["walk", "turn"], False, _motion(0, 1), _motion(0, 1))])
+    assert out["held_out"] == {"n": 0, "generated": None, "recorded": None}
+    assert "| 0 | n/a | n/a |" in "\n".join(step_generation_markdown({"test": out}))
+    with pytest.raises(ValueError, match="generated motion"):
+        step_generation_figures(CodedReader(), [StepSentence(["walk", "turn"], False, _motion(0, 1))])
+    assert step_generation_markdown({}) == []
