@@ -26,3 +26,8 @@ def test_both_directions_report_the_steps_on_a_corpus_of_steps(tmp_path: Path):
     assert generated["held_out"]["n"] > 0 and 0.0 <= generated["held_out"]["generated"] <= 1.0
     assert generated["transitions"]["recorded"]["peak"] > 0
     assert "## Sentences of several steps" in (l2m / "eval" / "results.md").read_text()
+    # the judge's and the round trip's figures count the sentences of motions of one action only
+    results = json.loads((l2m / "eval" / "results.json").read_text())
+    sentences = len((l2m / "eval" / "roundtrip.jsonl").read_text().splitlines())
+    steps = generated["seen"]["n"] + generated["held_out"]["n"]
+    assert 0 < results["semantic_accuracy"]["test"]["n"] <= sentences - steps

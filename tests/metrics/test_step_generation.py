@@ -47,3 +47,18 @@ def test_an_empty_group_has_no_share_and_a_missing_motion_is_refused():
     with pytest.raises(ValueError, match="generated motion"):
         step_generation_figures(CodedReader(), [StepSentence(["walk", "turn"], False, _motion(0, 1))])
     assert step_generation_markdown({}) == []
+
+
+def test_the_round_trips_figures_of_one_action_leave_the_motions_of_several_steps_out():
+    from m2l_l2m.evaluation.l2m import RoundTrip
+    from m2l_l2m.metrics.bleu import RankedBleu
+
+    trip = RoundTrip(RankedBleu(1), generated=[["g0"], ["g1"], ["g2"]], descriptions=["a", "b", "c"],
+                     ranked_descriptions=[["a"], ["b"], ["c"]], truths=[{"kind": "walk"}, {"kind": "walk+turn"},
+                     {"kind": "wave"}], kinds=["walk", "walk+turn", "wave"], named_counts=[None, None, 2],
+                     named_directions=["left", None, None], single=[True, False, True])  # fmt: skip
+    one = trip.one_action()
+    assert one.kinds == ["walk", "wave"] and one.generated == [["g0"], ["g2"]] and one.named_counts == [None, 2]
+    assert one.descriptions == ["a", "c"] and one.single == [True, True] and one.bleu is trip.bleu
+    everything = RoundTrip(RankedBleu(1), descriptions=["a"], single=[True])
+    assert everything.one_action() is everything

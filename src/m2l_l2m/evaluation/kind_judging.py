@@ -27,13 +27,15 @@ def recorded_motions(dm: MotionLanguageDataModule, split: str, offsets: tuple[in
 
 
 def train_kind_judge(dm: MotionLanguageDataModule, columns: int | None = None) -> KindJudge:
-    """The independent judge: a random forest on the training split's recorded motions (2 offsets).
+    """The independent judge: a random forest on the training split's recorded motions of one action
+    (2 offsets), so that it names one of the 15 kinds.
 
     :param columns: only the first ``columns`` features (the joints of a model with a root block,
         so that it judges the joint angles alone); None: all.
     """
     motions, kinds = recorded_motions(dm, "train", offsets=(0, 5))
-    return KindJudge().fit([m[:, :columns] for m in motions], kinds)
+    one = [i for i, kind in enumerate(kinds) if "+" not in kind]  # not the motions of several steps ("walk+turn")
+    return KindJudge().fit([motions[i][:, :columns] for i in one], [kinds[i] for i in one])
 
 
 def frame_kinds(truth: dict, frames: int, factor: int = 10, offset: int = 0) -> list[str]:

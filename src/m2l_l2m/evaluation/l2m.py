@@ -65,21 +65,11 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
             cfg, module, describer, dm, split, device, collector if split == cfg.protocol.split else None
         )
         lines += trip.lines
-        if judges.kinds is not None and len(trip.kinds) == len(trip.generated):
-            judges.judge_split(results, dm, split, trip)
-        if judges.steps is not None and trip.step_sentences:
-            rows = [replace(s, generated=trip.generated[k][0]) for k, s in trip.step_sentences]
-            results.setdefault("step_generation", {})[split] = step_generation_figures(judges.steps, rows)
+        _synthetic_figures(results, semantic, judges, dm, split, trip)
         results["roundtrip_bleu"][split] = trip.bleu.compute()
         results["m2l_bleu"][split] = _describer_bleu(module, describer, dm, split, device)
         best = max(results["m2l_bleu"][split])
         results["relative"][split] = [v / best if best > 0 else 0.0 for v in results["roundtrip_bleu"][split]]
-        if trip.truths and len(trip.truths) == len(trip.descriptions):
-            from m2l_l2m.data.synthetic import semantic_accuracy
-
-            semantic[split] = semantic_accuracy(trip.descriptions, trip.truths)
-            semantic[split].update(_sentence_directions(trip))
-            semantic[split].update(ranks_kinds(trip.ranked_descriptions, [t["kind"] for t in trip.truths]))
     results["semantic_accuracy"] = semantic
     markdown = roundtrip_markdown(results, module.generation_config.width)
     if collector is not None:
@@ -106,7 +96,37 @@ class RoundTrip:
     named_counts: list[int | None] = field(default_factory=list)
     named_directions: list[str | None] = field(default_factory=list)
     step_sentences: list[tuple[int, StepSentence]] = field(default_factory=list)  # (row, the sentence of steps)
+    single: list[bool] = field(default_factory=list)  # per row: the motion is of one action
     lines: list[str] = field(default_factory=list)
+
+    def one_action(self) -> RoundTrip:
+        """The rows of motions of one action only (this round trip itself off a corpus of steps)."""
+        if all(self.single):
+            return self
+        keep = [i for i, one in enumerate(self.single) if one]
+        pick = lambda rows: [rows[i] for i in keep] if len(rows) == len(self.single) else rows  # noqa: E731
+        return replace(self, generated=pick(self.generated), descriptions=pick(self.descriptions),
+                       ranked_descriptions=pick(self.ranked_descriptions), truths=pick(self.truths),
+                       kinds=pick(self.kinds), named_counts=pick(self.named_counts),
+                       named_directions=pick(self.named_directions), single=[True] * len(keep))  # fmt: skip
+
+
+def _synthetic_figures(results: dict[str, Any], semantic: dict[str, Any], judges: Judges, dm: Any, split: str,
+                       trip: RoundTrip) -> None:  # fmt: skip
+    """The judge's, the statistics' and the semantic figures of the split's sentences of one action
+    (on a corpus of several steps the others have their own figures: ``step_generation``)."""
+    from m2l_l2m.data.synthetic import semantic_accuracy
+
+    one = trip.one_action()
+    if judges.kinds is not None and one.kinds and len(one.kinds) == len(one.generated):
+        judges.judge_split(results, dm, split, one)
+    if judges.steps is not None and trip.step_sentences:
+        rows = [replace(s, generated=trip.generated[k][0]) for k, s in trip.step_sentences]
+        results.setdefault("step_generation", {})[split] = step_generation_figures(judges.steps, rows)
+    if one.truths and len(one.truths) == len(one.descriptions):
+        semantic[split] = semantic_accuracy(one.descriptions, one.truths)
+        semantic[split].update(_sentence_directions(one))
+        semantic[split].update(ranks_kinds(one.ranked_descriptions, [t["kind"] for t in one.truths]))
 
 
 def _round_trip(cfg: DictConfig, module: Any, describer: Any, dm: Any, split: str, device: torch.device,
@@ -131,6 +151,7 @@ def _round_trip(cfg: DictConfig, module: Any, describer: Any, dm: Any, split: st
         for row, (motion_id, text, refs, r) in enumerate(zip(batch.motion_ids, batch.texts, batch.references, ranked)):
             truth = corpus.meta[position[motion_id]].get("synthetic")
             _keep_steps(trip, truth, text, batch, row)
+            trip.single.append(not (truth or {}).get("steps"))
             trip.descriptions.append(r[0].text)
             trip.ranked_descriptions.append([d.text for d in r])
             if truth is not None:
@@ -226,10 +247,13 @@ class Judges:
             only_joints = [[m[:, : self.n_joints] for m in motions] for motions in generated]
             results["kind_fidelity_joints"][split] = kind_fidelity(self.joints, only_joints, kinds)
         recorded, recorded_kinds = recorded_motions(dm, split)
+        recorded_counts = synthetic_counts(dm.corpus, split)
+        one = [i for i, kind in enumerate(recorded_kinds) if "+" not in kind]  # motions of several steps: "walk+turn"
+        recorded, recorded_kinds = [recorded[i] for i in one], [recorded_kinds[i] for i in one]
+        recorded_counts = [recorded_counts[i] for i in one]
         rank1 = [motions[0] for motions in generated]
         results["generated_vs_recorded"][split] = compare_by_kind(rank1, kinds, recorded, recorded_kinds)
         results["rank_spread"][split] = rank_spread(generated, kinds, recorded, recorded_kinds)
-        recorded_counts = synthetic_counts(dm.corpus, split)
         results["count_fidelity"][split] = count_fidelity(self.counter, rank1, trip.named_counts, kinds, recorded,
                                                           recorded_kinds, recorded_counts)  # fmt: skip
 
