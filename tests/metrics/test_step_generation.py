@@ -62,3 +62,18 @@ def test_the_round_trips_figures_of_one_action_leave_the_motions_of_several_step
     assert one.descriptions == ["a", "c"] and one.single == [True, True] and one.bleu is trip.bleu
     everything = RoundTrip(RankedBleu(1), descriptions=["a"], single=[True])
     assert everything.one_action() is everything
+
+
+def test_a_sentence_counts_as_one_of_steps_when_its_motion_is_and_it_names_two():
+    from m2l_l2m.evaluation.kind_judging import is_one_action
+    from m2l_l2m.evaluation.step_generation import step_sentence
+
+    truth = {"kind": "walk+turn", "steps": [{"kind": "walk"}, {"kind": "turn"}], "held_out": True}
+    recorded = _motion(0, 1)
+    sentence = step_sentence(truth, "a person walks forward and then turns around", recorded)
+    assert sentence.named == ["walk", "turn"] and sentence.held_out and sentence.generated is None
+    assert sentence.recorded is recorded
+    assert step_sentence(truth, "a person walks forward", recorded) is None  # names one step only
+    assert step_sentence({"kind": "walk"}, "a person walks and then turns", recorded) is None  # one action
+    assert step_sentence(None, "a person walks and then turns", recorded) is None
+    assert is_one_action("walk") and not is_one_action("walk+turn")

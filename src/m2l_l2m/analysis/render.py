@@ -284,7 +284,8 @@ def render_filmstrip(clips: Sequence[MotionClip], out: str | Path, frames: int =
             index = round(seconds * clip.frame_rate)
             _setup_axes(ax, MotionClip(clip.positions, clip.frame_rate, ""), view=_following(clip, index))
             _Figure(ax, clip).draw(seconds)
-            label = f"{seconds:.1f} s" + (f" · {clip.step_at(seconds)}" if clip.step_at(seconds) else "")
+            step = clip.step_at(seconds)
+            label = f"{seconds:.1f} s" + (f" · {step}" if step else "")
             ax.text2D(0.5, 0.02, label, transform=ax.transAxes, ha="center", fontsize=7)
             if col == 0 and clip.title:
                 ax.text2D(0.03, 1.0, clip.title, transform=ax.transAxes, ha="left", va="bottom", fontsize=8)

@@ -17,6 +17,11 @@ def synthetic_kinds(corpus, indices: list[int]) -> list[str] | None:  # noqa: AN
     return [t["kind"] for t in truths]
 
 
+def is_one_action(kind: str) -> bool:
+    """Whether a synthetic motion's ``kind`` is one action (a motion of several steps: ``walk+turn``)."""
+    return "+" not in kind
+
+
 def recorded_motions(dm: MotionLanguageDataModule, split: str, offsets: tuple[int, ...] = (0,)):  # noqa: ANN201
     """The split's recorded motions (z-scored joints at 10 Hz, numpy [T, J]) and their true kinds."""
     corpus = dm.corpus
@@ -34,7 +39,7 @@ def train_kind_judge(dm: MotionLanguageDataModule, columns: int | None = None) -
         so that it judges the joint angles alone); None: all.
     """
     motions, kinds = recorded_motions(dm, "train", offsets=(0, 5))
-    one = [i for i, kind in enumerate(kinds) if "+" not in kind]  # not the motions of several steps ("walk+turn")
+    one = [i for i, kind in enumerate(kinds) if is_one_action(kind)]
     return KindJudge().fit([motions[i][:, :columns] for i in one], [kinds[i] for i in one])
 
 

@@ -16,7 +16,13 @@ from m2l_l2m.decoding.generate import ranked_joints
 from m2l_l2m.errors import ConfigError
 from m2l_l2m.evaluation.common import check_vocabulary, datamodule_for, device_for, progress_over, write_outputs
 from m2l_l2m.evaluation.count_reading import read_count
-from m2l_l2m.evaluation.kind_judging import recorded_motions, synthetic_kinds, train_kind_judge, train_step_reader
+from m2l_l2m.evaluation.kind_judging import (
+    is_one_action,
+    recorded_motions,
+    synthetic_kinds,
+    train_kind_judge,
+    train_step_reader,
+)
 from m2l_l2m.evaluation.protocol import (
     ProtocolCollector,
     is_published,
@@ -26,7 +32,7 @@ from m2l_l2m.evaluation.protocol import (
     write_protocol,
 )
 from m2l_l2m.evaluation.reports import protocol_markdown, roundtrip_markdown
-from m2l_l2m.evaluation.step_generation import StepSentence, has_steps, step_generation_figures
+from m2l_l2m.evaluation.step_generation import StepSentence, has_steps, step_generation_figures, step_sentence
 from m2l_l2m.lit.l2m_module import reader_input
 from m2l_l2m.lit.loading import load_module
 from m2l_l2m.metrics.bleu import RankedBleu
@@ -169,13 +175,10 @@ def _round_trip(cfg: DictConfig, module: Any, describer: Any, dm: Any, split: st
 def _keep_steps(trip: RoundTrip, truth: dict[str, Any] | None, text: str, batch: Any, row: int) -> None:
     """A sentence of a motion of several steps that names two or more goes to ``step_sentences``
     with its recording (the generated motion is added when the split's figures are made)."""
-    from m2l_l2m.data.synthetic.language import read_steps
-
-    named = [s["kind"] for s in read_steps(text)]
-    if truth is None or not truth.get("steps") or len(named) < 2:
-        return
-    recorded = batch.motion[row, : int(batch.motion_lengths[row]), :-1].cpu().numpy()
-    trip.step_sentences.append((len(trip.descriptions), StepSentence(named, bool(truth.get("held_out")), recorded)))
+    if truth and truth.get("steps"):
+        recorded = batch.motion[row, : int(batch.motion_lengths[row]), :-1].cpu().numpy()
+        if (sentence := step_sentence(truth, text, recorded)) is not None:
+            trip.step_sentences.append((len(trip.descriptions), sentence))
 
 
 def _sentence_directions(trip: RoundTrip) -> dict[str, Any]:
@@ -248,7 +251,7 @@ class Judges:
             results["kind_fidelity_joints"][split] = kind_fidelity(self.joints, only_joints, kinds)
         recorded, recorded_kinds = recorded_motions(dm, split)
         recorded_counts = synthetic_counts(dm.corpus, split)
-        one = [i for i, kind in enumerate(recorded_kinds) if "+" not in kind]  # motions of several steps: "walk+turn"
+        one = [i for i, kind in enumerate(recorded_kinds) if is_one_action(kind)]
         recorded, recorded_kinds = [recorded[i] for i in one], [recorded_kinds[i] for i in one]
         recorded_counts = [recorded_counts[i] for i in one]
         rank1 = [motions[0] for motions in generated]

@@ -26,6 +26,18 @@ class StepSentence:
     generated: np.ndarray | None = None
 
 
+def step_sentence(truth: dict[str, Any] | None, text: str, recorded: np.ndarray) -> StepSentence | None:
+    """The sentence ``text`` of a motion with synthetic ``truth`` as a :class:`StepSentence` (its
+    recording ``recorded`` [T, F]), or None unless the motion is of several steps and the sentence
+    names two or more (read as descriptions are read)."""
+    if not truth or not truth.get("steps"):
+        return None
+    from m2l_l2m.data.synthetic.language import read_steps
+
+    named = [s["kind"] for s in read_steps(text)]
+    return StepSentence(named, bool(truth.get("held_out")), recorded) if len(named) >= 2 else None
+
+
 def step_generation_figures(reader: StepReader, sentences: list[StepSentence]) -> dict[str, Any]:
     """``{group: {"n", "generated", "recorded"}, "transitions": {"generated"|"recorded": {"peak",
     "area"}}}`` for the groups ``seen`` and ``held_out``: the share of sentences whose motion reads

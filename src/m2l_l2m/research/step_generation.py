@@ -10,32 +10,29 @@ sentence names; the recordings as the ceiling; the jerk at the step boundaries.
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from typing import Any
 
 
 def step_generation(run: str, split: str = "test") -> dict[str, Any]:
     """``{"split", "seen"|"held_out": {"n", "generated", "recorded"}, "transitions": {...}}``
     (:func:`~m2l_l2m.evaluation.step_generation.step_generation_figures`)."""
-    from m2l_l2m.data.synthetic.language import read_steps
     from m2l_l2m.evaluation.kind_judging import train_step_reader
-    from m2l_l2m.evaluation.step_generation import StepSentence, step_generation_figures
+    from m2l_l2m.evaluation.step_generation import step_generation_figures, step_sentence
     from m2l_l2m.research.runs import load_generator
 
     module, dm = load_generator(run)
     reader = train_step_reader(dm)
     position = {m: i for i, m in enumerate(dm.corpus.motion_ids)}
-    sentences: list[StepSentence] = []
+    sentences = []
     for batch in dm.eval_dataloader(split, "annotations", shard=False):
         result = module.generate(batch.words, batch.word_lengths)
         for i, motion_id in enumerate(batch.motion_ids):
-            truth = dm.corpus.meta[position[motion_id]].get("synthetic") or {}
-            named = [s["kind"] for s in read_steps(batch.texts[i])]
-            if not truth.get("steps") or len(named) < 2:
-                continue
-            n = int(result.lengths[i, 0])
-            sentences.append(StepSentence(
-                named, bool(truth.get("held_out")), batch.motion[i, : int(batch.motion_lengths[i]), :-1].cpu().numpy(),
-                result.frames[i, 0, : max(n, 1), :-1].cpu().numpy()))  # fmt: skip
+            recorded = batch.motion[i, : int(batch.motion_lengths[i]), :-1].cpu().numpy()
+            sentence = step_sentence(dm.corpus.meta[position[motion_id]].get("synthetic"), batch.texts[i], recorded)
+            if sentence is not None:
+                n = max(int(result.lengths[i, 0]), 1)
+                sentences.append(replace(sentence, generated=result.frames[i, 0, :n, :-1].cpu().numpy()))
     return {"split": split, **step_generation_figures(reader, sentences)}
 
 
