@@ -14,6 +14,7 @@ net:
   attention: false        # true: the decoder attends over the encoder's per-step outputs (not in the paper)
   attention_kind: luong   # luong (multiplicative) | bahdanau (additive)
   input_feeding: false    # true (needs attention): each step also reads the step before's attended outputs (Luong et al. 2015)
+  coverage: false         # true (needs attention): the output also reads how much of what it attends to the words before looked at, and how much of the motion is still unlooked at (models/coverage.py)
 optim:                    # NAdam (Adam with Nesterov momentum)
   lr: 1.0e-3
   betas: [0.9, 0.999]

@@ -65,6 +65,11 @@ def test_named_count_reads_adverbs_numbers_and_digits_before_times():
         "a man waves": None,
         "three people walk": None,  # a number that does not count repetitions
         "the subject jumps times": None,
+        "a man stomps a couple of times": 2,
+        "someone does two successive squats": 2,
+        "a person makes three consecutive jumps": 3,
+        "a man jumps 5 reps": 5,
+        "someone squats 3 repetitions": 3,
     }
     for sentence, expected in cases.items():
         assert named_count(tokenize(sentence)) == expected, sentence

@@ -39,6 +39,14 @@ def test_generate_names_unknown_words_and_refuses_empty_or_unknown_sentences(dem
     assert unknown.motions == [] and "None of the words" in unknown.message and "zorblat" in unknown.message
 
 
+def test_the_line_under_an_answer_names_the_words_read_by_vector_and_those_not_read():
+    assert service_module.reading_message([], []) == ""
+    assert service_module.reading_message(["strolls"], ["zorblat"]) == (
+        "read by their word vectors only (not in training): strolls; not in the vocabulary (read as unknown): zorblat"
+    )
+    assert service_module.reading_message([], ["zorblat"]) == "not in the vocabulary (read as unknown): zorblat"
+
+
 def test_describe_a_file_and_a_corpus_motion(demo_service):
     answer = demo_service.describe(REAL_MMM, width=3)
     assert answer.message == "" and answer.motion_id == "00001" and len(answer.descriptions) == 3

@@ -106,3 +106,28 @@ def test_beta_nll_changes_the_training_loss_only(dm: MotionLanguageDataModule):
     assert not torch.allclose(plain._losses(batch)[0], beta._losses(batch)[0])
     with pytest.raises(ValueError, match="beta_nll must be in"):
         L2MModule(dm.checkpoint_state(), net=SMALL_NET, beta_nll=1.5)
+
+
+@pytest.mark.parametrize("mode", ["frozen", "fine_tuned"])
+def test_word_vectors_train_checkpoint_and_read_words_the_corpus_never_wrote(
+    dm: MotionLanguageDataModule, tmp_path: Path, mode: str
+):
+    net = {**SMALL_NET, "word_vectors": "glove-6b-50d", "word_vectors_mode": mode, "word_vectors_limit": 60_000}
+    module = L2MModule(dm.checkpoint_state(), net=net, generation=GENERATION)
+    corpus_words = dm.corpus.vocab.words
+    assert module.vocab.words[: len(corpus_words)] == corpus_words and module.trained_words == len(corpus_words)
+    assert "strolls" not in dm.corpus.vocab and module.vocab.encode(["strolls"], add_sos_eos=False) != [3]
+    assert module.word_reading(["a", "person", "strolls", "zorblat", "strolls"]) == (["strolls"], ["zorblat"])
+    trainer = L.Trainer(max_epochs=1, limit_train_batches=3, limit_val_batches=1, logger=False,
+                        enable_checkpointing=False, enable_progress_bar=False, default_root_dir=tmp_path)  # fmt: skip
+    trainer.fit(module, datamodule=dm)
+    trainer.save_checkpoint(tmp_path / "m.ckpt")
+    assert (tmp_path / "m.ckpt").stat().st_size < 2_000_000  # the vectors are rebuilt, not saved
+    loaded = L2MModule.load_from_checkpoint(tmp_path / "m.ckpt", roundtrip_m2l_ckpt=None)
+    assert loaded.vocab == module.vocab
+    words = torch.tensor([loaded.vocab.encode(["a", "person", "strolls", "forward"])])
+    torch.manual_seed(0)
+    a = module.generate(words, torch.tensor([6]))
+    torch.manual_seed(0)
+    b = loaded.generate(words, torch.tensor([6]))
+    assert torch.equal(a.frames, b.frames)

@@ -59,7 +59,7 @@ def test_validation_logs_the_steps_named_in_order_on_a_corpus_of_steps(tmp_path:
     release = generate_release("tiny_steps", 0, tmp_path / "tiny_steps")
     dm = MotionLanguageDataModule(source="kitml", path=str(release), cache_dir=None, batch_size=8)
     dm.setup()
-    net = {**SMALL_NET, "attention": True, "input_feeding": True}
+    net = {**SMALL_NET, "attention": True, "input_feeding": True, "coverage": True}
     module = M2LModule(dm.checkpoint_state(), net=net, decoding={"width": 3, "max_length": 8})
     trainer = L.Trainer(max_epochs=1, limit_train_batches=2, logger=False, enable_checkpointing=False,
                         enable_progress_bar=False, default_root_dir=tmp_path)  # fmt: skip

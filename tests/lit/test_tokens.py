@@ -265,4 +265,15 @@ def test_the_paraphrase_set_is_generated_and_judged_with_its_unknown_words(token
     result = paraphrases(str(tokens_run))
     assert result["n"] >= 60 and 0.0 <= result["judge"] <= 1.0 and 0.0 < result["unknown_share"] < 1.0
     strolls = next(r for r in result["rows"] if r["text"] == "a person strolls forward")
-    assert strolls["unknown"] == ["strolls"] and strolls["kind"] == "walk"
+    assert strolls["unknown"] == ["strolls"] and strolls["kind"] == "walk" and strolls["by_vector"] == []
+    assert result["vector_share"] == 0.0  # learned embeddings: a word is known from training or not at all
+
+
+def test_the_count_forms_are_generated_and_counted_with_what_the_count_input_reads(tokens_run):
+    from m2l_l2m.research.count_forms import count_forms
+
+    result = count_forms(str(tokens_run))
+    assert len(result["rows"]) == 38 and result["forms"]["all"]["n"] == 38
+    thrice = next(r for r in result["rows"] if r["text"] == "a person jumps thrice")
+    assert thrice["count"] == 3 and thrice["input"] in (None, 3)  # read only where "thrice" is in the vocabulary
+    assert 0.0 <= result["forms"]["all"]["repeats"] <= 1.0

@@ -37,20 +37,25 @@ def test_padded_memory_steps_change_nothing_and_get_no_weight(kind: str) -> None
         Attention(6, 8, "dot-product-ish")
 
 
-def _model(kind: str, seed: int = 0, vocab: int = 20, input_feeding: bool = False) -> MotionToLanguage:
+def _model(kind: str, seed: int = 0, vocab: int = 20, input_feeding: bool = False,
+           coverage: bool = False) -> MotionToLanguage:  # fmt: skip
     torch.manual_seed(seed)
     cfg = M2LConfig(vocab_size=vocab, encoder_units=8, decoder_units=16, embedding_size=8, attention=True,
-                    attention_kind=kind, input_feeding=input_feeding)  # fmt: skip
+                    attention_kind=kind, input_feeding=input_feeding, coverage=coverage)  # fmt: skip
     model = MotionToLanguage(cfg).eval()
     with torch.no_grad():
         model.decoder.output.bias[EOS_ID] += 1.5  # so that hypotheses end inside max_length
     return model
 
 
-@pytest.mark.parametrize("feeding", [False, True])
+VARIANTS = [(False, False), (True, False), (False, True), (True, True)]  # (input feeding, coverage)
+
+
+@pytest.mark.parametrize("feeding, coverage", VARIANTS)
 @pytest.mark.parametrize("kind", KINDS)
-def test_motion_padding_changes_no_logit_and_steps_equal_teacher_forcing(kind: str, feeding: bool) -> None:
-    model = _model(kind, input_feeding=feeding)
+def test_motion_padding_changes_no_logit_and_steps_equal_teacher_forcing(kind: str, feeding: bool,
+                                                                          coverage: bool) -> None:  # fmt: skip
+    model = _model(kind, input_feeding=feeding, coverage=coverage)
     motion, lengths = torch.randn(3, 7, 45), torch.tensor([7, 4, 2])
     words = torch.randint(4, 20, (3, 5))
     full = torch.log_softmax(model(motion, lengths, words), -1)
@@ -63,11 +68,12 @@ def test_motion_padding_changes_no_logit_and_steps_equal_teacher_forcing(kind: s
         torch.testing.assert_close(lp, full[:, t], atol=1e-5, rtol=1e-5)
 
 
-@pytest.mark.parametrize("feeding", [False, True])
+@pytest.mark.parametrize("feeding, coverage", VARIANTS)
 @pytest.mark.parametrize("kind", KINDS)
 @pytest.mark.parametrize("seed", [0, 1])
-def test_batched_beam_search_with_attention_equals_per_example(kind: str, seed: int, feeding: bool) -> None:
-    model = _model(kind, seed, vocab=12, input_feeding=feeding)
+def test_batched_beam_search_with_attention_equals_per_example(kind: str, seed: int, feeding: bool,
+                                                                coverage: bool) -> None:  # fmt: skip
+    model = _model(kind, seed, vocab=12, input_feeding=feeding, coverage=coverage)
     g = torch.Generator().manual_seed(seed)
     lengths = torch.randint(2, 9, (4,), generator=g)
     motion = torch.randn(4, int(lengths.max()), 45, generator=g)
@@ -110,3 +116,26 @@ def test_input_feeding_reads_the_step_befores_attended_outputs() -> None:
     assert fed["total"] == plain["total"] + 2 * 3 * 128 * 128  # both layers read the 128 attended outputs
     with pytest.raises(ValueError, match="input_feeding needs model.net.attention"):
         M2LConfig(vocab_size=10, input_feeding=True)
+
+
+def test_coverage_tells_a_look_at_new_frames_from_a_look_at_described_ones() -> None:
+    from math import exp
+
+    from m2l_l2m.models.coverage import coverage_features, coverage_step
+
+    mask = torch.tensor([[True, True, True, True]])
+    weights = torch.tensor([[[0.5, 0.5, 0.0, 0.0], [0.5, 0.5, 0.0, 0.0], [0.0, 0.0, 0.5, 0.5]]])  # [1, 3, 4]
+    features = coverage_features(weights, mask)
+    # a frame covered by 1 - exp(-C * 4); overlap: the current weights on covered frames; remaining:
+    # the mean uncovered share after the word. The first look, the same frames again, then new frames:
+    expected = torch.tensor([[0.0, (2 * exp(-2) + 2) / 4], [1 - exp(-2), (2 * exp(-4) + 2) / 4],
+                             [0.0, (2 * exp(-4) + 2 * exp(-2)) / 4]])  # fmt: skip
+    torch.testing.assert_close(features[0], expected)
+    total = torch.zeros(1, 4)
+    for t in range(3):  # one word at a time gives what teacher forcing gives
+        step, total = coverage_step(weights[:, t], total, mask)
+        torch.testing.assert_close(step, features[:, t])
+    padded = coverage_features(torch.tensor([[[0.5, 0.5, 0.0]]]), torch.tensor([[True, True, False]]))
+    torch.testing.assert_close(padded[0, 0], torch.tensor([0.0, exp(-1)]))  # two real frames
+    with pytest.raises(ValueError, match="coverage needs model.net.attention"):
+        M2LConfig(vocab_size=10, coverage=True)

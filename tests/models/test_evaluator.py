@@ -54,3 +54,17 @@ def test_bad_sizes_are_refused_naming_the_key():
         EvaluatorConfig(vocab_size=5, motion_features=3, embedding=0)
     with pytest.raises(ValueError, match="model.net.temperature"):
         EvaluatorConfig(vocab_size=5, motion_features=3, temperature=0.0)
+
+
+def test_the_text_encoder_reads_pretrained_vectors_when_given_them():
+    from m2l_l2m.models.word_embedding import PretrainedWordEmbedding, WordTable
+
+    table = WordTable(torch.randn(20, 3), torch.arange(20) >= 4, trained=12)
+    torch.manual_seed(0)
+    cfg = EvaluatorConfig(vocab_size=20, motion_features=5, word_size=8, text_units=8, conv_channels=8,
+                          motion_units=8, embedding=6, dropout=0.0, word_vectors="glove-6b-50d")  # fmt: skip
+    model = TextMotionEvaluator(cfg, table).eval()
+    assert isinstance(model.text.embed, PretrainedWordEmbedding)
+    assert model.text(torch.tensor([[1, 15, 2]]), torch.tensor([3])).shape == (1, 6)  # id 15: a vector-only word
+    with pytest.raises(ValueError, match="come together"):
+        TextMotionEvaluator(cfg)

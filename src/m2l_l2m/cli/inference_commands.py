@@ -30,7 +30,9 @@ def cmd_generate(args: argparse.Namespace) -> int:
         raise UsageError(f"the sentence {args.sentence!r} has no words after normalisation")
     module = load_module(ckpt, "l2m")
     describer = load_module(resolve_checkpoint_path(args.describe), "m2l") if args.describe else None
-    unknown = module.vocab.unknown(tokens)
+    by_vector, unknown = module.word_reading(tokens)
+    if by_vector:
+        warn(f"read by their word vectors only (not in training): {', '.join(by_vector)}")
     if unknown:
         warn(f"not in the vocabulary, encoded as UNK: {', '.join(unknown)}")
     ids = torch.tensor([module.vocab.encode(tokens)])

@@ -115,13 +115,16 @@ class Vocabulary:
 COUNT_NUMBERS = {"one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6, "seven": 7, "eight": 8,
                  "nine": 9, "ten": 10}  # fmt: skip
 """Number words that name a count before "times" ("three times")."""
-COUNT_ADVERBS = {"once": 1, "twice": 2, "thrice": 3}
-TIMES_WORDS = ("times", "time")
+COUNT_ADVERBS = {"once": 1, "twice": 2, "thrice": 3, "couple": 2}  # "a couple of times"
+TIMES_WORDS = ("times", "time", "successive", "consecutive", "repetitions", "repetition", "reps")
+"""The words after a number that make it a count: "three times", "two successive squats", "4 reps"."""
 
 
 def named_count(tokens: Sequence[str]) -> int | None:
-    """How often a tokenised sentence says a motion repeats: "once", "twice", "thrice", or a number
-    word or digits before "times"; the first one from the left; None where it names none.
+    """How often a tokenised sentence says a motion repeats: "once", "twice", "thrice", "a couple",
+    or a number word or digits before "times" (or "successive", "consecutive", "repetitions",
+    "reps"); the first one from the left; None where it names none. The token model's count input
+    reads this (:func:`count_lexicon`); the count figure reads sentences with its own reader.
 
     >>> named_count(tokenize("A person waves 3 times with the left hand"))
     3

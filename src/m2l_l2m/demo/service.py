@@ -46,6 +46,14 @@ class RankedMotion:
         return f"{self.rank}. log p = {self.log_likelihood:.1f}, {self.seconds:.1f} s{said}"
 
 
+def reading_message(by_vector: list[str], unknown: list[str]) -> str:
+    """The line under an answer that says which words the model read by their vectors only and which
+    it could not read at all ("" when it knew every word from training)."""
+    parts = [f"read by their word vectors only (not in training): {', '.join(by_vector)}"] if by_vector else []
+    parts += [f"not in the vocabulary (read as unknown): {', '.join(unknown)}"] if unknown else []
+    return "; ".join(parts)
+
+
 @dataclass
 class GenerateAnswer:
     message: str = ""
@@ -54,6 +62,7 @@ class GenerateAnswer:
     archive: Path | None = None  # a zip of the MMM files
     seconds: float = 0.0
     generator: str = ""  # the name of the model that wrote them
+    vector_words: list[str] = field(default_factory=list)  # read by their pretrained vectors only (not in training)
 
 
 @dataclass
@@ -161,7 +170,7 @@ class DemoService:
         tokens = tokenize(sentence or "")
         if not tokens:
             return GenerateAnswer("Type a sentence first, e.g. “a person walks forward slowly”.")
-        unknown = list(dict.fromkeys(l2m.vocab.unknown(tokens)))  # each once, in order
+        by_vector, unknown = l2m.word_reading(tokens)
         if set(tokens) <= set(unknown):
             return GenerateAnswer(f"None of the words are in the model's vocabulary ({', '.join(unknown)}); "
                                   "try one of the examples.", unknown)  # fmt: skip
@@ -180,8 +189,8 @@ class DemoService:
             motions, archive = self._write_motions(result, l2m, descriptions, folder)
         finally:
             self.store.finish(folder, visitor, keep=(ARCHIVE_NAME,))
-        message = f"not in the vocabulary (read as unknown): {', '.join(unknown)}" if unknown else ""
-        return GenerateAnswer(message, unknown, motions, archive, time.perf_counter() - started, name)
+        return GenerateAnswer(reading_message(by_vector, unknown), unknown, motions, archive,
+                              time.perf_counter() - started, name, by_vector)  # fmt: skip
 
     def _write_motions(
         self, result: Any, l2m: Any, descriptions: list[str | None], folder: Path

@@ -11,7 +11,9 @@ from lightning.pytorch.trainer.states import TrainerFn
 from m2l_l2m.data.motion import NormStats
 from m2l_l2m.data.root import MotionLayout
 from m2l_l2m.data.text import Vocabulary
+from m2l_l2m.data.word_vectors import input_vocabulary, load_word_vectors, vector_table
 from m2l_l2m.errors import ConfigError
+from m2l_l2m.models.word_embedding import WordTable
 
 CHECKPOINT_KEY = "m2l_l2m"
 
@@ -32,6 +34,7 @@ class SequenceModule(L.LightningModule):
 
     def _init_common(self, data_state: dict[str, Any], optim: dict[str, Any] | None) -> None:
         self.vocab = Vocabulary(data_state["vocab"])
+        self.trained_words = len(self.vocab)  # the input vocabulary's training words (all, without word vectors)
         self.norm = NormStats.from_dict(data_state["norm"])
         self.layout = MotionLayout.of(data_state)
         self.motion_features = self.layout.width + 1
@@ -42,6 +45,26 @@ class SequenceModule(L.LightningModule):
                 wanted = "a positive number" if positive else "a number >= 0"
                 raise ConfigError(f"model.optim.{key} must be {wanted}, got {value!r}")
         self.logged_names: set[str] = set()
+
+    def _input_words(self, net: dict[str, Any] | None) -> WordTable | None:
+        """With ``model.net.word_vectors``: extend :attr:`vocab` by the vectors' words (the training
+        words' ids unchanged, :func:`~m2l_l2m.data.word_vectors.input_vocabulary`) and return every
+        input id's pretrained vector for the sentence encoder; None (the vocabulary as it is) without."""
+        name = (net or {}).get("word_vectors")
+        if name is None:
+            return None
+        vectors = load_word_vectors(str(name), (net or {}).get("word_vectors_limit", 200_000))
+        self.trained_words = len(self.vocab)
+        self.vocab = input_vocabulary(self.vocab, vectors)
+        table, found = vector_table(self.vocab, vectors)
+        return WordTable(torch.from_numpy(table), torch.from_numpy(found), self.trained_words)
+
+    def word_reading(self, tokens: list[str]) -> tuple[list[str], list[str]]:
+        """How this module reads a sentence's ``tokens``: (the words read by their pretrained vector
+        only, never in training; the words it cannot read at all, encoded as UNK), each once, in order."""
+        words = list(dict.fromkeys(tokens))
+        unknown = [w for w in words if w not in self.vocab]
+        return [w for w in words if w in self.vocab and self.vocab.index[w] >= self.trained_words], unknown
 
     def log(self, name: str, value: Any, *args: Any, **kwargs: Any) -> None:
         """``LightningModule.log`` that remembers the names logged, so that a per-epoch record

@@ -38,8 +38,9 @@ class EvaluatorModule(SequenceModule):
         super().__init__()
         self.save_hyperparameters()
         self._init_common(data_state, optim)
+        words = self._input_words(net)
         self.model = TextMotionEvaluator(
-            EvaluatorConfig(vocab_size=len(self.vocab), motion_features=self.motion_features, **(net or {}))
+            EvaluatorConfig(vocab_size=len(self.vocab), motion_features=self.motion_features, **(net or {})), words
         )
         self.val_loss = MeanMetric()
         self._val_text: list[torch.Tensor] = []

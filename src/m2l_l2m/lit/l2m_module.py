@@ -120,8 +120,9 @@ class L2MModule(RoundTripMixin, SequenceModule):
         self.beta_nll = beta_nll
         self.save_hyperparameters()
         self._init_common(data_state, optim)
+        words = self._input_words(net)
         cfg = L2MConfig.from_options(len(self.vocab), self.motion_features, **dict(net or {}))
-        self.model = LanguageToMotion(cfg)
+        self.model = LanguageToMotion(cfg, words)
         given = drop_retired(dict(generation or {}), RETIRED_GENERATION_OPTIONS, "model.generation.", RETIRED_IN)
         self.generation_config = MotionGenerationConfig.from_dict(given)  # refused here, not epochs later
         self._store_settings("generation", self.generation_config)

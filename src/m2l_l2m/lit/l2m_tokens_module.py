@@ -98,9 +98,10 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
             self.tokenizer.load_state_dict(weights)
         self.tokenizer.requires_grad_(False)
         posture = self.tokenizer.cfg.motion_features if self.tokenizer.cfg.posture else 0
+        words = self._input_words(net)
         cfg = TokenL2MConfig.from_options(vocab_size=len(self.vocab), codes=self.tokenizer.cfg.codes,
                                           posture_features=posture, **(net or {}))  # fmt: skip
-        self.model = TokenLanguageToMotion(cfg, count_lexicon(self.vocab) if cfg.count_input else None)
+        self.model = TokenLanguageToMotion(cfg, count_lexicon(self.vocab) if cfg.count_input else None, words)
         self.token_noise, self.head_weight = token_noise, head_weight
         self.roundtrip_every, self.roundtrip_max = roundtrip_every_n_epochs, roundtrip_max_sentences
         self.rt_bleu = RankedBleu(self.generation_config.width)

@@ -18,7 +18,8 @@ class DecodingState(NamedTuple):
     :ivar elapsed: [N] tokens emitted and :ivar total: [N] the sequence's length, for the progress
     input (else None); :ivar counts: [N] the sentences' named counts (0: none), for the count input;
     :ivar span: [N, 2] the steps where the action starts and ends, for the span input;
-    :ivar fed: [N, C] the step before's attended outputs, with input feeding (else None).
+    :ivar fed: [N, C] the step before's attended outputs, with input feeding (else None);
+    :ivar coverage: [N, T] the attention weights of the tokens so far, summed, with coverage (else None).
     """
 
     hidden: torch.Tensor
@@ -30,6 +31,7 @@ class DecodingState(NamedTuple):
     counts: torch.Tensor | None = None
     span: torch.Tensor | None = None
     fed: torch.Tensor | None = None
+    coverage: torch.Tensor | None = None
 
 
 def reorder_state(state: DecodingState, index: torch.Tensor) -> DecodingState:
@@ -39,4 +41,4 @@ def reorder_state(state: DecodingState, index: torch.Tensor) -> DecodingState:
     pick = lambda t: None if t is None else t.index_select(0, index)  # noqa: E731
     return DecodingState(state.hidden.index_select(1, index), state.context_proj.index_select(1, index),
                          state.token_proj, memory, pick(state.elapsed), pick(state.total),
-                         pick(state.counts), pick(state.span), pick(state.fed))  # fmt: skip
+                         pick(state.counts), pick(state.span), pick(state.fed), pick(state.coverage))  # fmt: skip

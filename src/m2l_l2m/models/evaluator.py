@@ -15,6 +15,7 @@ from torch import nn
 
 from m2l_l2m.errors import ConfigError
 from m2l_l2m.models.bigru import bidirectional_gru
+from m2l_l2m.models.word_embedding import WordTable, check_word_vector_options, word_embedding
 
 
 @dataclass(frozen=True)
@@ -31,8 +32,13 @@ class EvaluatorConfig:
     embedding: int = 512
     dropout: float = 0.2
     temperature: float = 0.07  # of the contrastive loss
+    word_vectors: str | None = None  # pretrained word vectors in the text encoder (glove-6b-50d); None: learned
+    word_vectors_mode: str = "frozen"  # frozen | fine_tuned | hybrid
+    word_vectors_dropout: float = 0.5  # hybrid: the share of training words read without their learned part
+    word_vectors_limit: int = 200_000  # the vectors' most frequent words added to the input vocabulary
 
     def __post_init__(self) -> None:
+        check_word_vector_options(self.word_vectors_mode)
         for name in ("word_size", "text_units", "conv_channels", "motion_units", "embedding"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"model.net.{name} must be >= 1, got {getattr(self, name)}")
@@ -52,9 +58,16 @@ def _last_states(rnn: nn.GRU, inputs: torch.Tensor, lengths: torch.Tensor) -> to
 class TextEncoder(nn.Module):
     """Word embeddings, a BiGRU, a linear map of its final states to the embedding."""
 
-    def __init__(self, cfg: EvaluatorConfig) -> None:
+    def __init__(self, cfg: EvaluatorConfig, word_table: WordTable | None = None) -> None:
         super().__init__()
-        self.embed = nn.Embedding(cfg.vocab_size, cfg.word_size, padding_idx=0)
+        if (cfg.word_vectors is None) != (word_table is None):
+            raise ValueError("model.net.word_vectors and the word table come together (one is missing)")
+        if word_table is None:
+            self.embed = nn.Embedding(cfg.vocab_size, cfg.word_size, padding_idx=0)
+        else:
+            self.embed = word_embedding(
+                cfg.vocab_size, cfg.word_size, word_table, cfg.word_vectors_mode, cfg.word_vectors_dropout
+            )
         self.rnn = nn.GRU(cfg.word_size, cfg.text_units, batch_first=True, bidirectional=True)
         self.out = nn.Sequential(nn.Dropout(cfg.dropout), nn.Linear(2 * cfg.text_units, cfg.embedding))
 
@@ -92,12 +105,15 @@ class MotionEncoder(nn.Module):
 
 
 class TextMotionEvaluator(nn.Module):
-    """Both encoders. :meth:`loss` is the symmetric InfoNCE over a batch's cosine similarities."""
+    """Both encoders. :meth:`loss` is the symmetric InfoNCE over a batch's cosine similarities.
 
-    def __init__(self, cfg: EvaluatorConfig) -> None:
+    :param word_table: with ``cfg.word_vectors``, the text encoder's pretrained vectors.
+    """
+
+    def __init__(self, cfg: EvaluatorConfig, word_table: WordTable | None = None) -> None:
         super().__init__()
         self.cfg = cfg
-        self.text = TextEncoder(cfg)
+        self.text = TextEncoder(cfg, word_table)
         self.motion = MotionEncoder(cfg)
 
     def loss(self, text: torch.Tensor, motion: torch.Tensor, same_motion: torch.Tensor | None = None) -> torch.Tensor:

@@ -15,6 +15,7 @@ from m2l_l2m.models.mdn import MixtureDensityHead, MixtureParams
 from m2l_l2m.models.parameters import parameter_count
 from m2l_l2m.models.phases import progress_features
 from m2l_l2m.models.retired import drop_retired
+from m2l_l2m.models.word_embedding import WordTable, check_word_vector_options, word_embedding
 
 RETIRED_OPTIONS = {
     "prenet": [], "prenet_dropout": 0.0, "prenet_dropout_at_inference": True, "input_noise": 0.0,
@@ -45,8 +46,14 @@ class L2MConfig:
     feed_previous: bool = True  # False: the decoder never reads its previous step (only c and the progress)
     duration_head: bool = False  # predict the motion's log length from the sentence context
     progress_input: bool = False  # feed the decoder t / L and (L - t) / L (L: the true or predicted length)
+    # pretrained word vectors in the sentence encoder (models/word_embedding.py); None: learned embeddings
+    word_vectors: str | None = None  # glove-6b-50d
+    word_vectors_mode: str = "frozen"  # frozen | fine_tuned | hybrid
+    word_vectors_dropout: float = 0.5  # hybrid: the share of training words read without their learned part
+    word_vectors_limit: int = 200_000  # the vectors' most frequent words added to the input vocabulary
 
     def __post_init__(self) -> None:
+        check_word_vector_options(self.word_vectors_mode)
         if self.reduction < 1:
             raise ConfigError(f"model.net.reduction must be >= 1, got {self.reduction}")
         if self.progress_input and not self.duration_head:
@@ -85,11 +92,18 @@ class L2MConfig:
 
 
 class SentenceEncoder(nn.Module):
-    """Word embedding and a stacked layer-normalised BiGRU; context c at each sentence's true end."""
+    """Word embedding and a stacked layer-normalised BiGRU; context c at each sentence's true end.
 
-    def __init__(self, cfg: L2MConfig) -> None:
+    :param word_table: the pretrained vectors of every input id, with ``cfg.word_vectors`` (else None).
+    """
+
+    def __init__(self, cfg: L2MConfig, word_table: WordTable | None = None) -> None:
         super().__init__()
-        self.embedding = nn.Embedding(cfg.vocab_size, cfg.embedding_size)
+        if (cfg.word_vectors is None) != (word_table is None):
+            raise ValueError("model.net.word_vectors and the word table come together (one is missing)")
+        self.embedding = word_embedding(
+            cfg.vocab_size, cfg.embedding_size, word_table, cfg.word_vectors_mode, cfg.word_vectors_dropout
+        )
         self.dropout = nn.Dropout(cfg.dropout)
         self.rnn = LayerNormBiGRU(cfg.embedding_size, cfg.encoder_units, cfg.encoder_layers, cfg.dropout)
 
@@ -201,12 +215,15 @@ class MotionDecoder(nn.Module):
 
 
 class LanguageToMotion(nn.Module):
-    """The language-to-motion model of the paper (figure 2b), with the optional duration head."""
+    """The language-to-motion model of the paper (figure 2b), with the optional duration head.
 
-    def __init__(self, cfg: L2MConfig) -> None:
+    :param word_table: with ``cfg.word_vectors``, the sentence encoder's pretrained vectors.
+    """
+
+    def __init__(self, cfg: L2MConfig, word_table: WordTable | None = None) -> None:
         super().__init__()
         self.cfg = cfg
-        self.encoder = SentenceEncoder(cfg)
+        self.encoder = SentenceEncoder(cfg, word_table)
         self.decoder = MotionDecoder(cfg)
         self.duration = (
             nn.Sequential(nn.Linear(cfg.context_size, 64), nn.ReLU(), nn.Linear(64, 1)) if cfg.duration_head else None

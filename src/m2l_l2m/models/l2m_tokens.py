@@ -21,6 +21,7 @@ from m2l_l2m.models.l2m import L2MConfig, SentenceEncoder
 from m2l_l2m.models.m2l import M2LConfig, WordDecoder
 from m2l_l2m.models.phases import paced_counts
 from m2l_l2m.models.retired import RETIRED_IN, drop_retired
+from m2l_l2m.models.word_embedding import WordTable, check_word_vector_options
 
 CODE_OFFSET = 3
 """Token id of code 0: after PAD, SOS and EOS."""
@@ -53,8 +54,13 @@ class TokenL2MConfig:
     count_input: bool = False  # ... and the phase of the count the sentence names (needs progress_input)
     span_input: bool = False  # ... that phase over the action alone, a head predicting its span (needs count_input)
     pace_input: bool = False  # ... where no count is named, the motion's own period's cycles (needs span_input)
+    word_vectors: str | None = None  # pretrained word vectors in the sentence encoder (glove-6b-50d); None: learned
+    word_vectors_mode: str = "frozen"  # frozen | fine_tuned | hybrid
+    word_vectors_dropout: float = 0.5  # hybrid: the share of training words read without their learned part
+    word_vectors_limit: int = 200_000  # the vectors' most frequent words added to the input vocabulary
 
     def __post_init__(self) -> None:
+        check_word_vector_options(self.word_vectors_mode)
         if self.attention_kind not in ATTENTION_KINDS:
             raise ConfigError(f"model.net.attention_kind must be one of {', '.join(ATTENTION_KINDS)}, "
                              f"got {self.attention_kind!r}")  # fmt: skip
@@ -78,7 +84,9 @@ class TokenL2MConfig:
         """The sentence encoder's sizes, as the mixture-density model's."""
         return L2MConfig(vocab_size=self.vocab_size, encoder_layers=self.encoder_layers,
                          encoder_units=self.encoder_units, embedding_size=self.embedding_size,
-                         dropout=self.encoder_dropout)  # fmt: skip
+                         dropout=self.encoder_dropout, word_vectors=self.word_vectors,
+                         word_vectors_mode=self.word_vectors_mode, word_vectors_limit=self.word_vectors_limit,
+                         word_vectors_dropout=self.word_vectors_dropout)  # fmt: skip
 
     def decoder_config(self) -> M2LConfig:
         """The discrete decoder's sizes, as motion to language's with the tokens as vocabulary."""
@@ -151,9 +159,11 @@ class TokenLanguageToMotion(nn.Module):
 
     :param count_lexicon: with ``cfg.count_input``, the word ids that name a count
         (:func:`~m2l_l2m.data.text.count_lexicon`), read by :meth:`named_counts`.
+    :param word_table: with ``cfg.word_vectors``, the sentence encoder's pretrained vectors.
     """
 
-    def __init__(self, cfg: TokenL2MConfig, count_lexicon: dict | None = None) -> None:
+    def __init__(self, cfg: TokenL2MConfig, count_lexicon: dict | None = None,
+                 word_table: WordTable | None = None) -> None:  # fmt: skip
         super().__init__()
         self.cfg = cfg
         if cfg.count_input and count_lexicon is None:
@@ -169,7 +179,7 @@ class TokenLanguageToMotion(nn.Module):
         self.register_buffer("count_adverbs", adverbs, persistent=False)
         self.register_buffer("count_numbers", numbers, persistent=False)
         self.register_buffer("count_times", times, persistent=False)
-        self.encoder = SentenceEncoder(cfg.sentence_config())
+        self.encoder = SentenceEncoder(cfg.sentence_config(), word_table)
         self.decoder = WordDecoder(cfg.decoder_config())
         context = 2 * cfg.encoder_units
         self.posture = _head(context, cfg.posture_units, cfg.posture_features) if cfg.posture_features else None

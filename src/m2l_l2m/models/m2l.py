@@ -13,6 +13,7 @@ from torch import nn
 from m2l_l2m.errors import ConfigError
 from m2l_l2m.models.attention import ATTENTION_KINDS, Attention, Memory, length_mask
 from m2l_l2m.models.bigru import bidirectional_gru
+from m2l_l2m.models.coverage import COVERAGE_FEATURES, coverage_features, coverage_step
 from m2l_l2m.models.decoding_state import DecodingState
 from m2l_l2m.models.input_feeding import input_fed_layers
 from m2l_l2m.models.parameters import parameter_count
@@ -34,6 +35,7 @@ class M2LConfig:
     attention: bool = False  # the paper has none: its future work
     attention_kind: str = "luong"  # or "bahdanau"
     input_feeding: bool = False  # each step also reads the step before's attended outputs (needs attention)
+    coverage: bool = False  # the output also reads how new the attended frames are (needs attention)
     progress_input: bool = False  # the decoder also reads t / N and (N - t) / N (the token model; N: its codes)
     count_input: bool = False  # ... and the phase of the sentence's named count over N (needs progress_input)
     span_input: bool = False  # ... the count's phase over the action's span of steps alone (needs count_input)
@@ -44,6 +46,8 @@ class M2LConfig:
                              f"got {self.attention_kind!r}")  # fmt: skip
         if self.input_feeding and not self.attention:
             raise ConfigError("model.net.input_feeding needs model.net.attention (it feeds the attended outputs)")
+        if self.coverage and not self.attention:
+            raise ConfigError("model.net.coverage needs model.net.attention (it sums the attention weights)")
         if self.count_input and not self.progress_input:
             raise ConfigError("model.net.count_input needs model.net.progress_input (both pace by the length)")
         if self.span_input and not self.count_input:
@@ -122,9 +126,8 @@ class WordDecoder(nn.Module):
         # with attention the output layer also reads the attended encoder outputs (Luong's
         # "attentional hidden state"), queried with the top layer's state
         self.attention = Attention(cfg.decoder_units, cfg.context_size, cfg.attention_kind) if cfg.attention else None
-        self.output = nn.Linear(
-            cfg.decoder_layers * cfg.decoder_units + (cfg.context_size if cfg.attention else 0), cfg.vocab_size
-        )
+        attended = (cfg.context_size if cfg.attention else 0) + (COVERAGE_FEATURES if cfg.coverage else 0)
+        self.output = nn.Linear(cfg.decoder_layers * cfg.decoder_units + attended, cfg.vocab_size)
 
     def initial_state(self, batch: int, device: torch.device) -> torch.Tensor:
         """[layers, B, units] zeros."""
@@ -156,13 +159,15 @@ class WordDecoder(nn.Module):
         if self.attention is not None and memory is None:
             raise ValueError("a decoder with attention needs the encoder's outputs (memory)")
         if self.cfg.input_feeding:
-            outputs, states, attended, _ = self.fed_layers(words, context, state, memory, totals, counts, spans)
+            outputs, states, attended, weights = self.fed_layers(words, context, state, memory, totals, counts, spans)
             outputs.append(attended)
         else:
             outputs, states = self._layers(words, context, state, totals, counts, spans)
         if self.attention is not None and not self.cfg.input_feeding:
-            attended, _ = self.attention(outputs[-1], memory.keys, memory.values, memory.mask)
+            attended, weights = self.attention(outputs[-1], memory.keys, memory.values, memory.mask)
             outputs.append(attended)
+        if self.cfg.coverage:
+            outputs.append(coverage_features(weights, memory.mask))
         logits = self.output(torch.cat(outputs, dim=-1))
         return logits, states
 
@@ -227,7 +232,9 @@ class WordDecoder(nn.Module):
             context_proj.append(context @ w[:, e : e + c].t())
         hidden = self.initial_state(context.shape[0], context.device)
         fed = context.new_zeros(context.shape[0], c) if self.cfg.input_feeding else None
-        return DecodingState(hidden, torch.stack(context_proj), token_proj, memory, fed=fed)
+        coverage = self.cfg.coverage and memory is not None
+        looked = torch.zeros_like(memory.mask, dtype=context.dtype) if coverage else None
+        return DecodingState(hidden, torch.stack(context_proj), token_proj, memory, fed=fed, coverage=looked)
 
     def with_totals(
         self, state: DecodingState, totals: torch.Tensor, counts: torch.Tensor | None = None,
@@ -270,14 +277,18 @@ class WordDecoder(nn.Module):
             h = n + z * (h - n)  # (1 - z) * n + z * h
             new_hidden.append(h)
             below = h
-        features, attended = new_hidden, None
+        features, attended, looked = new_hidden, None, None
         if memory is not None:
-            attended, _ = self.attention(below, memory.keys, memory.values, memory.mask)
+            attended, weights = self.attention(below, memory.keys, memory.values, memory.mask)
             features = [*new_hidden, attended]
+            if state.coverage is not None:
+                novelty, looked = coverage_step(weights, state.coverage, memory.mask)
+                features.append(novelty)
         logits = self.output(torch.cat(features, dim=-1))
         elapsed = None if state.elapsed is None else state.elapsed + 1
         new_state = DecodingState(torch.stack(new_hidden), context_proj, token_proj, memory, elapsed, state.total,
-                                  state.counts, state.span, attended if state.fed is not None else None)  # fmt: skip
+                                  state.counts, state.span, attended if state.fed is not None else None,
+                                  looked)  # fmt: skip
         return torch.log_softmax(logits.float(), dim=-1), new_state
 
 

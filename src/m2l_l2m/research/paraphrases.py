@@ -25,7 +25,8 @@ FIXTURE = Path(__file__).resolve().parents[3] / "tests" / "fixtures" / "language
 
 def paraphrases(run: str, path: str | Path = FIXTURE) -> dict[str, Any]:
     """``{"n", "judge", "mean_over_kinds", "per_kind": {kind: share}, "unknown_share" (of the words),
-    "rows": [{"text", "kind", "judged", "unknown"}]}``."""
+    "vector_share" (of the words read by their pretrained vectors only), "rows": [{"text", "kind",
+    "judged", "unknown", "by_vector"}]}``."""
     from m2l_l2m.research.runs import load_generator
 
     module, dm = load_generator(run)
@@ -39,24 +40,35 @@ def judge_sentences(module: Any, dm: Any, entries: list[dict[str, Any]]) -> dict
     from m2l_l2m.evaluation.kind_judging import train_kind_judge
 
     judge = train_kind_judge(dm)
-    rows, words, unknown_words = [], 0, 0
+    rows, words, unknown_words, vector_words = [], 0, 0, 0
     for entry in entries:
         tokens = tokenize(entry["text"])
         unknown = module.vocab.unknown(tokens)
+        by_vector = [t for t in tokens if t in module.vocab and module.vocab.index[t] >= module.trained_words]
         words, unknown_words = words + len(tokens), unknown_words + len(unknown)
+        vector_words += len(by_vector)
         ids = torch.tensor([module.vocab.encode(tokens)])
         with torch.no_grad():
             result = module.generate(ids, torch.tensor([ids.shape[1]]))
         n = max(int(result.lengths[0, 0]), 1)
         judged = judge.predict([result.frames[0, 0, :n, :-1].cpu().numpy()])[0]
-        rows.append({"text": entry["text"], "kind": entry["kind"], "judged": judged, "unknown": unknown})
+        rows.append({"text": entry["text"], "kind": entry["kind"], "judged": judged, "unknown": unknown,
+                     "by_vector": by_vector})  # fmt: skip
+    share, mean_over_kinds, per_kind = kind_shares(rows, "judged")
+    return {"n": len(rows), "judge": share, "mean_over_kinds": mean_over_kinds, "per_kind": per_kind,
+            "unknown_share": round(unknown_words / max(words, 1), 4),
+            "vector_share": round(vector_words / max(words, 1), 4), "rows": rows}  # fmt: skip
+
+
+def kind_shares(rows: list[dict[str, Any]], named: str) -> tuple[float, float, dict[str, float]]:
+    """How often ``row[named]`` is ``row["kind"]``: over all rows, as the mean of each kind's share,
+    and per kind."""
     by_kind: dict[str, list[bool]] = defaultdict(list)
     for row in rows:
-        by_kind[row["kind"]].append(row["judged"] == row["kind"])
+        by_kind[row["kind"]].append(row[named] == row["kind"])
     per_kind = {k: round(float(np.mean(v)), 3) for k, v in sorted(by_kind.items())}
-    return {"n": len(rows), "judge": round(float(np.mean([r["judged"] == r["kind"] for r in rows])), 4),
-            "mean_over_kinds": round(float(np.mean(list(per_kind.values()))), 4), "per_kind": per_kind,
-            "unknown_share": round(unknown_words / max(words, 1), 4), "rows": rows}  # fmt: skip
+    share = round(float(np.mean([r[named] == r["kind"] for r in rows])), 4)
+    return share, round(float(np.mean(list(per_kind.values()))), 4), per_kind
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -68,8 +80,9 @@ def main(argv: list[str] | None = None) -> int:
     result = paraphrases(*args.positional)
     for row in result["rows"]:
         mark = "ok " if row["judged"] == row["kind"] else "-- "
-        unknown = ", ".join(row["unknown"])
-        print(f"{mark}{row['kind']:>10} judged {row['judged']:>10} | {row['text']} | unknown: {unknown}")
+        unknown, by_vector = ", ".join(row["unknown"]), ", ".join(row["by_vector"])
+        print(f"{mark}{row['kind']:>10} judged {row['judged']:>10} | {row['text']} | unknown: {unknown}"
+              f" | by vector: {by_vector}")  # fmt: skip
     print(json.dumps({k: v for k, v in result.items() if k != "rows"}, indent=1))
     return 0
 

@@ -1,0 +1,78 @@
+"""Counts in the forms annotators write ("3 times", "thrice", "a couple of times", "four times in a
+row", "two successive squats", "4 repetitions"): does the token model's rank-1 motion repeat as
+often as the sentence says?
+
+    python -m m2l_l2m.research.count_forms L2M_TOKENS_RUN [COUNT_FORMS.json]
+
+The fixture (``tests/fixtures/language/count_forms.json``) gives each sentence its kind, count and
+form. The cycle counter (fit on the run's recorded training motions, as ``m2l-eval`` fits it)
+counts the rank-1 motion; the count wanted is what the scoring reader
+(:func:`~m2l_l2m.evaluation.count_reading.read_count`) reads, never the model's own count input.
+Beside it, per form, how often the model's count input finds the count at all (``input_reads``):
+a form the input cannot read is left to the sentence encoder alone.
+"""
+
+from __future__ import annotations
+
+import json
+from collections import defaultdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+FIXTURE = Path(__file__).resolve().parents[3] / "tests" / "fixtures" / "language" / "count_forms.json"
+
+
+def form_shares(rows: list[dict[str, Any]]) -> dict[str, dict[str, float | int]]:
+    """Per form (in the order the rows first name them) and ``all``: ``n``, ``input_reads`` and
+    ``repeats`` (shares of the rows whose ``input`` equals ``count`` and whose ``counted`` does)."""
+    groups: dict[str, list[dict[str, Any]]] = defaultdict(list)
+    for row in rows:
+        groups[row["form"]].append(row)
+    groups["all"] = list(rows)
+    return {form: {"n": len(g), "input_reads": round(float(np.mean([r["input"] == r["count"] for r in g])), 4),
+                   "repeats": round(float(np.mean([r["counted"] == r["count"] for r in g])), 4)}
+            for form, g in groups.items()}  # fmt: skip
+
+
+def count_forms(run: str, path: str | Path = FIXTURE) -> dict[str, Any]:
+    """``{"forms": form_shares, "rows": [{"text", "form", "kind", "count", "input", "counted"}]}``."""
+    from m2l_l2m.data.text import tokenize
+    from m2l_l2m.evaluation.count_reading import read_count
+    from m2l_l2m.research.runs import load_synthetic_run
+
+    module, _, counter = load_synthetic_run(run)
+    rows = []
+    for entry in json.loads(Path(path).read_text()):
+        wanted = read_count(entry["text"])
+        if wanted != entry["count"]:
+            raise ValueError(f"{path}: {entry['text']!r} names {entry['count']}, the scoring reader reads {wanted}")
+        ids = torch.tensor([module.vocab.encode(tokenize(entry["text"]))])
+        with torch.no_grad():
+            result = module.generate(ids, torch.tensor([ids.shape[1]]))
+            named = int(module.model.named_counts(ids)[0]) if module.model.cfg.count_input else 0
+        n = max(int(result.lengths[0, 0]), 1)
+        counted = counter.count(result.frames[0, 0, :n, :-1].cpu().numpy(), entry["kind"])
+        rows.append({"text": entry["text"], "form": entry["form"], "kind": entry["kind"], "count": wanted,
+                     "input": named or None, "counted": counted})  # fmt: skip
+    return {"forms": form_shares(rows), "rows": rows}
+
+
+def main(argv: list[str] | None = None) -> int:
+    from m2l_l2m.research.runs import parse_arguments
+
+    args = parse_arguments(argv, "python -m m2l_l2m.research.count_forms L2M_TOKENS_RUN [COUNT_FORMS.json]", (1, 2))
+    if args is None:
+        return 2
+    result = count_forms(*args.positional)
+    for row in result["rows"]:
+        mark = "ok " if row["counted"] == row["count"] else "-- "
+        print(f"{mark}{row['count']} counted {row['counted']} (input {row['input']}) | {row['text']}")
+    print(json.dumps(result["forms"], indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,32 @@
+"""The count forms set (tests/fixtures/language/count_forms.json, written for the project: see
+PROVENANCE.md): every sentence names the count the scoring reader reads, the forms the grammar
+never writes stay out of it, and the per-form shares of the diagnostic."""
+
+import json
+
+from helpers import FIXTURES
+
+from m2l_l2m.data.synthetic.spec import COUNTED_KINDS
+from m2l_l2m.data.synthetic.wording import grammar_words
+from m2l_l2m.evaluation.count_reading import read_count
+from m2l_l2m.research.count_forms import form_shares
+
+FORMS = json.loads((FIXTURES / "language" / "count_forms.json").read_text())
+
+
+def test_every_sentence_names_its_count_in_its_form_for_a_counted_kind():
+    assert len(FORMS) >= 35 and len({f["form"] for f in FORMS}) == 7
+    for entry in FORMS:
+        assert read_count(entry["text"]) == entry["count"] and entry["kind"] in COUNTED_KINDS, entry
+
+
+def test_the_grammar_writes_none_of_the_new_count_words():
+    assert {"thrice", "couple", "row", "successive", "consecutive", "repetitions", "reps"} & grammar_words() == set()
+
+
+def test_form_shares_count_the_input_and_the_motion_per_form():
+    rows = [{"form": "a", "count": 2, "input": 2, "counted": 2}, {"form": "a", "count": 3, "input": None, "counted": 2},
+            {"form": "b", "count": 4, "input": 4, "counted": 4}]  # fmt: skip
+    assert form_shares(rows) == {"a": {"n": 2, "input_reads": 0.5, "repeats": 0.5},
+                                 "b": {"n": 1, "input_reads": 1.0, "repeats": 1.0},
+                                 "all": {"n": 3, "input_reads": 0.6667, "repeats": 0.6667}}  # fmt: skip

@@ -1,0 +1,25 @@
+"""The ceiling of frozen word vectors: a new word replaced by its nearest training word, the
+sentence so rewritten read by the grammar's reader."""
+
+import numpy as np
+
+from m2l_l2m.data.word_vectors import WordVectors
+from m2l_l2m.research.vector_neighbours import nearest_training_words, rewritten_kinds
+
+VECTORS = WordVectors("toy", ("walks", "waves", "strolls", "greets", "a", "person"),
+                      np.array([[1, 0, 0], [0, 1, 0], [0.9, 0.2, 0], [0.1, 0.9, 0.1], [0, 0, 1], [0, 0.1, 1]],
+                               dtype=np.float32))  # fmt: skip
+TRAINING = ["PAD", "SOS", "EOS", "UNK", "a", "person", "walks", "waves"]
+
+
+def test_each_new_word_goes_to_the_training_word_of_the_closest_vector():
+    assert nearest_training_words(TRAINING, ["strolls", "greets", "zorblat"], VECTORS) == {
+        "strolls": "walks", "greets": "waves"}  # fmt: skip
+
+
+def test_the_rewritten_sentences_are_read_for_their_kind():
+    entries = [{"text": "a person strolls", "kind": "walk"}, {"text": "a person greets", "kind": "walk"}]
+    result = rewritten_kinds(entries, TRAINING, VECTORS)
+    assert [r["rewritten"] for r in result["rows"]] == ["a person walks", "a person waves"]
+    assert [r["read"] for r in result["rows"]] == ["walk", "wave"]
+    assert result["read"] == 0.5 and result["per_kind"] == {"walk": 0.5}
