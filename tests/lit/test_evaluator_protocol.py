@@ -53,3 +53,26 @@ def test_a_protocol_split_that_is_not_evaluated_is_refused(evaluator_run, l2m_ru
                   f"hydra.run.dir={smoke_run['root'] / 'refused'}", check=False)  # fmt: skip
     assert result.returncode != 0
     assert "protocol.split=test is not among splits=['train']" in result.stderr
+
+
+def test_a_validation_split_too_small_for_r_precision_is_a_clear_error_when_it_chooses_the_checkpoint(
+    tiny_release, tmp_path
+):
+    import lightning as L
+    from lightning.pytorch.callbacks import ModelCheckpoint
+
+    from m2l_l2m.data.datamodule import MotionLanguageDataModule
+    from m2l_l2m.errors import ConfigError
+    from m2l_l2m.lit.evaluator_module import EvaluatorModule
+
+    dm = MotionLanguageDataModule(source="kitml", path=str(tiny_release), cache_dir=None, batch_size=8,
+                                  train_offsets=[0])  # fmt: skip
+    dm.setup()
+    net = {"word_size": 8, "text_units": 8, "conv_channels": 8, "motion_units": 8, "embedding": 8}
+    module = EvaluatorModule(dm.checkpoint_state(), net=net)
+    checkpoint = ModelCheckpoint(dirpath=tmp_path, monitor="val/r_precision_top3", mode="max")
+    trainer = L.Trainer(max_epochs=1, limit_train_batches=2, logger=False, callbacks=[checkpoint],
+                        enable_progress_bar=False, default_root_dir=tmp_path)  # fmt: skip
+    with pytest.raises(ConfigError, match=r"the validation split has \d+ sentences; R-precision ranks within "
+                                          r"batches of 32.*monitor=val/loss"):  # fmt: skip
+        trainer.fit(module, datamodule=dm)

@@ -11,6 +11,7 @@ from torchmetrics import MeanMetric
 
 from m2l_l2m.data.datasets import MotionLanguageBatch
 from m2l_l2m.data.motion import pad_words
+from m2l_l2m.errors import ConfigError
 from m2l_l2m.lit.base import SequenceModule
 from m2l_l2m.metrics.protocol import BATCH, r_precision
 from m2l_l2m.models.evaluator import EvaluatorConfig, TextMotionEvaluator, normalized
@@ -78,6 +79,14 @@ class EvaluatorModule(SequenceModule):
             hits = r_precision(text, motion, np.random.default_rng(0))
             for k, value in enumerate(hits, start=1):
                 self.log(f"val/r_precision_top{k}", float(value), prog_bar=k == 3, sync_dist=True)
+        elif not self.trainer.sanity_checking:
+            monitor = getattr(self.trainer.checkpoint_callback, "monitor", None) or ""
+            if monitor.startswith("val/r_precision"):
+                raise ConfigError(
+                    f"the validation split has {len(text)} sentences; R-precision ranks within batches of {BATCH}, "
+                    f"so {monitor} cannot be measured to choose the checkpoint: use a larger corpus, or "
+                    "callbacks.model_checkpoint.monitor=val/loss callbacks.model_checkpoint.mode=min"
+                )
 
     # -- inference ----------------------------------------------------------------------------------
     def embed_texts(self, words: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
