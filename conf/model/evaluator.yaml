@@ -11,7 +11,7 @@ net:
   temperature: 0.07       # symmetric InfoNCE (Guo et al.: a margin loss on distances)
   word_vectors: null      # glove-6b-50d: the text encoder reads pretrained word vectors (Guo et al.: GloVe 300-d); null: learned
   word_vectors_mode: frozen  # frozen | fine_tuned (the training words' vectors trained) | hybrid (+ a learned part)
-  word_vectors_dropout: 0.5  # hybrid: the share of training words read without their learned part in training
+  word_vectors_dropout: 0.05  # hybrid: the share of training words read without their learned part in training
   word_vectors_limit: 200000
 optim:
   lr: 1.0e-3

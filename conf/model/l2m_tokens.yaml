@@ -25,7 +25,7 @@ net:
   pace_input: false       # true: where the sentence names no count, that phase runs at the motion's own period (the recording's, measured; in generation a pace head's; needs span_input)
   word_vectors: null      # glove-6b-50d: the sentence encoder reads pretrained word vectors (a word the corpus never wrote keeps its meaning); null: learned
   word_vectors_mode: frozen  # frozen | fine_tuned (the training words' vectors trained) | hybrid (+ a learned part)
-  word_vectors_dropout: 0.5  # hybrid: the share of training words read without their learned part in training
+  word_vectors_dropout: 0.05  # hybrid: the share of training words read without their learned part in training
   word_vectors_limit: 200000  # the vectors' most frequent words added to the input vocabulary
 optim:
   lr: 1.0e-3

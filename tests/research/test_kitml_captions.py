@@ -7,6 +7,7 @@ def test_the_caption_counts_and_the_grammars_share_of_their_wording(capsys):
     out = caption_wording()
     assert (out["captions"], out["motions"], out["kept"], out["steps"], out["outside"]) == (246, 107, 148, 38, 60)
     assert list(out["kinds"])[:3] == ["walk", "turn", "pushed"]
+    assert out["steps_read"] == 29  # "makes two steps forward", "goes forward" are not the grammar's walks
     everything, kept = out["wording"]["all"], out["wording"]["kept"]
     assert everything["tokens"] == 2295 and everything["verbs"] == 401
     # docs/language.md: 70.1 % of the word tokens and 61.6 % of the verbs are the grammar's

@@ -34,7 +34,7 @@ class EvaluatorConfig:
     temperature: float = 0.07  # of the contrastive loss
     word_vectors: str | None = None  # pretrained word vectors in the text encoder (glove-6b-50d); None: learned
     word_vectors_mode: str = "frozen"  # frozen | fine_tuned | hybrid
-    word_vectors_dropout: float = 0.5  # hybrid: the share of training words read without their learned part
+    word_vectors_dropout: float = 0.05  # hybrid: the share of training words read without their learned part
     word_vectors_limit: int = 200_000  # the vectors' most frequent words added to the input vocabulary
 
     def __post_init__(self) -> None:

@@ -49,7 +49,7 @@ class L2MConfig:
     # pretrained word vectors in the sentence encoder (models/word_embedding.py); None: learned embeddings
     word_vectors: str | None = None  # glove-6b-50d
     word_vectors_mode: str = "frozen"  # frozen | fine_tuned | hybrid
-    word_vectors_dropout: float = 0.5  # hybrid: the share of training words read without their learned part
+    word_vectors_dropout: float = 0.05  # hybrid: the share of training words read without their learned part
     word_vectors_limit: int = 200_000  # the vectors' most frequent words added to the input vocabulary
 
     def __post_init__(self) -> None:

@@ -56,7 +56,7 @@ class TokenL2MConfig:
     pace_input: bool = False  # ... where no count is named, the motion's own period's cycles (needs span_input)
     word_vectors: str | None = None  # pretrained word vectors in the sentence encoder (glove-6b-50d); None: learned
     word_vectors_mode: str = "frozen"  # frozen | fine_tuned | hybrid
-    word_vectors_dropout: float = 0.5  # hybrid: the share of training words read without their learned part
+    word_vectors_dropout: float = 0.05  # hybrid: the share of training words read without their learned part
     word_vectors_limit: int = 200_000  # the vectors' most frequent words added to the input vocabulary
 
     def __post_init__(self) -> None:

@@ -47,7 +47,7 @@ class WordTable(NamedTuple):
 class PretrainedWordEmbedding(nn.Module):
     """Word ids [...] -> embeddings [..., size] through pretrained vectors and a learned projection."""
 
-    def __init__(self, table: WordTable, size: int, mode: str = "frozen", word_dropout: float = 0.5) -> None:
+    def __init__(self, table: WordTable, size: int, mode: str = "frozen", word_dropout: float = 0.05) -> None:
         super().__init__()
         check_word_vector_options(mode)
         if not 0 < table.trained <= table.vectors.shape[0]:
@@ -85,7 +85,7 @@ class PretrainedWordEmbedding(nn.Module):
 
 
 def word_embedding(vocab_size: int, size: int, table: WordTable | None, mode: str = "frozen",
-                   word_dropout: float = 0.5) -> nn.Module:  # fmt: skip
+                   word_dropout: float = 0.05) -> nn.Module:  # fmt: skip
     """Today's learned ``nn.Embedding`` without a table, else :class:`PretrainedWordEmbedding`.
 
     :raises ValueError: where the table's rows are not the vocabulary's size.
