@@ -3,7 +3,8 @@ each step's frames and the figures of one reference, on small exact cases."""
 
 import numpy as np
 
-from m2l_l2m.research.step_attention import clause_starts, reference_figures, span_masses
+from m2l_l2m.research.second_step import clause_starts
+from m2l_l2m.research.step_attention import reference_figures, span_masses
 
 
 def test_each_later_clause_starts_at_its_connective():

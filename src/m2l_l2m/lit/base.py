@@ -54,7 +54,6 @@ class SequenceModule(L.LightningModule):
         if name is None:
             return None
         vectors = load_word_vectors(str(name), (net or {}).get("word_vectors_limit", 200_000))
-        self.trained_words = len(self.vocab)
         self.vocab = input_vocabulary(self.vocab, vectors)
         table, found = vector_table(self.vocab, vectors)
         return WordTable(torch.from_numpy(table), torch.from_numpy(found), self.trained_words)

@@ -21,20 +21,17 @@ COVERAGE_FEATURES = 2
 
 
 def covered(attention_sum: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-    """How covered each frame is, in [0, 1): [..., T] summed weights, [B, T] mask (broadcast over
-    the middle dimensions) -> [..., T], zero at padded frames."""
-    frames = mask.sum(-1, keepdim=True).to(attention_sum)  # [B, 1]
-    while frames.dim() < attention_sum.dim():
-        frames = frames.unsqueeze(1)
-        mask = mask.unsqueeze(1)
+    """How covered each frame is, in [0, 1): summed weights [..., T] and a mask that broadcasts
+    to them ([N, T], or [B, 1, T] over the words) -> [..., T], zero at padded frames."""
+    frames = mask.sum(-1, keepdim=True).to(attention_sum)
     return (1 - torch.exp(-attention_sum * frames)) * mask
 
 
 def _features(weights: torch.Tensor, before: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-    """[..., T] current weights and the sum of the earlier ones -> [..., 2] (overlap, remaining)."""
+    """[..., T] current weights and the sum of the earlier ones (``mask`` as :func:`covered`'s) ->
+    [..., 2] (overlap, remaining)."""
     overlap = (weights * covered(before, mask)).sum(-1)
-    m = mask if weights.dim() == 2 else mask.unsqueeze(1)
-    remaining = ((1 - covered(before + weights, mask)) * m).sum(-1) / m.sum(-1).clamp(min=1)
+    remaining = ((1 - covered(before + weights, mask)) * mask).sum(-1) / mask.sum(-1).clamp(min=1)
     return torch.stack([overlap, remaining], dim=-1)
 
 
@@ -42,7 +39,7 @@ def coverage_features(weights: torch.Tensor, mask: torch.Tensor) -> torch.Tensor
     """Teacher forcing: attention weights [B, L, T] of every word and the memory's mask [B, T] ->
     [B, L, 2], word t's coverage from the weights of words 0..t-1."""
     before = torch.cumsum(weights, dim=1) - weights
-    return _features(weights, before, mask)
+    return _features(weights, before, mask.unsqueeze(1))
 
 
 def coverage_step(

@@ -43,8 +43,8 @@ def judge_sentences(module: Any, dm: Any, entries: list[dict[str, Any]]) -> dict
     rows, words, unknown_words, vector_words = [], 0, 0, 0
     for entry in entries:
         tokens = tokenize(entry["text"])
-        unknown = module.vocab.unknown(tokens)
-        by_vector = [t for t in tokens if t in module.vocab and module.vocab.index[t] >= module.trained_words]
+        vector_only, not_read = map(set, module.word_reading(tokens))
+        unknown, by_vector = [t for t in tokens if t in not_read], [t for t in tokens if t in vector_only]
         words, unknown_words = words + len(tokens), unknown_words + len(unknown)
         vector_words += len(by_vector)
         ids = torch.tensor([module.vocab.encode(tokens)])

@@ -13,11 +13,20 @@ from typing import Any
 def load_generator(run: str, batch_size: int = 64) -> tuple[Any, Any]:
     """A language-to-motion checkpoint or run folder -> (its LightningModule in eval mode, the
     DataModule of the corpus it was trained on, set up, with ``batch_size``)."""
+    return _load_with_corpus(run, "l2m", batch_size)
+
+
+def load_describer(run: str, batch_size: int = 64) -> tuple[Any, Any]:
+    """:func:`load_generator` for a motion-to-language checkpoint or run folder."""
+    return _load_with_corpus(run, "m2l", batch_size)
+
+
+def _load_with_corpus(run: str, task: str, batch_size: int) -> tuple[Any, Any]:
     from m2l_l2m.checkpoints import resolve_checkpoint_path
     from m2l_l2m.evaluation.common import datamodule_for
     from m2l_l2m.lit.loading import load_module
 
-    module = load_module(resolve_checkpoint_path(run), "l2m").eval()
+    module = load_module(resolve_checkpoint_path(run), task).eval()
     return module, datamodule_for(module.hparams.data_state["data_config"], {}, batch_size)
 
 

@@ -27,18 +27,26 @@ CONTINUATIONS = ("and", "then", "afterwards", "finally")
 JOINING = {*CONTINUATIONS, "first", "after", "he", "she", "the", "person"}  # "... afterwards the person turns"
 
 
-def first_clause_end(tokens: list[str]) -> int | None:
-    """The index of the first token after the first step's clause (where the second kind word's
-    clause begins, less its connective), or None for a sentence of one step."""
+def clause_starts(tokens: list[str]) -> list[int]:
+    """The index of each step's clause start in ``tokens``: the first at 0, each later one at its
+    kind word less the connective before it ("and then", "afterwards the person")."""
     from m2l_l2m.data.synthetic.language import KIND_LEXICON
 
     kinds = [i for i, t in enumerate(tokens) if t in KIND_LEXICON]
-    if len(kinds) < 2:
-        return None
-    end = kinds[1]
-    while end > kinds[0] + 1 and tokens[end - 1] in JOINING:
-        end -= 1
-    return end
+    starts = [0]
+    for before, k in zip(kinds, kinds[1:]):
+        start = k
+        while start > before + 1 and tokens[start - 1] in JOINING:
+            start -= 1
+        starts.append(start)
+    return starts
+
+
+def first_clause_end(tokens: list[str]) -> int | None:
+    """The index of the first token after the first step's clause (where the second kind word's
+    clause begins, less its connective), or None for a sentence of one step."""
+    starts = clause_starts(tokens)
+    return starts[1] if len(starts) > 1 else None
 
 
 def second_step(run: str, split: str = "test") -> dict[str, Any]:
@@ -46,13 +54,10 @@ def second_step(run: str, split: str = "test") -> dict[str, Any]:
     clause: ``p_eos``, ``p_next`` (the reference's next word), ``p_continue`` (any of
     :data:`CONTINUATIONS`), ``eos_top`` (the share where EOS is the most likely word) and
     ``continue_over_eos`` (the share where going on is likelier than ending)."""
-    from m2l_l2m.checkpoints import resolve_checkpoint_path
     from m2l_l2m.data.text import EOS_ID
-    from m2l_l2m.evaluation.common import datamodule_for
-    from m2l_l2m.lit.loading import load_module
+    from m2l_l2m.research.runs import load_describer
 
-    module = load_module(resolve_checkpoint_path(run), "m2l").eval()
-    dm = datamodule_for(module.hparams.data_state["data_config"], {}, 64)
+    module, dm = load_describer(run)
     vocab = module.vocab
     continue_ids = [vocab.index[w] for w in CONTINUATIONS if w in vocab]
     rows: list[dict[str, float]] = []
@@ -84,14 +89,11 @@ def own_descriptions(run: str, hypotheses: str, split: str = "test") -> dict[str
     order, and of those that name fewer steps than the motion has, teacher-forced on the description
     itself: ``n``, ``p_eos`` and ``p_continue`` at the end of its first clause and
     ``continue_over_eos``."""
-    from m2l_l2m.checkpoints import resolve_checkpoint_path
     from m2l_l2m.data.synthetic.language import read_steps
     from m2l_l2m.data.text import EOS_ID, SOS_ID, UNK_ID
-    from m2l_l2m.evaluation.common import datamodule_for
-    from m2l_l2m.lit.loading import load_module
+    from m2l_l2m.research.runs import load_describer
 
-    module = load_module(resolve_checkpoint_path(run), "m2l").eval()
-    dm = datamodule_for(module.hparams.data_state["data_config"], {}, 64)
+    module, dm = load_describer(run)
     vocab = module.vocab
     continue_ids = [vocab.index[w] for w in CONTINUATIONS if w in vocab]
     with open(hypotheses, encoding="utf-8") as f:

@@ -28,23 +28,6 @@ from typing import Any
 import numpy as np
 
 
-def clause_starts(tokens: list[str]) -> list[int]:
-    """The index of each step's clause start in ``tokens``: the first at 0, each later one at its
-    kind word less the connective before it (as :func:`~m2l_l2m.research.second_step.first_clause_end`
-    ends the first)."""
-    from m2l_l2m.data.synthetic.language import KIND_LEXICON
-    from m2l_l2m.research.second_step import JOINING
-
-    kinds = [i for i, t in enumerate(tokens) if t in KIND_LEXICON]
-    starts = [0]
-    for k in kinds[1:]:
-        start = k
-        while start > starts[-1] + 1 and tokens[start - 1] in JOINING:
-            start -= 1
-        starts.append(start)
-    return starts
-
-
 def span_masses(weights: np.ndarray, spans: list[tuple[int, int]], factor: int = 10) -> np.ndarray:
     """Attention rows [L, T] over 10 Hz frames -> [L, S]: each row's weight on each step's frames
     (frame i is the recording's frame ``i * factor``; a span [a, b) at 100 Hz keeps frames with
@@ -58,6 +41,8 @@ def reference_figures(weights: np.ndarray, tokens: list[str], spans: list[tuple[
     """The three figures of one reference: ``weights`` [L, T] (row r while predicting token r),
     ``tokens`` without SOS/EOS, ``spans`` the motion's steps at 100 Hz, ``length`` its 10 Hz frames;
     None where the caption does not name as many steps as the motion has."""
+    from m2l_l2m.research.second_step import clause_starts
+
     starts = clause_starts(tokens)
     if len(starts) != len(spans) or len(starts) < 2:
         return None
@@ -75,12 +60,9 @@ def reference_figures(weights: np.ndarray, tokens: list[str], spans: list[tuple[
 
 def step_attention(run: str, split: str = "test") -> dict[str, Any]:
     """Means of :func:`reference_figures` over the split's references of motions of several steps."""
-    from m2l_l2m.checkpoints import resolve_checkpoint_path
-    from m2l_l2m.evaluation.common import datamodule_for
-    from m2l_l2m.lit.loading import load_module
+    from m2l_l2m.research.runs import load_describer
 
-    module = load_module(resolve_checkpoint_path(run), "m2l").eval()
-    dm = datamodule_for(module.hparams.data_state["data_config"], {}, 64)
+    module, dm = load_describer(run)
     vocab, factor = module.vocab, dm.factor
     position = {m: i for i, m in enumerate(dm.corpus.motion_ids)}
     rows: list[dict[str, float]] = []
