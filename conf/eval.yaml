@@ -27,6 +27,9 @@ generation:              # language to motion; null: the checkpoint's own settin
   repeat_penalty: null
   min_length: null
   length_penalty: null
+  steps: null            # the token model: sentence | clauses (a sentence of several steps written a clause at a time)
+  step_blend: null
+  step_rests: null
 decoding:                # motion to language; null: the checkpoint's own settings
   width: null
   max_length: null

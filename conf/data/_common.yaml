@@ -20,6 +20,7 @@ eval_offset: 0
 root_features: false               # true: + root velocity in the body frame and yaw rate (4 columns, not in the paper)
 mirror_augment: false              # true: training also sees each annotation's mirror image (left <-> right; not in the paper)
 repeat_steps: 1                    # > 1: each training motion of several steps (the synthetic _steps corpora) that many times per epoch
+step_clauses: false                # true: training also sees each step of those motions with the clause of its caption that names it (the token model)
 pad_to: batch                      # batch | dataset (the paper: the corpus's longest, 300 steps) | N
 # loaders
 batch_size: 128

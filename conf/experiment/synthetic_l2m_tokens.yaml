@@ -14,6 +14,7 @@ data:
   bucket_by_length: true
   root_features: true
   train_offsets: [0, 5]
+  step_clauses: true      # each step of the motions of several steps with its clause (none in `small`): over three seeds of small_steps steps in order 58.7 -> 75.4 % (seen), 60.5 -> 74.5 % (held-out), judge 84.3 -> 90.4 %, all up on each seed (docs/steps.md)
 model:
   generation:
     top_p: 0.8            # nucleus 0.9 -> 0.8 on six seeds' checkpoints: speed 13 of 15 on six (five), kinds >= 95 % on five (four), the five ranks keep the kind 86.6 -> 88.2 % (docs/experiments.md)

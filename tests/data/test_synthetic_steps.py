@@ -142,3 +142,37 @@ def test_repeat_steps_repeats_the_training_motions_of_several_steps_only(tiny_st
         assert thrice.count(motion_id) == once.count(motion_id) * (3 if motion_id in several else 1)
     with pytest.raises(ConfigError, match="repeat_steps"):
         MotionLanguageDataModule(source="kitml", path=str(tiny_steps), repeat_steps=0)
+
+
+def test_step_clauses_add_each_step_with_the_clause_that_names_it(tiny_steps: Path):
+    from m2l_l2m.data.clauses import split_clauses
+    from m2l_l2m.data.datamodule import MotionLanguageDataModule
+    from m2l_l2m.data.motion import downsampled_length
+    from m2l_l2m.data.step_clauses import step_bounds
+
+    dm = MotionLanguageDataModule(source="kitml", path=str(tiny_steps), cache_dir=None, step_clauses=True)
+    dm.setup()
+    plain = MotionLanguageDataModule(source="kitml", path=str(tiny_steps), cache_dir=None)
+    plain.setup()
+    data, base = dm.dataset("train", "train"), plain.dataset("train", "train")
+    steps = data.steps
+    assert len(data) == len(base) + len(steps) and len(steps) > 0
+    assert data.motion_lengths()[: len(base)] == base.motion_lengths()
+    c = dm.corpus
+    for k, (m, start, end, clause, offset) in enumerate(steps.items[:: len(dm.train_offsets)]):
+        spans = [s["span"] for s in c.meta[m]["synthetic"]["steps"]]
+        assert (start, end) in step_bounds(spans, c.joints[m].shape[0])
+        example = data[len(base) + k * len(dm.train_offsets)]
+        assert example.motion.shape[0] == downsampled_length(end - start, dm.factor, offset)
+        cut = {" ".join(x) for a in c.annotations[m] for x in split_clauses(a.split(), dm.clause_openers())}
+        assert example.text == steps.clauses[clause] and example.text in cut
+    several = sum(len(c.annotations[i]) for i in c.splits["train"] if c.meta[i]["synthetic"].get("steps"))
+    assert steps.skipped < several  # the captions cut into their steps are most of them
+
+
+def test_step_bounds_give_the_first_step_the_start_and_the_last_the_end():
+    from m2l_l2m.data.step_clauses import step_bounds
+
+    assert step_bounds([[10, 40], [30, 70], [65, 90]], 100) == [(0, 40), (30, 70), (65, 100)]
+    with pytest.raises(ValueError, match="step 1's span"):
+        step_bounds([[10, 40], [30, 120]], 100)

@@ -91,6 +91,42 @@ def test_the_token_model_trains_with_the_round_trip_and_generates_from_its_check
     assert torch.equal(result.frames, again.frames)  # seeded
 
 
+def test_a_sentence_of_several_steps_is_written_a_clause_at_a_time(tokens_run):
+    module = load_module(tokens_run / "checkpoints" / "last.ckpt", "l2m")
+    assert module.clause_openers == frozenset(module.hparams.data_state["clause_openers"])
+    sentences = [["a", "person", "walks", "forward"], ["a", "person", "walks", "forward", "and", "then", "waves"]]
+    encoded = [module.vocab.encode(s) for s in sentences]
+    words = torch.zeros(2, max(map(len, encoded)), dtype=torch.long)
+    for i, ids in enumerate(encoded):
+        words[i, : len(ids)] = torch.tensor(ids)
+    lengths = torch.tensor([len(ids) for ids in encoded])
+    whole = module.generate(words, lengths, steps="sentence")
+    stepwise = module.generate(words, lengths, steps="clauses", step_blend=2, step_rests="keep")
+    one = whole.lengths[0, 0]
+    assert torch.equal(stepwise.frames[0, :, :one], whole.frames[0, :, :one])  # one action: unchanged
+    clauses = [module.vocab.encode(["a", "person", "walks", "forward"]), module.vocab.encode(["a", "person", "waves"])]
+    both = torch.zeros(2, 6, dtype=torch.long)
+    for i, ids in enumerate(clauses):
+        both[i, : len(ids)] = torch.tensor(ids)
+    alone = module.generate(both, torch.tensor([6, 5]))  # the two clauses, searched as the module searches them
+    assert stepwise.lengths[1].tolist() == (alone.lengths[0] + alone.lengths[1] - 2).tolist()
+    assert torch.allclose(stepwise.scores[1], alone.scores.sum(0))
+    n = int(alone.lengths[0, 0])
+    assert torch.equal(stepwise.frames[1, 0, : n - 2], alone.frames[0, 0, : n - 2])
+    second = int(alone.lengths[1, 0])
+    assert torch.equal(stepwise.frames[1, 0, n : n - 2 + second], alone.frames[1, 0, 2:second])
+    assert module._rest_shares(both, torch.tensor([6, 5])) is None  # no rest head (net.span_input): nothing cut
+    assert torch.equal(module.generate(words, lengths, steps="clauses", step_blend=2).frames, stepwise.frames)
+
+
+def test_m2l_generate_names_the_steps_it_writes_a_motion_each_for(tokens_run, tmp_path):
+    sentence = "A person walks forward and then waves."
+    two = _run("m2l", "generate", str(tokens_run), sentence, "--out", str(tmp_path / "a"))
+    assert "2 steps, a motion each, joined: a person walks forward | a person waves" in two.stdout
+    one = _run("m2l", "generate", str(tokens_run), "A person walks forward.", "--out", str(tmp_path / "b"))
+    assert "steps, a motion each" not in one.stdout and len(list((tmp_path / "b").glob("rank*_mmm.xml"))) == 5
+
+
 def test_the_progress_count_span_and_pace_inputs_train_and_generate_from_the_checkpoint(tokenizer_run, tmp_path):
     run = tmp_path / "counted"
     _run("m2l-train", "experiment=smoke", "task=l2m_tokens", f"model.tokenizer_ckpt={tokenizer_run}",

@@ -35,6 +35,9 @@ def cmd_generate(args: argparse.Namespace) -> int:
         warn(f"read by their word vectors only (not in training): {', '.join(by_vector)}")
     if unknown:
         warn(f"not in the vocabulary, encoded as UNK: {', '.join(unknown)}")
+    clauses = module.clauses(tokens) if hasattr(module, "clauses") else [tokens]
+    if len(clauses) > 1:
+        print(f"{len(clauses)} steps, a motion each, joined: " + " | ".join(" ".join(c) for c in clauses))
     ids = torch.tensor([module.vocab.encode(tokens)])
     lengths = torch.tensor([ids.shape[1]])
     settings = {"width": args.width, "seed": args.seed, "max_length": args.max_length}

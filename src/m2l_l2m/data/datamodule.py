@@ -10,6 +10,7 @@ from typing import Any, Literal
 import lightning as L
 from torch.utils.data import DataLoader, Dataset, DistributedSampler
 
+from m2l_l2m.data.clauses import learn_openers
 from m2l_l2m.data.corpus import CorpusConfig, PreparedCorpus, cache_file, prepare_corpus
 from m2l_l2m.data.datasets import AnnotationDataset, Collator, LengthBucketBatchSampler, MotionDataset
 from m2l_l2m.data.mirror import NormalisedMirror
@@ -17,6 +18,7 @@ from m2l_l2m.data.motion import NormStats, downsampled_length
 from m2l_l2m.data.root import ROOT_FEATURES, MotionLayout
 from m2l_l2m.data.sharding import EvalShardSampler, world
 from m2l_l2m.data.split import SPLITS
+from m2l_l2m.data.step_clauses import StepClauseDataset, TrainingExamples
 from m2l_l2m.data.text import Vocabulary
 from m2l_l2m.errors import ConfigError
 
@@ -89,6 +91,9 @@ class MotionLanguageDataModule(L.LightningDataModule):
         across the body's sagittal plane, "left" and "right" swapped: :mod:`m2l_l2m.data.mirror`).
     :param repeat_steps: each training motion of several steps (a synthetic ``_steps`` corpus's)
         comes that many times per epoch; the others once.
+    :param step_clauses: training also sees each step of the motions of several steps with the
+        clause of its caption that names it (:mod:`m2l_l2m.data.step_clauses`; for the token model's
+        generation a clause at a time).
     :param pad_to: ``batch`` (each batch's longest), ``dataset`` (the corpus's longest, as the
         paper: 300 steps at 10 Hz) or a number of steps.
     """
@@ -115,6 +120,7 @@ class MotionLanguageDataModule(L.LightningDataModule):
         root_features: bool = False,
         mirror_augment: bool = False,
         repeat_steps: int = 1,
+        step_clauses: bool = False,
         # the batching
         pad_to: str | int = "batch",
         batch_size: int = 128,
@@ -133,10 +139,8 @@ class MotionLanguageDataModule(L.LightningDataModule):
         self.save_hyperparameters(logger=False)
         self.source, self.path, self.preset, self.data_root, self.cache_dir = source, path, preset, data_root, cache_dir
         self.factor, self.train_offsets, self.eval_offset = downsample_factor, offsets, eval_offset
-        self.mirror_augment = bool(mirror_augment)
-        if not isinstance(repeat_steps, int) or repeat_steps < 1:
-            raise ConfigError(f"data.repeat_steps must be a whole number >= 1, got {repeat_steps!r}")
-        self.repeat_steps = repeat_steps
+        self.mirror_augment, self.repeat_steps = bool(mirror_augment), _checked_repeat(repeat_steps)
+        self.step_clauses, self._openers = bool(step_clauses), None
         self.pad_to, self.batch_size, self.eval_batch_size = pad_to, batch_size, eval_batch_size or batch_size
         self.num_workers, self.bucket_by_length, self.val_views = num_workers, bucket_by_length, list(val_views)
         self.seed, self.shuffle_seed = seed, shuffle_seed
@@ -235,7 +239,13 @@ class MotionLanguageDataModule(L.LightningDataModule):
         indices = c.splits[split]
         if view == "train":
             mirror = NormalisedMirror.of(self.layout.names, c.norm) if self.mirror_augment else None
-            return AnnotationDataset(c, self._repeated(indices), self.train_offsets, self.factor, mirror=mirror)
+            annotations = AnnotationDataset(c, self._repeated(indices), self.train_offsets, self.factor, mirror=mirror)
+            if not self.step_clauses:
+                return annotations
+            steps = StepClauseDataset(c, indices, self.train_offsets, self.factor, self.clause_openers())
+            log.info("data.step_clauses: %d step examples; %d captions not cut into their motion's steps",
+                     len(steps), steps.skipped)  # fmt: skip
+            return TrainingExamples(annotations, steps)
         if view == "annotations":
             return AnnotationDataset(c, indices, [self.eval_offset], self.factor)
         if view == "motions":
@@ -298,4 +308,19 @@ class MotionLanguageDataModule(L.LightningDataModule):
             "data_config": {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.hparams.items()},
             "joints": list(self.layout.joints),
             "root_features": list(self.layout.root),
+            "clause_openers": sorted(self.clause_openers()),
         }
+
+    def clause_openers(self) -> frozenset[str]:
+        """The words that open a clause in the training annotations (:func:`~m2l_l2m.data.clauses.learn_openers`)."""
+        c = self._require()
+        if self._openers is None:
+            self._openers = learn_openers(a.split() for i in c.splits["train"] for a in c.annotations[i])
+        return self._openers
+
+
+def _checked_repeat(repeat_steps: object) -> int:
+    """:raises ConfigError: unless ``data.repeat_steps`` is a whole number >= 1."""
+    if not isinstance(repeat_steps, int) or repeat_steps < 1:
+        raise ConfigError(f"data.repeat_steps must be a whole number >= 1, got {repeat_steps!r}")
+    return repeat_steps

@@ -25,6 +25,8 @@ C = TypeVar("C", bound="CheckedConfig")
 MOTION_ENDS = ("flag", "flag_per_hypothesis", "duration")
 TOKEN_STRATEGIES = ("beam", "sample")
 TOKEN_ENDS = ("eos", "duration")
+TOKEN_STEPS = ("sentence", "clauses")
+STEP_RESTS = ("cut", "keep")
 
 
 @dataclass
@@ -155,6 +157,13 @@ class TokenGenerationConfig(CheckedConfig):
     :ivar end: ``eos`` (a motion ends where the model writes EOS) or ``duration`` (with a duration
         head: EOS is refused before ``1 - duration_slack`` times the predicted count of codes and
         forced at ``1 + duration_slack`` times it).
+    :ivar steps: ``sentence`` (one motion for the whole sentence) or ``clauses`` (a sentence of
+        several steps cut into a clause per step, :func:`~m2l_l2m.data.clauses.split_clauses`;
+        each clause's motion written as a sentence of its own and the motions joined in order,
+        :func:`~m2l_l2m.decoding.step_composition.compose_steps`).
+    :ivar step_blend: frames (10 Hz) over which two successive steps' motions are cross-faded.
+    :ivar step_rests: ``cut`` (where two steps meet, each step's rest before or after its action,
+        as the rest head predicts it, is cut) or ``keep``.
     """
 
     strategy: str = "sample"
@@ -169,13 +178,18 @@ class TokenGenerationConfig(CheckedConfig):
     length_penalty: float = 0.0
     end: str = "duration"
     duration_slack: float = 0.15
+    steps: str = "clauses"
+    step_blend: int = 3
+    step_rests: str = "cut"
 
     def __post_init__(self) -> None:
         self._choice("end", TOKEN_ENDS)
+        self._choice("steps", TOKEN_STEPS)
+        self._choice("step_rests", STEP_RESTS)
         if not (isinstance(self.duration_slack, (int, float)) and 0.0 <= self.duration_slack < 1.0):
             raise ConfigError(f"{self.prefix}.duration_slack must be in [0, 1), got {self.duration_slack!r}")
         self._choice("strategy", TOKEN_STRATEGIES)
-        integers = (("width", 1), ("max_length", 1), ("min_length", 0), ("top_k", 0), ("seed", 0))
+        integers = (("width", 1), ("max_length", 1), ("min_length", 0), ("top_k", 0), ("seed", 0), ("step_blend", 0))
         for name, low in integers:
             self._integer(name, low)
         self._number("temperature", 0.0, low_open=True)

@@ -57,6 +57,8 @@ def evaluate_l2m(cfg: DictConfig, out_dir: Path) -> dict[str, Any]:
     dm = datamodule_for(state["data_config"], OmegaConf.to_container(cfg.data), cfg.batch_size)
     check_vocabulary(state["vocab"], dm.vocab.words, cfg.ckpt_path)
     module.configure_generation(**OmegaConf.to_container(cfg.generation))
+    if hasattr(module, "adopt_clause_openers"):
+        module.adopt_clause_openers(dm.checkpoint_state())
     results: dict[str, Any] = {"task": "l2m", "model": module.task, "checkpoint": str(cfg.ckpt_path)}
     results.update(m2l_checkpoint=str(cfg.roundtrip.m2l_ckpt), roundtrip_bleu={}, m2l_bleu={}, relative={})
     judges = Judges.fit(dm, module.layout)

@@ -9,10 +9,12 @@ import torch
 from torchmetrics import MeanMetric
 
 from m2l_l2m.checkpoints import resolve_checkpoint_path
+from m2l_l2m.data.clauses import split_clauses
 from m2l_l2m.data.datasets import MotionLanguageBatch
 from m2l_l2m.data.text import count_lexicon
 from m2l_l2m.decoding.config import TokenGenerationConfig
 from m2l_l2m.decoding.sampling_beam_search import SampledBeamResult
+from m2l_l2m.decoding.step_composition import compose_steps, sentence_clauses, with_rows
 from m2l_l2m.decoding.token_generate import search_tokens
 from m2l_l2m.errors import ConfigError
 from m2l_l2m.lit.base import SequenceModule
@@ -112,6 +114,21 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
             object.__setattr__(self, "_describer", load_roundtrip_describer(roundtrip_m2l_ckpt))
             check_readable(self.layout, self._describer.layout)
         self._rt_seen = 0
+        # the words that open a clause in the training sentences (checkpoints before them: none)
+        self.clause_openers = frozenset(data_state.get("clause_openers", ()))
+
+    def clauses(self, tokens: list[str]) -> list[list[str]]:
+        """The clauses this model writes a motion of each for a tokenised sentence (one, the
+        sentence, unless ``generation.steps=clauses`` cuts it: :func:`~m2l_l2m.data.clauses.split_clauses`)."""
+        if self.generation_config.steps != "clauses":
+            return [list(tokens)]
+        return split_clauses(tokens, self.clause_openers)
+
+    def adopt_clause_openers(self, data_state: dict[str, Any]) -> None:
+        """Take the clause openers of ``data_state`` (a DataModule's ``checkpoint_state()`` of this
+        model's corpus) where this checkpoint was written before they were kept."""
+        if not self.clause_openers:
+            self.clause_openers = frozenset(data_state.get("clause_openers", ()))
 
     @property
     def generation(self) -> dict[str, Any]:
@@ -220,8 +237,39 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
     # -- inference ----------------------------------------------------------------------------------
     def generate(self, words: torch.Tensor, word_lengths: torch.Tensor, **overrides: Any) -> SampledBeamResult:
         """W ranked motions per sentence: frames [B, W, T, F+1] (z-scored, 10 Hz, the active flag
-        last), lengths [B, W] in frames, scores [B, W] (the token sequences' log probabilities)."""
+        last), lengths [B, W] in frames, scores [B, W] (the token sequences' log probabilities).
+        With ``steps=clauses`` a sentence of several steps is written a clause at a time
+        (:mod:`~m2l_l2m.decoding.step_composition`)."""
         cfg = self.generation_config.replace(**overrides)
+        result = self._generate(words, word_lengths, cfg)
+        if cfg.steps != "clauses":
+            return result
+        (ids, lengths), owners = sentence_clauses(self.vocab, words, word_lengths, self.clause_openers)
+        several = sorted({b for b in owners if owners.count(b) > 1})
+        if not several:
+            return result
+        # the sentences of one clause keep the rows (and so the draws) of the whole batch's search
+        picked = [c for c, b in enumerate(owners) if b in several]
+        ids, lengths = ids[picked], lengths[picked]
+        rests = self._rest_shares(ids, lengths) if cfg.step_rests == "cut" else None
+        joined = compose_steps(self._generate(ids, lengths, cfg), [several.index(owners[c]) for c in picked],
+                               len(several), cfg.step_blend, rests)  # fmt: skip
+        return with_rows(result, several, joined)
+
+    def _rest_shares(self, words: torch.Tensor, word_lengths: torch.Tensor) -> torch.Tensor | None:
+        """[B, 2] the rest head's shares of each sentence's motion at rest before and after its
+        action (None without the head: ``net.span_input``)."""
+        was_training = self.model.training
+        self.model.eval()
+        try:
+            with torch.no_grad():
+                return self.model.predict(self.model.initial_state(words, word_lengths)[1])[2]
+        finally:
+            self.model.train(was_training)
+
+    def _generate(
+        self, words: torch.Tensor, word_lengths: torch.Tensor, cfg: TokenGenerationConfig
+    ) -> SampledBeamResult:
         was_training = self.model.training
         self.model.eval()
         try:

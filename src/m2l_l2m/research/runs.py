@@ -13,7 +13,10 @@ from typing import Any
 def load_generator(run: str, batch_size: int = 64) -> tuple[Any, Any]:
     """A language-to-motion checkpoint or run folder -> (its LightningModule in eval mode, the
     DataModule of the corpus it was trained on, set up, with ``batch_size``)."""
-    return _load_with_corpus(run, "l2m", batch_size)
+    module, dm = _load_with_corpus(run, "l2m", batch_size)
+    if hasattr(module, "adopt_clause_openers"):  # the token model
+        module.adopt_clause_openers(dm.checkpoint_state())
+    return module, dm
 
 
 def load_describer(run: str, batch_size: int = 64) -> tuple[Any, Any]:

@@ -4,7 +4,10 @@ round trip's describer: the rank-1 motion of each sentence of a motion of severa
 read by the step reader fit on the corpus's recorded training motions, against the steps the
 sentence names; the recordings as the ceiling; the jerk at the step boundaries.
 
-    python -m m2l_l2m.research.step_generation L2M_RUN [SPLIT]
+    python -m m2l_l2m.research.step_generation L2M_RUN [SPLIT] [--misses] [KEY=VALUE ...]
+
+``KEY=VALUE``: the generation's settings (``steps=sentence``, ``step_blend=0``, ...);
+``--misses``: how the motions that miss do (more steps read, fewer, as many) and the first of them.
 """
 
 from __future__ import annotations
@@ -14,14 +17,19 @@ from dataclasses import replace
 from typing import Any
 
 
-def step_generation(run: str, split: str = "test") -> dict[str, Any]:
+def step_generation(
+    run: str, split: str = "test", settings: dict[str, Any] | None = None, misses: bool = False
+) -> dict[str, Any]:
     """``{"split", "seen"|"held_out": {"n", "generated", "recorded"}, "transitions": {...}}``
-    (:func:`~m2l_l2m.evaluation.step_generation.step_generation_figures`)."""
+    (:func:`~m2l_l2m.evaluation.step_generation.step_generation_figures`); with ``misses`` also
+    the generated motions read otherwise than their sentences, counted by how (:func:`miss_report`)."""
     from m2l_l2m.evaluation.kind_judging import train_step_reader
     from m2l_l2m.evaluation.step_generation import step_generation_figures, step_sentence
     from m2l_l2m.research.runs import load_generator
 
     module, dm = load_generator(run)
+    if settings:
+        module.configure_generation(**settings)
     reader = train_step_reader(dm)
     position = {m: i for i, m in enumerate(dm.corpus.motion_ids)}
     sentences = []
@@ -33,16 +41,38 @@ def step_generation(run: str, split: str = "test") -> dict[str, Any]:
             if sentence is not None:
                 n = max(int(result.lengths[i, 0]), 1)
                 sentences.append(replace(sentence, generated=result.frames[i, 0, :n, :-1].cpu().numpy()))
-    return {"split": split, **step_generation_figures(reader, sentences)}
+    figures = {"split": split, **step_generation_figures(reader, sentences)}
+    if misses:
+        figures["misses"] = miss_report(reader, sentences)
+    return figures
+
+
+def miss_report(reader: Any, sentences: list[Any], shown: int = 25) -> dict[str, Any]:
+    """How the generated motions that do not read as their sentences' steps miss: fewer steps read,
+    more, or as many in another order or of other kinds; and the first ``shown`` of them, the kinds
+    named beside the kinds read."""
+    tally = {"fewer": 0, "more": 0, "as_many": 0}
+    examples = []
+    for sentence in sentences:
+        read = reader.read(sentence.generated)
+        if read == sentence.named:
+            continue
+        how = "fewer" if len(read) < len(sentence.named) else "more" if len(read) > len(sentence.named) else "as_many"
+        tally[how] += 1
+        if len(examples) < shown:
+            examples.append({"named": ">".join(sentence.named), "read": ">".join(read), "held_out": sentence.held_out})
+    return {**tally, "examples": examples}
 
 
 def main(argv: list[str] | None = None) -> int:
     from m2l_l2m.research.runs import parse_arguments
 
-    args = parse_arguments(argv, "python -m m2l_l2m.research.step_generation L2M_RUN [SPLIT]", (1, 2))
+    usage = "python -m m2l_l2m.research.step_generation L2M_RUN [SPLIT] [--misses] [KEY=VALUE ...]"
+    args = parse_arguments(argv, usage, (1, 2), flags=("--misses",), settings=True)
     if args is None:
         return 2
-    print(json.dumps(step_generation(*args.positional), indent=1))
+    figures = step_generation(*args.positional, settings=args.settings, misses="misses" in args.flags)
+    print(json.dumps(figures, indent=1))
     return 0
 
 

@@ -1,0 +1,122 @@
+"""Motions of several steps joined from one motion per step: the clauses' generated motions laid
+end to end in the sentence's order, each boundary cross-faded over a few frames.
+
+The motion features are joint angles and the root's body-frame velocities and yaw rate, so a
+motion laid after another carries on from where that one went: its root's heading and position
+are the integral of the joined velocities (:func:`m2l_l2m.data.root.integrate_root`), and a walk
+forward after a turn around walks back.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+
+from m2l_l2m.data.clauses import split_clauses
+from m2l_l2m.data.text import PAD_ID, Vocabulary
+from m2l_l2m.decoding.sampling_beam_search import SampledBeamResult
+
+
+def cross_fade(first: torch.Tensor, second: torch.Tensor, blend: int) -> torch.Tensor:
+    """Frames [T1, F] then [T2, F] -> [T1 + T2 - k, F], the last k frames of ``first`` mixed into
+    the first k of ``second`` with weights rising linearly (k = ``blend``, at most T1 - 1 and T2 - 1)."""
+    k = max(0, min(blend, first.shape[0] - 1, second.shape[0] - 1))
+    if k == 0:
+        return torch.cat([first, second])
+    weight = torch.arange(1, k + 1, dtype=first.dtype, device=first.device)[:, None] / (k + 1)
+    mixed = (1 - weight) * first[-k:] + weight * second[:k]
+    return torch.cat([first[:-k], mixed, second[k:]])
+
+
+def compose_steps(
+    clauses: SampledBeamResult, owners: Sequence[int], sentences: int, blend: int, rests: torch.Tensor | None = None
+) -> SampledBeamResult:
+    """Join each sentence's clause motions, rank by rank: the rank-w motion of a sentence is its
+    clauses' rank-w motions in order, its score their scores' sum.
+
+    :param clauses: W motions of each of C clauses: frames [C, W, T, F+1] (the active flag last).
+    :param owners: C sentence indices in ``range(sentences)``, each sentence's clauses in order.
+    :param blend: frames of each cross-fade (:func:`cross_fade`).
+    :param rests: [C, 2] the shares of each clause's motion at rest before and after its action
+        (the token model's rest head), or None: where two steps meet, the rest of each is cut
+        (a motion of one action stands still before and after it; successive steps do not).
+    :returns: frames [B, W, T', F+1] (zeros after each motion's end), lengths, scores and finished [B, W].
+    :raises ValueError: when a sentence owns no clause or ``owners`` does not match the clauses.
+    """
+    if len(owners) != clauses.frames.shape[0]:
+        raise ValueError(f"{len(owners)} owners for {clauses.frames.shape[0]} clauses")
+    rows = [[c for c, owner in enumerate(owners) if owner == b] for b in range(sentences)]
+    if any(not row for row in rows):
+        missing = [b for b, r in enumerate(rows) if not r]
+        raise ValueError(f"every sentence needs a clause; sentences without one: {missing}")
+    width = clauses.frames.shape[1]
+    joined: list[list[torch.Tensor]] = []
+    for row in rows:
+        ranks = []
+        for w in range(width):
+            pieces = [_active(clauses, c, w, rests, k > 0, k < len(row) - 1) for k, c in enumerate(row)]
+            motion = pieces[0]
+            for piece in pieces[1:]:
+                motion = cross_fade(motion, piece, blend)
+            ranks.append(motion)
+        joined.append(ranks)
+    longest = max(m.shape[0] for ranks in joined for m in ranks)
+    frames = clauses.frames.new_zeros(sentences, width, longest, clauses.frames.shape[-1])
+    lengths = torch.zeros(sentences, width, dtype=clauses.lengths.dtype, device=clauses.lengths.device)
+    for b, ranks in enumerate(joined):
+        for w, motion in enumerate(ranks):
+            frames[b, w, : motion.shape[0], :-1] = motion
+            frames[b, w, : motion.shape[0], -1] = 1.0
+            lengths[b, w] = motion.shape[0]
+    index = [torch.tensor(row, device=clauses.scores.device) for row in rows]
+    scores = torch.stack([clauses.scores[i].sum(0) for i in index])
+    finished = torch.stack([clauses.finished[i].all(0) for i in index])
+    return SampledBeamResult(frames=frames, lengths=lengths, scores=scores, finished=finished)
+
+
+def _active(
+    clauses: SampledBeamResult, c: int, w: int, rests: torch.Tensor | None, cut_before: bool, cut_after: bool
+) -> torch.Tensor:
+    """Clause c's rank-w frames [T, F] (the flag dropped), less its rests where another step meets it."""
+    n = int(clauses.lengths[c, w])
+    start, end = 0, n
+    if rests is not None:
+        before, after = (rests[c].clamp(0.0, 1.0) * n).floor().long().tolist()
+        start = before if cut_before else 0
+        end = max(start + 1, n - after if cut_after else n)
+    return clauses.frames[c, w, start:end, :-1]
+
+
+def sentence_clauses(
+    vocab: Vocabulary, words: torch.Tensor, word_lengths: torch.Tensor, openers: frozenset[str]
+) -> tuple[tuple[torch.Tensor, torch.Tensor], list[int]]:
+    """B encoded sentences [B, L] with lengths [B] -> their clauses (:func:`split_clauses`) encoded
+    the same way, ids [C, L'] (SOS and EOS around each, PAD after) with lengths [C], and the C
+    clauses' sentence indices."""
+    encoded, owners = [], []
+    for b in range(words.shape[0]):
+        tokens = vocab.decode(words[b, : int(word_lengths[b])].tolist())
+        for clause in split_clauses(tokens, openers):
+            encoded.append(vocab.encode(clause))
+            owners.append(b)
+    longest = max(len(ids) for ids in encoded)
+    ids = torch.full((len(encoded), longest), PAD_ID, dtype=words.dtype, device=words.device)
+    for c, row in enumerate(encoded):
+        ids[c, : len(row)] = torch.tensor(row, dtype=words.dtype)
+    lengths = torch.tensor([len(row) for row in encoded], dtype=word_lengths.dtype, device=word_lengths.device)
+    return (ids, lengths), owners
+
+
+def with_rows(base: SampledBeamResult, rows: Sequence[int], replacement: SampledBeamResult) -> SampledBeamResult:
+    """``base`` with its sentences ``rows`` replaced by ``replacement``'s, in order (frames padded
+    with zeros to the longer of the two)."""
+    longest = max(base.frames.shape[2], replacement.frames.shape[2])
+    frames = base.frames.new_zeros(*base.frames.shape[:2], longest, base.frames.shape[-1])
+    frames[:, :, : base.frames.shape[2]] = base.frames
+    index = torch.tensor(list(rows), device=base.frames.device)
+    frames[index] = 0.0
+    frames[index, :, : replacement.frames.shape[2]] = replacement.frames
+    lengths, scores, finished = base.lengths.clone(), base.scores.clone(), base.finished.clone()
+    lengths[index], scores[index], finished[index] = replacement.lengths, replacement.scores, replacement.finished
+    return SampledBeamResult(frames=frames, lengths=lengths, scores=scores, finished=finished)

@@ -1,0 +1,86 @@
+"""Motions of several steps joined from one motion per clause (decoding/step_composition.py)."""
+
+import pytest
+import torch
+
+from m2l_l2m.data.text import EOS_ID, PAD_ID, SOS_ID, Vocabulary
+from m2l_l2m.decoding.sampling_beam_search import SampledBeamResult
+from m2l_l2m.decoding.step_composition import compose_steps, cross_fade, sentence_clauses, with_rows
+
+
+def test_cross_fade_mixes_the_overlap_linearly():
+    first = torch.zeros(4, 1)
+    second = torch.full((3, 1), 3.0)
+    joined = cross_fade(first, second, blend=2)
+    assert joined.squeeze(1).tolist() == pytest.approx([0.0, 0.0, 1.0, 2.0, 3.0])
+    assert cross_fade(first, second, blend=0).shape[0] == 7
+    assert cross_fade(first, torch.ones(1, 1), blend=3).shape[0] == 5  # no frame of a one-frame motion is mixed
+
+
+def _clauses(lengths: list[list[int]], frames: int = 6, features: int = 2) -> SampledBeamResult:
+    c, w = len(lengths), len(lengths[0])
+    motion = torch.zeros(c, w, frames, features + 1)
+    for i in range(c):
+        motion[i, :, :, :-1] = float(i + 1)
+    return SampledBeamResult(
+        frames=motion,
+        lengths=torch.tensor(lengths),
+        scores=-torch.arange(c * w, dtype=torch.float).reshape(c, w),
+        finished=torch.ones(c, w, dtype=torch.bool),
+    )
+
+
+def test_compose_steps_joins_each_sentences_clauses_rank_by_rank():
+    clauses = _clauses([[4, 3], [5, 2], [6, 6]])
+    joined = compose_steps(clauses, owners=[0, 0, 1], sentences=2, blend=1)
+    assert joined.frames.shape == (2, 2, 8, 3)
+    assert joined.lengths.tolist() == [[8, 4], [6, 6]]
+    assert joined.scores.tolist() == [[-2.0, -4.0], [-4.0, -5.0]]
+    row = joined.frames[0, 0]
+    assert row[:3, 0].tolist() == [1.0, 1.0, 1.0]
+    assert row[3, 0].item() == pytest.approx(1.5)  # the one blended frame
+    assert row[4:8, 0].tolist() == [2.0, 2.0, 2.0, 2.0]
+    assert row[:8, -1].tolist() == [1.0] * 8  # active flag over the joined motion
+    assert joined.frames[0, 1, 4:].abs().sum().item() == 0.0  # zeros after the end
+
+
+def test_compose_steps_cuts_the_rests_where_two_steps_meet():
+    clauses = _clauses([[10], [10], [10]], frames=10)
+    rests = torch.tensor([[0.2, 0.3], [0.1, 0.25], [0.4, 0.5]])
+    joined = compose_steps(clauses, owners=[0, 0, 0], sentences=1, blend=0, rests=rests)
+    # the first keeps its start, the last its end: 7 + (10 - 1 - 2) + (10 - 4) frames
+    assert joined.lengths.tolist() == [[20]]
+    values = joined.frames[0, 0, :20, 0].tolist()
+    assert values == [1.0] * 7 + [2.0] * 7 + [3.0] * 6
+
+
+def test_compose_steps_refuses_a_sentence_without_clauses():
+    with pytest.raises(ValueError, match="without one"):
+        compose_steps(_clauses([[3], [3]]), owners=[0, 0], sentences=2, blend=1)
+    with pytest.raises(ValueError, match="owners"):
+        compose_steps(_clauses([[3], [3]]), owners=[0], sentences=1, blend=1)
+
+
+def test_sentence_clauses_encodes_each_clause_as_a_sentence():
+    vocab = Vocabulary(["PAD", "SOS", "EOS", "UNK", "a", "man", "walks", "and", "then", "turns"])
+    sentences = [["a", "man", "walks", "and", "then", "turns"], ["a", "man", "turns"]]
+    encoded = [vocab.encode(s) for s in sentences]
+    words = torch.full((2, 8), PAD_ID)
+    for i, ids in enumerate(encoded):
+        words[i, : len(ids)] = torch.tensor(ids)
+    (ids, lengths), owners = sentence_clauses(vocab, words, torch.tensor([8, 5]), frozenset())
+    assert owners == [0, 0, 1]
+    assert lengths.tolist() == [5, 5, 5]
+    assert ids[0].tolist() == [SOS_ID, 4, 5, 6, EOS_ID]
+    assert ids[1].tolist() == [SOS_ID, 4, 5, 9, EOS_ID]
+
+
+def test_with_rows_replaces_the_sentences_of_several_clauses_only():
+    base = _clauses([[2, 2], [3, 1], [2, 2]], frames=3)
+    joined = _clauses([[5, 4]], frames=5)
+    out = with_rows(base, [1], joined)
+    assert out.frames.shape == (3, 2, 5, 3)
+    assert torch.equal(out.frames[0, :, :3], base.frames[0])
+    assert torch.equal(out.frames[1], joined.frames[0])
+    assert out.lengths.tolist() == [[2, 2], [5, 4], [2, 2]]
+    assert out.scores[1].tolist() == joined.scores[0].tolist()
