@@ -16,7 +16,7 @@ EXAMPLE_SENTENCES = (
     "a person jumps forward",
     "the subject kicks with the left leg",
     "a man squats down",
-    "a person walks forward and then waves with the right hand",  # two steps (data.preset=*_steps)
+    "a person walks forward and then waves with the right hand",  # two steps: written a clause at a time
 )
 
 
