@@ -116,7 +116,7 @@ $(RUN_DIR)/comparison.md: $(DONE)/l2m_tokens-eval $(DONE)/l2m-eval
 # SEEDS_DIR=outputs/seeds/<date>` finishes an interrupted one.
 SEEDS ?= 0 1 2
 SEEDS_PRESET ?= small_steps
-SEEDS_M2L_ROOT_ARGS ?= model.net.attention=true
+SEEDS_M2L_ROOT_ARGS ?= model.net.attention=true model.net.step_head=true data.step_clauses=true
 SEEDS_DIR := outputs/seeds/$(shell date +%Y-%m-%d_%H-%M-%S)
 
 seeds: $(TRAIN_STAMP) ## make train on a corpus of steps for each of three seeds, then the table of each figure's mean and range (outputs/seeds/)

@@ -34,6 +34,7 @@ decoding:                # motion to language; null: the checkpoint's own settin
   width: null
   max_length: null
   length_penalty: null
+  steps: null             # segments (a describer with a step head: a step at a time) | whole
 protocol:                # language to motion: the field's protocol (R-precision, FID, ...; protocol.json)
   evaluator: null        # a text-motion evaluator checkpoint or run folder (m2l-train experiment=synthetic_evaluator),
                          # or Guo et al.'s published finest.tar (or its folder) for the literature's numbers

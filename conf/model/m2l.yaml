@@ -15,9 +15,12 @@ net:
   attention_kind: luong   # luong (multiplicative) | bahdanau (additive)
   input_feeding: false    # true (needs attention): each step also reads the step before's attended outputs (Luong et al. 2015)
   coverage: false         # true (needs attention): the output also reads how much of what it attends to the words before looked at, and how much of the motion is still unlooked at (models/coverage.py)
+  step_head: false        # true: a head on the encoder's outputs reads where the motion's next step starts (the synthetic meta's spans), and a motion it cuts is described a step at a time (decoding.steps=segments; models/step_boundaries.py)
+  step_head_input: encoder  # encoder (the head reads the describer's encoder outputs) | frames (a BiGRU of its own over the frames)
 optim:                    # NAdam (Adam with Nesterov momentum)
   lr: 1.0e-3
   betas: [0.9, 0.999]
   weight_decay: 0.0
 bleu_every_n_epochs: 1    # validation beam decoding + BLEU every N epochs (and at the last)
 log_examples: 8           # motions with their ranked descriptions in the examples table
+step_weight: 1.0          # with net.step_head: the weight of its loss beside the words' cross entropy

@@ -74,6 +74,35 @@ def test_validation_logs_the_steps_named_in_order_on_a_corpus_of_steps(tmp_path:
     assert float(trainer.callback_metrics["val/steps_in_order"]) == pytest.approx(expected)
 
 
+def test_the_step_head_trains_on_the_step_starts_and_cuts_motions_into_steps(tmp_path: Path, monkeypatch):
+    from m2l_l2m.data.synthetic import generate_release
+    from m2l_l2m.decoding import segment_describe
+
+    release = generate_release("tiny_steps", 0, tmp_path / "tiny_steps")
+    dm = MotionLanguageDataModule(source="kitml", path=str(release), cache_dir=None, batch_size=8, step_clauses=True)
+    dm.setup()
+    batch = next(b for b in dm.train_dataloader() if b.step_starts is not None)
+    assert batch.step_starts.shape == batch.motion.shape[:2] and batch.step_starts.sum() >= 1
+    decoding = {"width": 2, "max_length": 6}
+    module = M2LModule(dm.checkpoint_state(), net={**SMALL_NET, "step_head": True}, decoding=decoding)
+    loss = module._loss(batch)
+    plain = M2LModule(dm.checkpoint_state(), net=SMALL_NET, decoding=decoding)
+    plain.model.load_state_dict(module.model.state_dict(), strict=False)
+    assert loss.item() > plain._loss(batch).item()  # the step head's loss is added
+    module.eval()
+    motions = next(iter(dm.eval_dataloader("test", "motions")))
+    whole = module.describe(motions.motion, motions.motion_lengths, steps="whole")
+    cut = torch.zeros(motions.motion.shape[:2])
+    cut[0, 10] = 1.0  # the first motion cut at frame 10, the others not
+    monkeypatch.setattr(segment_describe, "step_start_probabilities", lambda *_: cut[: _[2].shape[0]])
+    stepwise = module.describe(motions.motion, motions.motion_lengths)
+    assert [d.text for d in stepwise[1]] == [d.text for d in whole[1]]
+    first = motions.motion[0, : int(motions.motion_lengths[0]), :-1]
+    pieces = module.describe_many([first[:10], first[10:]], steps="whole")
+    assert stepwise[0][0].text == segment_describe.join_clauses([pieces[0][0].text, pieces[1][0].text])
+    assert stepwise[0][0].log_prob == pytest.approx(pieces[0][0].log_prob + pieces[1][0].log_prob, rel=1e-4)
+
+
 def test_non_finite_loss_stops_with_the_batch_index(dm: MotionLanguageDataModule):
     module = M2LModule(dm.checkpoint_state(), net=SMALL_NET)
     batch = next(iter(dm.train_dataloader()))

@@ -24,6 +24,7 @@ class Example:
     motion_id: str
     references: list[str]  # every normalised annotation of the motion
     text: str  # the normalised annotation behind ``words``
+    step_starts: tuple[int, ...] = ()  # frames of ``motion`` where a step after the first starts
 
 
 @dataclass
@@ -37,6 +38,8 @@ class MotionLanguageBatch:
     :ivar motion_ids: B motion IDs.
     :ivar references: B lists of all normalised annotations of each motion (for corpus BLEU).
     :ivar texts: B normalised annotations behind ``words``.
+    :ivar step_starts: [B, T] float32, 1 at the frames where a step after the first starts (a
+        synthetic motion of several steps), 0 elsewhere; None where no example has one.
     """
 
     motion: torch.Tensor
@@ -46,9 +49,18 @@ class MotionLanguageBatch:
     motion_ids: list[str]
     references: list[list[str]]
     texts: list[str]
+    step_starts: torch.Tensor | None = None
 
     def __len__(self) -> int:
         return len(self.motion_ids)
+
+
+def step_starts(meta: dict, factor: int, offset: int, frames: int) -> tuple[int, ...]:
+    """The frames of a motion down-sampled by ``factor`` from ``offset`` ([frames] long) where each
+    step after the first starts, from a synthetic motion's meta (its steps' spans at the recording's
+    rate); () for a motion of one action or without the synthetic meta."""
+    steps = (meta.get("synthetic") or {}).get("steps") or []
+    return tuple(min(frames - 1, max(0, round((s["span"][0] - offset) / factor))) for s in steps[1:])
 
 
 class AnnotationDataset(Dataset[Example]):
@@ -87,6 +99,7 @@ class AnnotationDataset(Dataset[Example]):
             motion_id=c.motion_ids[m],
             references=references,
             text=references[a],
+            step_starts=step_starts(c.meta[m], self.factor, offset, motion.shape[0]),
         )
 
     def motion_lengths(self) -> list[int]:
@@ -133,6 +146,11 @@ class Collator:
     def __call__(self, examples: Sequence[Example]) -> MotionLanguageBatch:
         motion, motion_lengths = pad_motions([e.motion for e in examples], self.pad_to)
         words, word_lengths = pad_words([e.words for e in examples])
+        starts = None
+        if any(e.step_starts for e in examples):
+            starts = torch.zeros(motion.shape[:2])
+            for i, e in enumerate(examples):
+                starts[i, list(e.step_starts)] = 1.0
         return MotionLanguageBatch(
             motion=motion,
             motion_lengths=motion_lengths,
@@ -141,6 +159,7 @@ class Collator:
             motion_ids=[e.motion_id for e in examples],
             references=[list(e.references) for e in examples],
             texts=[e.text for e in examples],
+            step_starts=starts,
         )
 
 

@@ -26,6 +26,7 @@ MOTION_ENDS = ("flag", "flag_per_hypothesis", "duration")
 TOKEN_STRATEGIES = ("beam", "sample")
 TOKEN_ENDS = ("eos", "duration")
 TOKEN_STEPS = ("sentence", "clauses")
+DESCRIPTION_STEPS = ("segments", "whole")
 STEP_RESTS = ("cut", "keep")
 
 
@@ -85,6 +86,8 @@ class DescriptionConfig(CheckedConfig):
     :ivar width: beam width W: W ranked descriptions.
     :ivar max_length: words, EOS included.
     :ivar length_penalty: GNMT alpha for the final ranking; 0 (off) as in the paper.
+    :ivar steps: ``segments`` (a describer with a step head describes the motion's steps one at a
+        time, :mod:`~m2l_l2m.decoding.segment_describe`; without one as ``whole``) or ``whole``.
     """
 
     prefix: ClassVar[str] = "model.decoding"
@@ -92,8 +95,10 @@ class DescriptionConfig(CheckedConfig):
     width: int = 5
     max_length: int = 40
     length_penalty: float = 0.0
+    steps: str = "segments"
 
     def __post_init__(self) -> None:
+        self._choice("steps", DESCRIPTION_STEPS)
         self._integer("width", 1)
         self._integer("max_length", 1)
         self._number("length_penalty", 0.0)

@@ -12,9 +12,12 @@ from m2l_l2m.data.datasets import MotionLanguageBatch
 from m2l_l2m.data.synthetic.language import step_accuracy
 from m2l_l2m.decoding.config import DescriptionConfig
 from m2l_l2m.decoding.describe import Description, describe, describe_motions
+from m2l_l2m.decoding.segment_describe import describe_by_steps
 from m2l_l2m.lit.base import SequenceModule
 from m2l_l2m.metrics.bleu import RankedBleu
+from m2l_l2m.models.attention import length_mask
 from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage, masked_cross_entropy, parameter_report
+from m2l_l2m.models.step_boundaries import step_start_loss
 
 log = logging.getLogger(__name__)
 
@@ -28,7 +31,9 @@ class M2LModule(SequenceModule):
     :param net: model sizes (see :class:`M2LConfig`).
     :param optim: NAdam settings (``lr``, ``betas``, ``weight_decay``).
     :param decoding: :class:`~m2l_l2m.decoding.config.DescriptionConfig`'s fields (beam ``width``,
-        ``max_length``, ``length_penalty``).
+        ``max_length``, ``length_penalty``, ``steps``).
+    :param step_weight: with ``net.step_head``, the weight of its loss (where the steps start)
+        beside the words' cross entropy.
     """
 
     task = "m2l"
@@ -41,6 +46,7 @@ class M2LModule(SequenceModule):
         decoding: dict[str, Any] | None = None,
         bleu_every_n_epochs: int = 1,
         log_examples: int = 8,
+        step_weight: float = 1.0,
     ) -> None:
         super().__init__()
         self.decoding_config = DescriptionConfig.from_dict(decoding)  # refused here, not epochs later
@@ -49,7 +55,7 @@ class M2LModule(SequenceModule):
         self._init_common(data_state, optim)
         cfg = M2LConfig(vocab_size=len(self.vocab), motion_features=self.motion_features, **(net or {}))
         self.model = MotionToLanguage(cfg)
-        self.bleu_every_n_epochs = bleu_every_n_epochs
+        self.bleu_every_n_epochs, self.step_weight = bleu_every_n_epochs, step_weight
         self.log_examples = log_examples
         self.val_bleu = RankedBleu(self.decoding_config.width)
         # mean over every target word of the split: a torchmetrics mean weighted by the batch's word
@@ -60,8 +66,14 @@ class M2LModule(SequenceModule):
 
     # -- steps --------------------------------------------------------------------------------------
     def _loss(self, batch: MotionLanguageBatch) -> torch.Tensor:
-        logits = self.model(batch.motion, batch.motion_lengths, batch.words[:, :-1])
-        return masked_cross_entropy(logits, batch.words[:, 1:], batch.word_lengths - 1)
+        """The words' cross entropy, plus with the step head its loss on where the steps start."""
+        logits, starts = self.model.teacher_forced(batch.motion, batch.motion_lengths, batch.words[:, :-1])
+        loss = masked_cross_entropy(logits, batch.words[:, 1:], batch.word_lengths - 1)
+        if starts is None:
+            return loss
+        truth = batch.step_starts if batch.step_starts is not None else torch.zeros_like(starts)
+        mask = length_mask(batch.motion_lengths.to(starts.device), starts.shape[1])
+        return loss + self.step_weight * step_start_loss(starts, truth.to(starts), mask)
 
     def training_step(self, batch: MotionLanguageBatch, batch_idx: int) -> torch.Tensor:
         loss = self._loss(batch)
@@ -143,15 +155,25 @@ class M2LModule(SequenceModule):
         self._store_settings("decoding", self.decoding_config.replace(**overrides))
 
     def describe(self, motion: torch.Tensor, motion_lengths: torch.Tensor, **overrides: Any) -> list[list[Description]]:
-        """Ranked descriptions for a batch of motions [B, T, J+1] (z-scored) with lengths [B]."""
-        return describe(self.model, motion, motion_lengths, self.vocab, self.decoding_config.replace(**overrides))
+        """Ranked descriptions for a batch of motions [B, T, J+1] (z-scored) with lengths [B]; with
+        a step head (and ``decoding.steps=segments``) a motion it cuts is described a step at a time."""
+        cfg = self.decoding_config.replace(**overrides)
+        whole = describe(self.model, motion, motion_lengths, self.vocab, cfg)
+        if cfg.steps != "segments" or self.model.step_head is None:
+            return whole
+        motions = [motion[i, : int(n), :-1] for i, n in enumerate(motion_lengths)]
+        return describe_by_steps(self.model, motions, whole, self.vocab, cfg)
 
     def describe_many(
         self, motions: list[torch.Tensor], batch_size: int = 128, **overrides: Any
     ) -> list[list[Description]]:
         """Ranked descriptions of many motions, each [T_i, J] (z-scored, no flag), in their order:
         batched by length and decoded side by side (:func:`~m2l_l2m.decoding.describe.describe_many`)."""
-        return describe_motions(self.model, motions, self.vocab, batch_size, self.decoding_config.replace(**overrides))
+        cfg = self.decoding_config.replace(**overrides)
+        whole = describe_motions(self.model, motions, self.vocab, batch_size, cfg)
+        if cfg.steps != "segments" or self.model.step_head is None:
+            return whole
+        return describe_by_steps(self.model, motions, whole, self.vocab, cfg, batch_size)
 
     def parameter_report(self) -> dict[str, int]:
         return parameter_report(self.model)

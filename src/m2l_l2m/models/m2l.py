@@ -18,6 +18,7 @@ from m2l_l2m.models.decoding_state import DecodingState
 from m2l_l2m.models.input_feeding import input_fed_layers
 from m2l_l2m.models.parameters import parameter_count
 from m2l_l2m.models.phases import COUNT_FEATURES, PROGRESS_FEATURES, phase_inputs
+from m2l_l2m.models.step_boundaries import StepStartHead
 
 
 @dataclass(frozen=True)
@@ -39,6 +40,8 @@ class M2LConfig:
     progress_input: bool = False  # the decoder also reads t / N and (N - t) / N (the token model; N: its codes)
     count_input: bool = False  # ... and the phase of the sentence's named count over N (needs progress_input)
     span_input: bool = False  # ... the count's phase over the action's span of steps alone (needs count_input)
+    step_head: bool = False  # a head reads where the motion's next step starts
+    step_head_input: str = "encoder"  # ... from the encoder's outputs, or "frames" through a BiGRU of its own
 
     def __post_init__(self) -> None:
         if self.attention_kind not in ATTENTION_KINDS:
@@ -300,13 +303,24 @@ class MotionToLanguage(nn.Module):
         self.cfg = cfg
         self.encoder = MotionEncoder(cfg)
         self.decoder = WordDecoder(cfg)
+        head = (cfg.context_size, cfg.step_head_input, cfg.motion_features, cfg.encoder_units)
+        self.step_head = StepStartHead(*head) if cfg.step_head else None
 
     def forward(self, motion: torch.Tensor, motion_lengths: torch.Tensor, words_in: torch.Tensor) -> torch.Tensor:
         """Teacher-forced logits [B, L, V] for ``words_in`` [B, L] (SOS w_1 ... w_{L-1})."""
-        if self.decoder.attention is None:
-            return self.decoder(words_in, self.encoder(motion, motion_lengths))[0]
+        return self.teacher_forced(motion, motion_lengths, words_in)[0]
+
+    def teacher_forced(
+        self, motion: torch.Tensor, motion_lengths: torch.Tensor, words_in: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """Logits [B, L, V] for ``words_in`` and, with the step head, its logits [B, T] that a step
+        starts at each frame (:mod:`~m2l_l2m.models.step_boundaries`)."""
+        if self.decoder.attention is None and self.step_head is None:
+            return self.decoder(words_in, self.encoder(motion, motion_lengths))[0], None
         context, values, mask = self.encoder.encode(motion, motion_lengths)
-        return self.decoder(words_in, context, memory=self.decoder.memory(values, mask))[0]
+        memory = self.decoder.memory(values, mask) if self.decoder.attention is not None else None
+        starts = None if self.step_head is None else self.step_head(values, motion, motion_lengths)
+        return self.decoder(words_in, context, memory=memory)[0], starts
 
     @torch.no_grad()
     def attention_weights(

@@ -3,8 +3,8 @@ test motion of several steps is cut at its true steps (the synthetic meta's span
 a model), each piece is described by the describer (rank 1), and the clauses are joined in order
 ("X and then Y", the later clauses without their subject); the joined descriptions are read as
 ``m2l-eval`` reads descriptions (the steps named in order, seen and held-out orders), beside the
-describer's own rank-1 descriptions of the whole motions. The ceiling of a describer that finds
-the steps itself and describes each (a segmenter is not built).
+describer's rank-1 descriptions of the whole motions. The ceiling of a describer that finds the
+steps itself and describes each (``model.net.step_head``, ``decoding.steps=segments``).
 
     python -m m2l_l2m.research.segment_describe M2L_RUN [SPLIT]
 """
@@ -15,22 +15,13 @@ import json
 from typing import Any
 
 
-def joined(clauses: list[str]) -> str:
-    """Clauses in order as one description: "a man walks" + "a man waves" -> "a man walks and then waves"."""
-    from m2l_l2m.data.clauses import subject_length
-
-    words = clauses[0].split()
-    for clause in clauses[1:]:
-        tokens = clause.split()
-        words += ["and", "then", *tokens[subject_length(tokens) :]]
-    return " ".join(words)
-
-
 def segment_describe(run: str, split: str = "test") -> dict[str, Any]:
     """``{"split", "whole": step_accuracy, "by_steps": step_accuracy, "examples": [...]}`` over the
-    split's motions of several steps (:func:`~m2l_l2m.data.synthetic.language.step_accuracy`)."""
+    split's motions of several steps (:func:`~m2l_l2m.data.synthetic.language.step_accuracy`); for
+    a describer with a step head also ``cuts_right`` and ``learnt`` (:func:`learnt_cuts`)."""
     from m2l_l2m.data.step_clauses import step_bounds
     from m2l_l2m.data.synthetic.language import step_accuracy
+    from m2l_l2m.decoding.segment_describe import join_clauses
     from m2l_l2m.research.runs import load_describer
 
     module, dm = load_describer(run)
@@ -49,13 +40,31 @@ def segment_describe(run: str, split: str = "test") -> dict[str, Any]:
                 a, b = max(0, (start - offset) // factor), max(1, -(-(end - offset) // factor))
                 pieces.append(motion[a : min(b, motion.shape[0])])
                 owners.append(len(truths) - 1)
-    whole = [d[0].text for d in module.describe_many(wholes)]
-    clauses = [d[0].text for d in module.describe_many(pieces)]
-    by_steps = [joined([t for t, o in zip(clauses, owners) if o == k]) for k in range(len(truths))]
+    whole = [d[0].text for d in module.describe_many(wholes, steps="whole")]
+    clauses = [d[0].text for d in module.describe_many(pieces, steps="whole")]
+    by_steps = [join_clauses([t for t, o in zip(clauses, owners) if o == k]) for k in range(len(truths))]
     examples = [{"steps": ">".join(s["kind"] for s in t["steps"]), "whole": w, "by_steps": b}
                 for t, w, b in zip(truths[:12], whole, by_steps)]  # fmt: skip
-    return {"split": split, "whole": step_accuracy(whole, truths), "by_steps": step_accuracy(by_steps, truths),
-            "examples": examples}  # fmt: skip
+    out = {"split": split, "whole": step_accuracy(whole, truths), "by_steps": step_accuracy(by_steps, truths)}
+    if module.model.step_head is not None:
+        out.update(learnt_cuts(module, wholes, truths, factor))
+    return {**out, "examples": examples}
+
+
+def learnt_cuts(module: Any, motions: list[Any], truths: list[dict], factor: int) -> dict[str, Any]:
+    """The describer's own step head on the same motions: the share it cuts into as many pieces as
+    the motion has steps, each cut within 0.5 s of the true start, and its descriptions a step at a
+    time (``decoding.steps=segments``) read as above."""
+    from m2l_l2m.data.synthetic.language import step_accuracy
+    from m2l_l2m.decoding.segment_describe import motion_cuts
+
+    cuts = motion_cuts(module.model, motions)
+    right = [
+        len(c) == len(t["steps"]) - 1 and all(abs(k - s["span"][0] / factor) <= 5 for k, s in zip(c, t["steps"][1:]))
+        for c, t in zip(cuts, truths)
+    ]
+    described = [d[0].text for d in module.describe_many(motions)]
+    return {"cuts_right": round(sum(right) / max(len(right), 1), 4), "learnt": step_accuracy(described, truths)}
 
 
 def main(argv: list[str] | None = None) -> int:
