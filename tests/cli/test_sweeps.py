@@ -41,6 +41,7 @@ def test_two_trial_optuna_sweep_finishes_and_summarises(output_root: Path, tmp_p
     assert (sweep / "summary_model.optim.lr.png").is_file()  # a continuous axis: the two trials differ
 
 
+@pytest.mark.slow  # 7.5 s: the default suite stays under 5 min; `make test-slow` runs it
 def test_submitit_local_launcher_runs_the_smoke_experiment(output_root: Path, tmp_path: Path):
     sweep = tmp_path / "submitit"
     _run("m2l-train", "-m", *SMOKE, "hydra/launcher=submitit_local", "model.net.dropout=0.2",
@@ -50,6 +51,7 @@ def test_submitit_local_launcher_runs_the_smoke_experiment(output_root: Path, tm
     assert list((sweep / ".submitit").rglob("*_result.pkl"))  # the job went through submitit
 
 
+@pytest.mark.slow  # 7.6 s, as the submitit launcher's
 def test_joblib_launcher_runs_jobs_in_parallel_processes(output_root: Path, tmp_path: Path):
     sweep = tmp_path / "joblib"
     _run("m2l-train", "-m", *SMOKE, "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "model.optim.lr=1e-3,3e-3",
