@@ -205,6 +205,7 @@ def test_protocol_folders_cut_caption_spans_at_the_layouts_frame_rate(tmp_path: 
     assert train == texts[:2]  # the first half of the motions is listed in train.txt
 
 
+@pytest.mark.slow  # 9.4 s: the default suite stays under 5 min (the guard's rules: tests/data/test_humanml3d_units.py)
 def test_m2l_protocol_warns_when_the_generated_motions_are_in_other_units(tiny_release, tmp_path: Path, capsys):
     """A scaled copy of an export (every position 1.7x: a 1.75 m body against the 1 m reference
     body) against the evaluator's Mean of the export itself: one warning line per guarded block,
