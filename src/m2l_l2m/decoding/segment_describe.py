@@ -49,14 +49,15 @@ def motion_cuts(model: MotionToLanguage, motions: Sequence[torch.Tensor], batch_
 
 def describe_by_steps(
     model: MotionToLanguage, motions: Sequence[torch.Tensor], whole: list[list[Description]], vocab: Vocabulary,
-    cfg: DescriptionConfig | None = None, batch_size: int = 128,
+    cfg: DescriptionConfig | None = None, batch_size: int = 128, cuts: Sequence[Sequence[int]] | None = None,
 ) -> list[list[Description]]:  # fmt: skip
     """Each motion's W descriptions: ``whole`` (its descriptions as one motion) unless the step
     head cuts it, then its pieces' descriptions joined rank by rank (the log probabilities summed).
 
     :param motions: N motions [T_i, F] (z-scored, no flag); ``whole``: their N lists of W descriptions.
+    :param cuts: the N motions' cuts where they are known (:func:`motion_cuts`), else the head's.
     """
-    cuts = motion_cuts(model, motions, batch_size)
+    cuts = motion_cuts(model, motions, batch_size) if cuts is None else cuts
     pieces, owners = [], []
     for n, (motion, cut) in enumerate(zip(motions, cuts)):
         if cut:

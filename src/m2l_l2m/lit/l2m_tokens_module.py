@@ -3,6 +3,7 @@ round trip; motions come out of the frozen tokenizer's decoder."""
 
 from __future__ import annotations
 
+from collections import Counter
 from typing import Any
 
 import torch
@@ -245,7 +246,7 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
         if cfg.steps != "clauses":
             return result
         (ids, lengths), owners = sentence_clauses(self.vocab, words, word_lengths, self.clause_openers)
-        several = sorted({b for b in owners if owners.count(b) > 1})
+        several = sorted(b for b, n in Counter(owners).items() if n > 1)
         if not several:
             return result
         # the sentences of one clause keep the rows (and so the draws) of the whole batch's search

@@ -26,10 +26,11 @@ def segment_describe(run: str, split: str = "test") -> dict[str, Any]:
 
     module, dm = load_describer(run)
     c, factor, offset = dm.corpus, dm.factor, dm.eval_offset
+    position = {m: i for i, m in enumerate(c.motion_ids)}
     wholes, pieces, owners, truths = [], [], [], []
     for batch in dm.eval_dataloader(split, "motions", shard=False):
         for i, motion_id in enumerate(batch.motion_ids):
-            m = c.motion_ids.index(motion_id)
+            m = position[motion_id]
             truth = c.meta[m].get("synthetic") or {}
             if len(truth.get("steps") or []) < 2:
                 continue
@@ -40,30 +41,32 @@ def segment_describe(run: str, split: str = "test") -> dict[str, Any]:
                 a, b = max(0, (start - offset) // factor), max(1, -(-(end - offset) // factor))
                 pieces.append(motion[a : min(b, motion.shape[0])])
                 owners.append(len(truths) - 1)
-    whole = [d[0].text for d in module.describe_many(wholes, steps="whole")]
+    described = module.describe_many(wholes, steps="whole")
+    whole = [d[0].text for d in described]
     clauses = [d[0].text for d in module.describe_many(pieces, steps="whole")]
     by_steps = [join_clauses([t for t, o in zip(clauses, owners) if o == k]) for k in range(len(truths))]
     examples = [{"steps": ">".join(s["kind"] for s in t["steps"]), "whole": w, "by_steps": b}
                 for t, w, b in zip(truths[:12], whole, by_steps)]  # fmt: skip
     out = {"split": split, "whole": step_accuracy(whole, truths), "by_steps": step_accuracy(by_steps, truths)}
     if module.model.step_head is not None:
-        out.update(learnt_cuts(module, wholes, truths, factor))
+        out.update(learnt_cuts(module, wholes, described, truths, factor))
     return {**out, "examples": examples}
 
 
-def learnt_cuts(module: Any, motions: list[Any], truths: list[dict], factor: int) -> dict[str, Any]:
-    """The describer's own step head on the same motions: the share it cuts into as many pieces as
-    the motion has steps, each cut within 0.5 s of the true start, and its descriptions a step at a
-    time (``decoding.steps=segments``) read as above."""
+def learnt_cuts(module: Any, motions: list[Any], whole: list[Any], truths: list[dict], factor: int) -> dict[str, Any]:
+    """The describer's own step head on the same motions (``whole``: their descriptions as whole
+    motions): the share it cuts into as many pieces as the motion has steps, each cut within 0.5 s
+    of the true start, and its descriptions a step at a time (``decoding.steps=segments``) read as above."""
     from m2l_l2m.data.synthetic.language import step_accuracy
-    from m2l_l2m.decoding.segment_describe import motion_cuts
+    from m2l_l2m.decoding.segment_describe import describe_by_steps, motion_cuts
 
     cuts = motion_cuts(module.model, motions)
     right = [
         len(c) == len(t["steps"]) - 1 and all(abs(k - s["span"][0] / factor) <= 5 for k, s in zip(c, t["steps"][1:]))
         for c, t in zip(cuts, truths)
     ]
-    described = [d[0].text for d in module.describe_many(motions)]
+    stepwise = describe_by_steps(module.model, motions, whole, module.vocab, module.decoding_config, cuts=cuts)
+    described = [d[0].text for d in stepwise]
     return {"cuts_right": round(sum(right) / max(len(right), 1), 4), "learnt": step_accuracy(described, truths)}
 
 
