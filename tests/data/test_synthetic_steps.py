@@ -8,12 +8,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 
 from m2l_l2m.data.synthetic.animate import FPS
 from m2l_l2m.data.synthetic.animate_steps import animate_steps
 from m2l_l2m.data.synthetic.language import describe_steps, read_steps, step_accuracy, steps_in_order
 from m2l_l2m.data.synthetic.release import PRESETS, default_release_dir, generate_release
-from m2l_l2m.data.synthetic.spec import MotionSpec, Subject
+from m2l_l2m.data.synthetic.spec import KINDS, MotionSpec, Subject
 from m2l_l2m.data.synthetic.steps import HELD_OUT_PAIRS, HELD_OUT_TRIPLES, TURN_AROUND, is_held_out, sample_steps
 
 SUBJECT = Subject(height=1.75, mass=70.0, amplitude=1.0, tempo=1.0, noise=0.0)
@@ -159,11 +160,14 @@ def test_step_clauses_add_each_step_with_the_clause_that_names_it(tiny_steps: Pa
     assert len(data) == len(base) + len(steps) and len(steps) > 0
     assert data.motion_lengths()[: len(base)] == base.motion_lengths()
     c = dm.corpus
-    for k, (m, start, end, clause, offset) in enumerate(steps.items[:: len(dm.train_offsets)]):
+    for k, (m, start, end, clause, offset, kind) in enumerate(steps.items[:: len(dm.train_offsets)]):
         spans = [s["span"] for s in c.meta[m]["synthetic"]["steps"]]
-        assert (start, end) in step_bounds(spans, c.joints[m].shape[0])
+        bounds = step_bounds(spans, c.joints[m].shape[0])
+        assert (start, end) in bounds
+        assert KINDS[kind] == c.meta[m]["synthetic"]["steps"][bounds.index((start, end))]["kind"]
         example = data[len(base) + k * len(dm.train_offsets)]
         assert example.motion.shape[0] == downsampled_length(end - start, dm.factor, offset)
+        assert example.frame_kinds == (kind,) * example.motion.shape[0]  # the step's kind throughout
         cut = {" ".join(x) for a in c.annotations[m] for x in split_clauses(a.split(), dm.clause_openers())}
         assert example.text == steps.clauses[clause] and example.text in cut
     several = sum(len(c.annotations[i]) for i in c.splits["train"] if c.meta[i]["synthetic"].get("steps"))
@@ -176,3 +180,20 @@ def test_step_bounds_give_the_first_step_the_start_and_the_last_the_end():
     assert step_bounds([[10, 40], [30, 70], [65, 90]], 100) == [(0, 40), (30, 70), (65, 100)]
     with pytest.raises(ValueError, match="step 1's span"):
         step_bounds([[10, 40], [30, 120]], 100)
+
+
+def test_every_frame_gets_its_step_s_kind():
+    from m2l_l2m.data.datasets import KIND_INDEX, Collator, Example, frame_kind_ids
+
+    steps = {"synthetic": {"kind": "walk+turn", "steps": [{"kind": "walk", "span": [0, 62]},
+                                                          {"kind": "turn", "span": [55, 120]}]}}  # fmt: skip
+    walk, turn = KIND_INDEX["walk"], KIND_INDEX["turn"]
+    # down-sampled by 10 from offset 5: the turn starts at round((55 - 5) / 10) = frame 5
+    assert frame_kind_ids(steps, 10, 5, 12) == (walk,) * 5 + (turn,) * 7
+    assert frame_kind_ids({"synthetic": {"kind": "squat"}}, 10, 0, 3) == (KIND_INDEX["squat"],) * 3
+    assert frame_kind_ids({"synthetic": {"kind": "juggle"}}, 10, 0, 2) == (-1, -1)
+    assert frame_kind_ids({}, 10, 0, 4) == ()  # KIT-ML: no kinds
+    examples = [Example(torch.zeros(3, 2), [1, 2], "a", ["x"], "x", frame_kinds=(walk,) * 3),
+                Example(torch.zeros(5, 2), [1, 2], "b", ["x"], "x")]  # fmt: skip
+    assert Collator()(examples).frame_kinds.tolist() == [[walk] * 3 + [-1, -1], [-1] * 5]
+    assert Collator()(examples[1:]).frame_kinds is None

@@ -52,11 +52,18 @@ def test_validation_logs_bleu_for_every_rank(dm: MotionLanguageDataModule, tmp_p
     assert "val/steps_in_order" not in metrics  # a corpus of one action per motion
 
 
-def test_validation_logs_the_steps_named_in_order_on_a_corpus_of_steps(tmp_path: Path):
+@pytest.fixture(scope="module")
+def tiny_steps(tmp_path_factory) -> Path:
+    """The synthetic corpus of several steps (preset ``tiny_steps``, seed 0), written once."""
     from m2l_l2m.data.synthetic import generate_release
+
+    return generate_release("tiny_steps", 0, tmp_path_factory.mktemp("tiny_steps") / "tiny_steps")
+
+
+def test_validation_logs_the_steps_named_in_order_on_a_corpus_of_steps(tiny_steps: Path, tmp_path: Path):
     from m2l_l2m.data.synthetic.language import step_accuracy
 
-    release = generate_release("tiny_steps", 0, tmp_path / "tiny_steps")
+    release = tiny_steps
     dm = MotionLanguageDataModule(source="kitml", path=str(release), cache_dir=None, batch_size=8)
     dm.setup()
     net = {**SMALL_NET, "attention": True, "input_feeding": True, "coverage": True}
@@ -74,11 +81,29 @@ def test_validation_logs_the_steps_named_in_order_on_a_corpus_of_steps(tmp_path:
     assert float(trainer.callback_metrics["val/steps_in_order"]) == pytest.approx(expected)
 
 
-def test_the_step_head_trains_on_the_step_starts_and_cuts_motions_into_steps(tmp_path: Path, monkeypatch):
-    from m2l_l2m.data.synthetic import generate_release
+def test_the_kind_head_trains_on_every_frame_s_step_kind(tiny_steps: Path):
+    from m2l_l2m.data.datasets import KIND_INDEX
+    from m2l_l2m.models.step_kinds import StepKindHead
+
+    release = tiny_steps
+    dm = MotionLanguageDataModule(source="kitml", path=str(release), cache_dir=None, batch_size=8)
+    dm.setup()
+    batch = next(iter(dm.train_dataloader()))
+    known = batch.frame_kinds >= 0
+    assert known.sum() == batch.motion_lengths.sum() and batch.frame_kinds.max() < len(KIND_INDEX)
+    net = {**SMALL_NET, "step_head": True, "step_head_target": "kinds"}
+    module = M2LModule(dm.checkpoint_state(), net=net, decoding={"width": 2, "max_length": 6})
+    assert isinstance(module.model.step_head, StepKindHead) and module.model.cfg.step_kinds == len(KIND_INDEX)
+    plain = M2LModule(dm.checkpoint_state(), net=SMALL_NET, decoding={"width": 2, "max_length": 6})
+    plain.model.load_state_dict(module.model.state_dict(), strict=False)
+    # the kinds' cross entropy is added: near log 15 for an untrained head
+    assert module._loss(batch).item() - plain._loss(batch).item() == pytest.approx(np.log(15), abs=0.5)
+
+
+def test_the_step_head_trains_on_the_step_starts_and_cuts_motions_into_steps(tiny_steps: Path, monkeypatch):
     from m2l_l2m.decoding import segment_describe
 
-    release = generate_release("tiny_steps", 0, tmp_path / "tiny_steps")
+    release = tiny_steps
     dm = MotionLanguageDataModule(source="kitml", path=str(release), cache_dir=None, batch_size=8, step_clauses=True)
     dm.setup()
     batch = next(b for b in dm.train_dataloader() if b.step_starts is not None)
@@ -92,9 +117,8 @@ def test_the_step_head_trains_on_the_step_starts_and_cuts_motions_into_steps(tmp
     module.eval()
     motions = next(iter(dm.eval_dataloader("test", "motions")))
     whole = module.describe(motions.motion, motions.motion_lengths, steps="whole")
-    cut = torch.zeros(motions.motion.shape[:2])
-    cut[0, 10] = 1.0  # the first motion cut at frame 10, the others not
-    monkeypatch.setattr(segment_describe, "step_start_probabilities", lambda *_: cut[: _[2].shape[0]])
+    cut = [[10]] + [[] for _ in range(len(motions) - 1)]  # the first motion cut at frame 10, the others not
+    monkeypatch.setattr(segment_describe, "head_cuts", lambda *_: cut[: _[2].shape[0]])
     stepwise = module.describe(motions.motion, motions.motion_lengths)
     assert [d.text for d in stepwise[1]] == [d.text for d in whole[1]]
     first = motions.motion[0, : int(motions.motion_lengths[0]), :-1]

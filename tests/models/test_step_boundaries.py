@@ -41,3 +41,19 @@ def test_the_head_gives_a_logit_per_frame_from_the_encoder_or_from_the_frames():
     assert own(torch.zeros(3, 7, 8), torch.randn(3, 7, 5), lengths).shape == (3, 7)
     with pytest.raises(ValueError, match="step_head_input"):
         StepStartHead(8, "words")
+
+
+def test_head_cuts_cut_each_motion_within_its_length():
+    from m2l_l2m.models.step_boundaries import head_cuts
+
+    class Encoder(torch.nn.Module):
+        def encode(self, motion, lengths):
+            return None, motion, None
+
+    class Head(StepStartHead):
+        def forward(self, values, motion, lengths):
+            return values[..., 0]
+
+    logits = torch.full((2, 30, 1), -9.0)
+    logits[0, 12, 0] = logits[1, 25, 0] = 9.0  # the second's start lies after its end: not read
+    assert head_cuts(Encoder(), Head(4), logits, torch.tensor([30, 20])) == [[12], []]

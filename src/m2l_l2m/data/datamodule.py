@@ -19,6 +19,7 @@ from m2l_l2m.data.root import ROOT_FEATURES, MotionLayout
 from m2l_l2m.data.sharding import EvalShardSampler, world
 from m2l_l2m.data.split import SPLITS
 from m2l_l2m.data.step_clauses import StepClauseDataset, TrainingExamples
+from m2l_l2m.data.synthetic.spec import KINDS
 from m2l_l2m.data.text import Vocabulary
 from m2l_l2m.errors import ConfigError
 
@@ -309,6 +310,7 @@ class MotionLanguageDataModule(L.LightningDataModule):
             "joints": list(self.layout.joints),
             "root_features": list(self.layout.root),
             "clause_openers": sorted(self.clause_openers()),
+            "step_kinds": list(KINDS),
         }
 
     def clause_openers(self) -> frozenset[str]:

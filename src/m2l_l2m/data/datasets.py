@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
@@ -13,6 +14,10 @@ from m2l_l2m.data.corpus import PreparedCorpus
 from m2l_l2m.data.mirror import NormalisedMirror, mirror_tokens
 from m2l_l2m.data.motion import downsample, downsampled_length, pad_motions, pad_words
 from m2l_l2m.data.sharding import world
+from m2l_l2m.data.synthetic.spec import KINDS
+
+KIND_INDEX = {kind: k for k, kind in enumerate(KINDS)}
+"""A synthetic kind's index in a frame's kind label (:func:`frame_kind_ids`)."""
 
 
 @dataclass
@@ -25,6 +30,7 @@ class Example:
     references: list[str]  # every normalised annotation of the motion
     text: str  # the normalised annotation behind ``words``
     step_starts: tuple[int, ...] = ()  # frames of ``motion`` where a step after the first starts
+    frame_kinds: tuple[int, ...] = ()  # per frame of ``motion`` its step's kind (KIND_INDEX); () unknown
 
 
 @dataclass
@@ -40,6 +46,8 @@ class MotionLanguageBatch:
     :ivar texts: B normalised annotations behind ``words``.
     :ivar step_starts: [B, T] float32, 1 at the frames where a step after the first starts (a
         synthetic motion of several steps), 0 elsewhere; None where no example has one.
+    :ivar frame_kinds: [B, T] int64, each frame's step kind (:data:`KIND_INDEX`), -1 at padding and
+        where unknown; None where no example has them.
     """
 
     motion: torch.Tensor
@@ -50,6 +58,7 @@ class MotionLanguageBatch:
     references: list[list[str]]
     texts: list[str]
     step_starts: torch.Tensor | None = None
+    frame_kinds: torch.Tensor | None = None
 
     def __len__(self) -> int:
         return len(self.motion_ids)
@@ -61,6 +70,19 @@ def step_starts(meta: dict, factor: int, offset: int, frames: int) -> tuple[int,
     rate); () for a motion of one action or without the synthetic meta."""
     steps = (meta.get("synthetic") or {}).get("steps") or []
     return tuple(min(frames - 1, max(0, round((s["span"][0] - offset) / factor))) for s in steps[1:])
+
+
+def frame_kind_ids(meta: dict, factor: int, offset: int, frames: int) -> tuple[int, ...]:
+    """Each of the ``frames`` frames' step kind (its index in :data:`KIND_INDEX`, -1 for a kind not
+    there) of a motion down-sampled by ``factor`` from ``offset``, from a synthetic motion's meta: its
+    kind throughout for one action; for several steps the step that started last at or before the
+    frame (:func:`step_starts`). () without the synthetic meta."""
+    truth = meta.get("synthetic") or {}
+    steps = truth.get("steps") or []
+    if not steps:
+        return (KIND_INDEX.get(str(truth["kind"]), -1),) * frames if "kind" in truth else ()
+    starts, kinds = step_starts(meta, factor, offset, frames), [KIND_INDEX.get(s["kind"], -1) for s in steps]
+    return tuple(kinds[bisect_right(starts, t)] for t in range(frames))
 
 
 class AnnotationDataset(Dataset[Example]):
@@ -100,6 +122,7 @@ class AnnotationDataset(Dataset[Example]):
             references=references,
             text=references[a],
             step_starts=step_starts(c.meta[m], self.factor, offset, motion.shape[0]),
+            frame_kinds=frame_kind_ids(c.meta[m], self.factor, offset, motion.shape[0]),
         )
 
     def motion_lengths(self) -> list[int]:
@@ -151,6 +174,11 @@ class Collator:
             starts = torch.zeros(motion.shape[:2])
             for i, e in enumerate(examples):
                 starts[i, list(e.step_starts)] = 1.0
+        kinds = None
+        if any(e.frame_kinds for e in examples):
+            kinds = torch.full(motion.shape[:2], -1, dtype=torch.int64)
+            for i, e in enumerate(examples):
+                kinds[i, : len(e.frame_kinds)] = torch.tensor(e.frame_kinds, dtype=torch.int64)
         return MotionLanguageBatch(
             motion=motion,
             motion_lengths=motion_lengths,
@@ -160,6 +188,7 @@ class Collator:
             references=[list(e.references) for e in examples],
             texts=[e.text for e in examples],
             step_starts=starts,
+            frame_kinds=kinds,
         )
 
 

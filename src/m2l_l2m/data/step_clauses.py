@@ -18,7 +18,7 @@ from torch.utils.data import Dataset
 
 from m2l_l2m.data.clauses import split_clauses
 from m2l_l2m.data.corpus import PreparedCorpus
-from m2l_l2m.data.datasets import AnnotationDataset, Example
+from m2l_l2m.data.datasets import KIND_INDEX, AnnotationDataset, Example
 from m2l_l2m.data.motion import downsample, downsampled_length
 
 
@@ -48,7 +48,7 @@ class StepClauseDataset(Dataset[Example]):
         openers: frozenset[str],
     ) -> None:  # fmt: skip
         self.corpus, self.factor = corpus, factor
-        self.items: list[tuple[int, int, int, int, int]] = []  # motion, start, end, clause, offset
+        self.items: list[tuple[int, int, int, int, int, int]] = []  # motion, start, end, clause, offset, kind
         self.clauses: list[str] = []
         self.skipped = 0
         for m in motion_indices:
@@ -61,23 +61,24 @@ class StepClauseDataset(Dataset[Example]):
                 if len(clauses) != len(steps):
                     self.skipped += 1
                     continue
-                for (start, end), clause in zip(bounds, clauses):
+                for (start, end), clause, step in zip(bounds, clauses, steps):
                     self.clauses.append(" ".join(clause))
-                    self.items += [(m, start, end, len(self.clauses) - 1, o) for o in offsets]
+                    kind = KIND_INDEX.get(step["kind"], -1)
+                    self.items += [(m, start, end, len(self.clauses) - 1, o, kind) for o in offsets]
         self._encoded = [corpus.vocab.encode(c.split()) for c in self.clauses]
 
     def __len__(self) -> int:
         return len(self.items)
 
     def __getitem__(self, index: int) -> Example:
-        m, start, end, clause, offset = self.items[index]
+        m, start, end, clause, offset, kind = self.items[index]
         text = self.clauses[clause]
         motion = downsample(self.corpus.joints[m][start:end], self.factor, offset)
         return Example(motion=motion, words=self._encoded[clause], motion_id=self.corpus.motion_ids[m],
-                       references=[text], text=text)  # fmt: skip
+                       references=[text], text=text, frame_kinds=(kind,) * motion.shape[0])  # fmt: skip
 
     def motion_lengths(self) -> list[int]:
-        return [downsampled_length(end - start, self.factor, o) for _, start, end, _, o in self.items]
+        return [downsampled_length(end - start, self.factor, o) for _, start, end, _, o, _ in self.items]
 
 
 class TrainingExamples(Dataset[Example]):

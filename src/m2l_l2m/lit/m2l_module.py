@@ -18,6 +18,7 @@ from m2l_l2m.metrics.bleu import RankedBleu
 from m2l_l2m.models.attention import length_mask
 from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage, masked_cross_entropy, parameter_report
 from m2l_l2m.models.step_boundaries import step_start_loss
+from m2l_l2m.models.step_kinds import step_kind_loss
 
 log = logging.getLogger(__name__)
 
@@ -32,8 +33,8 @@ class M2LModule(SequenceModule):
     :param optim: NAdam settings (``lr``, ``betas``, ``weight_decay``).
     :param decoding: :class:`~m2l_l2m.decoding.config.DescriptionConfig`'s fields (beam ``width``,
         ``max_length``, ``length_penalty``, ``steps``).
-    :param step_weight: with ``net.step_head``, the weight of its loss (where the steps start)
-        beside the words' cross entropy.
+    :param step_weight: with ``net.step_head``, the weight of its loss (where the steps start, or
+        each frame's step kind) beside the words' cross entropy.
     """
 
     task = "m2l"
@@ -53,7 +54,8 @@ class M2LModule(SequenceModule):
         self.save_hyperparameters()
         self._store_settings("decoding", self.decoding_config)
         self._init_common(data_state, optim)
-        cfg = M2LConfig(vocab_size=len(self.vocab), motion_features=self.motion_features, **(net or {}))
+        net = {"step_kinds": len(data_state.get("step_kinds", ())), **(net or {})}
+        cfg = M2LConfig(vocab_size=len(self.vocab), motion_features=self.motion_features, **net)
         self.model = MotionToLanguage(cfg)
         self.bleu_every_n_epochs, self.step_weight = bleu_every_n_epochs, step_weight
         self.log_examples = log_examples
@@ -66,11 +68,15 @@ class M2LModule(SequenceModule):
 
     # -- steps --------------------------------------------------------------------------------------
     def _loss(self, batch: MotionLanguageBatch) -> torch.Tensor:
-        """The words' cross entropy, plus with the step head its loss on where the steps start."""
+        """The words' cross entropy, plus with the step head its loss on where the steps start (or
+        on each frame's step kind)."""
         logits, starts = self.model.teacher_forced(batch.motion, batch.motion_lengths, batch.words[:, :-1])
         loss = masked_cross_entropy(logits, batch.words[:, 1:], batch.word_lengths - 1)
         if starts is None:
             return loss
+        if self.model.step_head.target == "kinds":
+            kinds = batch.frame_kinds if batch.frame_kinds is not None else torch.full(starts.shape[:2], -1)
+            return loss + self.step_weight * step_kind_loss(starts, kinds.to(starts.device))
         truth = batch.step_starts if batch.step_starts is not None else torch.zeros_like(starts)
         mask = length_mask(batch.motion_lengths.to(starts.device), starts.shape[1])
         return loss + self.step_weight * step_start_loss(starts, truth.to(starts), mask)

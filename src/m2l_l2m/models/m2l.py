@@ -18,7 +18,7 @@ from m2l_l2m.models.decoding_state import DecodingState
 from m2l_l2m.models.input_feeding import input_fed_layers
 from m2l_l2m.models.parameters import parameter_count
 from m2l_l2m.models.phases import COUNT_FEATURES, PROGRESS_FEATURES, phase_inputs
-from m2l_l2m.models.step_boundaries import StepStartHead
+from m2l_l2m.models.step_boundaries import build_step_head
 
 
 @dataclass(frozen=True)
@@ -42,6 +42,8 @@ class M2LConfig:
     span_input: bool = False  # ... the count's phase over the action's span of steps alone (needs count_input)
     step_head: bool = False  # a head reads where the motion's next step starts
     step_head_input: str = "encoder"  # ... from the encoder's outputs, or "frames" through a BiGRU of its own
+    step_head_target: str = "starts"  # ... as a logit per frame that a step starts, or "kinds": each frame's kind
+    step_kinds: int = 0  # the corpus's step kinds (the module sets it from the data)
 
     def __post_init__(self) -> None:
         if self.attention_kind not in ATTENTION_KINDS:
@@ -303,8 +305,7 @@ class MotionToLanguage(nn.Module):
         self.cfg = cfg
         self.encoder = MotionEncoder(cfg)
         self.decoder = WordDecoder(cfg)
-        head = (cfg.context_size, cfg.step_head_input, cfg.motion_features, cfg.encoder_units)
-        self.step_head = StepStartHead(*head) if cfg.step_head else None
+        self.step_head = build_step_head(cfg)
 
     def forward(self, motion: torch.Tensor, motion_lengths: torch.Tensor, words_in: torch.Tensor) -> torch.Tensor:
         """Teacher-forced logits [B, L, V] for ``words_in`` [B, L] (SOS w_1 ... w_{L-1})."""
@@ -313,8 +314,9 @@ class MotionToLanguage(nn.Module):
     def teacher_forced(
         self, motion: torch.Tensor, motion_lengths: torch.Tensor, words_in: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor | None]:
-        """Logits [B, L, V] for ``words_in`` and, with the step head, its logits [B, T] that a step
-        starts at each frame (:mod:`~m2l_l2m.models.step_boundaries`)."""
+        """Logits [B, L, V] for ``words_in`` and, with the step head, its logits: [B, T] that a step
+        starts at each frame (:mod:`~m2l_l2m.models.step_boundaries`) or [B, T, K] of each frame's
+        kind (:mod:`~m2l_l2m.models.step_kinds`)."""
         if self.decoder.attention is None and self.step_head is None:
             return self.decoder(words_in, self.encoder(motion, motion_lengths))[0], None
         context, values, mask = self.encoder.encode(motion, motion_lengths)

@@ -2,7 +2,9 @@
 a per-frame logit over the encoder's outputs, trained on the synthetic meta's step spans, and the
 cut of a motion into its steps from it. A describer that finds the steps itself can describe them
 one at a time (:mod:`m2l_l2m.decoding.segment_describe`); the step reader that scores descriptions
-(:mod:`m2l_l2m.metrics.step_reader`) is not used.
+(:mod:`m2l_l2m.metrics.step_reader`) is not used. The other head, a kind per frame, is
+:mod:`m2l_l2m.models.step_kinds`; :func:`build_step_head` makes the configured one and
+:func:`head_cuts` cuts motions with either.
 """
 
 from __future__ import annotations
@@ -11,6 +13,9 @@ import torch
 from torch import nn
 
 from m2l_l2m.models.bigru import bidirectional_gru
+from m2l_l2m.models.step_kinds import StepKindHead
+
+STEP_HEAD_TARGETS = ("starts", "kinds")
 
 STEP_HEAD_INPUTS = ("encoder", "frames")
 STEP_START_WIDTH = 1
@@ -24,6 +29,8 @@ class StepStartHead(nn.Module):
     encoder outputs [B, T, C] (``reads="encoder"``), or from the motion's frames [B, T, F] through
     a bidirectional GRU of its own (``reads="frames"``, ``motion_features`` F and ``units`` per
     direction), which shares nothing with the describer."""
+
+    target = "starts"
 
     def __init__(self, context_size: int, reads: str = "encoder", motion_features: int = 0, units: int = 64) -> None:
         super().__init__()
@@ -44,15 +51,36 @@ class StepStartHead(nn.Module):
             values = bidirectional_gru(self.rnn, motion, lengths)[0]
         return self.out(torch.tanh(self.hidden(values)))[..., 0]
 
+    def cuts(self, logits: torch.Tensor) -> list[int]:
+        """The cuts of one motion from its logits [T] (:func:`step_cuts` of their probabilities)."""
+        return step_cuts(torch.sigmoid(logits))
+
+
+def build_step_head(cfg) -> nn.Module | None:  # noqa: ANN001 - M2LConfig (models.m2l imports this module)
+    """The describer's step head as ``cfg`` (an :class:`~m2l_l2m.models.m2l.M2LConfig`) asks, or None.
+
+    :raises ValueError: for an unknown ``step_head_target``, or ``kinds`` without ``step_kinds``.
+    """
+    if not cfg.step_head:
+        return None
+    if cfg.step_head_target not in STEP_HEAD_TARGETS:
+        raise ValueError(f"model.net.step_head_target must be one of {', '.join(STEP_HEAD_TARGETS)}, "
+                         f"got {cfg.step_head_target!r}")  # fmt: skip
+    if cfg.step_head_target == "kinds":
+        if cfg.step_kinds < 2:
+            raise ValueError(f"model.net.step_head_target=kinds needs the corpus's step kinds, got {cfg.step_kinds}")
+        return StepKindHead(cfg.context_size, cfg.step_kinds)
+    return StepStartHead(cfg.context_size, cfg.step_head_input, cfg.motion_features, cfg.encoder_units)
+
 
 @torch.no_grad()
-def step_start_probabilities(encoder: nn.Module, head: StepStartHead, motion: torch.Tensor,
-                             lengths: torch.Tensor) -> torch.Tensor:  # fmt: skip
-    """[B, T] the head's probability that a step after the first starts at each frame of motions
-    [B, T, F] with [B] lengths (0 after each motion's end); ``encoder``: the describer's
-    (:class:`~m2l_l2m.models.m2l.MotionEncoder`)."""
-    _, values, mask = encoder.encode(motion, lengths)
-    return torch.sigmoid(head(values, motion, lengths)) * mask
+def head_cuts(encoder: nn.Module, head: nn.Module, motion: torch.Tensor, lengths: torch.Tensor) -> list[list[int]]:
+    """Where the step head cuts each of the motions [B, T, F] with [B] lengths: per motion the frames
+    where its steps after the first start; ``encoder``: the describer's
+    (:class:`~m2l_l2m.models.m2l.MotionEncoder`), ``head``: :func:`build_step_head`'s."""
+    _, values, _ = encoder.encode(motion, lengths)
+    logits = head(values, motion, lengths)
+    return [head.cuts(row[:n]) for row, n in zip(logits, lengths.tolist())]
 
 
 def widened(starts: torch.Tensor, width: int = STEP_START_WIDTH) -> torch.Tensor:

@@ -1,0 +1,122 @@
+"""Does a generator give each step of a sentence of several steps the side, direction and count the
+sentence names for it? The rank-1 motion of each such test sentence is read by the step reader
+(fit on the recorded training motions); where it reads the named steps in order, it is cut at the
+reader's step boundaries and each piece is judged as a motion of its own: its side and direction by
+the round trip (the describer's rank-1 description of the piece, read as ``m2l-eval`` reads
+descriptions), its count by the cycle counter (fit on the recorded training motions, as
+``m2l-eval``'s count figure). A step of a motion not read in order counts as missed. The recordings
+of the same sentences, read and cut the same way, are the ceiling.
+
+    python -m m2l_l2m.research.step_attributes L2M_RUN M2L_RUN [SPLIT]
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+ATTRIBUTES = ("side", "direction", "count")
+
+
+@dataclass
+class StepScores:
+    """Per attribute the hits of every step whose sentence names it (``all``: a step of a motion not
+    read in order is a miss) and of the steps of motions read in order (``read``)."""
+
+    all: dict[str, list[bool]] = field(default_factory=lambda: {a: [] for a in ATTRIBUTES})
+    read: dict[str, list[bool]] = field(default_factory=lambda: {a: [] for a in ATTRIBUTES})
+
+    def summary(self) -> dict[str, Any]:
+        share = lambda hits: round(float(np.mean(hits)), 4) if hits else None  # noqa: E731
+        return {a: {"n": len(self.all[a]), "share": share(self.all[a]), "n_read": len(self.read[a]),
+                    "share_read": share(self.read[a])} for a in ATTRIBUTES}  # fmt: skip
+
+
+def step_pieces(reader: Any, motion: np.ndarray, named: list[str]) -> list[np.ndarray] | None:
+    """The motion [T, F] cut at the step reader's boundaries, a piece per step, where the reader
+    reads ``named`` in order; else None."""
+    from m2l_l2m.metrics.step_reader import runs
+
+    found = runs(reader.frame_kinds(motion), reader.min_run)
+    if [kind for kind, _ in found] != named:
+        return None
+    ends = np.cumsum([n for _, n in found])
+    return [motion[a:b] for a, b in zip([0, *ends[:-1]], ends)]
+
+
+def score_steps(scores: StepScores, named: list[dict], pieces: list[np.ndarray] | None, descriptions: list[str],
+                counter: Any) -> None:  # fmt: skip
+    """Adds one sentence's steps (``named``: their attributes as the sentence names them) to
+    ``scores``: ``pieces`` (None: not read in order) with their rank-1 ``descriptions``."""
+    from m2l_l2m.data.synthetic.language import attributes
+
+    for k, step in enumerate(named):
+        for attribute in ATTRIBUTES:
+            if step[attribute] is None:
+                continue
+            if pieces is None:
+                scores.all[attribute].append(False)
+                continue
+            if attribute == "count":
+                hit = counter.count(pieces[k], str(step["kind"])) == step["count"]
+            else:
+                hit = attributes(descriptions[k])[attribute] == step[attribute]
+            scores.all[attribute].append(hit)
+            scores.read[attribute].append(hit)
+
+
+def step_attributes(generator_run: str, describer_run: str, split: str = "test") -> dict[str, Any]:
+    """``{"split", "n", "generated"|"recorded": {attribute: {"n", "share", "n_read", "share_read"}}}``
+    over the split's sentences of several steps (:class:`StepScores`)."""
+    import torch
+
+    from m2l_l2m.data.synthetic.language import read_steps
+    from m2l_l2m.evaluation.kind_judging import train_step_reader
+    from m2l_l2m.research.runs import load_describer, load_synthetic_run
+
+    module, dm, counter = load_synthetic_run(generator_run)
+    describer, _ = load_describer(describer_run)
+    reader = train_step_reader(dm)
+    position = {m: i for i, m in enumerate(dm.corpus.motion_ids)}
+    sentences = []  # (the steps named, {"generated"|"recorded": pieces or None})
+    for batch in dm.eval_dataloader(split, "annotations", shard=False):
+        result = module.generate(batch.words, batch.word_lengths)
+        for i, motion_id in enumerate(batch.motion_ids):
+            if not (dm.corpus.meta[position[motion_id]].get("synthetic") or {}).get("steps"):
+                continue
+            named = read_steps(batch.texts[i])
+            if len(named) < 2:
+                continue
+            motions = {
+                "recorded": batch.motion[i, : int(batch.motion_lengths[i]), :-1].cpu().numpy(),
+                "generated": result.frames[i, 0, : max(int(result.lengths[i, 0]), 1), :-1].cpu().numpy(),
+            }
+            kinds = [str(s["kind"]) for s in named]
+            sentences.append((named, {k: step_pieces(reader, m, kinds) for k, m in motions.items()}))
+    out: dict[str, Any] = {"split": split, "n": len(sentences)}
+    for name in ("generated", "recorded"):
+        pieces = [p for _, cut in sentences for p in (cut[name] or [])]
+        described = describer.describe_many([torch.from_numpy(p).float() for p in pieces], steps="whole")
+        texts, scores = iter([d[0].text for d in described]), StepScores()
+        for named, cut in sentences:
+            pieces_of = cut[name]
+            score_steps(scores, named, pieces_of, [next(texts) for _ in pieces_of or []], counter)
+        out[name] = scores.summary()
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    from m2l_l2m.research.runs import parse_arguments
+
+    args = parse_arguments(argv, "python -m m2l_l2m.research.step_attributes L2M_RUN M2L_RUN [SPLIT]", (2, 3))
+    if args is None:
+        return 2
+    print(json.dumps(step_attributes(*args.positional), indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

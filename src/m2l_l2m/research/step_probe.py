@@ -1,0 +1,113 @@
+"""Does the describer's encoder know which step each frame belongs to, where its step head does not
+see a start? A linear probe (a logistic regression) is fit on the encoder's outputs of the training
+split's motions to each frame's true kind (the synthetic meta's spans), and reads the test split's
+motions of several steps: its frame accuracy, and the share of motions whose runs of one probed
+kind cut them where the steps start (as many pieces as steps, each cut within 0.5 s), beside the
+step head's own cuts. A probe that cuts far more motions right than the head says that the encoder
+holds the steps and the head's training signal (a start label on 3 frames of each boundary) is
+what misses them.
+
+    python -m m2l_l2m.research.step_probe M2L_RUN [SPLIT]
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import numpy as np
+
+CUT_TOLERANCE = 5
+"""Frames (10 Hz) a cut may lie from the true start and count as right: 0.5 s, as segment_describe."""
+
+
+def encoder_frames(module: Any, dm: Any, split: str) -> tuple[list[np.ndarray], list[np.ndarray], list[dict]]:
+    """The split's motions at the evaluation offset: per motion the encoder's outputs [T, C], the
+    motion's frames [T, F] (no flag) and its synthetic truth."""
+    import torch
+
+    c = dm.corpus
+    position = {m: i for i, m in enumerate(c.motion_ids)}
+    values, frames, truths = [], [], []
+    with torch.no_grad():
+        for batch in dm.eval_dataloader(split, "motions", shard=False):
+            _, outputs, _ = module.model.encoder.encode(batch.motion, batch.motion_lengths)
+            for i, motion_id in enumerate(batch.motion_ids):
+                n = int(batch.motion_lengths[i])
+                values.append(outputs[i, :n].numpy())
+                frames.append(batch.motion[i, :n, :-1])
+                truths.append(c.meta[position[motion_id]]["synthetic"])
+    return values, frames, truths
+
+
+def probe_cuts(kinds: list[str], min_run: int = 8) -> list[int]:
+    """The frames where the probe's runs of one kind (runs under ``min_run`` merged into a
+    neighbour, as the step reader does) change: the cuts it would make."""
+    from m2l_l2m.metrics.step_reader import runs
+
+    cuts, t = [], 0
+    for _, length in runs(kinds, min_run)[:-1]:
+        t += length
+        cuts.append(t)
+    return cuts
+
+
+def cuts_right(cuts: list[int], truth: dict, factor: int) -> bool:
+    """Whether ``cuts`` cut the motion into its steps, each within :data:`CUT_TOLERANCE` of the start."""
+    starts = [s["span"][0] / factor for s in truth["steps"][1:]]
+    return len(cuts) == len(starts) and all(abs(c - s) <= CUT_TOLERANCE for c, s in zip(cuts, starts))
+
+
+def step_probe(run: str, split: str = "test") -> dict[str, Any]:
+    """``{"frame_accuracy", "probe_cuts_right", "head_cuts_right", "n", "pairs"}`` over the split's
+    motions of several steps; ``pairs``: per step order the probe's and the head's rights."""
+    from sklearn.linear_model import LogisticRegression
+
+    from m2l_l2m.evaluation.kind_judging import frame_kinds
+    from m2l_l2m.research.runs import load_describer
+
+    module, dm = load_describer(run)
+    factor, offset = dm.factor, dm.eval_offset
+    train_values, _, train_truths = encoder_frames(module, dm, "train")
+    labels = [frame_kinds(t, len(v), factor, offset) for v, t in zip(train_values, train_truths)]
+    probe = LogisticRegression(max_iter=2000, C=1.0).fit(np.concatenate(train_values), sum(labels, []))
+    values, frames, truths = encoder_frames(module, dm, split)
+    several = [i for i, t in enumerate(truths) if len(t.get("steps") or []) >= 2]
+    predicted = {i: [str(k) for k in probe.predict(values[i])] for i in several}
+    truth_labels = {i: frame_kinds(truths[i], len(values[i]), factor, offset) for i in several}
+    hits = sum(sum(p == t for p, t in zip(predicted[i], truth_labels[i])) for i in several)
+    probe_right = {i: cuts_right(probe_cuts(predicted[i]), truths[i], factor) for i in several}
+    head_right = dict.fromkeys(several, False)
+    if module.model.step_head is not None:
+        from m2l_l2m.decoding.segment_describe import motion_cuts
+
+        cuts = motion_cuts(module.model, [frames[i] for i in several])
+        head_right = {i: cuts_right(c, truths[i], factor) for i, c in zip(several, cuts)}
+    pairs: dict[str, list[int]] = {}
+    for i in several:
+        order = ">".join(s["kind"] for s in truths[i]["steps"])
+        pairs.setdefault(order, [0, 0, 0])
+        pairs[order] = [pairs[order][0] + 1, pairs[order][1] + probe_right[i], pairs[order][2] + head_right[i]]
+    share = lambda d: round(sum(d.values()) / max(len(d), 1), 4)  # noqa: E731
+    return {
+        "split": split,
+        "n": len(several),
+        "frame_accuracy": round(hits / max(sum(len(truth_labels[i]) for i in several), 1), 4),
+        "probe_cuts_right": share(probe_right),
+        "head_cuts_right": share(head_right),
+        "pairs (n probe head)": {order: " ".join(map(str, v)) for order, v in sorted(pairs.items())},
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    from m2l_l2m.research.runs import parse_arguments
+
+    args = parse_arguments(argv, "python -m m2l_l2m.research.step_probe M2L_RUN [SPLIT]", (1, 2))
+    if args is None:
+        return 2
+    print(json.dumps(step_probe(*args.positional), indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

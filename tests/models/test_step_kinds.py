@@ -1,0 +1,62 @@
+"""Which step each frame belongs to (models/step_kinds.py): the head, its loss, the segmentation."""
+
+import numpy as np
+import pytest
+import torch
+
+from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage
+from m2l_l2m.models.step_kinds import StepKindHead, segment_cuts, step_kind_loss
+
+
+def _log_probs(*runs: tuple[int, int, float], kinds: int = 3) -> np.ndarray:
+    """[T, kinds] log probabilities: per run (frames, kind, its probability), the rest spread evenly."""
+    rows = []
+    for frames, kind, p in runs:
+        row = np.full(kinds, (1 - p) / (kinds - 1))
+        row[kind] = p
+        rows += [row] * frames
+    return np.log(np.array(rows))
+
+
+def test_the_segmentation_cuts_where_the_kind_changes():
+    assert segment_cuts(_log_probs((12, 0, 0.9), (15, 2, 0.9))) == [12]
+    three = _log_probs((10, 0, 0.8), (9, 1, 0.8), (11, 2, 0.8))
+    assert segment_cuts(three, penalty=5.0) == [10, 19]
+    # the middle step explains its 9 frames better by 9 log 8 = 18.7 nats, less than the default's 20:
+    # its frames join a neighbour (either, as they read both alike)
+    assert segment_cuts(three) in ([10], [19])
+
+
+def test_the_segmentation_keeps_short_or_weak_changes_inside_one_step():
+    # 4 frames of another kind: shorter than a step, not a cut
+    assert segment_cuts(_log_probs((12, 0, 0.9), (4, 1, 0.9), (12, 0, 0.9))) == []
+    # a second kind that explains its frames little better than the first does not pay the penalty
+    weak = _log_probs((12, 0, 0.9), (10, 1, 0.4))
+    assert segment_cuts(weak) == []
+    assert segment_cuts(weak, penalty=0.5) == [12]
+    # a step is never shorter than ``shortest``: the cut moves back into the first step
+    assert segment_cuts(_log_probs((20, 0, 0.9), (10, 1, 0.9)), shortest=11) == [19]
+    assert segment_cuts(_log_probs((10, 0, 0.9))) == []  # shorter than two steps
+
+
+def test_the_kind_loss_reads_only_the_frames_with_a_kind():
+    logits = torch.zeros(2, 4, 3)
+    kinds = torch.tensor([[0, 1, -1, -1], [-1, -1, -1, -1]])
+    assert step_kind_loss(logits, kinds).item() == pytest.approx(np.log(3))
+    logits[0, 0, 0] = logits[0, 1, 1] = 20.0
+    logits[0, 2, 2] = logits[1, :, 2] = -20.0  # frames without a kind: not counted
+    assert step_kind_loss(logits, kinds).item() < 1e-6
+    assert step_kind_loss(logits, torch.full((2, 4), -1)).item() == 0.0
+
+
+def test_the_describer_builds_the_kind_head_when_asked():
+    head = StepKindHead(8, 5)
+    assert head(torch.zeros(2, 7, 8), torch.zeros(2, 7, 3), torch.tensor([7, 3])).shape == (2, 7, 5)
+    model = MotionToLanguage(M2LConfig(vocab_size=9, step_head=True, step_head_target="kinds", step_kinds=15))
+    assert isinstance(model.step_head, StepKindHead) and model.step_head.out.out_features == 15
+    _, logits = model.teacher_forced(torch.zeros(2, 6, 45), torch.tensor([6, 4]), torch.ones(2, 3, dtype=torch.long))
+    assert logits.shape == (2, 6, 15)
+    with pytest.raises(ValueError, match="step_head_target"):
+        MotionToLanguage(M2LConfig(vocab_size=9, step_head=True, step_head_target="pairs"))
+    with pytest.raises(ValueError, match="step kinds"):
+        MotionToLanguage(M2LConfig(vocab_size=9, step_head=True, step_head_target="kinds"))

@@ -1,0 +1,42 @@
+"""Each step's side, direction and count (research/step_attributes.py): the pieces and the scores."""
+
+import numpy as np
+
+from m2l_l2m.research.step_attributes import StepScores, score_steps, step_pieces
+
+
+class Reader:
+    """A step reader that reads the kinds it is given, frame by frame."""
+
+    min_run = 2
+
+    def __init__(self, kinds: list[str]) -> None:
+        self.kinds = kinds
+
+    def frame_kinds(self, motion: np.ndarray) -> list[str]:
+        return self.kinds
+
+
+class Counter:
+    def count(self, motion: np.ndarray, kind: str) -> int:
+        return len(motion) // 3
+
+
+def test_a_motion_read_in_order_is_cut_at_the_reader_s_boundaries():
+    motion = np.arange(10.0)[:, None]
+    pieces = step_pieces(Reader(["walk"] * 4 + ["wave"] * 6), motion, ["walk", "wave"])
+    assert [p[:, 0].tolist() for p in pieces] == [[0, 1, 2, 3], [4, 5, 6, 7, 8, 9]]
+    assert step_pieces(Reader(["walk"] * 10), motion, ["walk", "wave"]) is None
+
+
+def test_each_named_attribute_is_scored_and_a_motion_not_read_counts_as_missed():
+    named = [{"kind": "walk", "side": None, "direction": "forward", "count": None},
+             {"kind": "wave", "side": "left", "direction": None, "count": 2}]  # fmt: skip
+    scores = StepScores()
+    pieces = [np.zeros((4, 1)), np.zeros((6, 1))]  # the wave's 6 frames: counted as 2
+    score_steps(scores, named, pieces, ["a man walks forward", "a man waves with the right hand"], Counter())
+    score_steps(scores, named, None, [], Counter())
+    summary = scores.summary()
+    assert summary["direction"] == {"n": 2, "share": 0.5, "n_read": 1, "share_read": 1.0}
+    assert summary["side"] == {"n": 2, "share": 0.0, "n_read": 1, "share_read": 0.0}
+    assert summary["count"] == {"n": 2, "share": 0.5, "n_read": 1, "share_read": 1.0}

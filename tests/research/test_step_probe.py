@@ -1,0 +1,16 @@
+"""The probe of a describer's encoder (research/step_probe.py): its cuts and what counts as right."""
+
+from m2l_l2m.research.step_probe import cuts_right, probe_cuts
+
+
+def test_the_probe_cuts_where_its_runs_change_kind_after_merging_short_ones():
+    kinds = ["walk"] * 12 + ["jog"] * 3 + ["walk"] * 5 + ["wave"] * 10
+    assert probe_cuts(kinds) == [20]  # the 3 jogs join the walk
+    assert probe_cuts(["walk"] * 9) == []
+
+
+def test_a_cut_is_right_within_half_a_second_of_the_true_start():
+    truth = {"steps": [{"kind": "walk", "span": [0, 130]}, {"kind": "wave", "span": [120, 300]}]}
+    assert cuts_right([12], truth, 10) and cuts_right([17], truth, 10)
+    assert not cuts_right([18], truth, 10)
+    assert not cuts_right([12, 20], truth, 10) and not cuts_right([], truth, 10)
