@@ -11,6 +11,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from m2l_l2m.data.synthetic.annotators import as_gerund, reword, turn_in_steps, walks_back
 from m2l_l2m.data.synthetic.spec import MotionSpec
 from m2l_l2m.data.text import named_count, spelling_corrections, tokenize
 
@@ -61,13 +62,21 @@ SPEED_LEXICON = {"slowly": "slow", "slow": "slow", "quickly": "fast", "fast": "f
 ATTRIBUTES = ("kind", "side", "direction", "speed", "count")
 
 
-def describe(spec: MotionSpec, rng: np.random.Generator) -> str:
-    """One noisy annotation of a motion."""
-    return add_noise(clean_description(spec, rng), rng)
+WORDINGS = ("grammar", "annotators")
+"""What a corpus's annotations are written in: the grammar, or with the annotators' forms too
+(:mod:`~m2l_l2m.data.synthetic.annotators`)."""
 
 
-def clean_description(spec: MotionSpec, rng: np.random.Generator, full: bool = False) -> str:
-    """A lower-case annotation without noise; ``full`` names every parameter the motion has."""
+def describe(spec: MotionSpec, rng: np.random.Generator, wording: str = "grammar") -> str:
+    """One noisy annotation of a motion (``wording``: one of :data:`WORDINGS`)."""
+    return add_noise(clean_description(spec, rng, wording=wording), rng)
+
+
+def clean_description(spec: MotionSpec, rng: np.random.Generator, full: bool = False, wording: str = "grammar") -> str:
+    """A lower-case annotation without noise; ``full`` names every parameter the motion has (and
+    keeps the grammar's wording)."""
+    if wording not in WORDINGS:
+        raise ValueError(f"wording must be one of {', '.join(WORDINGS)}, got {wording!r}")
 
     def pick(options: Sequence[str]) -> str:
         return str(options[int(rng.integers(len(options)))])
@@ -76,7 +85,9 @@ def clean_description(spec: MotionSpec, rng: np.random.Generator, full: bool = F
         return full or rng.random() < p
 
     kind = spec.kind
-    words = [pick(SUBJECTS), VERBS[kind][int(rng.random() < 0.35)]]
+    subject = pick(SUBJECTS)
+    progressive = rng.random() < 0.35
+    words = [subject, VERBS[kind][int(progressive)]]
     pronoun = pick(PRONOUNS)
     if kind == "raise_arms":
         if spec.side == "both":
@@ -87,6 +98,7 @@ def clean_description(spec: MotionSpec, rng: np.random.Generator, full: bool = F
             words.append("an arm")
     elif kind in OBJECTS and (obj := pick(OBJECTS[kind])):
         words.append(obj)
+    objects = len(words) - 2
     if spec.side is not None and kind != "raise_arms" and named(0.7):
         if spec.side == "both":
             words.append("with both hands")
@@ -107,6 +119,8 @@ def clean_description(spec: MotionSpec, rng: np.random.Generator, full: bool = F
     words += tail
     if kind in ("walk", "jog", "run") and not full and rng.random() < 0.1:
         words.append(pick(("and stops", "and then stands still")))
+    if wording == "annotators" and not full and not progressive:
+        words = [subject, *reword(kind, words[1], words[2 : 2 + objects], words[2 + objects :], spec.direction, rng)]
     return " ".join(words)
 
 
@@ -173,6 +187,10 @@ def attributes(sentence: str) -> dict[str, str | int | None]:
             out["direction"] = "backward"
         elif lateral in ("left", "right"):
             out["direction"] = lateral
+        elif out["kind"] == "turn" and {"clockwise", "counterclockwise"} & set(tokens):
+            out["direction"] = "left" if "counterclockwise" in tokens else "right"
+        elif out["kind"] == "pushed" and "front" in tokens:
+            out["direction"] = "backward"  # pushed from the front
     else:
         out["side"] = lateral
     out["speed"] = next((SPEED_LEXICON[t] for t in tokens if t in SPEED_LEXICON), None)
@@ -240,15 +258,20 @@ THREE_STEPS = ("{s} {a}, {b} and finally {c}", "{s} {a}, then {b} and then {c}",
 
 
 def step_clause(spec: MotionSpec, rng: np.random.Generator, turn_angle: float | None = None,
-                last: bool = True) -> tuple[str, str]:  # fmt: skip
+                last: bool = True, wording: str = "grammar") -> tuple[str, str]:  # fmt: skip
     """(the step as a verb phrase without its subject, "turns to the left slowly"; the same with the
     verb as a gerund, "turning to the left slowly"). Only the last step may end in "and stops"."""
-    sentence = clean_description(spec, rng)
+    sentence = clean_description(spec, rng, wording=wording)
     subject = next(s for s in sorted(SUBJECTS, key=len, reverse=True) if sentence.startswith(s + " "))
     phrase = sentence[len(subject) + 1 :]
     if not last:
         phrase = next((phrase.removesuffix(t) for t in STOP_TAILS if phrase.endswith(t)), phrase)
     present, progressive = VERBS[spec.kind]
+    if wording == "annotators" and spec.kind == "turn" and turn_angle is not None:
+        phrase = turn_in_steps(phrase, present, turn_angle, str(spec.direction), rng)
+    reworded = as_gerund(phrase, {VERBS[k][0]: g for k, g in GERUNDS.items()}) if wording == "annotators" else None
+    if reworded is not None:
+        return phrase, reworded
     turned_around = spec.kind == "turn" and turn_angle is not None and turn_angle > 3.0 and "around" not in phrase
     if turned_around and rng.random() < 0.6:  # a turn of 180 degrees: "turns around"
         phrase = phrase.replace(present, f"{present} around", 1).replace(progressive, f"{progressive} around", 1)
@@ -257,11 +280,16 @@ def step_clause(spec: MotionSpec, rng: np.random.Generator, turn_angle: float | 
 
 
 def describe_steps(specs: Sequence[MotionSpec], rng: np.random.Generator,
-                   turn_angles: Sequence[float | None] | None = None) -> str:  # fmt: skip
+                   turn_angles: Sequence[float | None] | None = None, wording: str = "grammar") -> str:  # fmt: skip
     """One noisy annotation of a motion of 2 or 3 steps, the steps in order joined as annotators
     join them ("X and then Y", "first X, then Y", "after X-ing, Y", "X, Y and finally Z", ...)."""
     angles = list(turn_angles or [None] * len(specs))
-    clauses = [step_clause(s, rng, a, last=i == len(specs) - 1) for i, (s, a) in enumerate(zip(specs, angles))]
+    clauses = [step_clause(s, rng, a, last=i == len(specs) - 1, wording=wording)
+               for i, (s, a) in enumerate(zip(specs, angles))]  # fmt: skip
+    if wording == "annotators":
+        kinds, directions = [s.kind for s in specs], [s.direction for s in specs]
+        backs = walks_back([c[0] for c in clauses], kinds, directions, angles, rng)
+        clauses = [(b, "walking back") if b != c[0] else c for b, c in zip(backs, clauses)]
     templates = TWO_STEPS if len(specs) == 2 else THREE_STEPS
     if len(specs) not in (2, 3):
         raise ValueError(f"a description joins 2 or 3 steps, got {len(specs)}")

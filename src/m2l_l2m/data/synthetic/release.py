@@ -38,6 +38,9 @@ class Preset:
     :ivar annotation_counts: probabilities of 1, 2, 3, 4 annotations for an annotated motion.
     :ivar p_sequence: share of motions of 2 or 3 steps (:mod:`~m2l_l2m.data.synthetic.steps`); 0: every
         motion one action, the records as before.
+    :ivar wording: the annotations' wording (:data:`~m2l_l2m.data.synthetic.language.WORDINGS`):
+        ``annotators`` adds KIT-ML annotators' forms (:mod:`~m2l_l2m.data.synthetic.annotators`); the
+        motions are the same.
     """
 
     motions: int
@@ -45,6 +48,7 @@ class Preset:
     p_long: float
     annotation_counts: tuple[float, float, float, float] = (0.3, 0.35, 0.2, 0.15)
     p_sequence: float = 0.0
+    wording: str = "grammar"
 
 
 PRESETS: dict[str, Preset] = {
@@ -56,6 +60,8 @@ PRESETS: dict[str, Preset] = {
 # the same corpora with motions of several steps (about 30 %, as in KIT-ML's test split): the
 # single-step motions' generator unchanged, orders of steps held out of training (data/synthetic/steps.py)
 PRESETS |= {f"{name}_steps": replace(p, p_sequence=0.3) for name, p in dict(PRESETS).items()}
+# the same corpora (the same motions) with the annotators' wording beside the grammar's
+PRESETS |= {f"{name}_annotators": replace(p, wording="annotators") for name, p in dict(PRESETS).items()}
 
 
 @dataclass(frozen=True)
@@ -98,8 +104,8 @@ def _draw(preset: Preset, spec: MotionSpec, rng: np.random.Generator) -> tuple[A
         kinds = [s.kind for s in steps]
         truth = {**dict.fromkeys(spec.attributes()), "kind": sequence_kind(kinds),
                  "steps": step_records(steps, angles, spans), "held_out": is_held_out(kinds)}  # fmt: skip
-        return motion, lambda: describe_steps(steps, rng, angles), truth
-    return animate(spec, rng), lambda: describe(spec, rng), spec.attributes()
+        return motion, lambda: describe_steps(steps, rng, angles, preset.wording), truth
+    return animate(spec, rng), lambda: describe(spec, rng, preset.wording), spec.attributes()
 
 
 def generate_record(preset: Preset, seed: int, index: int, motion_id: str) -> list[GeneratedFile]:
@@ -219,6 +225,8 @@ def default_release_dir(preset: str, seed: int, root: str | Path = "outputs/data
     fields = asdict(check_arguments(preset, seed))
     if not fields["p_sequence"]:
         del fields["p_sequence"]  # the corpora of one action per motion keep their folders
+    if fields["wording"] == "grammar":
+        del fields["wording"]  # and so do the corpora in the grammar's wording
     definition = json.dumps([GENERATOR_VERSION, fields], sort_keys=True)
     digest = hashlib.sha256(definition.encode()).hexdigest()[:8]
     return Path(root) / f"synthetic-{preset}-seed{seed}-{digest}"

@@ -14,16 +14,16 @@ from m2l_l2m.data.synthetic.steps import sample_steps
 from m2l_l2m.data.text import tokenize
 
 
-def grammar_words(samples: int = 3000, seed: int = 0) -> set[str]:
+def grammar_words(samples: int = 3000, seed: int = 0, wording: str = "grammar") -> set[str]:
     """Every word the grammar writes in ``samples`` descriptions of one action and as many of
-    several steps (tokenised as the corpus is)."""
+    several steps (tokenised as the corpus is), in ``wording`` (``grammar`` or ``annotators``)."""
     rng = np.random.default_rng(seed)
     written: set[str] = set()
     for _ in range(samples):
         spec = MotionSpec.sample(rng)
-        written |= set(tokenize(describe(spec, rng)))
+        written |= set(tokenize(describe(spec, rng, wording)))
         steps, angles = sample_steps(spec, rng)
-        written |= set(tokenize(describe_steps(steps, rng, angles)))
+        written |= set(tokenize(describe_steps(steps, rng, angles, wording)))
     return written
 
 
