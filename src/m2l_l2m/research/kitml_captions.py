@@ -20,20 +20,25 @@ FIXTURE = Path(__file__).resolve().parents[3] / "tests" / "fixtures" / "language
 def caption_wording(path: str | Path = FIXTURE) -> dict[str, Any]:
     """``{"captions", "motions", "kept" (one action of the corpus's kinds), "steps", "steps_read"
     (the captions of several steps whose labelled steps the grammar's reader of descriptions reads
-    in order), "outside", "kinds": {kind: captions}, "wording": {"all", "kept"}: wording_share}``."""
+    in order), "outside", "kinds": {kind: captions}, "wording": {"all", "kept"}: wording_share}``, and
+    the same wording shares of the annotators' wording (``annotators_wording``, presets ``*_annotators``)."""
     from m2l_l2m.data.synthetic.language import read_steps
     from m2l_l2m.data.synthetic.wording import grammar_words, wording_share
 
     rows = json.loads(Path(path).read_text())["captions"]
-    words = grammar_words()
     kept = [r for r in rows if "kind" in r]
-    share = lambda group: wording_share([r["text"] for r in group], [r["verbs"] for r in group], words)  # noqa: E731
+    share = lambda group, words: wording_share([r["text"] for r in group], [r["verbs"] for r in group], words)  # noqa: E731
+    spoken = [r for r in rows if not r.get("outside")]
+    shares = {}
+    for wording in ("grammar", "annotators"):
+        words = grammar_words(wording=wording)
+        shares[wording] = {"all": share(rows, words), "kept": share(spoken, words)}
     return {"captions": len(rows), "motions": len({r["id"] for r in rows}), "kept": len(kept),
             "steps": sum("steps" in r for r in rows),
             "steps_read": sum([s["kind"] for s in read_steps(r["text"])] == r["steps"] for r in rows if "steps" in r),
             "outside": sum(bool(r.get("outside")) for r in rows),
             "kinds": dict(Counter(r["kind"] for r in kept).most_common()),
-            "wording": {"all": share(rows), "kept": share([r for r in rows if not r.get("outside")])}}  # fmt: skip
+            "wording": shares["grammar"], "annotators_wording": shares["annotators"]}  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
