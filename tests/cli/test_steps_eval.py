@@ -33,7 +33,8 @@ def test_both_directions_report_the_steps_on_a_corpus_of_steps(tmp_path: Path):
 
     cut = segment_describe(str(m2l), "test")  # the describer a step at a time, at the true steps
     assert cut["by_steps"]["held_out"]["n"] == described["held_out"]["n"] and "learnt" not in cut
-    assert all(e["by_steps"].count(" and then ") >= e["steps"].count(">") for e in cut["examples"])
+    # a clause per step, joined by "and then" (a smoke model's clauses may be empty words)
+    assert all(e["by_steps"].count("and then") >= e["steps"].count(">") for e in cut["examples"])
     run_tool("m2l-eval", f"ckpt_path={l2m}", f"roundtrip.m2l_ckpt={m2l}", "splits=[test]", f"hydra.run.dir={l2m}/eval")
     generated = json.loads((l2m / "eval" / "results.json").read_text())["step_generation"]["test"]
     assert generated["held_out"]["n"] > 0 and 0.0 <= generated["held_out"]["generated"] <= 1.0
