@@ -1,6 +1,6 @@
 """The probe of a describer's encoder (research/step_probe.py): its cuts and what counts as right."""
 
-from m2l_l2m.research.step_probe import cuts_right, probe_cuts
+from m2l_l2m.research.step_probe import cuts_right, how_cut, probe_cuts
 
 
 def test_the_probe_cuts_where_its_runs_change_kind_after_merging_short_ones():
@@ -14,3 +14,8 @@ def test_a_cut_is_right_within_half_a_second_of_the_true_start():
     assert cuts_right([12], truth, 10) and cuts_right([17], truth, 10)
     assert not cuts_right([18], truth, 10)
     assert not cuts_right([12, 20], truth, 10) and not cuts_right([], truth, 10)
+
+
+def test_a_miss_is_told_by_how_it_cuts():
+    truth = {"steps": [{"kind": "walk", "span": [0, 130]}, {"kind": "wave", "span": [120, 300]}]}
+    assert [how_cut(c, truth, 10) for c in ([12], [12, 20], [], [30])] == ["right", "more", "fewer", "off"]

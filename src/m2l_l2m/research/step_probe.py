@@ -52,6 +52,15 @@ def probe_cuts(kinds: list[str], min_run: int = 8) -> list[int]:
     return cuts
 
 
+def how_cut(cuts: list[int], truth: dict, factor: int) -> str:
+    """``right``, ``more`` or ``fewer`` cuts than the motion has steps after the first, or ``off``:
+    as many, one of them more than :data:`CUT_TOLERANCE` from its start."""
+    starts = len(truth["steps"]) - 1
+    if len(cuts) != starts:
+        return "more" if len(cuts) > starts else "fewer"
+    return "right" if cuts_right(cuts, truth, factor) else "off"
+
+
 def cuts_right(cuts: list[int], truth: dict, factor: int) -> bool:
     """Whether ``cuts`` cut the motion into its steps, each within :data:`CUT_TOLERANCE` of the start."""
     starts = [s["span"][0] / factor for s in truth["steps"][1:]]
@@ -59,8 +68,9 @@ def cuts_right(cuts: list[int], truth: dict, factor: int) -> bool:
 
 
 def step_probe(run: str, split: str = "test") -> dict[str, Any]:
-    """``{"frame_accuracy", "probe_cuts_right", "head_cuts_right", "n", "pairs"}`` over the split's
-    motions of several steps; ``pairs``: per step order the probe's and the head's rights."""
+    """``{"frame_accuracy", "probe_cuts_right", "head_cuts_right", "head_misses", "n", "pairs"}`` over
+    the split's motions of several steps; ``head_misses``: the head's other cuts by :func:`how_cut`;
+    ``pairs``: per step order the probe's and the head's rights."""
     from sklearn.linear_model import LogisticRegression
 
     from m2l_l2m.evaluation.kind_judging import frame_kinds
@@ -77,12 +87,15 @@ def step_probe(run: str, split: str = "test") -> dict[str, Any]:
     truth_labels = {i: frame_kinds(truths[i], len(values[i]), factor, offset) for i in several}
     hits = sum(sum(p == t for p, t in zip(predicted[i], truth_labels[i])) for i in several)
     probe_right = {i: cuts_right(probe_cuts(predicted[i]), truths[i], factor) for i in several}
-    head_right = dict.fromkeys(several, False)
+    head_right, misses = dict.fromkeys(several, False), {"more": 0, "fewer": 0, "off": 0}
     if module.model.step_head is not None:
         from m2l_l2m.decoding.segment_describe import motion_cuts
 
         cuts = motion_cuts(module.model, [frames[i] for i in several])
         head_right = {i: cuts_right(c, truths[i], factor) for i, c in zip(several, cuts)}
+        for i, c in zip(several, cuts):
+            if (how := how_cut(c, truths[i], factor)) != "right":
+                misses[how] += 1
     pairs: dict[str, list[int]] = {}
     for i in several:
         order = ">".join(s["kind"] for s in truths[i]["steps"])
@@ -95,6 +108,7 @@ def step_probe(run: str, split: str = "test") -> dict[str, Any]:
         "frame_accuracy": round(hits / max(sum(len(truth_labels[i]) for i in several), 1), 4),
         "probe_cuts_right": share(probe_right),
         "head_cuts_right": share(head_right),
+        "head_misses": misses,
         "pairs (n probe head)": {order: " ".join(map(str, v)) for order, v in sorted(pairs.items())},
     }
 
