@@ -18,6 +18,10 @@ net:
   step_head: false        # true: a head on the encoder's outputs reads the motion's steps (trained on the synthetic meta's kinds and spans), and a motion it cuts is described a step at a time (decoding.steps=segments; models/step_boundaries.py, models/step_kinds.py)
   step_head_input: encoder  # step_head_target=starts only: encoder (the head reads the describer's encoder outputs) | frames (a BiGRU of its own over the frames)
   step_head_target: kinds  # with step_head: kinds (each frame's step kind, cut where the best segmentation changes kind; models/step_kinds.py) | starts (a logit per frame that a step starts there; the dataclass default, as older checkpoints load)
+  word_vectors: null      # glove-6b-50d: the decoder's word embedding reads pretrained word vectors (its vocabulary stays the training words); null: learned
+  word_vectors_mode: frozen  # frozen | fine_tuned (the words' vectors trained) | hybrid (+ a learned part)
+  word_vectors_dropout: 0.05  # hybrid: the share of words read without their learned part in training
+  word_vectors_limit: 200000  # the vectors' most frequent words searched for the vocabulary's
 optim:                    # NAdam (Adam with Nesterov momentum)
   lr: 1.0e-3
   betas: [0.9, 0.999]

@@ -10,6 +10,7 @@ from m2l_l2m.analysis.attention import attention_map
 from m2l_l2m.cli.main import main
 from m2l_l2m.data.datamodule import MotionLanguageDataModule
 from m2l_l2m.lit.m2l_module import M2LModule
+from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage
 
 SMALL_NET = {"encoder_units": 8, "decoder_units": 16, "embedding_size": 8}
 
@@ -163,3 +164,28 @@ def test_trains_a_few_batches_with_attention_and_reloads(dm: MotionLanguageDataM
     motion_id = batch.motion_ids[0]
     assert main(["analyze", "attention", str(tmp_path / "attention.ckpt"), motion_id, "--out", str(out)]) == 0
     assert main(["analyze", "attention", str(tmp_path / "attention.ckpt"), "99999"]) == 2
+
+
+def test_the_describer_reads_its_words_through_pretrained_vectors(dm: MotionLanguageDataModule, tmp_path: Path):
+    from m2l_l2m.models.word_embedding import PretrainedWordEmbedding
+
+    net = {**SMALL_NET, "word_vectors": "glove-6b-50d", "word_vectors_mode": "hybrid", "word_vectors_limit": 60_000}
+    module = M2LModule(dm.checkpoint_state(), net=net, decoding={"width": 2, "max_length": 6})
+    # the describer writes the training words: its vocabulary is not extended by the vectors' words
+    assert module.vocab.words == dm.corpus.vocab.words and module.model.decoder.output.out_features == len(dm.vocab)
+    embedding = module.model.decoder.embedding
+    assert isinstance(embedding, PretrainedWordEmbedding) and embedding.vocab_size == len(dm.vocab)
+    walks = dm.vocab.index["walks"]
+    assert bool(embedding.has_vector[walks]) and not bool(embedding.has_vector[0])  # PAD has no vector
+    trainer = L.Trainer(max_epochs=1, limit_train_batches=3, limit_val_batches=1, logger=False,
+                        enable_checkpointing=False, enable_progress_bar=False, default_root_dir=tmp_path)  # fmt: skip
+    trainer.fit(module, datamodule=dm)
+    trainer.save_checkpoint(tmp_path / "m.ckpt")
+    loaded = M2LModule.load_from_checkpoint(tmp_path / "m.ckpt").eval()
+    module.eval()
+    batch = next(iter(dm.eval_dataloader("val", "motions")))
+    ours = module.describe(batch.motion, batch.motion_lengths)
+    theirs = loaded.describe(batch.motion, batch.motion_lengths)
+    assert [d.text for d in ours[0]] == [d.text for d in theirs[0]]
+    with pytest.raises(ValueError, match="word table"):
+        MotionToLanguage(M2LConfig(vocab_size=9, word_vectors="glove-6b-50d"))

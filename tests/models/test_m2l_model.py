@@ -1,13 +1,8 @@
 import pytest
 import torch
 
-from m2l_l2m.models.m2l import (
-    PAPER_PARAMETERS,
-    M2LConfig,
-    MotionToLanguage,
-    masked_cross_entropy,
-    parameter_report,
-)
+from m2l_l2m.models.m2l import PAPER_PARAMETERS, M2LConfig, MotionToLanguage, parameter_report
+from m2l_l2m.models.word_loss import masked_cross_entropy
 
 
 def test_paper_size_parameter_counts():

@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from m2l_l2m.errors import ConfigError
-from m2l_l2m.models.word_embedding import PretrainedWordEmbedding, WordTable, word_embedding
+from m2l_l2m.models.word_embedding import PretrainedWordEmbedding, WordTable, embedding_table, word_embedding
 
 # ids 0-1 training words without a vector, 2-3 training words with one, 4 a word only the vectors know
 TABLE = WordTable(torch.tensor([[0.0, 0.0], [0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]),
@@ -51,3 +51,14 @@ def test_hybrid_adds_a_learned_part_to_training_words_only_and_drops_it_in_train
     dropped = many.abs().sum(-1) < 1e-6
     assert 0.4 < dropped.float().mean() < 0.6
     torch.testing.assert_close(many[~dropped][0], 2 * embed.learned.weight[2])
+
+
+def test_a_search_s_table_of_every_id_drops_no_word_and_keeps_the_mode():
+    embed = PretrainedWordEmbedding(TABLE, 3, "hybrid", word_dropout=0.5)
+    embed.train()
+    table = embedding_table(embed, 5)
+    assert embed.training  # the mode is restored
+    embed.eval()
+    torch.testing.assert_close(table, embed(torch.arange(5)))
+    learned = torch.nn.Embedding(5, 3)
+    assert embedding_table(learned, 5) is learned.weight

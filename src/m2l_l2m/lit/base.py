@@ -50,11 +50,18 @@ class SequenceModule(L.LightningModule):
         """With ``model.net.word_vectors``: extend :attr:`vocab` by the vectors' words (the training
         words' ids unchanged, :func:`~m2l_l2m.data.word_vectors.input_vocabulary`) and return every
         input id's pretrained vector for the sentence encoder; None (the vocabulary as it is) without."""
+        return self._word_table(net, extend=True)
+
+    def _word_table(self, net: dict[str, Any] | None, extend: bool) -> WordTable | None:
+        """With ``model.net.word_vectors``: the pretrained vector of every id of :attr:`vocab`, which
+        ``extend`` first extends by the vectors' words (a sentence encoder's input; a describer, which
+        writes the training words, keeps its vocabulary); None without."""
         name = (net or {}).get("word_vectors")
         if name is None:
             return None
         vectors = load_word_vectors(str(name), (net or {}).get("word_vectors_limit", 200_000))
-        self.vocab = input_vocabulary(self.vocab, vectors)
+        if extend:
+            self.vocab = input_vocabulary(self.vocab, vectors)
         table, found = vector_table(self.vocab, vectors)
         return WordTable(torch.from_numpy(table), torch.from_numpy(found), self.trained_words)
 

@@ -28,11 +28,11 @@ from m2l_l2m.models.l2m_tokens import (
     code_sequences,
     tokens_to_codes,
 )
-from m2l_l2m.models.m2l import masked_cross_entropy
 from m2l_l2m.models.parameters import parameter_count
 from m2l_l2m.models.phases import action_cycles, action_span, motion_period, pace_loss, rest_shares, span_in_steps
 from m2l_l2m.models.retired import RETIRED_IN, drop_retired
 from m2l_l2m.models.tokenizer import MotionTokenizer, TokenizerConfig, Tokens, with_active_flag
+from m2l_l2m.models.word_loss import masked_cross_entropy
 
 RETIRED_GENERATION_OPTIONS = {"repeat_grace": 0, "guidance": 0.0}
 """``model.generation`` settings measured without a gain (docs/models.md, "Retired options"), with

@@ -16,9 +16,10 @@ from m2l_l2m.decoding.segment_describe import describe_by_steps
 from m2l_l2m.lit.base import SequenceModule
 from m2l_l2m.metrics.bleu import RankedBleu
 from m2l_l2m.models.attention import length_mask
-from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage, masked_cross_entropy, parameter_report
+from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage, parameter_report
 from m2l_l2m.models.step_boundaries import step_start_loss
 from m2l_l2m.models.step_kinds import step_kind_loss
+from m2l_l2m.models.word_loss import masked_cross_entropy
 
 log = logging.getLogger(__name__)
 
@@ -56,7 +57,7 @@ class M2LModule(SequenceModule):
         self._init_common(data_state, optim)
         net = {"step_kinds": len(data_state.get("step_kinds", ())), **(net or {})}
         cfg = M2LConfig(vocab_size=len(self.vocab), motion_features=self.motion_features, **net)
-        self.model = MotionToLanguage(cfg)
+        self.model = MotionToLanguage(cfg, self._word_table(net, extend=False))
         self.bleu_every_n_epochs, self.step_weight = bleu_every_n_epochs, step_weight
         self.log_examples = log_examples
         self.val_bleu = RankedBleu(self.decoding_config.width)

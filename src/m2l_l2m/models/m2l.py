@@ -19,6 +19,7 @@ from m2l_l2m.models.input_feeding import input_fed_layers
 from m2l_l2m.models.parameters import parameter_count
 from m2l_l2m.models.phases import COUNT_FEATURES, PROGRESS_FEATURES, phase_inputs
 from m2l_l2m.models.step_boundaries import build_step_head
+from m2l_l2m.models.word_embedding import WordTable, check_word_vector_options, embedding_table, word_embedding
 
 
 @dataclass(frozen=True)
@@ -44,8 +45,13 @@ class M2LConfig:
     step_head_input: str = "encoder"  # ... from the encoder's outputs, or "frames" through a BiGRU of its own
     step_head_target: str = "starts"  # ... as a logit per frame that a step starts, or "kinds": each frame's kind
     step_kinds: int = 0  # the corpus's step kinds (the module sets it from the data)
+    word_vectors: str | None = None  # the word embedding from pretrained vectors (glove-6b-50d); None: learned
+    word_vectors_mode: str = "frozen"  # frozen | fine_tuned | hybrid (models/word_embedding.py)
+    word_vectors_dropout: float = 0.05  # hybrid: the share of words read without their learned part
+    word_vectors_limit: int = 200_000  # the vectors' words read (the describer's vocabulary stays the training words)
 
     def __post_init__(self) -> None:
+        check_word_vector_options(self.word_vectors_mode)
         if self.attention_kind not in ATTENTION_KINDS:
             raise ConfigError(f"model.net.attention_kind must be one of {', '.join(ATTENTION_KINDS)}, "
                              f"got {self.attention_kind!r}")  # fmt: skip
@@ -118,11 +124,13 @@ class WordDecoder(nn.Module):
     (:func:`~m2l_l2m.models.phases.count_phase_features`).
     """
 
-    def __init__(self, cfg: M2LConfig) -> None:
+    def __init__(self, cfg: M2LConfig, word_table: WordTable | None = None) -> None:
+        """:param word_table: with ``cfg.word_vectors``, the pretrained vector of each word of the vocabulary."""
         super().__init__()
         self.cfg = cfg
         step_input = cfg.embedding_size + cfg.context_size + cfg.step_extras + cfg.fed_size
-        self.embedding = nn.Embedding(cfg.vocab_size, cfg.embedding_size)
+        mode, dropout = cfg.word_vectors_mode, cfg.word_vectors_dropout
+        self.embedding = word_embedding(cfg.vocab_size, cfg.embedding_size, word_table, mode, dropout)
         self.layers = nn.ModuleList(
             nn.GRU(step_input + (cfg.decoder_units if i > 0 else 0), cfg.decoder_units, batch_first=True)
             for i in range(cfg.decoder_layers)
@@ -229,7 +237,7 @@ class WordDecoder(nn.Module):
         instead of at every step, which makes beam decoding about a third cheaper.
         """
         e, c = self.cfg.embedding_size, self.cfg.context_size
-        embedding = self.embedding.weight
+        embedding = embedding_table(self.embedding, self.cfg.vocab_size)
         token_proj, context_proj = [], []
         for layer in self.layers:
             w = layer.weight_ih_l0
@@ -300,11 +308,13 @@ class WordDecoder(nn.Module):
 class MotionToLanguage(nn.Module):
     """The motion-to-language model of the paper (figure 2a)."""
 
-    def __init__(self, cfg: M2LConfig) -> None:
+    def __init__(self, cfg: M2LConfig, word_table: WordTable | None = None) -> None:
         super().__init__()
+        if (cfg.word_vectors is None) != (word_table is None):
+            raise ValueError("model.net.word_vectors and the word table come together (one is missing)")
         self.cfg = cfg
         self.encoder = MotionEncoder(cfg)
-        self.decoder = WordDecoder(cfg)
+        self.decoder = WordDecoder(cfg, word_table)
         self.step_head = build_step_head(cfg)
 
     def forward(self, motion: torch.Tensor, motion_lengths: torch.Tensor, words_in: torch.Tensor) -> torch.Tensor:
@@ -355,16 +365,6 @@ class MotionToLanguage(nn.Module):
             return self.decoder.start(self.encoder(motion, motion_lengths))
         context, values, mask = self.encoder.encode(motion, motion_lengths)
         return self.decoder.start(context, self.decoder.memory(values, mask))
-
-
-def masked_cross_entropy(logits: torch.Tensor, targets: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
-    """Mean cross entropy over the real target words only.
-
-    :param logits: [B, L, V]; :param targets: [B, L] ids; :param lengths: [B] real targets per row.
-    """
-    mask = torch.arange(targets.shape[1], device=targets.device)[None, :] < lengths[:, None]
-    losses = nn.functional.cross_entropy(logits.transpose(1, 2), targets, reduction="none")
-    return (losses * mask).sum() / mask.sum().clamp(min=1)
 
 
 PAPER_PARAMETERS = {"total": 843_456, "without_embedding_and_output": 414_720}

@@ -95,3 +95,17 @@ def word_embedding(vocab_size: int, size: int, table: WordTable | None, mode: st
     if table.vectors.shape[0] != vocab_size:
         raise ValueError(f"the word table has {table.vectors.shape[0]} rows for a vocabulary of {vocab_size}")
     return PretrainedWordEmbedding(table, size, mode, word_dropout)
+
+
+def embedding_table(embedding: nn.Module, vocab_size: int) -> torch.Tensor:
+    """[V, E] the embedding of every id 0..V-1 of either kind of :func:`word_embedding` (a search's
+    table, as in eval mode: a learned embedding's weight, or the pretrained one of every id)."""
+    if isinstance(embedding, nn.Embedding):
+        return embedding.weight
+    ids = torch.arange(vocab_size, device=embedding.projection.weight.device)
+    training = embedding.training
+    embedding.eval()  # no word dropout in a search
+    try:
+        return embedding(ids)
+    finally:
+        embedding.train(training)
