@@ -1,6 +1,6 @@
 """The probe of a describer's encoder (research/step_probe.py): its cuts and what counts as right."""
 
-from m2l_l2m.research.step_probe import cuts_right, how_cut, probe_cuts
+from m2l_l2m.research.step_probe import cuts_right, how_cut, main, probe_cuts
 
 
 def test_the_probe_cuts_where_its_runs_change_kind_after_merging_short_ones():
@@ -19,3 +19,8 @@ def test_a_cut_is_right_within_half_a_second_of_the_true_start():
 def test_a_miss_is_told_by_how_it_cuts():
     truth = {"steps": [{"kind": "walk", "span": [0, 130]}, {"kind": "wave", "span": [120, 300]}]}
     assert [how_cut(c, truth, 10) for c in ([12], [12, 20], [], [30])] == ["right", "more", "fewer", "off"]
+
+
+def test_only_the_segmentation_s_settings_are_read(capsys):
+    assert main(["RUN", "val", "threshold=0.5"]) == 2
+    assert "unknown settings: threshold" in capsys.readouterr().err

@@ -7,12 +7,16 @@ step head's own cuts. A probe that cuts far more motions right than the head say
 holds the steps and the head's training signal (a start label on 3 frames of each boundary) is
 what misses them.
 
-    python -m m2l_l2m.research.step_probe M2L_RUN [SPLIT]
+    python -m m2l_l2m.research.step_probe M2L_RUN [SPLIT] [penalty=P] [shortest=N]
+
+``penalty`` and ``shortest``: the segmentation's settings for a kind head
+(:func:`~m2l_l2m.models.step_kinds.segment_cuts`; its defaults without them).
 """
 
 from __future__ import annotations
 
 import json
+import sys
 from typing import Any
 
 import numpy as np
@@ -67,7 +71,29 @@ def cuts_right(cuts: list[int], truth: dict, factor: int) -> bool:
     return len(cuts) == len(starts) and all(abs(c - s) <= CUT_TOLERANCE for c, s in zip(cuts, starts))
 
 
-def step_probe(run: str, split: str = "test") -> dict[str, Any]:
+def head_cuts_with(module: Any, motions: list[Any], settings: dict[str, Any]) -> list[list[int]]:
+    """The describer's step head's cuts of ``motions`` [T, F] (no flag); for a kind head with the
+    segmentation's ``settings`` (``penalty``, ``shortest``) where given."""
+    import torch
+
+    from m2l_l2m.decoding.segment_describe import motion_cuts
+    from m2l_l2m.models.step_kinds import SEGMENT_PENALTY, SHORTEST_STEP, segment_cuts
+
+    head = module.model.step_head
+    if not settings or head.target != "kinds":
+        return motion_cuts(module.model, motions)
+    penalty, shortest = settings.get("penalty", SEGMENT_PENALTY), settings.get("shortest", SHORTEST_STEP)
+    cuts = []
+    with torch.no_grad():
+        for motion in motions:
+            x = torch.cat([motion, motion.new_ones(motion.shape[0], 1)], dim=1)[None]
+            _, values, _ = module.model.encoder.encode(x, torch.tensor([motion.shape[0]]))
+            log_probs = torch.log_softmax(head(values, x, None)[0].float(), dim=-1).numpy()
+            cuts.append(segment_cuts(log_probs, int(shortest), float(penalty)))
+    return cuts
+
+
+def step_probe(run: str, split: str = "test", settings: dict[str, Any] | None = None) -> dict[str, Any]:
     """``{"frame_accuracy", "probe_cuts_right", "head_cuts_right", "head_misses", "n", "pairs"}`` over
     the split's motions of several steps; ``head_misses``: the head's other cuts by :func:`how_cut`;
     ``pairs``: per step order the probe's and the head's rights."""
@@ -89,9 +115,7 @@ def step_probe(run: str, split: str = "test") -> dict[str, Any]:
     probe_right = {i: cuts_right(probe_cuts(predicted[i]), truths[i], factor) for i in several}
     head_right, misses = dict.fromkeys(several, False), {"more": 0, "fewer": 0, "off": 0}
     if module.model.step_head is not None:
-        from m2l_l2m.decoding.segment_describe import motion_cuts
-
-        cuts = motion_cuts(module.model, [frames[i] for i in several])
+        cuts = head_cuts_with(module, [frames[i] for i in several], settings or {})
         head_right = {i: cuts_right(c, truths[i], factor) for i, c in zip(several, cuts)}
         for i, c in zip(several, cuts):
             if (how := how_cut(c, truths[i], factor)) != "right":
@@ -116,10 +140,15 @@ def step_probe(run: str, split: str = "test") -> dict[str, Any]:
 def main(argv: list[str] | None = None) -> int:
     from m2l_l2m.research.runs import parse_arguments
 
-    args = parse_arguments(argv, "python -m m2l_l2m.research.step_probe M2L_RUN [SPLIT]", (1, 2))
+    usage = "python -m m2l_l2m.research.step_probe M2L_RUN [SPLIT] [penalty=P] [shortest=N]"
+    args = parse_arguments(argv, usage, (1, 2), settings=True)
     if args is None:
         return 2
-    print(json.dumps(step_probe(*args.positional), indent=1))
+    unknown = set(args.settings) - {"penalty", "shortest"}
+    if unknown:
+        print(f"usage: {usage}\nunknown settings: {', '.join(sorted(unknown))}", file=sys.stderr)
+        return 2
+    print(json.dumps(step_probe(*args.positional, settings=args.settings), indent=1))
     return 0
 
 
