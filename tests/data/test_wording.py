@@ -23,7 +23,7 @@ def test_a_verb_counts_in_any_form_the_grammar_writes():
 def test_the_grammar_writes_its_kinds_and_its_step_words():
     words = grammar_words(samples=500)
     assert {"walks", "turns", "around", "then", "afterwards", "finally", "left", "right"} <= words
-    assert grammar_words(samples=500) == words  # seeded
+    assert grammar_words.__wrapped__(samples=500) == words  # seeded: drawn again, the same words
 
 
 def test_the_caption_fixture_is_labelled_once_per_caption_with_the_corpus_kinds():

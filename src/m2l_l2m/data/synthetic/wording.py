@@ -4,7 +4,8 @@ embedded corpus reads like KIT-ML's annotators)."""
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+import functools
+from collections.abc import Iterable, Set
 
 import numpy as np
 
@@ -14,9 +15,11 @@ from m2l_l2m.data.synthetic.steps import sample_steps
 from m2l_l2m.data.text import tokenize
 
 
-def grammar_words(samples: int = 3000, seed: int = 0, wording: str = "grammar") -> set[str]:
+@functools.lru_cache(maxsize=8)
+def grammar_words(samples: int = 3000, seed: int = 0, wording: str = "grammar") -> frozenset[str]:
     """Every word the grammar writes in ``samples`` descriptions of one action and as many of
-    several steps (tokenised as the corpus is), in ``wording`` (``grammar`` or ``annotators``)."""
+    several steps (tokenised as the corpus is), in ``wording`` (``grammar`` or ``annotators``);
+    computed once per arguments (a few seconds)."""
     rng = np.random.default_rng(seed)
     written: set[str] = set()
     for _ in range(samples):
@@ -24,10 +27,10 @@ def grammar_words(samples: int = 3000, seed: int = 0, wording: str = "grammar") 
         written |= set(tokenize(describe(spec, rng, wording)))
         steps, angles = sample_steps(spec, rng)
         written |= set(tokenize(describe_steps(steps, rng, angles, wording)))
-    return written
+    return frozenset(written)
 
 
-def writes_verb(lemma: str, words: set[str]) -> bool:
+def writes_verb(lemma: str, words: Set[str]) -> bool:
     """Whether ``words`` hold the verb ``lemma`` in a form the grammar uses (walk: walk, walks,
     walking, walked; stop: stops, stopping; squat: squats, squatting)."""
     stem = lemma[:-1] if lemma.endswith("e") else lemma
@@ -36,7 +39,7 @@ def writes_verb(lemma: str, words: set[str]) -> bool:
     return bool(forms & words)
 
 
-def wording_share(texts: Iterable[str], verbs: Iterable[Iterable[str]], words: set[str]) -> dict[str, float | int]:
+def wording_share(texts: Iterable[str], verbs: Iterable[Iterable[str]], words: Set[str]) -> dict[str, float | int]:
     """``{"tokens", "token_share", "verbs", "verb_share"}``: how many of the texts' word tokens are in
     ``words``, and how many of their verb lemmas ``words`` hold in some form (:func:`writes_verb`)."""
     tokens = [t for text in texts for t in tokenize(text)]
