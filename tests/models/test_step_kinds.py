@@ -60,3 +60,13 @@ def test_the_describer_builds_the_kind_head_when_asked():
         MotionToLanguage(M2LConfig(vocab_size=9, step_head=True, step_head_target="pairs"))
     with pytest.raises(ValueError, match="step kinds"):
         MotionToLanguage(M2LConfig(vocab_size=9, step_head=True, step_head_target="kinds"))
+
+
+def test_the_head_cuts_at_its_own_settings():
+    head = StepKindHead(4, 2)
+    logits = torch.log(torch.tensor([[0.9, 0.1]] * 14 + [[0.1, 0.9]] * 12))
+    assert head.cuts(logits) == [14]
+    head.shortest = 13  # the second step is 12 frames: the cut moves back one frame
+    assert head.cuts(logits) == [13]
+    head.shortest, head.penalty = 8, 100.0
+    assert head.cuts(logits) == []

@@ -33,6 +33,7 @@ class StepKindHead(nn.Module):
 
     def __init__(self, context_size: int, kinds: int) -> None:
         super().__init__()
+        self.penalty, self.shortest = SEGMENT_PENALTY, SHORTEST_STEP  # the segmentation's settings
         self.hidden = nn.Linear(context_size, context_size)
         self.out = nn.Linear(context_size, kinds)
 
@@ -42,8 +43,10 @@ class StepKindHead(nn.Module):
         return self.out(torch.tanh(self.hidden(values)))
 
     def cuts(self, logits: torch.Tensor) -> list[int]:
-        """The cuts of one motion from its logits [T, K] (:func:`segment_cuts`)."""
-        return segment_cuts(torch.log_softmax(logits.float(), dim=-1).cpu().numpy())
+        """The cuts of one motion from its logits [T, K] (:func:`segment_cuts` at the head's
+        ``shortest`` and ``penalty``)."""
+        log_probs = torch.log_softmax(logits.float(), dim=-1).cpu().numpy()
+        return segment_cuts(log_probs, self.shortest, self.penalty)
 
 
 def step_kind_loss(logits: torch.Tensor, kinds: torch.Tensor) -> torch.Tensor:

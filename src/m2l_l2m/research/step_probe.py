@@ -72,25 +72,15 @@ def cuts_right(cuts: list[int], truth: dict, factor: int) -> bool:
 
 
 def head_cuts_with(module: Any, motions: list[Any], settings: dict[str, Any]) -> list[list[int]]:
-    """The describer's step head's cuts of ``motions`` [T, F] (no flag); for a kind head with the
-    segmentation's ``settings`` (``penalty``, ``shortest``) where given."""
-    import torch
-
+    """The describer's step head's cuts of ``motions`` [T, F] (no flag); a kind head's with the
+    segmentation's ``settings`` (``penalty``, ``shortest``) where given, its own otherwise."""
     from m2l_l2m.decoding.segment_describe import motion_cuts
-    from m2l_l2m.models.step_kinds import SEGMENT_PENALTY, SHORTEST_STEP, segment_cuts
 
     head = module.model.step_head
-    if not settings or head.target != "kinds":
-        return motion_cuts(module.model, motions)
-    penalty, shortest = settings.get("penalty", SEGMENT_PENALTY), settings.get("shortest", SHORTEST_STEP)
-    cuts = []
-    with torch.no_grad():
-        for motion in motions:
-            x = torch.cat([motion, motion.new_ones(motion.shape[0], 1)], dim=1)[None]
-            _, values, _ = module.model.encoder.encode(x, torch.tensor([motion.shape[0]]))
-            log_probs = torch.log_softmax(head(values, x, None)[0].float(), dim=-1).numpy()
-            cuts.append(segment_cuts(log_probs, int(shortest), float(penalty)))
-    return cuts
+    if head.target == "kinds":
+        head.penalty = float(settings.get("penalty", head.penalty))
+        head.shortest = int(settings.get("shortest", head.shortest))
+    return motion_cuts(module.model, motions)
 
 
 def step_probe(run: str, split: str = "test", settings: dict[str, Any] | None = None) -> dict[str, Any]:
