@@ -44,7 +44,7 @@ def test_the_head_gives_a_logit_per_frame_from_the_encoder_or_from_the_frames():
 
 
 def test_head_cuts_cut_each_motion_within_its_length():
-    from m2l_l2m.models.step_boundaries import head_cuts
+    from m2l_l2m.models.step_heads import head_cuts
 
     class Encoder(torch.nn.Module):
         def encode(self, motion, lengths):

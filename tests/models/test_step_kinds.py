@@ -27,6 +27,17 @@ def test_the_segmentation_cuts_where_the_kind_changes():
     assert segment_cuts(three) in ([10], [19])
 
 
+def test_cut_scores_pay_for_a_cut_at_their_frame():
+    three = _log_probs((10, 0, 0.8), (9, 1, 0.8), (11, 2, 0.8))  # the middle step gains 18.7 < 20 nats
+    scores = np.full(30, -3.0)
+    scores[10] = scores[19] = 3.0  # where the steps start: the middle step now pays for itself
+    assert segment_cuts(three, cut_scores=scores) == [10, 19]
+    scores[19] = -3.0  # no start at 19: the middle step joins the third
+    assert segment_cuts(three, cut_scores=scores) == [10]
+    weak = _log_probs((12, 0, 0.9), (10, 1, 0.4))
+    assert segment_cuts(weak, cut_scores=np.zeros(22)) == segment_cuts(weak) == []
+
+
 def test_the_segmentation_keeps_short_or_weak_changes_inside_one_step():
     # 4 frames of another kind: shorter than a step, not a cut
     assert segment_cuts(_log_probs((12, 0, 0.9), (4, 1, 0.9), (12, 0, 0.9))) == []
@@ -60,6 +71,22 @@ def test_the_describer_builds_the_kind_head_when_asked():
         MotionToLanguage(M2LConfig(vocab_size=9, step_head=True, step_head_target="pairs"))
     with pytest.raises(ValueError, match="step kinds"):
         MotionToLanguage(M2LConfig(vocab_size=9, step_head=True, step_head_target="kinds"))
+
+
+def test_the_kind_head_reading_the_frames_ignores_the_encoder_outputs():
+    torch.manual_seed(0)
+    own = StepKindHead(8, 5, "frames", motion_features=3, units=4)
+    assert own.hidden.in_features == 8 and own.rnn.input_size == 3  # 2 x 4 units: the width of its BiGRU
+    motion, lengths = torch.randn(2, 7, 3), torch.tensor([7, 3])
+    logits = own(torch.zeros(2, 7, 8), motion, lengths)
+    assert logits.shape == (2, 7, 5)
+    assert torch.equal(own(torch.randn(2, 7, 8), motion, lengths), logits)
+    model = MotionToLanguage(
+        M2LConfig(vocab_size=9, step_head=True, step_head_target="kinds", step_kinds=15, step_head_input="frames")
+    )
+    assert model.step_head.rnn.input_size == 45
+    with pytest.raises(ValueError, match="step_head_input"):
+        StepKindHead(8, 5, "words")
 
 
 def test_the_head_cuts_at_its_own_settings():

@@ -1,6 +1,6 @@
 """A motion of several steps described a step at a time (``model.decoding.steps=segments``, with a
 describer trained with ``model.net.step_head``): the describer's step head says where the motion's
-steps start (:func:`~m2l_l2m.models.step_boundaries.head_cuts`), each piece is described as a
+steps start (:func:`~m2l_l2m.models.step_heads.head_cuts`), each piece is described as a
 motion of its own, and the pieces' descriptions are joined in order, rank by rank ("a man walks
 forward and then waves"). A motion the head does not cut keeps the description of the whole.
 """
@@ -17,7 +17,7 @@ from m2l_l2m.data.text import Vocabulary
 from m2l_l2m.decoding.config import DescriptionConfig
 from m2l_l2m.decoding.describe import Description, describe_motions, evaluating
 from m2l_l2m.models.m2l import MotionToLanguage
-from m2l_l2m.models.step_boundaries import head_cuts
+from m2l_l2m.models.step_heads import head_cuts
 
 
 def join_clauses(clauses: Sequence[str]) -> str:

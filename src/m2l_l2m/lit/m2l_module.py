@@ -17,8 +17,6 @@ from m2l_l2m.lit.base import SequenceModule
 from m2l_l2m.metrics.bleu import RankedBleu
 from m2l_l2m.models.attention import length_mask
 from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage, parameter_report
-from m2l_l2m.models.step_boundaries import step_start_loss
-from m2l_l2m.models.step_kinds import step_kind_loss
 from m2l_l2m.models.word_loss import masked_cross_entropy
 
 log = logging.getLogger(__name__)
@@ -69,18 +67,18 @@ class M2LModule(SequenceModule):
 
     # -- steps --------------------------------------------------------------------------------------
     def _loss(self, batch: MotionLanguageBatch) -> torch.Tensor:
-        """The words' cross entropy, plus with the step head its loss on where the steps start (or
-        on each frame's step kind)."""
+        """The words' cross entropy, plus with the step head its loss (on where the steps start, on
+        each frame's step kind, or both)."""
         logits, starts = self.model.teacher_forced(batch.motion, batch.motion_lengths, batch.words[:, :-1])
         loss = masked_cross_entropy(logits, batch.words[:, 1:], batch.word_lengths - 1)
         if starts is None:
             return loss
-        if self.model.step_head.target == "kinds":
-            kinds = batch.frame_kinds if batch.frame_kinds is not None else torch.full(starts.shape[:2], -1)
-            return loss + self.step_weight * step_kind_loss(starts, kinds.to(starts.device))
-        truth = batch.step_starts if batch.step_starts is not None else torch.zeros_like(starts)
-        mask = length_mask(batch.motion_lengths.to(starts.device), starts.shape[1])
-        return loss + self.step_weight * step_start_loss(starts, truth.to(starts), mask)
+        frames = starts.shape[:2]
+        kinds = batch.frame_kinds if batch.frame_kinds is not None else torch.full(frames, -1)
+        truth = batch.step_starts if batch.step_starts is not None else torch.zeros(frames)
+        mask = length_mask(batch.motion_lengths.to(starts.device), frames[1])
+        head_loss = self.model.step_head.loss(starts, truth.to(starts), kinds.to(starts.device), mask)
+        return loss + self.step_weight * head_loss
 
     def training_step(self, batch: MotionLanguageBatch, batch_idx: int) -> torch.Tensor:
         loss = self._loss(batch)

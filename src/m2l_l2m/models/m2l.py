@@ -18,7 +18,7 @@ from m2l_l2m.models.decoding_state import DecodingState
 from m2l_l2m.models.input_feeding import input_fed_layers
 from m2l_l2m.models.parameters import parameter_count
 from m2l_l2m.models.phases import COUNT_FEATURES, PROGRESS_FEATURES, phase_inputs
-from m2l_l2m.models.step_boundaries import build_step_head
+from m2l_l2m.models.step_heads import build_step_head
 from m2l_l2m.models.word_embedding import WordTable, check_word_vector_options, embedding_table, word_embedding
 
 

@@ -3,8 +3,8 @@ a per-frame logit over the encoder's outputs, trained on the synthetic meta's st
 cut of a motion into its steps from it. A describer that finds the steps itself can describe them
 one at a time (:mod:`m2l_l2m.decoding.segment_describe`); the step reader that scores descriptions
 (:mod:`m2l_l2m.metrics.step_reader`) is not used. The other head, a kind per frame, is
-:mod:`m2l_l2m.models.step_kinds`; :func:`build_step_head` makes the configured one and
-:func:`head_cuts` cuts motions with either.
+:mod:`m2l_l2m.models.step_kinds`, the two together :mod:`m2l_l2m.models.step_kinds_starts`;
+:mod:`m2l_l2m.models.step_heads` makes the configured one and cuts motions with any.
 """
 
 from __future__ import annotations
@@ -12,12 +12,8 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from m2l_l2m.models.bigru import bidirectional_gru
-from m2l_l2m.models.step_kinds import StepKindHead
+from m2l_l2m.models.step_kinds import frame_reader, head_values
 
-STEP_HEAD_TARGETS = ("starts", "kinds")
-
-STEP_HEAD_INPUTS = ("encoder", "frames")
 STEP_START_WIDTH = 1
 """Frames either side of a true step start that count as a start in training (10 Hz: +-0.1 s)."""
 STEP_POSITIVE_WEIGHT = 10.0
@@ -34,53 +30,22 @@ class StepStartHead(nn.Module):
 
     def __init__(self, context_size: int, reads: str = "encoder", motion_features: int = 0, units: int = 64) -> None:
         super().__init__()
-        if reads not in STEP_HEAD_INPUTS:
-            raise ValueError(f"model.net.step_head_input must be one of {', '.join(STEP_HEAD_INPUTS)}, got {reads!r}")
-        self.rnn = (
-            nn.GRU(motion_features, units, num_layers=2, bidirectional=True, batch_first=True)
-            if reads == "frames"
-            else None
-        )
+        self.rnn = frame_reader(reads, motion_features, units)
         width = 2 * units if self.rnn is not None else context_size
         self.hidden = nn.Linear(width, width)
         self.out = nn.Linear(width, 1)
 
     def forward(self, values: torch.Tensor, motion: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
         """:param values: the encoder's outputs [B, T, C]; :param motion: [B, T, F] with [B] ``lengths``."""
-        if self.rnn is not None:
-            values = bidirectional_gru(self.rnn, motion, lengths)[0]
-        return self.out(torch.tanh(self.hidden(values)))[..., 0]
+        return self.out(torch.tanh(self.hidden(head_values(self.rnn, values, motion, lengths))))[..., 0]
 
     def cuts(self, logits: torch.Tensor) -> list[int]:
         """The cuts of one motion from its logits [T] (:func:`step_cuts` of their probabilities)."""
         return step_cuts(torch.sigmoid(logits))
 
-
-def build_step_head(cfg) -> nn.Module | None:  # noqa: ANN001 - M2LConfig (models.m2l imports this module)
-    """The describer's step head as ``cfg`` (an :class:`~m2l_l2m.models.m2l.M2LConfig`) asks, or None.
-
-    :raises ValueError: for an unknown ``step_head_target``, or ``kinds`` without ``step_kinds``.
-    """
-    if not cfg.step_head:
-        return None
-    if cfg.step_head_target not in STEP_HEAD_TARGETS:
-        raise ValueError(f"model.net.step_head_target must be one of {', '.join(STEP_HEAD_TARGETS)}, "
-                         f"got {cfg.step_head_target!r}")  # fmt: skip
-    if cfg.step_head_target == "kinds":
-        if cfg.step_kinds < 2:
-            raise ValueError(f"model.net.step_head_target=kinds needs the corpus's step kinds, got {cfg.step_kinds}")
-        return StepKindHead(cfg.context_size, cfg.step_kinds)
-    return StepStartHead(cfg.context_size, cfg.step_head_input, cfg.motion_features, cfg.encoder_units)
-
-
-@torch.no_grad()
-def head_cuts(encoder: nn.Module, head: nn.Module, motion: torch.Tensor, lengths: torch.Tensor) -> list[list[int]]:
-    """Where the step head cuts each of the motions [B, T, F] with [B] lengths: per motion the frames
-    where its steps after the first start; ``encoder``: the describer's
-    (:class:`~m2l_l2m.models.m2l.MotionEncoder`), ``head``: :func:`build_step_head`'s."""
-    _, values, _ = encoder.encode(motion, lengths)
-    logits = head(values, motion, lengths)
-    return [head.cuts(row[:n]) for row, n in zip(logits, lengths.tolist())]
+    def loss(self, logits: torch.Tensor, starts: torch.Tensor, kinds: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+        """:func:`step_start_loss` of logits [B, T] against the 0/1 ``starts`` [B, T] (``kinds`` unused)."""
+        return step_start_loss(logits, starts, mask)
 
 
 def widened(starts: torch.Tensor, width: int = STEP_START_WIDTH) -> torch.Tensor:

@@ -16,6 +16,8 @@ import numpy as np
 import torch
 from torch import nn
 
+from m2l_l2m.models.bigru import bidirectional_gru
+
 SEGMENT_PENALTY = 20.0
 """What each step after the first costs the segmentation, in nats of the frames' log probabilities:
 a second kind must explain its frames better by this much to cut the motion. Chosen on the validation
@@ -24,29 +26,59 @@ steps right (5 and 10: 22, 50: 21); below it, a run of a similar kind inside a s
 a jog for a second) is cut out of it."""
 SHORTEST_STEP = 8
 """The fewest frames (10 Hz: 0.8 s) of a step the segmentation makes."""
+STEP_HEAD_INPUTS = ("encoder", "frames")
+
+
+def frame_reader(reads: str, motion_features: int, units: int) -> nn.GRU | None:
+    """A step head's own 2-layer bidirectional GRU over the motion's F ``motion_features`` (``units``
+    per direction) where it ``reads="frames"``; None where it reads the describer's encoder outputs.
+
+    :raises ValueError: for ``reads`` not in :data:`STEP_HEAD_INPUTS`.
+    """
+    if reads not in STEP_HEAD_INPUTS:
+        raise ValueError(f"model.net.step_head_input must be one of {', '.join(STEP_HEAD_INPUTS)}, got {reads!r}")
+    if reads == "encoder":
+        return None
+    return nn.GRU(motion_features, units, num_layers=2, bidirectional=True, batch_first=True)
+
+
+def head_values(rnn: nn.GRU | None, values: torch.Tensor, motion: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
+    """What a step head reads per frame: the encoder's outputs ``values`` [B, T, C], or with a
+    :func:`frame_reader` its outputs [B, T, 2 units] over ``motion`` [B, T, F] with [B] ``lengths``."""
+    return values if rnn is None else bidirectional_gru(rnn, motion, lengths)[0]
 
 
 class StepKindHead(nn.Module):
-    """[B, T, K] logits of each frame's step kind (K ``kinds``) from the encoder's outputs [B, T, C]."""
+    """[B, T, K] logits of each frame's step kind (K ``kinds``): read from the describer's encoder
+    outputs [B, T, C] (``reads="encoder"``), or from the motion's frames [B, T, F] through a
+    bidirectional GRU of its own (``reads="frames"``, ``motion_features`` F and ``units`` per
+    direction: :func:`frame_reader`), which shares nothing with the describer."""
 
     target = "kinds"
 
-    def __init__(self, context_size: int, kinds: int) -> None:
+    def __init__(
+        self, context_size: int, kinds: int, reads: str = "encoder", motion_features: int = 0, units: int = 64
+    ) -> None:
         super().__init__()
         self.penalty, self.shortest = SEGMENT_PENALTY, SHORTEST_STEP  # the segmentation's settings
-        self.hidden = nn.Linear(context_size, context_size)
-        self.out = nn.Linear(context_size, kinds)
+        self.rnn = frame_reader(reads, motion_features, units)
+        width = 2 * units if self.rnn is not None else context_size
+        self.hidden = nn.Linear(width, width)
+        self.out = nn.Linear(width, kinds)
 
     def forward(self, values: torch.Tensor, motion: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
-        """:param values: the encoder's outputs [B, T, C] (``motion`` and ``lengths`` unused: the
-        start head's signature)."""
-        return self.out(torch.tanh(self.hidden(values)))
+        """:param values: the encoder's outputs [B, T, C]; :param motion: [B, T, F] with [B] ``lengths``."""
+        return self.out(torch.tanh(self.hidden(head_values(self.rnn, values, motion, lengths))))
 
     def cuts(self, logits: torch.Tensor) -> list[int]:
         """The cuts of one motion from its logits [T, K] (:func:`segment_cuts` at the head's
         ``shortest`` and ``penalty``)."""
         log_probs = torch.log_softmax(logits.float(), dim=-1).cpu().numpy()
         return segment_cuts(log_probs, self.shortest, self.penalty)
+
+    def loss(self, logits: torch.Tensor, starts: torch.Tensor, kinds: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+        """:func:`step_kind_loss` of logits [B, T, K] against ``kinds`` [B, T] (``starts`` and ``mask`` unused)."""
+        return step_kind_loss(logits, kinds)
 
 
 def step_kind_loss(logits: torch.Tensor, kinds: torch.Tensor) -> torch.Tensor:
@@ -58,10 +90,16 @@ def step_kind_loss(logits: torch.Tensor, kinds: torch.Tensor) -> torch.Tensor:
     return nn.functional.cross_entropy(logits[known].float(), kinds[known])
 
 
-def segment_cuts(log_probs: np.ndarray, shortest: int = SHORTEST_STEP, penalty: float = SEGMENT_PENALTY) -> list[int]:
+def segment_cuts(
+    log_probs: np.ndarray,
+    shortest: int = SHORTEST_STEP,
+    penalty: float = SEGMENT_PENALTY,
+    cut_scores: np.ndarray | None = None,
+) -> list[int]:
     """The frames where a motion's steps after the first start: the segmentation of its T frames into
     runs of at least ``shortest`` frames, each of one kind, that maximises the frames' log
-    probabilities [T, K] of their run's kind less ``penalty`` per run (dynamic programming, O(T^2 K)).
+    probabilities [T, K] of their run's kind less ``penalty`` per run, plus ``cut_scores`` [T] at the
+    first frame of each run after the first where given (dynamic programming, O(T^2 K)).
 
     >>> lp = np.log(np.array([[0.9, 0.1]] * 10 + [[0.1, 0.9]] * 10))
     >>> segment_cuts(lp)
@@ -74,9 +112,12 @@ def segment_cuts(log_probs: np.ndarray, shortest: int = SHORTEST_STEP, penalty: 
     best = np.full(frames + 1, -np.inf)
     best[0] = 0.0
     previous = np.zeros(frames + 1, dtype=np.int64)
+    bonus = np.zeros(frames + 1)
+    if cut_scores is not None:
+        bonus[1:frames] = np.asarray(cut_scores, dtype=np.float64)[1:frames]
     for end in range(shortest, frames + 1):
         starts = np.arange(0, end - shortest + 1)
-        scores = best[starts] + (totals[end] - totals[starts]).max(axis=1) - penalty
+        scores = best[starts] + (totals[end] - totals[starts]).max(axis=1) - penalty + bonus[starts]
         k = int(np.argmax(scores))
         best[end], previous[end] = scores[k], starts[k]
     cuts, end = [], frames

@@ -7,10 +7,11 @@ step head's own cuts. A probe that cuts far more motions right than the head say
 holds the steps and the head's training signal (a start label on 3 frames of each boundary) is
 what misses them.
 
-    python -m m2l_l2m.research.step_probe M2L_RUN [SPLIT] [penalty=P] [shortest=N]
+    python -m m2l_l2m.research.step_probe M2L_RUN [SPLIT] [penalty=P] [shortest=N] [start_weight=W]
 
 ``penalty`` and ``shortest``: the segmentation's settings for a kind head
-(:func:`~m2l_l2m.models.step_kinds.segment_cuts`; its defaults without them).
+(:func:`~m2l_l2m.models.step_kinds.segment_cuts`; the head's own without them); ``start_weight``
+that of the start logit for the two heads together (:mod:`~m2l_l2m.models.step_kinds_starts`).
 """
 
 from __future__ import annotations
@@ -21,6 +22,8 @@ from typing import Any
 
 import numpy as np
 
+SETTINGS = ("penalty", "shortest", "start_weight")
+"""The segmentation's settings a kind head may be given (the start weight: both heads together)."""
 CUT_TOLERANCE = 5
 """Frames (10 Hz) a cut may lie from the true start and count as right: 0.5 s, as segment_describe."""
 
@@ -73,19 +76,42 @@ def cuts_right(cuts: list[int], truth: dict, factor: int) -> bool:
 
 def head_cuts_with(module: Any, motions: list[Any], settings: dict[str, Any]) -> list[list[int]]:
     """The describer's step head's cuts of ``motions`` [T, F] (no flag); a kind head's with the
-    segmentation's ``settings`` (``penalty``, ``shortest``) where given, its own otherwise."""
+    segmentation's ``settings`` (:data:`SETTINGS`) where given, its own otherwise.
+
+    :raises ValueError: for a setting the head does not have.
+    """
     from m2l_l2m.decoding.segment_describe import motion_cuts
 
     head = module.model.step_head
-    if head.target == "kinds":
-        head.penalty = float(settings.get("penalty", head.penalty))
-        head.shortest = int(settings.get("shortest", head.shortest))
+    for name, value in settings.items():
+        if not hasattr(head, name):
+            raise ValueError(f"the describer's {head.target} head has no setting {name!r}")
+        setattr(head, name, type(getattr(head, name))(value))
     return motion_cuts(module.model, motions)
 
 
+def head_frame_kinds(module: Any, motions: list[Any]) -> list[list[str]]:
+    """A kind head's most probable kind of each frame of ``motions`` [T, F] (no flag)."""
+    import torch
+
+    from m2l_l2m.data.datasets import KINDS
+
+    head = module.model.step_head
+    out = []
+    with torch.no_grad():
+        for motion in motions:
+            flagged = torch.cat([motion, motion.new_ones(motion.shape[0], 1)], dim=1)[None]
+            lengths = torch.tensor([motion.shape[0]])
+            _, values, _ = module.model.encoder.encode(flagged, lengths)
+            logits = head(values, flagged, lengths)[0, :, : len(KINDS)]
+            out.append([KINDS[k] for k in logits.argmax(-1).tolist()])
+    return out
+
+
 def step_probe(run: str, split: str = "test", settings: dict[str, Any] | None = None) -> dict[str, Any]:
-    """``{"frame_accuracy", "probe_cuts_right", "head_cuts_right", "head_misses", "n", "pairs"}`` over
-    the split's motions of several steps; ``head_misses``: the head's other cuts by :func:`how_cut`;
+    """``{"frame_accuracy", "probe_cuts_right", "head_frame_accuracy", "head_cuts_right", "head_misses",
+    "n", "pairs"}`` over the split's motions of several steps; ``head_frame_accuracy``: a kind head's
+    own (None for a start head); ``head_misses``: the head's other cuts by :func:`how_cut`;
     ``pairs``: per step order the probe's and the head's rights."""
     from sklearn.linear_model import LogisticRegression
 
@@ -104,6 +130,11 @@ def step_probe(run: str, split: str = "test", settings: dict[str, Any] | None = 
     hits = sum(sum(p == t for p, t in zip(predicted[i], truth_labels[i])) for i in several)
     probe_right = {i: cuts_right(probe_cuts(predicted[i]), truths[i], factor) for i in several}
     head_right, misses = dict.fromkeys(several, False), {"more": 0, "fewer": 0, "off": 0}
+    head_accuracy = None
+    if module.model.step_head is not None and module.model.step_head.target != "starts":
+        read = head_frame_kinds(module, [frames[i] for i in several])
+        head_hits = sum(sum(p == t for p, t in zip(r, truth_labels[i])) for r, i in zip(read, several))
+        head_accuracy = round(head_hits / max(sum(len(truth_labels[i]) for i in several), 1), 4)
     if module.model.step_head is not None:
         cuts = head_cuts_with(module, [frames[i] for i in several], settings or {})
         head_right = {i: cuts_right(c, truths[i], factor) for i, c in zip(several, cuts)}
@@ -121,6 +152,7 @@ def step_probe(run: str, split: str = "test", settings: dict[str, Any] | None = 
         "n": len(several),
         "frame_accuracy": round(hits / max(sum(len(truth_labels[i]) for i in several), 1), 4),
         "probe_cuts_right": share(probe_right),
+        "head_frame_accuracy": head_accuracy,
         "head_cuts_right": share(head_right),
         "head_misses": misses,
         "pairs (n probe head)": {order: " ".join(map(str, v)) for order, v in sorted(pairs.items())},
@@ -130,11 +162,11 @@ def step_probe(run: str, split: str = "test", settings: dict[str, Any] | None = 
 def main(argv: list[str] | None = None) -> int:
     from m2l_l2m.research.runs import parse_arguments
 
-    usage = "python -m m2l_l2m.research.step_probe M2L_RUN [SPLIT] [penalty=P] [shortest=N]"
+    usage = "python -m m2l_l2m.research.step_probe M2L_RUN [SPLIT] [penalty=P] [shortest=N] [start_weight=W]"
     args = parse_arguments(argv, usage, (1, 2), settings=True)
     if args is None:
         return 2
-    unknown = set(args.settings) - {"penalty", "shortest"}
+    unknown = set(args.settings) - set(SETTINGS)
     if unknown:
         print(f"usage: {usage}\nunknown settings: {', '.join(sorted(unknown))}", file=sys.stderr)
         return 2

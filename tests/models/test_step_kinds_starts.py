@@ -1,0 +1,56 @@
+"""Both step heads together (models/step_kinds_starts.py) and the head factory (models/step_heads.py)."""
+
+import pytest
+import torch
+
+from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage
+from m2l_l2m.models.step_boundaries import StepStartHead, step_start_loss
+from m2l_l2m.models.step_heads import STEP_HEAD_TARGETS, build_step_head
+from m2l_l2m.models.step_kinds import StepKindHead, step_kind_loss
+from m2l_l2m.models.step_kinds_starts import KindStartHead
+
+
+def test_the_head_gives_the_kinds_and_a_start_logit_per_frame():
+    head = KindStartHead(8, 5)
+    assert head(torch.zeros(2, 7, 8), torch.zeros(2, 7, 3), torch.tensor([7, 3])).shape == (2, 7, 6)
+    own = KindStartHead(8, 5, "frames", motion_features=3, units=4)
+    assert own(torch.zeros(2, 7, 8), torch.randn(2, 7, 3), torch.tensor([7, 3])).shape == (2, 7, 6)
+
+
+def test_its_loss_is_the_kinds_and_the_starts_losses_summed():
+    torch.manual_seed(0)
+    outputs = torch.randn(2, 9, 4)
+    kinds = torch.randint(0, 3, (2, 9))
+    kinds[1, 6:] = -1
+    starts = torch.zeros(2, 9)
+    starts[0, 4] = 1.0
+    mask = torch.arange(9)[None] < torch.tensor([[9], [6]])
+    expected = step_kind_loss(outputs[..., :3], kinds) + step_start_loss(outputs[..., 3], starts, mask)
+    assert torch.allclose(KindStartHead(8, 3).loss(outputs, starts, kinds, mask), expected)
+
+
+def test_a_start_logit_moves_a_change_of_kind_to_a_cut_or_out_of_one():
+    head = KindStartHead(4, 2)
+    kinds = torch.log(torch.tensor([[0.9, 0.1]] * 14 + [[0.3, 0.7]] * 12))  # kind 1 gains 12 x 0.85 nats
+    no_start = torch.cat([kinds, torch.full((26, 1), -9.0)], dim=1)
+    assert head.cuts(no_start) == []  # 10.2 nats less 20 and 9: not a step
+    at_14 = no_start.clone()
+    at_14[14, 2] = 12.0
+    assert head.cuts(at_14) == [14]  # 10.2 + 12 pays the 20
+    head.start_weight = 0.5
+    assert head.cuts(at_14) == []
+
+
+def test_the_factory_builds_each_target_and_refuses_the_rest():
+    assert STEP_HEAD_TARGETS == ("starts", "kinds", "kinds_starts")
+    cfg = M2LConfig(vocab_size=9, step_head=True, step_kinds=15)
+    assert isinstance(build_step_head(cfg), StepStartHead)  # the dataclass default: older checkpoints
+    assert build_step_head(M2LConfig(vocab_size=9)) is None
+    kinds = build_step_head(M2LConfig(vocab_size=9, step_head=True, step_head_target="kinds", step_kinds=15))
+    assert isinstance(kinds, StepKindHead)
+    model = MotionToLanguage(M2LConfig(vocab_size=9, step_head=True, step_head_target="kinds_starts", step_kinds=15))
+    assert isinstance(model.step_head, KindStartHead) and model.step_head.out.out_features == 16
+    _, outputs = model.teacher_forced(torch.zeros(2, 6, 45), torch.tensor([6, 4]), torch.ones(2, 3, dtype=torch.long))
+    assert outputs.shape == (2, 6, 16)
+    with pytest.raises(ValueError, match="kinds_starts needs the corpus's step kinds"):
+        build_step_head(M2LConfig(vocab_size=9, step_head=True, step_head_target="kinds_starts"))
