@@ -101,6 +101,27 @@ def test_the_kind_head_trains_on_every_frame_s_step_kind(tiny_steps: Path):
     assert module._loss(batch).item() - plain._loss(batch).item() == pytest.approx(np.log(15), abs=0.5)
 
 
+def test_the_validation_loss_is_the_words_and_the_step_head_s_is_logged_beside_it(tiny_steps: Path):
+    dm = MotionLanguageDataModule(source="kitml", path=str(tiny_steps), cache_dir=None, batch_size=8)
+    dm.setup()
+    net = {**SMALL_NET, "step_head": True, "step_head_target": "kinds_starts"}
+    module = M2LModule(dm.checkpoint_state(), net=net, decoding={"width": 2, "max_length": 6}, bleu_every_n_epochs=9)
+    trainer = L.Trainer(logger=False, enable_progress_bar=False, enable_model_summary=False)
+    logged = trainer.validate(module, datamodule=dm, verbose=False)[0]
+    words, heads, weights, sizes = [], [], [], []
+    module.eval()
+    with torch.no_grad():
+        for batch in dm.eval_dataloader("val", dm.val_views[0]):
+            word_loss, head_loss = module._losses(batch)
+            words.append(word_loss * (batch.word_lengths - 1).sum())
+            weights.append((batch.word_lengths - 1).sum())
+            heads.append(head_loss * len(batch))
+            sizes.append(len(batch))
+    assert logged["val/loss"] == pytest.approx(float(sum(words) / sum(weights)), rel=1e-5)
+    assert logged["val/step_loss"] == pytest.approx(float(sum(heads) / sum(sizes)), rel=1e-5)
+    assert logged["val/step_loss"] > 1.0  # an untrained head: near log 15 for the kinds, plus the starts'
+
+
 def test_the_step_head_trains_on_the_step_starts_and_cuts_motions_into_steps(tiny_steps: Path, monkeypatch):
     from m2l_l2m.decoding import segment_describe
 

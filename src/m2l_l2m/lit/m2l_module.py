@@ -62,23 +62,28 @@ class M2LModule(SequenceModule):
         # mean over every target word of the split: a torchmetrics mean weighted by the batch's word
         # count does not depend on how the split is cut into batches or shared between DDP ranks
         self.val_loss = MeanMetric()
+        self.val_step_loss = MeanMetric()  # the step head's, where there is one
         self._examples: list[dict[str, Any]] = []
         self._rank1: dict[str, str] = {}  # validation motion id -> rank-1 description (steps in order)
 
     # -- steps --------------------------------------------------------------------------------------
     def _loss(self, batch: MotionLanguageBatch) -> torch.Tensor:
-        """The words' cross entropy, plus with the step head its loss (on where the steps start, on
-        each frame's step kind, or both)."""
+        """The words' cross entropy, plus with the step head ``step_weight`` times its loss."""
+        words, head = self._losses(batch)
+        return words if head is None else words + self.step_weight * head
+
+    def _losses(self, batch: MotionLanguageBatch) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """The words' cross entropy, and with the step head its own loss (on where the steps start,
+        on each frame's step kind, or both), else None."""
         logits, starts = self.model.teacher_forced(batch.motion, batch.motion_lengths, batch.words[:, :-1])
         loss = masked_cross_entropy(logits, batch.words[:, 1:], batch.word_lengths - 1)
         if starts is None:
-            return loss
+            return loss, None
         frames = starts.shape[:2]
         kinds = batch.frame_kinds if batch.frame_kinds is not None else torch.full(frames, -1)
         truth = batch.step_starts if batch.step_starts is not None else torch.zeros(frames)
         mask = length_mask(batch.motion_lengths.to(starts.device), frames[1])
-        head_loss = self.model.step_head.loss(starts, truth.to(starts), kinds.to(starts.device), mask)
-        return loss + self.step_weight * head_loss
+        return loss, self.model.step_head.loss(starts, truth.to(starts), kinds.to(starts.device), mask)
 
     def training_step(self, batch: MotionLanguageBatch, batch_idx: int) -> torch.Tensor:
         loss = self._loss(batch)
@@ -91,9 +96,14 @@ class M2LModule(SequenceModule):
 
     def validation_step(self, batch: MotionLanguageBatch, batch_idx: int, dataloader_idx: int = 0) -> None:
         if dataloader_idx == 0:
-            loss = self._loss(batch)
+            # val/loss (what the checkpoint is chosen by) is the words' alone; the step head's has a
+            # course of its own (docs/steps.md: chosen by the sum, a describer of an earlier epoch)
+            loss, head = self._losses(batch)
             self.val_loss.update(loss, weight=(batch.word_lengths - 1).sum().to(loss))
             self.log("val/loss", self.val_loss, prog_bar=True, add_dataloader_idx=False)
+            if head is not None:
+                self.val_step_loss.update(head, weight=len(batch))
+                self.log("val/step_loss", self.val_step_loss, add_dataloader_idx=False)
             return
         if not self._decoding_due():
             return

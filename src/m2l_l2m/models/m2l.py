@@ -43,7 +43,7 @@ class M2LConfig:
     span_input: bool = False  # ... the count's phase over the action's span of steps alone (needs count_input)
     step_head: bool = False  # a head reads where the motion's next step starts
     step_head_input: str = "encoder"  # ... from the encoder's outputs, or "frames" through a BiGRU of its own
-    step_head_target: str = "starts"  # ... as a logit per frame that a step starts, or "kinds": each frame's kind
+    step_head_target: str = "starts"  # ... as a logit per frame that a step starts, "kinds" (each frame's), or both
     step_kinds: int = 0  # the corpus's step kinds (the module sets it from the data)
     word_vectors: str | None = None  # the word embedding from pretrained vectors (glove-6b-50d); None: learned
     word_vectors_mode: str = "frozen"  # frozen | fine_tuned | hybrid (models/word_embedding.py)
