@@ -24,3 +24,24 @@ def test_a_miss_is_told_by_how_it_cuts():
 def test_only_the_segmentation_s_settings_are_read(capsys):
     assert main(["RUN", "val", "threshold=0.5"]) == 2
     assert "unknown settings: threshold" in capsys.readouterr().err
+
+
+def test_a_head_is_cut_with_the_settings_given_and_refuses_one_it_lacks(monkeypatch):
+    from types import SimpleNamespace
+
+    import pytest
+
+    from m2l_l2m.decoding import segment_describe
+    from m2l_l2m.models.step_kinds import StepKindHead
+    from m2l_l2m.research.step_probe import frame_errors, head_cuts_with
+
+    head = StepKindHead(4, 3)
+    module = SimpleNamespace(model=SimpleNamespace(step_head=head))
+    monkeypatch.setattr(segment_describe, "motion_cuts", lambda model, motions: [[model.step_head.shortest]])
+    assert head_cuts_with(module, [], {"penalty": "5", "shortest": "11"}) == [[11]]
+    assert head.penalty == 5.0 and isinstance(head.shortest, int)
+    with pytest.raises(ValueError, match="no setting 'start_weight'"):
+        head_cuts_with(module, [], {"start_weight": "2"})
+    errors = frame_errors([["walk"] * 10 + ["jog"] * 10], [["walk"] * 12 + ["run"] * 8], [[12.0]])
+    # frames 7-17 lie within 0.5 s of the start: 8 of the 11 missed; elsewhere 18 and 19 (of 9)
+    assert errors == {"near_starts": 0.7273, "elsewhere": 0.2222, "confusions": {"run > jog": 2}}

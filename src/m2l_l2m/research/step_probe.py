@@ -108,10 +108,37 @@ def head_frame_kinds(module: Any, motions: list[Any]) -> list[list[str]]:
     return out
 
 
+def frame_errors(read: list[list[str]], truths: list[list[str]], starts: list[list[float]]) -> dict[str, Any]:
+    """Where a head's frame kinds ``read`` miss the ``truths`` (per motion, frame by frame): the
+    share of frames missed within :data:`CUT_TOLERANCE` of a true step start and elsewhere, and the
+    five commonest (true > read) confusions elsewhere.
+
+    >>> frame_errors([["a", "b", "b", "a"]], [["a", "a", "b", "b"]], [[2.0]])["near_starts"]
+    0.5
+    >>> frame_errors([["a"] * 9 + ["b"]], [["a"] * 10], [[1.0]])["confusions"]
+    {'a > b': 1}
+    """
+    from collections import Counter
+
+    counts = {"near": [0, 0], "elsewhere": [0, 0]}
+    confusions: Counter[str] = Counter()
+    for row, truth, cuts in zip(read, truths, starts):
+        for t, (r, k) in enumerate(zip(row, truth)):
+            where = "near" if any(abs(t - c) <= CUT_TOLERANCE for c in cuts) else "elsewhere"
+            counts[where][0] += r != k
+            counts[where][1] += 1
+            if r != k and where == "elsewhere":
+                confusions[f"{k} > {r}"] += 1
+    share = {w: (round(m / n, 4) if n else None) for w, (m, n) in counts.items()}
+    top = dict(confusions.most_common(5))
+    return {"near_starts": share["near"], "elsewhere": share["elsewhere"], "confusions": top}
+
+
 def step_probe(run: str, split: str = "test", settings: dict[str, Any] | None = None) -> dict[str, Any]:
-    """``{"frame_accuracy", "probe_cuts_right", "head_frame_accuracy", "head_cuts_right", "head_misses",
-    "n", "pairs"}`` over the split's motions of several steps; ``head_frame_accuracy``: a kind head's
-    own (None for a start head); ``head_misses``: the head's other cuts by :func:`how_cut`;
+    """``{"frame_accuracy", "probe_cuts_right", "head_frame_accuracy", "head_frame_errors",
+    "head_cuts_right", "head_misses", "n", "pairs"}`` over the split's motions of several steps;
+    ``head_frame_accuracy`` and ``head_frame_errors`` (:func:`frame_errors`): a kind head's own (None
+    for a start head); ``head_misses``: the head's other cuts by :func:`how_cut`;
     ``pairs``: per step order the probe's and the head's rights."""
     from sklearn.linear_model import LogisticRegression
 
@@ -130,11 +157,13 @@ def step_probe(run: str, split: str = "test", settings: dict[str, Any] | None = 
     hits = sum(sum(p == t for p, t in zip(predicted[i], truth_labels[i])) for i in several)
     probe_right = {i: cuts_right(probe_cuts(predicted[i]), truths[i], factor) for i in several}
     head_right, misses = dict.fromkeys(several, False), {"more": 0, "fewer": 0, "off": 0}
-    head_accuracy = None
+    head_accuracy, errors = None, None
     if module.model.step_head is not None and module.model.step_head.target != "starts":
         read = head_frame_kinds(module, [frames[i] for i in several])
         head_hits = sum(sum(p == t for p, t in zip(r, truth_labels[i])) for r, i in zip(read, several))
         head_accuracy = round(head_hits / max(sum(len(truth_labels[i]) for i in several), 1), 4)
+        starts = [[s["span"][0] / factor for s in truths[i]["steps"][1:]] for i in several]
+        errors = frame_errors(read, [truth_labels[i] for i in several], starts)
     if module.model.step_head is not None:
         cuts = head_cuts_with(module, [frames[i] for i in several], settings or {})
         head_right = {i: cuts_right(c, truths[i], factor) for i, c in zip(several, cuts)}
@@ -153,6 +182,7 @@ def step_probe(run: str, split: str = "test", settings: dict[str, Any] | None = 
         "frame_accuracy": round(hits / max(sum(len(truth_labels[i]) for i in several), 1), 4),
         "probe_cuts_right": share(probe_right),
         "head_frame_accuracy": head_accuracy,
+        "head_frame_errors": errors,
         "head_cuts_right": share(head_right),
         "head_misses": misses,
         "pairs (n probe head)": {order: " ".join(map(str, v)) for order, v in sorted(pairs.items())},
