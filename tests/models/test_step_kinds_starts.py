@@ -17,6 +17,16 @@ def test_the_head_gives_the_kinds_and_a_start_logit_per_frame():
     assert own(torch.zeros(2, 7, 8), torch.randn(2, 7, 3), torch.tensor([7, 3])).shape == (2, 7, 6)
 
 
+def test_a_head_reading_both_reads_the_encoder_outputs_beside_its_own_frames():
+    torch.manual_seed(0)
+    both = KindStartHead(8, 5, "both", motion_features=3, units=4)
+    assert both.hidden.in_features == 8 + 2 * 4
+    motion, lengths = torch.randn(2, 7, 3), torch.tensor([7, 3])
+    zeros, other = torch.zeros(2, 7, 8), torch.randn(2, 7, 8)
+    assert not torch.allclose(both(zeros, motion, lengths), both(other, motion, lengths))  # the encoder's
+    assert not torch.allclose(both(zeros, motion, lengths), both(zeros, motion.flip(1), lengths))  # its own
+
+
 def test_its_loss_is_the_kinds_and_the_starts_losses_summed():
     torch.manual_seed(0)
     outputs = torch.randn(2, 9, 4)

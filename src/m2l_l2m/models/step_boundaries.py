@@ -12,7 +12,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from m2l_l2m.models.step_kinds import frame_reader, head_values
+from m2l_l2m.models.step_kinds import frame_reader, head_values, head_width
 
 STEP_START_WIDTH = 1
 """Frames either side of a true step start that count as a start in training (10 Hz: +-0.1 s)."""
@@ -31,7 +31,7 @@ class StepStartHead(nn.Module):
     def __init__(self, context_size: int, reads: str = "encoder", motion_features: int = 0, units: int = 64) -> None:
         super().__init__()
         self.rnn = frame_reader(reads, motion_features, units)
-        width = 2 * units if self.rnn is not None else context_size
+        width = head_width(self.rnn, context_size)
         self.hidden = nn.Linear(width, width)
         self.out = nn.Linear(width, 1)
 

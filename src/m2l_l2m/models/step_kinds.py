@@ -26,12 +26,22 @@ steps right (5 and 10: 22, 50: 21); below it, a run of a similar kind inside a s
 a jog for a second) is cut out of it."""
 SHORTEST_STEP = 8
 """The fewest frames (10 Hz: 0.8 s) of a step the segmentation makes."""
-STEP_HEAD_INPUTS = ("encoder", "frames")
+STEP_HEAD_INPUTS = ("encoder", "frames", "both")
 
 
-def frame_reader(reads: str, motion_features: int, units: int) -> nn.GRU | None:
+class FrameGRU(nn.GRU):
+    """A step head's own bidirectional GRU over the frames; ``beside_encoder``: its outputs are read
+    beside the encoder's (``reads="both"``), else instead of them."""
+
+    def __init__(self, motion_features: int, units: int, beside_encoder: bool) -> None:
+        super().__init__(motion_features, units, num_layers=2, bidirectional=True, batch_first=True)
+        self.beside_encoder = beside_encoder
+
+
+def frame_reader(reads: str, motion_features: int, units: int) -> FrameGRU | None:
     """A step head's own 2-layer bidirectional GRU over the motion's F ``motion_features`` (``units``
-    per direction) where it ``reads="frames"``; None where it reads the describer's encoder outputs.
+    per direction) where it ``reads="frames"`` (or ``"both"``: beside the encoder's outputs); None
+    where it reads the describer's encoder outputs alone.
 
     :raises ValueError: for ``reads`` not in :data:`STEP_HEAD_INPUTS`.
     """
@@ -39,13 +49,26 @@ def frame_reader(reads: str, motion_features: int, units: int) -> nn.GRU | None:
         raise ValueError(f"model.net.step_head_input must be one of {', '.join(STEP_HEAD_INPUTS)}, got {reads!r}")
     if reads == "encoder":
         return None
-    return nn.GRU(motion_features, units, num_layers=2, bidirectional=True, batch_first=True)
+    return FrameGRU(motion_features, units, beside_encoder=reads == "both")
 
 
-def head_values(rnn: nn.GRU | None, values: torch.Tensor, motion: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
+def head_values(
+    rnn: FrameGRU | None, values: torch.Tensor, motion: torch.Tensor, lengths: torch.Tensor
+) -> torch.Tensor:
     """What a step head reads per frame: the encoder's outputs ``values`` [B, T, C], or with a
-    :func:`frame_reader` its outputs [B, T, 2 units] over ``motion`` [B, T, F] with [B] ``lengths``."""
-    return values if rnn is None else bidirectional_gru(rnn, motion, lengths)[0]
+    :func:`frame_reader` its outputs [B, T, 2 units] over ``motion`` [B, T, F] with [B] ``lengths``
+    (``both``: the two side by side, [B, T, C + 2 units])."""
+    if rnn is None:
+        return values
+    own = bidirectional_gru(rnn, motion, lengths)[0]
+    return torch.cat([values, own], dim=-1) if rnn.beside_encoder else own
+
+
+def head_width(rnn: FrameGRU | None, context_size: int) -> int:
+    """The width of what :func:`head_values` gives with ``rnn`` and an encoder of ``context_size``."""
+    if rnn is None:
+        return context_size
+    return 2 * rnn.hidden_size + (context_size if rnn.beside_encoder else 0)
 
 
 class StepKindHead(nn.Module):
@@ -62,7 +85,7 @@ class StepKindHead(nn.Module):
         super().__init__()
         self.penalty, self.shortest = SEGMENT_PENALTY, SHORTEST_STEP  # the segmentation's settings
         self.rnn = frame_reader(reads, motion_features, units)
-        width = 2 * units if self.rnn is not None else context_size
+        width = head_width(self.rnn, context_size)
         self.hidden = nn.Linear(width, width)
         self.out = nn.Linear(width, kinds)
 

@@ -18,6 +18,7 @@ from m2l_l2m.models.step_kinds import (
     SHORTEST_STEP,
     frame_reader,
     head_values,
+    head_width,
     segment_cuts,
     step_kind_loss,
 )
@@ -38,7 +39,7 @@ class KindStartHead(nn.Module):
         super().__init__()
         self.penalty, self.shortest, self.start_weight = SEGMENT_PENALTY, SHORTEST_STEP, START_WEIGHT
         self.rnn = frame_reader(reads, motion_features, units)
-        width = 2 * units if self.rnn is not None else context_size
+        width = head_width(self.rnn, context_size)
         self.hidden = nn.Linear(width, width)
         self.out = nn.Linear(width, kinds + 1)
 
