@@ -16,8 +16,8 @@ net:
   input_feeding: false    # true (needs attention): each step also reads the step before's attended outputs (Luong et al. 2015)
   coverage: false         # true (needs attention): the output also reads how much of what it attends to the words before looked at, and how much of the motion is still unlooked at (models/coverage.py)
   step_head: false        # true: a head on the encoder's outputs reads the motion's steps (trained on the synthetic meta's kinds and spans), and a motion it cuts is described a step at a time (decoding.steps=segments; models/step_heads.py)
-  step_head_input: encoder  # encoder (the head reads the describer's encoder outputs) | frames (a BiGRU of its own over the frames) | both (the two side by side)
-  step_head_target: kinds  # with step_head: kinds (each frame's step kind, cut where the best segmentation changes kind; models/step_kinds.py) | starts (a logit per frame that a step starts there; the dataclass default, as older checkpoints load) | kinds_starts (both; a cut gains its start logit: models/step_kinds_starts.py)
+  step_head_input: both   # both (the describer's encoder outputs beside a BiGRU of the head's own over the frames) | encoder (the encoder's outputs alone; the dataclass default) | frames (its own BiGRU alone)
+  step_head_target: kinds_starts  # with step_head: kinds_starts (each frame's step kind and a logit that a step starts there; cut where the best segmentation into runs of one kind changes kind, a cut gaining its start logit: models/step_kinds_starts.py) | kinds (the kinds alone: models/step_kinds.py) | starts (the start logit alone; the dataclass default, as older checkpoints load)
   word_vectors: null      # glove-6b-50d: the decoder's word embedding reads pretrained word vectors (its vocabulary stays the training words); null: learned
   word_vectors_mode: frozen  # frozen | fine_tuned (the words' vectors trained) | hybrid (+ a learned part)
   word_vectors_dropout: 0.05  # hybrid: the share of words read without their learned part in training

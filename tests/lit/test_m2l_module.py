@@ -104,7 +104,7 @@ def test_the_kind_head_trains_on_every_frame_s_step_kind(tiny_steps: Path):
 def test_the_validation_loss_is_the_words_and_the_step_head_s_is_logged_beside_it(tiny_steps: Path):
     dm = MotionLanguageDataModule(source="kitml", path=str(tiny_steps), cache_dir=None, batch_size=8)
     dm.setup()
-    net = {**SMALL_NET, "step_head": True, "step_head_target": "kinds_starts"}
+    net = {**SMALL_NET, "step_head": True, "step_head_target": "kinds_starts", "step_head_input": "both"}
     module = M2LModule(dm.checkpoint_state(), net=net, decoding={"width": 2, "max_length": 6}, bleu_every_n_epochs=9)
     trainer = L.Trainer(logger=False, enable_progress_bar=False, enable_model_summary=False)
     logged = trainer.validate(module, datamodule=dm, verbose=False)[0]
