@@ -6,6 +6,7 @@ import torch
 
 from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage
 from m2l_l2m.models.step_kinds import StepKindHead, segment_cuts, step_kind_loss
+from m2l_l2m.models.step_kinds_starts import KindStartHead
 
 
 def _log_probs(*runs: tuple[int, int, float], kinds: int = 3) -> np.ndarray:
@@ -60,17 +61,20 @@ def test_the_kind_loss_reads_only_the_frames_with_a_kind():
     assert step_kind_loss(logits, torch.full((2, 4), -1)).item() == 0.0
 
 
-def test_the_describer_builds_the_kind_head_when_asked():
+@pytest.mark.parametrize(
+    ("target", "head_class", "outputs"), [("kinds", StepKindHead, 15), ("kinds_starts", KindStartHead, 16)]
+)
+def test_the_describer_builds_the_kind_head_when_asked(target: str, head_class: type, outputs: int):
     head = StepKindHead(8, 5)
     assert head(torch.zeros(2, 7, 8), torch.zeros(2, 7, 3), torch.tensor([7, 3])).shape == (2, 7, 5)
-    model = MotionToLanguage(M2LConfig(vocab_size=9, step_head=True, step_head_target="kinds", step_kinds=15))
-    assert isinstance(model.step_head, StepKindHead) and model.step_head.out.out_features == 15
+    model = MotionToLanguage(M2LConfig(vocab_size=9, step_head=True, step_head_target=target, step_kinds=15))
+    assert type(model.step_head) is head_class and model.step_head.out.out_features == outputs
     _, logits = model.teacher_forced(torch.zeros(2, 6, 45), torch.tensor([6, 4]), torch.ones(2, 3, dtype=torch.long))
-    assert logits.shape == (2, 6, 15)
+    assert logits.shape == (2, 6, outputs)
     with pytest.raises(ValueError, match="step_head_target"):
         MotionToLanguage(M2LConfig(vocab_size=9, step_head=True, step_head_target="pairs"))
-    with pytest.raises(ValueError, match="step kinds"):
-        MotionToLanguage(M2LConfig(vocab_size=9, step_head=True, step_head_target="kinds"))
+    with pytest.raises(ValueError, match=f"{target} needs the corpus's step kinds"):
+        MotionToLanguage(M2LConfig(vocab_size=9, step_head=True, step_head_target=target))
 
 
 def test_the_kind_head_reading_the_frames_ignores_the_encoder_outputs():

@@ -1,9 +1,8 @@
 """Both step heads together (models/step_kinds_starts.py) and the head factory (models/step_heads.py)."""
 
-import pytest
 import torch
 
-from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage
+from m2l_l2m.models.m2l import M2LConfig
 from m2l_l2m.models.step_boundaries import StepStartHead, step_start_loss
 from m2l_l2m.models.step_heads import STEP_HEAD_TARGETS, build_step_head
 from m2l_l2m.models.step_kinds import StepKindHead, step_kind_loss
@@ -56,11 +55,6 @@ def test_the_factory_builds_each_target_and_refuses_the_rest():
     cfg = M2LConfig(vocab_size=9, step_head=True, step_kinds=15)
     assert isinstance(build_step_head(cfg), StepStartHead)  # the dataclass default: older checkpoints
     assert build_step_head(M2LConfig(vocab_size=9)) is None
-    kinds = build_step_head(M2LConfig(vocab_size=9, step_head=True, step_head_target="kinds", step_kinds=15))
-    assert isinstance(kinds, StepKindHead)
-    model = MotionToLanguage(M2LConfig(vocab_size=9, step_head=True, step_head_target="kinds_starts", step_kinds=15))
-    assert isinstance(model.step_head, KindStartHead) and model.step_head.out.out_features == 16
-    _, outputs = model.teacher_forced(torch.zeros(2, 6, 45), torch.tensor([6, 4]), torch.ones(2, 3, dtype=torch.long))
-    assert outputs.shape == (2, 6, 16)
-    with pytest.raises(ValueError, match="kinds_starts needs the corpus's step kinds"):
-        build_step_head(M2LConfig(vocab_size=9, step_head=True, step_head_target="kinds_starts"))
+    for target, head_class in (("kinds", StepKindHead), ("kinds_starts", KindStartHead)):
+        head = build_step_head(M2LConfig(vocab_size=9, step_head=True, step_head_target=target, step_kinds=15))
+        assert type(head) is head_class  # the describer with each: tests/models/test_step_kinds.py

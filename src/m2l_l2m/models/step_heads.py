@@ -27,15 +27,15 @@ def build_step_head(cfg) -> nn.Module | None:  # noqa: ANN001 - M2LConfig (model
     if cfg.step_head_target not in STEP_HEAD_TARGETS:
         raise ValueError(f"model.net.step_head_target must be one of {', '.join(STEP_HEAD_TARGETS)}, "
                          f"got {cfg.step_head_target!r}")  # fmt: skip
-    reads = (cfg.context_size, cfg.step_head_input, cfg.motion_features, cfg.encoder_units)
+    reads = (cfg.step_head_input, cfg.motion_features, cfg.encoder_units)  # what the head reads, and how wide
     if cfg.step_head_target == "starts":
-        return StepStartHead(*reads)
+        return StepStartHead(cfg.context_size, *reads)
     if cfg.step_kinds < 2:
         raise ValueError(
             f"model.net.step_head_target={cfg.step_head_target} needs the corpus's step kinds, got {cfg.step_kinds}"
         )
     head = StepKindHead if cfg.step_head_target == "kinds" else KindStartHead
-    return head(*reads[:1], cfg.step_kinds, *reads[1:])
+    return head(cfg.context_size, cfg.step_kinds, *reads)
 
 
 @torch.no_grad()

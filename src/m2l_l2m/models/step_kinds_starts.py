@@ -10,42 +10,26 @@ where no step starts costs more, a short step whose start is plain costs less.
 from __future__ import annotations
 
 import torch
-from torch import nn
 
 from m2l_l2m.models.step_boundaries import step_start_loss
-from m2l_l2m.models.step_kinds import (
-    SEGMENT_PENALTY,
-    SHORTEST_STEP,
-    frame_reader,
-    head_values,
-    head_width,
-    segment_cuts,
-    step_kind_loss,
-)
+from m2l_l2m.models.step_kinds import StepKindHead, segment_cuts, step_kind_loss
 
 START_WEIGHT = 1.0
 """The weight of a cut's start logit in the segmentation beside the kinds' log probabilities."""
 
 
-class KindStartHead(nn.Module):
+class KindStartHead(StepKindHead):
     """[B, T, K + 1] per frame: K ``kinds`` logits of its step's kind, then the logit that a step
-    after the first starts there; ``reads`` as :class:`~m2l_l2m.models.step_kinds.StepKindHead`."""
+    after the first starts there; ``reads`` as :class:`~m2l_l2m.models.step_kinds.StepKindHead`,
+    whose layers it has with one output more."""
 
     target = "kinds_starts"
 
     def __init__(
         self, context_size: int, kinds: int, reads: str = "encoder", motion_features: int = 0, units: int = 64
     ) -> None:
-        super().__init__()
-        self.penalty, self.shortest, self.start_weight = SEGMENT_PENALTY, SHORTEST_STEP, START_WEIGHT
-        self.rnn = frame_reader(reads, motion_features, units)
-        width = head_width(self.rnn, context_size)
-        self.hidden = nn.Linear(width, width)
-        self.out = nn.Linear(width, kinds + 1)
-
-    def forward(self, values: torch.Tensor, motion: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
-        """:param values: the encoder's outputs [B, T, C]; :param motion: [B, T, F] with [B] ``lengths``."""
-        return self.out(torch.tanh(self.hidden(head_values(self.rnn, values, motion, lengths))))
+        super().__init__(context_size, kinds + 1, reads, motion_features, units)
+        self.start_weight = START_WEIGHT
 
     def cuts(self, outputs: torch.Tensor) -> list[int]:
         """The cuts of one motion from its outputs [T, K + 1]."""

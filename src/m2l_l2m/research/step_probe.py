@@ -90,8 +90,9 @@ def head_cuts_with(module: Any, motions: list[Any], settings: dict[str, Any]) ->
     return motion_cuts(module.model, motions)
 
 
-def head_frame_kinds(module: Any, motions: list[Any]) -> list[list[str]]:
-    """A kind head's most probable kind of each frame of ``motions`` [T, F] (no flag)."""
+def head_frame_kinds(module: Any, values: list[np.ndarray], motions: list[Any]) -> list[list[str]]:
+    """A kind head's most probable kind of each frame, from each motion's encoder outputs ``values``
+    [T, C] (:func:`encoder_frames`) and its frames ``motions`` [T, F] (no flag)."""
     import torch
 
     from m2l_l2m.data.datasets import KINDS
@@ -99,12 +100,10 @@ def head_frame_kinds(module: Any, motions: list[Any]) -> list[list[str]]:
     head = module.model.step_head
     out = []
     with torch.no_grad():
-        for motion in motions:
+        for encoded, motion in zip(values, motions):
             flagged = torch.cat([motion, motion.new_ones(motion.shape[0], 1)], dim=1)[None]
-            lengths = torch.tensor([motion.shape[0]])
-            _, values, _ = module.model.encoder.encode(flagged, lengths)
-            logits = head(values, flagged, lengths)[0, :, : len(KINDS)]
-            out.append([KINDS[k] for k in logits.argmax(-1).tolist()])
+            logits = head(torch.from_numpy(encoded)[None], flagged, torch.tensor([motion.shape[0]]))
+            out.append([KINDS[k] for k in logits[0, :, : len(KINDS)].argmax(-1).tolist()])
     return out
 
 
@@ -159,7 +158,7 @@ def step_probe(run: str, split: str = "test", settings: dict[str, Any] | None = 
     head_right, misses = dict.fromkeys(several, False), {"more": 0, "fewer": 0, "off": 0}
     head_accuracy, errors = None, None
     if module.model.step_head is not None and module.model.step_head.target != "starts":
-        read = head_frame_kinds(module, [frames[i] for i in several])
+        read = head_frame_kinds(module, [values[i] for i in several], [frames[i] for i in several])
         head_hits = sum(sum(p == t for p, t in zip(r, truth_labels[i])) for r, i in zip(read, several))
         head_accuracy = round(head_hits / max(sum(len(truth_labels[i]) for i in several), 1), 4)
         starts = [[s["span"][0] / factor for s in truths[i]["steps"][1:]] for i in several]
