@@ -42,7 +42,11 @@ def _uninterrupted(shared: dict, task: str) -> Path:
     return shared["whole"][task]
 
 
-@pytest.mark.parametrize("task, kill", [("m2l", signal.SIGKILL), ("l2m", signal.SIGKILL), ("m2l", signal.SIGTERM)])
+# the language-to-motion kill is slow: the describer's two cover the resumption in the default suite
+KILLS = [("m2l", signal.SIGKILL), pytest.param("l2m", signal.SIGKILL, marks=pytest.mark.slow), ("m2l", signal.SIGTERM)]
+
+
+@pytest.mark.parametrize("task, kill", KILLS)
 def test_killed_run_resumes_to_the_uninterrupted_result(task: str, kill: signal.Signals, shared: dict,
                                                         tmp_path: Path) -> None:  # fmt: skip
     common = [*SETTINGS, f"task={task}", f"paths.output_root={shared['root'] / 'out'}"]

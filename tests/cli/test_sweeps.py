@@ -101,6 +101,8 @@ def test_a_killed_sweep_resumes_job_by_job_in_its_folder(output_root: Path, tmp_
         assert torch.load(sweep / job / "checkpoints" / "last.ckpt", weights_only=False)["global_step"] == 4
 
 
+@pytest.mark.slow  # two spawned ranks re-import torch and Lightning (9-17 s); the forked pair of
+# tests/lit/test_distributed.py checks the reduction in the default suite
 def test_ddp_sim_trains_inside_a_multirun(output_root: Path, tmp_path: Path):
     sweep = tmp_path / "ddp_sim"
     _run("m2l-train", "-m", *SMOKE, "trainer=ddp_sim", "model.optim.lr=1e-3", f"paths.output_root={output_root}",

@@ -250,7 +250,7 @@ def test_multirun_gives_one_job_folder_with_metrics_per_value(smoke_run, tmp_pat
     assert runs[0][0].name.split("-")[-1] != runs[1][0].name.split("-")[-1]
 
 
-@pytest.mark.parametrize("task", ["m2l", "l2m"])
+@pytest.mark.parametrize("task", ["m2l", pytest.param("l2m", marks=pytest.mark.slow)])  # l2m: 6-12 s
 def test_bf16_autocast_trains_both_directions_with_finite_losses(task: str, smoke_run, tmp_path: Path):
     """What `trainer=gpu trainer.precision=bf16-mixed` does on a GPU, checked with CPU autocast: the
     same run in float32 and in bf16 autocast; finite losses, close to each other but not equal."""

@@ -46,6 +46,7 @@ def test_a_page_stopped_by_sigterm_leaves_no_process_behind(smoke_run, l2m_run, 
     assert left == [] and seconds is not None and set(alive(children)) == set()
 
 
+@pytest.mark.slow  # a second page (8-17 s); the SIGTERM test above starts one in the default suite
 def test_render_workers_end_themselves_when_the_page_is_killed(smoke_run, l2m_run, tmp_path: Path):
     page, children = _start_page(smoke_run, l2m_run, tmp_path)
     page.kill()  # SIGKILL: no chance to clean up

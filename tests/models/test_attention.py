@@ -11,7 +11,8 @@ from m2l_l2m.data.text import EOS_ID
 from m2l_l2m.decoding.config import DescriptionConfig
 from m2l_l2m.decoding.describe import beam_describe
 from m2l_l2m.models.attention import Attention, length_mask
-from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage, parameter_report
+from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage
+from m2l_l2m.models.m2l_parameters import parameter_report
 
 KINDS = ["luong", "bahdanau"]
 

@@ -1,7 +1,8 @@
 import pytest
 import torch
 
-from m2l_l2m.models.m2l import PAPER_PARAMETERS, M2LConfig, MotionToLanguage, parameter_report
+from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage
+from m2l_l2m.models.m2l_parameters import PAPER_PARAMETERS, parameter_report
 from m2l_l2m.models.word_loss import masked_cross_entropy
 
 

@@ -101,3 +101,24 @@ def test_the_head_cuts_at_its_own_settings():
     assert head.cuts(logits) == [13]
     head.shortest, head.penalty = 8, 100.0
     assert head.cuts(logits) == []
+
+
+def test_the_balanced_loss_weighs_each_kind_of_the_batch_alike():
+    logits = torch.zeros(1, 5, 3)
+    logits[0, :4, 0] = 4.0  # four frames of kind 0, read right; one of kind 1, read as kind 0
+    kinds = torch.tensor([[0, 0, 0, 0, 1]])
+    right, wrong = [torch.nn.functional.cross_entropy(logits[0, i : i + 1], kinds[0, i : i + 1]).item() for i in (0, 4)]
+    assert step_kind_loss(logits, kinds).item() == pytest.approx((4 * right + wrong) / 5)
+    assert step_kind_loss(logits, kinds, balanced=True).item() == pytest.approx((right + wrong) / 2)
+    padded = torch.tensor([[0, 0, 0, 0, -1]])  # a kind with no frame is not a kind of the batch
+    assert step_kind_loss(logits, padded, balanced=True).item() == pytest.approx(right)
+
+
+def test_the_factory_gives_a_kind_head_the_balanced_loss_where_asked():
+    from m2l_l2m.models.m2l import M2LConfig
+    from m2l_l2m.models.step_heads import build_step_head
+
+    cfg = dict(vocab_size=9, step_head=True, step_kinds=4)
+    for target in ("kinds", "kinds_starts"):
+        assert build_step_head(M2LConfig(**cfg, step_head_target=target, step_kind_balance=True)).balanced
+        assert not build_step_head(M2LConfig(**cfg, step_head_target=target)).balanced

@@ -16,7 +16,8 @@ from m2l_l2m.decoding.segment_describe import describe_by_steps
 from m2l_l2m.lit.base import SequenceModule
 from m2l_l2m.metrics.bleu import RankedBleu
 from m2l_l2m.models.attention import length_mask
-from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage, parameter_report
+from m2l_l2m.models.m2l import M2LConfig, MotionToLanguage
+from m2l_l2m.models.m2l_parameters import parameter_report
 from m2l_l2m.models.word_loss import masked_cross_entropy
 
 log = logging.getLogger(__name__)

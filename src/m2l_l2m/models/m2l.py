@@ -16,7 +16,7 @@ from m2l_l2m.models.bigru import bidirectional_gru
 from m2l_l2m.models.coverage import COVERAGE_FEATURES, coverage_features, coverage_step
 from m2l_l2m.models.decoding_state import DecodingState
 from m2l_l2m.models.input_feeding import input_fed_layers
-from m2l_l2m.models.parameters import parameter_count
+from m2l_l2m.models.kind_context import KindContext
 from m2l_l2m.models.phases import COUNT_FEATURES, PROGRESS_FEATURES, phase_inputs
 from m2l_l2m.models.step_heads import build_step_head
 from m2l_l2m.models.word_embedding import WordTable, check_word_vector_options, embedding_table, word_embedding
@@ -45,6 +45,8 @@ class M2LConfig:
     step_head_input: str = "encoder"  # ... from the encoder's outputs, or "frames" through a BiGRU of its own
     step_head_target: str = "starts"  # ... as a logit per frame that a step starts, "kinds" (each frame's), or both
     step_kinds: int = 0  # the corpus's step kinds (the module sets it from the data)
+    step_kind_balance: bool = False  # a kind head's loss weighs each kind of the batch alike (models/step_kinds.py)
+    step_kind_context: bool = False  # the context also reads the kinds the step head reads (models/kind_context.py)
     word_vectors: str | None = None  # the word embedding from pretrained vectors (glove-6b-50d); None: learned
     word_vectors_mode: str = "frozen"  # frozen | fine_tuned | hybrid (models/word_embedding.py)
     word_vectors_dropout: float = 0.05  # hybrid: the share of words read without their learned part
@@ -63,6 +65,13 @@ class M2LConfig:
             raise ConfigError("model.net.count_input needs model.net.progress_input (both pace by the length)")
         if self.span_input and not self.count_input:
             raise ConfigError("model.net.span_input needs model.net.count_input (it places the count's phase)")
+        kind_head = self.step_head and self.step_head_target in ("kinds", "kinds_starts")
+        # the balance is a setting of a kind head's loss, unused without a head (as step_head_target is)
+        for name, asked in (("step_kind_balance", self.step_kind_balance and self.step_head),
+                            ("step_kind_context", self.step_kind_context)):  # fmt: skip
+            if asked and not kind_head:
+                raise ConfigError(f"model.net.{name} needs model.net.step_head with step_head_target "
+                                  "kinds or kinds_starts (it is about the head's kinds)")  # fmt: skip
 
     @property
     def context_size(self) -> int:
@@ -316,6 +325,7 @@ class MotionToLanguage(nn.Module):
         self.encoder = MotionEncoder(cfg)
         self.decoder = WordDecoder(cfg, word_table)
         self.step_head = build_step_head(cfg)
+        self.kind_context = KindContext(cfg.step_kinds, cfg.context_size) if cfg.step_kind_context else None
 
     def forward(self, motion: torch.Tensor, motion_lengths: torch.Tensor, words_in: torch.Tensor) -> torch.Tensor:
         """Teacher-forced logits [B, L, V] for ``words_in`` [B, L] (SOS w_1 ... w_{L-1})."""
@@ -329,10 +339,20 @@ class MotionToLanguage(nn.Module):
         kind (:mod:`~m2l_l2m.models.step_kinds`)."""
         if self.decoder.attention is None and self.step_head is None:
             return self.decoder(words_in, self.encoder(motion, motion_lengths))[0], None
-        context, values, mask = self.encoder.encode(motion, motion_lengths)
+        context, values, mask, head = self.encode(motion, motion_lengths)
         memory = self.decoder.memory(values, mask) if self.decoder.attention is not None else None
-        starts = None if self.step_head is None else self.step_head(values, motion, motion_lengths)
-        return self.decoder(words_in, context, memory=memory)[0], starts
+        return self.decoder(words_in, context, memory=memory)[0], head
+
+    def encode(
+        self, motion: torch.Tensor, motion_lengths: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor | None]:
+        """The context [B, C] (with ``step_kind_context``, told the head's kinds), the encoder's
+        outputs [B, T, C], their mask [B, T] and the step head's outputs (None without a head)."""
+        context, values, mask = self.encoder.encode(motion, motion_lengths)
+        head = None if self.step_head is None else self.step_head(values, motion, motion_lengths)
+        if self.kind_context is not None:
+            context = self.kind_context(context, head, mask)
+        return context, values, mask, head
 
     @torch.no_grad()
     def attention_weights(
@@ -345,7 +365,7 @@ class MotionToLanguage(nn.Module):
         """
         if self.decoder.attention is None:
             raise ValueError("this model has no attention (model.net.attention=false)")
-        context, values, mask = self.encoder.encode(motion, motion_lengths)
+        context, values, mask, _ = self.encode(motion, motion_lengths)
         memory = self.decoder.memory(values, mask)
         if self.cfg.input_feeding:
             return self.decoder.fed_layers(words_in, context, None, memory)[3]
@@ -361,37 +381,7 @@ class MotionToLanguage(nn.Module):
 
     def initial_state(self, motion: torch.Tensor, motion_lengths: torch.Tensor) -> DecodingState:
         """Decoding state after encoding ([B] rows)."""
-        if self.decoder.attention is None:
+        if self.decoder.attention is None and self.kind_context is None:
             return self.decoder.start(self.encoder(motion, motion_lengths))
-        context, values, mask = self.encoder.encode(motion, motion_lengths)
-        return self.decoder.start(context, self.decoder.memory(values, mask))
-
-
-PAPER_PARAMETERS = {"total": 843_456, "without_embedding_and_output": 414_720}
-
-
-def parameter_report(model: MotionToLanguage) -> dict[str, int]:
-    """Trainable parameters per component, and the Keras-equivalent count (one bias per gate).
-
-    torch's GRU carries two bias vectors per gate (input and recurrent), Keras's one, so each GRU
-    layer and direction has 3 * units more parameters here than in the paper's count.
-    """
-
-    def count(module: nn.Module) -> int:
-        return parameter_count(module, trainable_only=True)
-
-    cfg = model.cfg
-    extra_bias = 3 * (2 * cfg.encoder_layers * cfg.encoder_units + cfg.decoder_layers * cfg.decoder_units)
-    report = {
-        "encoder": count(model.encoder),
-        "decoder_rnn": sum(count(layer) for layer in model.decoder.layers),
-        "embedding": count(model.decoder.embedding),
-        "output": count(model.decoder.output),
-    }
-    if model.decoder.attention is not None:
-        report["attention"] = count(model.decoder.attention)
-    report["total"] = sum(report.values())
-    report["without_embedding_and_output"] = report["encoder"] + report["decoder_rnn"]
-    report["second_gru_bias"] = extra_bias
-    report["total_keras_equivalent"] = report["total"] - extra_bias
-    return report
+        context, values, mask, _ = self.encode(motion, motion_lengths)
+        return self.decoder.start(context, self.decoder.memory(values, mask) if self.decoder.attention else None)

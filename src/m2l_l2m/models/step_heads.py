@@ -35,7 +35,9 @@ def build_step_head(cfg) -> nn.Module | None:  # noqa: ANN001 - M2LConfig (model
             f"model.net.step_head_target={cfg.step_head_target} needs the corpus's step kinds, got {cfg.step_kinds}"
         )
     head = StepKindHead if cfg.step_head_target == "kinds" else KindStartHead
-    return head(cfg.context_size, cfg.step_kinds, *reads)
+    built = head(cfg.context_size, cfg.step_kinds, *reads)
+    built.balanced = cfg.step_kind_balance
+    return built
 
 
 @torch.no_grad()

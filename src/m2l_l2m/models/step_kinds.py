@@ -17,6 +17,7 @@ import torch
 from torch import nn
 
 from m2l_l2m.models.bigru import bidirectional_gru
+from m2l_l2m.models.window_statistics import STATISTICS, WINDOW, window_statistics
 
 SEGMENT_PENALTY = 20.0
 """What each step after the first costs the segmentation, in nats of the frames' log probabilities:
@@ -26,22 +27,24 @@ steps right (5 and 10: 22, 50: 21); below it, a run of a similar kind inside a s
 a jog for a second) is cut out of it."""
 SHORTEST_STEP = 8
 """The fewest frames (10 Hz: 0.8 s) of a step the segmentation makes."""
-STEP_HEAD_INPUTS = ("encoder", "frames", "both")
+STEP_HEAD_INPUTS = ("encoder", "frames", "both", "windows")
 
 
 class FrameGRU(nn.GRU):
     """A step head's own bidirectional GRU over the frames; ``beside_encoder``: its outputs are read
-    beside the encoder's (``reads="both"``), else instead of them."""
+    beside the encoder's (``reads="both"``), else instead of them; ``window`` > 0: the frames' window
+    statistics beside both (``reads="windows"``, :func:`~m2l_l2m.models.window_statistics.window_statistics`)."""
 
-    def __init__(self, motion_features: int, units: int, beside_encoder: bool) -> None:
+    def __init__(self, motion_features: int, units: int, beside_encoder: bool, window: int = 0) -> None:
         super().__init__(motion_features, units, num_layers=2, bidirectional=True, batch_first=True)
-        self.beside_encoder = beside_encoder
+        self.beside_encoder, self.window = beside_encoder, window
 
 
 def frame_reader(reads: str, motion_features: int, units: int) -> FrameGRU | None:
     """A step head's own 2-layer bidirectional GRU over the motion's F ``motion_features`` (``units``
-    per direction) where it ``reads="frames"`` (or ``"both"``: beside the encoder's outputs); None
-    where it reads the describer's encoder outputs alone.
+    per direction) where it ``reads="frames"`` (or ``"both"``: beside the encoder's outputs;
+    ``"windows"``: beside them and the frames' window statistics); None where it reads the
+    describer's encoder outputs alone.
 
     :raises ValueError: for ``reads`` not in :data:`STEP_HEAD_INPUTS`.
     """
@@ -49,7 +52,8 @@ def frame_reader(reads: str, motion_features: int, units: int) -> FrameGRU | Non
         raise ValueError(f"model.net.step_head_input must be one of {', '.join(STEP_HEAD_INPUTS)}, got {reads!r}")
     if reads == "encoder":
         return None
-    return FrameGRU(motion_features, units, beside_encoder=reads == "both")
+    window = WINDOW if reads == "windows" else 0
+    return FrameGRU(motion_features, units, beside_encoder=reads != "frames", window=window)
 
 
 def head_values(
@@ -57,10 +61,13 @@ def head_values(
 ) -> torch.Tensor:
     """What a step head reads per frame: the encoder's outputs ``values`` [B, T, C], or with a
     :func:`frame_reader` its outputs [B, T, 2 units] over ``motion`` [B, T, F] with [B] ``lengths``
-    (``both``: the two side by side, [B, T, C + 2 units])."""
+    (``both``: the two side by side, [B, T, C + 2 units]; ``windows``: and the window statistics of
+    the motion's F features, [B, T, C + 2 units + 4F])."""
     if rnn is None:
         return values
     own = bidirectional_gru(rnn, motion, lengths)[0]
+    if rnn.window:
+        return torch.cat([values, own, window_statistics(motion, lengths, rnn.window)], dim=-1)
     return torch.cat([values, own], dim=-1) if rnn.beside_encoder else own
 
 
@@ -68,7 +75,8 @@ def head_width(rnn: FrameGRU | None, context_size: int) -> int:
     """The width of what :func:`head_values` gives with ``rnn`` and an encoder of ``context_size``."""
     if rnn is None:
         return context_size
-    return 2 * rnn.hidden_size + (context_size if rnn.beside_encoder else 0)
+    windows = STATISTICS * rnn.input_size if rnn.window else 0
+    return 2 * rnn.hidden_size + (context_size if rnn.beside_encoder else 0) + windows
 
 
 class StepKindHead(nn.Module):
@@ -84,6 +92,7 @@ class StepKindHead(nn.Module):
     ) -> None:
         super().__init__()
         self.penalty, self.shortest = SEGMENT_PENALTY, SHORTEST_STEP  # the segmentation's settings
+        self.balanced = False  # the kinds' loss weighs each kind of the batch alike (step_kind_balance)
         self.rnn = frame_reader(reads, motion_features, units)
         width = head_width(self.rnn, context_size)
         self.hidden = nn.Linear(width, width)
@@ -101,16 +110,23 @@ class StepKindHead(nn.Module):
 
     def loss(self, logits: torch.Tensor, starts: torch.Tensor, kinds: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
         """:func:`step_kind_loss` of logits [B, T, K] against ``kinds`` [B, T] (``starts`` and ``mask`` unused)."""
-        return step_kind_loss(logits, kinds)
+        return step_kind_loss(logits, kinds, self.balanced)
 
 
-def step_kind_loss(logits: torch.Tensor, kinds: torch.Tensor) -> torch.Tensor:
+def step_kind_loss(logits: torch.Tensor, kinds: torch.Tensor, balanced: bool = False) -> torch.Tensor:
     """Cross entropy of the frames' kinds: logits [B, T, K], kinds [B, T] (the kind's index, -1 at
-    padding and at frames without a known kind); 0 where no frame has one."""
+    padding and at frames without a known kind); 0 where no frame has one. ``balanced``: the mean
+    over the kinds the batch has of each kind's mean over its frames, so that the few frames of a
+    short step (a push, a turn) weigh as much as a long walk's."""
     known = kinds >= 0
     if not bool(known.any()):
         return logits.sum() * 0.0
-    return nn.functional.cross_entropy(logits[known].float(), kinds[known])
+    losses = nn.functional.cross_entropy(logits[known].float(), kinds[known], reduction="none")
+    if not balanced:
+        return losses.mean()
+    present, index = torch.unique(kinds[known], return_inverse=True)
+    per_kind = losses.new_zeros(len(present)).index_add_(0, index, losses)
+    return (per_kind / torch.bincount(index, minlength=len(present)).to(losses)).mean()
 
 
 def segment_cuts(

@@ -43,4 +43,5 @@ class KindStartHead(StepKindHead):
     ) -> torch.Tensor:
         """The kinds' cross entropy plus the starts' weighted binary cross entropy: outputs [B, T, K + 1],
         0/1 ``starts`` [B, T], ``kinds`` [B, T] (-1 where unknown), ``mask`` [B, T] True at real frames."""
-        return step_kind_loss(outputs[..., :-1], kinds) + step_start_loss(outputs[..., -1], starts, mask)
+        kinds_loss = step_kind_loss(outputs[..., :-1], kinds, self.balanced)
+        return kinds_loss + step_start_loss(outputs[..., -1], starts, mask)
