@@ -69,3 +69,15 @@ def test_the_balanced_loss_needs_a_kind_head_where_there_is_a_head():
     with pytest.raises(ConfigError, match="step_kind_balance needs model.net.step_head"):
         M2LConfig(vocab_size=9, step_head=True, step_head_target="starts", step_kind_balance=True)
     assert M2LConfig(vocab_size=9, step_kind_balance=True).step_kind_balance  # no head: unused, as the conf's default
+
+
+def test_decoding_runs_the_head_only_where_the_context_reads_it():
+    cfg = dict(vocab_size=9, attention=True, step_head=True, step_head_target="kinds_starts", step_kinds=3)
+    motion, lengths = torch.randn(2, 6, 45), torch.tensor([6, 4])
+    for told in (False, True):
+        model = MotionToLanguage(M2LConfig(**cfg, step_kind_context=told)).eval()
+        calls = []
+        model.step_head.register_forward_hook(lambda *_, seen=calls: seen.append(1))
+        with torch.no_grad():
+            model.initial_state(motion, lengths)
+        assert len(calls) == int(told)

@@ -339,17 +339,19 @@ class MotionToLanguage(nn.Module):
         kind (:mod:`~m2l_l2m.models.step_kinds`)."""
         if self.decoder.attention is None and self.step_head is None:
             return self.decoder(words_in, self.encoder(motion, motion_lengths))[0], None
-        context, values, mask, head = self.encode(motion, motion_lengths)
+        context, values, mask, head = self.encode(motion, motion_lengths, with_head=True)
         memory = self.decoder.memory(values, mask) if self.decoder.attention is not None else None
         return self.decoder(words_in, context, memory=memory)[0], head
 
     def encode(
-        self, motion: torch.Tensor, motion_lengths: torch.Tensor
+        self, motion: torch.Tensor, motion_lengths: torch.Tensor, with_head: bool = False
     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor | None]:
         """The context [B, C] (with ``step_kind_context``, told the head's kinds), the encoder's
-        outputs [B, T, C], their mask [B, T] and the step head's outputs (None without a head)."""
+        outputs [B, T, C], their mask [B, T] and the step head's outputs (None without a head, and
+        unless ``with_head`` or the context needs them: decoding does not run the head)."""
         context, values, mask = self.encoder.encode(motion, motion_lengths)
-        head = None if self.step_head is None else self.step_head(values, motion, motion_lengths)
+        needed = with_head or self.kind_context is not None
+        head = self.step_head(values, motion, motion_lengths) if self.step_head is not None and needed else None
         if self.kind_context is not None:
             context = self.kind_context(context, head, mask)
         return context, values, mask, head
