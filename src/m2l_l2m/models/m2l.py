@@ -386,4 +386,5 @@ class MotionToLanguage(nn.Module):
         if self.decoder.attention is None and self.kind_context is None:
             return self.decoder.start(self.encoder(motion, motion_lengths))
         context, values, mask, _ = self.encode(motion, motion_lengths)
-        return self.decoder.start(context, self.decoder.memory(values, mask) if self.decoder.attention else None)
+        memory = self.decoder.memory(values, mask) if self.decoder.attention is not None else None
+        return self.decoder.start(context, memory)

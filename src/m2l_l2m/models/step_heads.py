@@ -35,9 +35,7 @@ def build_step_head(cfg) -> nn.Module | None:  # noqa: ANN001 - M2LConfig (model
             f"model.net.step_head_target={cfg.step_head_target} needs the corpus's step kinds, got {cfg.step_kinds}"
         )
     head = StepKindHead if cfg.step_head_target == "kinds" else KindStartHead
-    built = head(cfg.context_size, cfg.step_kinds, *reads)
-    built.balanced = cfg.step_kind_balance
-    return built
+    return head(cfg.context_size, cfg.step_kinds, *reads, balanced=cfg.step_kind_balance)
 
 
 @torch.no_grad()

@@ -83,16 +83,18 @@ class StepKindHead(nn.Module):
     """[B, T, K] logits of each frame's step kind (K ``kinds``): read from the describer's encoder
     outputs [B, T, C] (``reads="encoder"``), or from the motion's frames [B, T, F] through a
     bidirectional GRU of its own (``reads="frames"``, ``motion_features`` F and ``units`` per
-    direction: :func:`frame_reader`), which shares nothing with the describer."""
+    direction: :func:`frame_reader`), which shares nothing with the describer; ``balanced``: its
+    loss weighs each kind of a batch alike (:func:`step_kind_loss`, ``model.net.step_kind_balance``)."""
 
     target = "kinds"
 
     def __init__(
-        self, context_size: int, kinds: int, reads: str = "encoder", motion_features: int = 0, units: int = 64
-    ) -> None:
+        self, context_size: int, kinds: int, reads: str = "encoder", motion_features: int = 0, units: int = 64,
+        balanced: bool = False,
+    ) -> None:  # fmt: skip
         super().__init__()
         self.penalty, self.shortest = SEGMENT_PENALTY, SHORTEST_STEP  # the segmentation's settings
-        self.balanced = False  # the kinds' loss weighs each kind of the batch alike (step_kind_balance)
+        self.balanced = balanced
         self.rnn = frame_reader(reads, motion_features, units)
         width = head_width(self.rnn, context_size)
         self.hidden = nn.Linear(width, width)

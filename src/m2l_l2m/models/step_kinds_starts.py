@@ -26,9 +26,10 @@ class KindStartHead(StepKindHead):
     target = "kinds_starts"
 
     def __init__(
-        self, context_size: int, kinds: int, reads: str = "encoder", motion_features: int = 0, units: int = 64
-    ) -> None:
-        super().__init__(context_size, kinds + 1, reads, motion_features, units)
+        self, context_size: int, kinds: int, reads: str = "encoder", motion_features: int = 0, units: int = 64,
+        balanced: bool = False,
+    ) -> None:  # fmt: skip
+        super().__init__(context_size, kinds + 1, reads, motion_features, units, balanced)
         self.start_weight = START_WEIGHT
 
     def cuts(self, outputs: torch.Tensor) -> list[int]:

@@ -58,7 +58,8 @@ def segment_describe(run: str, split: str = "test", misses: bool = False) -> dic
         out.update(summary)
     if misses:
         out["misses"] = missed_motions(truths, by_steps, learnt, cuts, factor)
-        out["misses_by_kind"] = misses_by_kind(truths, out["misses"], "learnt_right" if learnt else "oracle_right")
+        right = "oracle_right" if learnt is None else "learnt_right"
+        out["misses_by_kind"] = misses_by_kind(truths, out["misses"], right)
     return {**out, "examples": examples}
 
 
