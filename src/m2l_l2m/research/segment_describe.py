@@ -29,22 +29,14 @@ def segment_describe(run: str, split: str = "test", misses: bool = False) -> dic
     from m2l_l2m.research.runs import load_describer
 
     module, dm = load_describer(run)
-    c, factor, offset = dm.corpus, dm.factor, dm.eval_offset
-    position = {m: i for i, m in enumerate(c.motion_ids)}
-    wholes, pieces, owners, truths = [], [], [], []
-    for batch in dm.eval_dataloader(split, "motions", shard=False):
-        for i, motion_id in enumerate(batch.motion_ids):
-            m = position[motion_id]
-            truth = c.meta[m].get("synthetic") or {}
-            if len(truth.get("steps") or []) < 2:
-                continue
-            motion = batch.motion[i, : int(batch.motion_lengths[i]), :-1]
-            wholes.append(motion)
-            truths.append(truth)
-            for start, end in step_bounds([s["span"] for s in truth["steps"]], c.joints[m].shape[0]):
-                a, b = max(0, (start - offset) // factor), max(1, -(-(end - offset) // factor))
-                pieces.append(motion[a : min(b, motion.shape[0])])
-                owners.append(len(truths) - 1)
+    wholes, truths, recorded = several_step_motions(dm, split)
+    factor, offset = dm.factor, dm.eval_offset
+    pieces, owners = [], []
+    for k, (motion, truth) in enumerate(zip(wholes, truths)):
+        for start, end in step_bounds([s["span"] for s in truth["steps"]], recorded[k]):
+            a, b = max(0, (start - offset) // factor), max(1, -(-(end - offset) // factor))
+            pieces.append(motion[a : min(b, motion.shape[0])])
+            owners.append(k)
     described = module.describe_many(wholes, steps="whole")
     whole = [d[0].text for d in described]
     clauses = [d[0].text for d in module.describe_many(pieces, steps="whole")]
@@ -61,6 +53,24 @@ def segment_describe(run: str, split: str = "test", misses: bool = False) -> dic
         right = "oracle_right" if learnt is None else "learnt_right"
         out["misses_by_kind"] = misses_by_kind(truths, out["misses"], right)
     return {**out, "examples": examples}
+
+
+def several_step_motions(dm: Any, split: str) -> tuple[list[Any], list[dict], list[int]]:
+    """The split's motions of several steps as the describer reads them (at the evaluation offset,
+    down-sampled, z-scored): the motions [T_i, F] (no flag), their synthetic truths and the number
+    of frames of each recording (at the recorded rate)."""
+    c = dm.corpus
+    position = {m: i for i, m in enumerate(c.motion_ids)}
+    motions, truths, recorded = [], [], []
+    for batch in dm.eval_dataloader(split, "motions", shard=False):
+        for i, motion_id in enumerate(batch.motion_ids):
+            m = position[motion_id]
+            truth = c.meta[m].get("synthetic") or {}
+            if len(truth.get("steps") or []) >= 2:
+                motions.append(batch.motion[i, : int(batch.motion_lengths[i]), :-1])
+                truths.append(truth)
+                recorded.append(c.joints[m].shape[0])
+    return motions, truths, recorded
 
 
 def misses_by_kind(truths: list[dict], missed: list[dict], right: str) -> dict[str, dict[str, int]]:

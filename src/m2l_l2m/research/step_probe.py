@@ -82,12 +82,20 @@ def head_cuts_with(module: Any, motions: list[Any], settings: dict[str, Any]) ->
     """
     from m2l_l2m.decoding.segment_describe import motion_cuts
 
-    head = module.model.step_head
+    set_segmentation(module.model.step_head, settings)
+    return motion_cuts(module.model, motions)
+
+
+def set_segmentation(head: Any, settings: dict[str, Any]) -> None:
+    """Give a step ``head`` the segmentation's ``settings`` (:data:`SETTINGS`), each cast to the
+    type of the head's own value.
+
+    :raises ValueError: for a setting the head does not have.
+    """
     for name, value in settings.items():
         if not hasattr(head, name):
             raise ValueError(f"the describer's {head.target} head has no setting {name!r}")
         setattr(head, name, type(getattr(head, name))(value))
-    return motion_cuts(module.model, motions)
 
 
 def head_frame_kinds(module: Any, values: list[np.ndarray], motions: list[Any]) -> list[list[str]]:
