@@ -29,3 +29,4 @@ optim:                    # NAdam; the paper clips gradients at 25 (trainer.grad
   betas: [0.9, 0.999]
   weight_decay: 0.0
 beta_nll: 0.0             # > 0: each joint dimension's training loss times sigma^(2 beta), no gradient through it (beta-NLL)
+word_lexicon: wordnet     # a word outside the training words is read as the training word WordNet puts nearest (data/lexicon.py): the paraphrase set 26-34 -> 51-57 % over three seeds of the token model, KIT-ML captions 0.35-0.52 -> 0.54-0.59 (docs/language.md); null: as it is (UNK, or its vector)

@@ -33,3 +33,4 @@ optim:
   weight_decay: 0.0
 token_noise: 0.0          # share of teacher-forced input tokens replaced by random codes (T2M-GPT)
 head_weight: 1.0         # the posture and duration heads' squared errors beside the token cross entropy
+word_lexicon: wordnet     # a word outside the training words is read as the training word WordNet puts nearest (data/lexicon.py): the paraphrase set 26-34 -> 51-57 % over three seeds of the token model, KIT-ML captions 0.35-0.52 -> 0.54-0.59 (docs/language.md); null: as it is (UNK, or its vector)

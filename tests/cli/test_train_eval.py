@@ -199,8 +199,9 @@ def test_generate_writes_ranked_mmm_files_and_reports_unknown_words(l2m_run, tmp
     from m2l_l2m.data.mmm import read_mmm
 
     ckpt = l2m_run / "checkpoints" / "last.ckpt"
-    result = _run("m2l", "generate", str(ckpt), "A person walks zorbly.", "--out", str(tmp_path / "g"))
-    assert "encoded as UNK: zorbly" in result.stderr
+    result = _run("m2l", "generate", str(ckpt), "A person strolls zorbly.", "--out", str(tmp_path / "g"))
+    assert "encoded as UNK: zorbly" in result.stderr  # the conf's default reads "strolls" through WordNet
+    assert "read through WordNet (not in training): strolls as walks" in result.stderr
     files = sorted((tmp_path / "g").glob("rank*_mmm.xml"))
     assert len(files) == 5
     motion = read_mmm(files[0])

@@ -45,6 +45,9 @@ def test_the_line_under_an_answer_names_the_words_read_by_vector_and_those_not_r
         "read by their word vectors only (not in training): strolls; not in the vocabulary (read as unknown): zorblat"
     )
     assert service_module.reading_message([], ["zorblat"]) == "not in the vocabulary (read as unknown): zorblat"
+    assert service_module.reading_message([], ["zorblat"], {"strolls": "walks", "hops": "jumps"}) == (
+        "read through WordNet: strolls as walks, hops as jumps; not in the vocabulary (read as unknown): zorblat"
+    )
 
 
 def test_describe_a_file_and_a_corpus_motion(demo_service):

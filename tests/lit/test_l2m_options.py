@@ -7,6 +7,7 @@ import pytest
 import torch
 
 from m2l_l2m.data.datamodule import MotionLanguageDataModule
+from m2l_l2m.errors import ConfigError
 from m2l_l2m.lit.l2m_module import L2MModule
 
 SMALL_NET = {"encoder_units": 8, "embedding_size": 8, "decoder_layers": 2, "decoder_units": 16, "components": 3}
@@ -131,3 +132,19 @@ def test_word_vectors_train_checkpoint_and_read_words_the_corpus_never_wrote(
     torch.manual_seed(0)
     b = loaded.generate(words, torch.tensor([6]))
     assert torch.equal(a.frames, b.frames)
+
+
+def test_a_word_lexicon_reads_unknown_words_as_training_words_and_stays_with_the_checkpoint(
+    dm: MotionLanguageDataModule,
+):
+    module = L2MModule(dm.checkpoint_state(), net=SMALL_NET, generation=GENERATION, word_lexicon="wordnet")
+    assert "strolls" not in dm.corpus.vocab and "walks" in dm.corpus.vocab
+    assert module.vocab.encode(["strolls"]) == module.vocab.encode(["walks"])
+    assert module.lexicon_reading(["a", "person", "strolls", "zorblat"]) == {"strolls": "walks"}
+    assert module.word_reading(["a", "person", "strolls", "zorblat"]) == ([], ["zorblat"])
+    loaded = L2MModule(**module.hparams)  # what load_from_checkpoint builds from the checkpoint
+    assert loaded.hparams["word_lexicon"] == "wordnet" and loaded.lexicon_reading(["strolls"]) == {"strolls": "walks"}
+    loaded.use_word_lexicon(None)  # a trained model may read without it, or be given one, afterwards
+    assert loaded.vocab.encode(["strolls"], add_sos_eos=False) == [3] and loaded.lexicon_reading(["strolls"]) == {}
+    with pytest.raises(ConfigError, match="word_lexicon must be one of"):
+        loaded.use_word_lexicon("thesaurus")

@@ -298,11 +298,14 @@ def test_step_generation_counts_no_sentence_of_several_steps_on_a_corpus_of_sing
 def test_the_paraphrase_set_is_generated_and_judged_with_its_unknown_words(tokens_run):
     from m2l_l2m.research.paraphrases import paraphrases
 
-    result = paraphrases(str(tokens_run))
+    result = paraphrases(str(tokens_run))  # the conf's default: unknown words read through WordNet
     assert result["n"] >= 60 and 0.0 <= result["judge"] <= 1.0 and 0.0 < result["unknown_share"] < 1.0
     strolls = next(r for r in result["rows"] if r["text"] == "a person strolls forward")
-    assert strolls["unknown"] == ["strolls"] and strolls["kind"] == "walk" and strolls["by_vector"] == []
-    assert result["vector_share"] == 0.0  # learned embeddings: a word is known from training or not at all
+    assert strolls["read_as"] == {"strolls": "walks"} and strolls["unknown"] == [] and strolls["kind"] == "walk"
+    assert result["vector_share"] == 0.0 and 0.0 < result["lexicon_share"] < 1.0
+    plain = paraphrases(str(tokens_run), word_lexicon="none")
+    strolls = next(r for r in plain["rows"] if r["text"] == "a person strolls forward")
+    assert strolls["unknown"] == ["strolls"] and strolls["read_as"] == {} and plain["lexicon_share"] == 0.0
 
 
 def test_the_count_forms_are_generated_and_counted_with_what_the_count_input_reads(tokens_run):

@@ -30,7 +30,12 @@ def cmd_generate(args: argparse.Namespace) -> int:
         raise UsageError(f"the sentence {args.sentence!r} has no words after normalisation")
     module = load_module(ckpt, "l2m")
     describer = load_module(resolve_checkpoint_path(args.describe), "m2l") if args.describe else None
+    if args.word_lexicon is not None:
+        module.use_word_lexicon(None if args.word_lexicon == "none" else args.word_lexicon)
     by_vector, unknown = module.word_reading(tokens)
+    read_as = module.lexicon_reading(tokens)
+    if read_as:
+        warn("read through WordNet (not in training): " + ", ".join(f"{w} as {t}" for w, t in read_as.items()))
     if by_vector:
         warn(f"read by their word vectors only (not in training): {', '.join(by_vector)}")
     if unknown:
@@ -193,6 +198,9 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
         metavar="M2L_CKPT",
         help="describe each generated motion with this motion-to-language checkpoint (the round trip)",
     )
+    gen.add_argument("--word-lexicon", default=None, choices=("wordnet", "none"),
+                     help="wordnet: read words outside the training words as the training word WordNet puts "
+                          "nearest; none: as they are (default: the checkpoint's model.word_lexicon)")  # fmt: skip
     gen.set_defaults(func=cmd_generate)
 
     describe = commands.add_parser(

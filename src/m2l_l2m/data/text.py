@@ -145,6 +145,15 @@ def _number(token: str) -> int | None:
     return int(token) if token.isdigit() and len(token) <= 3 else None
 
 
+def is_count_word(word: str) -> bool:
+    """Whether :func:`named_count` reads ``word`` (a number, a count adverb or a "times" word).
+
+    >>> [is_count_word(w) for w in ("thrice", "4", "four", "repetitions", "walks")]
+    [True, True, True, True, False]
+    """
+    return word in COUNT_ADVERBS or word in TIMES_WORDS or _number(word) is not None
+
+
 def count_lexicon(vocabulary: Vocabulary) -> dict[str, dict[int, int] | list[int]]:
     """The ids of a vocabulary that :func:`named_count` reads: ``adverbs`` {id: count} ("twice"),
     ``numbers`` {id: value} ("three", "3") and ``times`` [ids], so that a model can find the count

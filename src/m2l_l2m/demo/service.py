@@ -46,10 +46,12 @@ class RankedMotion:
         return f"{self.rank}. log p = {self.log_likelihood:.1f}, {self.seconds:.1f} s{said}"
 
 
-def reading_message(by_vector: list[str], unknown: list[str]) -> str:
-    """The line under an answer that says which words the model read by their vectors only and which
-    it could not read at all ("" when it knew every word from training)."""
-    parts = [f"read by their word vectors only (not in training): {', '.join(by_vector)}"] if by_vector else []
+def reading_message(by_vector: list[str], unknown: list[str], read_as: dict[str, str] | None = None) -> str:
+    """The line under an answer that says which words the model read through its lexicon (as which
+    training word), which by their vectors only and which it could not read at all ("" when it knew
+    every word from training)."""
+    parts = [f"read through WordNet: {', '.join(f'{w} as {t}' for w, t in read_as.items())}"] if read_as else []
+    parts += [f"read by their word vectors only (not in training): {', '.join(by_vector)}"] if by_vector else []
     parts += [f"not in the vocabulary (read as unknown): {', '.join(unknown)}"] if unknown else []
     return "; ".join(parts)
 
@@ -171,6 +173,7 @@ class DemoService:
         if not tokens:
             return GenerateAnswer("Type a sentence first, e.g. “a person walks forward slowly”.")
         by_vector, unknown = l2m.word_reading(tokens)
+        read_as = l2m.lexicon_reading(tokens)
         if set(tokens) <= set(unknown):
             return GenerateAnswer(f"None of the words are in the model's vocabulary ({', '.join(unknown)}); "
                                   "try one of the examples.", unknown)  # fmt: skip
@@ -189,7 +192,7 @@ class DemoService:
             motions, archive = self._write_motions(result, l2m, descriptions, folder)
         finally:
             self.store.finish(folder, visitor, keep=(ARCHIVE_NAME,))
-        return GenerateAnswer(reading_message(by_vector, unknown), unknown, motions, archive,
+        return GenerateAnswer(reading_message(by_vector, unknown, read_as), unknown, motions, archive,
                               time.perf_counter() - started, name, by_vector)  # fmt: skip
 
     def _write_motions(

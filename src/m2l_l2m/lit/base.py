@@ -8,6 +8,7 @@ import lightning as L
 import torch
 from lightning.pytorch.trainer.states import TrainerFn
 
+from m2l_l2m.data.lexicon import LexiconVocabulary, lexicon_vocabulary
 from m2l_l2m.data.motion import NormStats
 from m2l_l2m.data.root import MotionLayout
 from m2l_l2m.data.text import Vocabulary
@@ -65,10 +66,25 @@ class SequenceModule(L.LightningModule):
         table, found = vector_table(self.vocab, vectors)
         return WordTable(torch.from_numpy(table), torch.from_numpy(found), self.trained_words)
 
+    def use_word_lexicon(self, name: str | None) -> None:
+        """Read the words outside the training words through the lexicon ``name``
+        (``model.word_lexicon``, :mod:`~m2l_l2m.data.lexicon`) from now on; None: as they are. Training
+        sentences hold training words only, so a trained model may be given one afterwards."""
+        plain = Vocabulary(self.vocab.words) if isinstance(self.vocab, LexiconVocabulary) else self.vocab
+        self.vocab = plain if name is None else lexicon_vocabulary(plain, self.trained_words, str(name))
+        self.word_lexicon = name
+
+    def lexicon_reading(self, tokens: list[str]) -> dict[str, str]:
+        """The words of ``tokens`` read through the lexicon -> the training word each is read as."""
+        if not isinstance(self.vocab, LexiconVocabulary):
+            return {}
+        return {t: self.vocab.read_as(t) for t in dict.fromkeys(tokens) if self.vocab.read_as(t) != t}
+
     def word_reading(self, tokens: list[str]) -> tuple[list[str], list[str]]:
         """How this module reads a sentence's ``tokens``: (the words read by their pretrained vector
         only, never in training; the words it cannot read at all, encoded as UNK), each once, in order."""
-        words = list(dict.fromkeys(tokens))
+        through_lexicon = self.lexicon_reading(tokens)
+        words = [w for w in dict.fromkeys(tokens) if w not in through_lexicon]
         unknown = [w for w in words if w not in self.vocab]
         return [w for w in words if w in self.vocab and self.vocab.index[w] >= self.trained_words], unknown
 

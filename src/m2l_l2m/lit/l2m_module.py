@@ -92,6 +92,8 @@ class L2MModule(RoundTripMixin, SequenceModule):
 
     :param generation: :class:`~m2l_l2m.decoding.config.MotionGenerationConfig`'s fields.
     :param beta_nll: > 0: each joint dimension's training loss times sigma^(2 beta) (beta-NLL).
+    :param word_lexicon: ``wordnet``: a word outside the training words is read as the training
+        word WordNet puts nearest (:mod:`~m2l_l2m.data.lexicon`); None: as it is.
     :param retired: options of older checkpoints (:data:`RETIRED_MODULE_OPTIONS`), accepted at the
         value at which they did nothing.
     """
@@ -108,6 +110,7 @@ class L2MModule(RoundTripMixin, SequenceModule):
         roundtrip_every_n_epochs: int = 1,
         roundtrip_max_sentences: int | None = 64,
         beta_nll: float = 0.0,
+        word_lexicon: str | None = None,
         **retired: Any,
     ) -> None:
         super().__init__()
@@ -121,6 +124,7 @@ class L2MModule(RoundTripMixin, SequenceModule):
         self.save_hyperparameters()
         self._init_common(data_state, optim)
         words = self._input_words(net)
+        self.use_word_lexicon(word_lexicon)
         cfg = L2MConfig.from_options(len(self.vocab), self.motion_features, **dict(net or {}))
         self.model = LanguageToMotion(cfg, words)
         given = drop_retired(dict(generation or {}), RETIRED_GENERATION_OPTIONS, "model.generation.", RETIRED_IN)

@@ -63,6 +63,8 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
         training (T2M-GPT's corruption against exposure bias; 0: none).
     :param head_weight: weight of the heads' squared errors (the posture's, mean over features,
         with a tokenizer that has a posture; the log count of codes') beside the tokens' cross entropy.
+    :param word_lexicon: ``wordnet``: a word outside the training words is read as the training
+        word WordNet puts nearest (:mod:`~m2l_l2m.data.lexicon`); None: as it is.
     """
 
     task = "l2m_tokens"
@@ -80,6 +82,7 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
         roundtrip_m2l_ckpt: str | None = None,
         roundtrip_every_n_epochs: int = 1,
         roundtrip_max_sentences: int | None = 64,
+        word_lexicon: str | None = None,
     ) -> None:
         super().__init__()
         if not 0.0 <= token_noise < 1.0:
@@ -102,6 +105,7 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
         self.tokenizer.requires_grad_(False)
         posture = self.tokenizer.cfg.motion_features if self.tokenizer.cfg.posture else 0
         words = self._input_words(net)
+        self.use_word_lexicon(word_lexicon)
         cfg = TokenL2MConfig.from_options(vocab_size=len(self.vocab), codes=self.tokenizer.cfg.codes,
                                           posture_features=posture, **(net or {}))  # fmt: skip
         self.model = TokenLanguageToMotion(cfg, count_lexicon(self.vocab) if cfg.count_input else None, words)

@@ -2,14 +2,15 @@
 row", "two successive squats", "4 repetitions"): does the token model's rank-1 motion repeat as
 often as the sentence says?
 
-    python -m m2l_l2m.research.count_forms L2M_TOKENS_RUN [COUNT_FORMS.json]
+    python -m m2l_l2m.research.count_forms L2M_TOKENS_RUN [COUNT_FORMS.json] [--word-lexicon wordnet|none]
 
 The fixture (``tests/fixtures/language/count_forms.json``) gives each sentence its kind, count and
 form. The cycle counter (fit on the run's recorded training motions, as ``m2l-eval`` fits it)
 counts the rank-1 motion; the count wanted is what the scoring reader
 (:func:`~m2l_l2m.evaluation.count_reading.read_count`) reads, never the model's own count input.
 Beside it, per form, how often the model's count input finds the count at all (``input_reads``):
-a form the input cannot read is left to the sentence encoder alone.
+a form the input cannot read is left to the sentence encoder alone. ``--word-lexicon``: as
+:mod:`~m2l_l2m.research.paraphrases`.
 """
 
 from __future__ import annotations
@@ -37,13 +38,16 @@ def form_shares(rows: list[dict[str, Any]]) -> dict[str, dict[str, float | int]]
             for form, g in groups.items()}  # fmt: skip
 
 
-def count_forms(run: str, path: str | Path = FIXTURE) -> dict[str, Any]:
-    """``{"forms": form_shares, "rows": [{"text", "form", "kind", "count", "input", "counted"}]}``."""
+def count_forms(run: str, path: str | Path = FIXTURE, word_lexicon: str | None = None) -> dict[str, Any]:
+    """``{"forms": form_shares, "rows": [{"text", "form", "kind", "count", "input", "counted"}]}``;
+    ``word_lexicon``: given to the run where not None."""
     from m2l_l2m.data.text import tokenize
     from m2l_l2m.evaluation.count_reading import read_count
     from m2l_l2m.research.runs import load_synthetic_run
 
     module, _, counter = load_synthetic_run(run)
+    if word_lexicon is not None:
+        module.use_word_lexicon(None if word_lexicon == "none" else word_lexicon)
     rows = []
     for entry in json.loads(Path(path).read_text()):
         wanted = read_count(entry["text"])
@@ -63,10 +67,11 @@ def count_forms(run: str, path: str | Path = FIXTURE) -> dict[str, Any]:
 def main(argv: list[str] | None = None) -> int:
     from m2l_l2m.research.runs import parse_arguments
 
-    args = parse_arguments(argv, "python -m m2l_l2m.research.count_forms L2M_TOKENS_RUN [COUNT_FORMS.json]", (1, 2))
+    usage = "python -m m2l_l2m.research.count_forms L2M_TOKENS_RUN [COUNT_FORMS.json] [--word-lexicon wordnet|none]"
+    args = parse_arguments(argv, usage, (1, 2), options={"--word-lexicon": (str, None)})
     if args is None:
         return 2
-    result = count_forms(*args.positional)
+    result = count_forms(*args.positional, word_lexicon=args.options["word_lexicon"])
     for row in result["rows"]:
         mark = "ok " if row["counted"] == row["count"] else "-- "
         print(f"{mark}{row['count']} counted {row['counted']} (input {row['input']}) | {row['text']}")

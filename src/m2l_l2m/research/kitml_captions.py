@@ -4,7 +4,9 @@ grammar writes (the share of their word tokens and of their verbs), how many nam
 corpus has, and, given a language-to-motion run, how often the judge names the kind of the rank-1
 motion of each caption of one action, per kind and as the mean over kinds.
 
-    python -m m2l_l2m.research.kitml_captions [L2M_RUN]
+    python -m m2l_l2m.research.kitml_captions [L2M_RUN] [--word-lexicon wordnet|none]
+
+``--word-lexicon``: as :mod:`~m2l_l2m.research.paraphrases`.
 """
 
 from __future__ import annotations
@@ -42,16 +44,17 @@ def caption_wording(path: str | Path = FIXTURE) -> dict[str, Any]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from m2l_l2m.research.runs import load_generator, parse_arguments
+    from m2l_l2m.research.runs import parse_arguments
 
-    args = parse_arguments(argv, "python -m m2l_l2m.research.kitml_captions [L2M_RUN]", (0, 1))
+    usage = "python -m m2l_l2m.research.kitml_captions [L2M_RUN] [--word-lexicon wordnet|none]"
+    args = parse_arguments(argv, usage, (0, 1), options={"--word-lexicon": (str, None)})
     if args is None:
         return 2
     out = caption_wording()
     if args.positional:
-        from m2l_l2m.research.paraphrases import judge_sentences
+        from m2l_l2m.research.paraphrases import judge_sentences, load_reader
 
-        module, dm = load_generator(args.positional[0])
+        module, dm = load_reader(args.positional[0], args.options["word_lexicon"])
         rows = [r for r in json.loads(FIXTURE.read_text())["captions"] if "kind" in r]
         judged = judge_sentences(module, dm, rows)
         out["judge"] = {k: v for k, v in judged.items() if k != "rows"}
