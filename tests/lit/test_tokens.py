@@ -295,7 +295,7 @@ def test_step_generation_counts_no_sentence_of_several_steps_on_a_corpus_of_sing
     assert result["held_out"]["n"] == 0 and set(result["transitions"]) == {"generated", "recorded"}
 
 
-def test_the_paraphrase_set_is_generated_and_judged_with_its_unknown_words(tokens_run):
+def test_the_paraphrase_set_is_generated_and_judged_with_its_unknown_words(tokens_run, tmp_path):
     from m2l_l2m.research.paraphrases import paraphrases
 
     result = paraphrases(str(tokens_run))  # the conf's default: unknown words read through WordNet
@@ -303,7 +303,8 @@ def test_the_paraphrase_set_is_generated_and_judged_with_its_unknown_words(token
     strolls = next(r for r in result["rows"] if r["text"] == "a person strolls forward")
     assert strolls["read_as"] == {"strolls": "walks"} and strolls["unknown"] == [] and strolls["kind"] == "walk"
     assert result["vector_share"] == 0.0 and 0.0 < result["lexicon_share"] < 1.0
-    plain = paraphrases(str(tokens_run), word_lexicon="none")
+    (tmp_path / "one.json").write_text('[{"text": "a person strolls forward", "kind": "walk"}]')
+    plain = paraphrases(str(tokens_run), tmp_path / "one.json", word_lexicon="none")
     strolls = next(r for r in plain["rows"] if r["text"] == "a person strolls forward")
     assert strolls["unknown"] == ["strolls"] and strolls["read_as"] == {} and plain["lexicon_share"] == 0.0
 
