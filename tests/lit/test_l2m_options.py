@@ -146,5 +146,9 @@ def test_a_word_lexicon_reads_unknown_words_as_training_words_and_stays_with_the
     assert loaded.hparams["word_lexicon"] == "wordnet" and loaded.lexicon_reading(["strolls"]) == {"strolls": "walks"}
     loaded.use_word_lexicon(None)  # a trained model may read without it, or be given one, afterwards
     assert loaded.vocab.encode(["strolls"], add_sos_eos=False) == [3] and loaded.lexicon_reading(["strolls"]) == {}
+    loaded.use_word_lexicon("wordnet")
+    assert loaded.lexicon_reading(["strolls"]) == {"strolls": "walks"}
+    loaded.use_word_lexicon("none")  # the command lines' word for None
+    assert loaded.lexicon_reading(["strolls"]) == {}
     with pytest.raises(ConfigError, match="word_lexicon must be one of"):
         loaded.use_word_lexicon("thesaurus")

@@ -31,7 +31,7 @@ def cmd_generate(args: argparse.Namespace) -> int:
     module = load_module(ckpt, "l2m")
     describer = load_module(resolve_checkpoint_path(args.describe), "m2l") if args.describe else None
     if args.word_lexicon is not None:
-        module.use_word_lexicon(None if args.word_lexicon == "none" else args.word_lexicon)
+        module.use_word_lexicon(args.word_lexicon)
     by_vector, unknown = module.word_reading(tokens)
     read_as = module.lexicon_reading(tokens)
     if read_as:

@@ -68,17 +68,19 @@ class SequenceModule(L.LightningModule):
 
     def use_word_lexicon(self, name: str | None) -> None:
         """Read the words outside the training words through the lexicon ``name``
-        (``model.word_lexicon``, :mod:`~m2l_l2m.data.lexicon`) from now on; None: as they are. Training
-        sentences hold training words only, so a trained model may be given one afterwards."""
+        (``model.word_lexicon``, :mod:`~m2l_l2m.data.lexicon`) from now on; None or ``"none"``: as
+        they are. Training sentences hold training words only, so a trained model may be given one
+        afterwards."""
         plain = Vocabulary(self.vocab.words) if isinstance(self.vocab, LexiconVocabulary) else self.vocab
-        self.vocab = plain if name is None else lexicon_vocabulary(plain, self.trained_words, str(name))
-        self.word_lexicon = name
+        off = name is None or name == "none"
+        self.vocab = plain if off else lexicon_vocabulary(plain, self.trained_words, str(name))
 
     def lexicon_reading(self, tokens: list[str]) -> dict[str, str]:
         """The words of ``tokens`` read through the lexicon -> the training word each is read as."""
         if not isinstance(self.vocab, LexiconVocabulary):
             return {}
-        return {t: self.vocab.read_as(t) for t in dict.fromkeys(tokens) if self.vocab.read_as(t) != t}
+        read = {t: self.vocab.read_as(t) for t in dict.fromkeys(tokens)}
+        return {t: r for t, r in read.items() if r != t}
 
     def word_reading(self, tokens: list[str]) -> tuple[list[str], list[str]]:
         """How this module reads a sentence's ``tokens``: (the words read by their pretrained vector

@@ -47,7 +47,7 @@ def count_forms(run: str, path: str | Path = FIXTURE, word_lexicon: str | None =
 
     module, _, counter = load_synthetic_run(run)
     if word_lexicon is not None:
-        module.use_word_lexicon(None if word_lexicon == "none" else word_lexicon)
+        module.use_word_lexicon(word_lexicon)
     rows = []
     for entry in json.loads(Path(path).read_text()):
         wanted = read_count(entry["text"])

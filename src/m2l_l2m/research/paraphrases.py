@@ -43,7 +43,7 @@ def load_reader(run: str, word_lexicon: str | None = None) -> tuple[Any, Any]:
 
     module, dm = load_generator(run)
     if word_lexicon is not None:
-        module.use_word_lexicon(None if word_lexicon == "none" else word_lexicon)
+        module.use_word_lexicon(word_lexicon)
     return module, dm
 
 
