@@ -7,8 +7,12 @@ WordNet 3.0 (Princeton, the WordNet licence) relates words by meaning: "stroll" 
 "walk", "shove" of "push", "hop" of "jump". :class:`WordNetLexicon` maps a word to the training
 word whose senses are fewest hypernym steps from its own: each side climbs :data:`DEPTH`
 levels from its first :data:`SENSES` senses (WordNet lists a word's senses most frequent first),
-verbs before nouns, and of equally near training words the more frequent one wins. A word
-without such a training word keeps its own reading.
+verbs before nouns, and of equally near training words the more frequent one wins. A training
+word offers its verb senses only where it is an inflected form of a verb ("walks", "pushed",
+"is"): descriptions write their verbs inflected, and a base form such as "right", "hand",
+"pace" or "man" is the sentence's adjective or noun even where WordNet also lists it as a verb
+(without this, "cleans" was read as "right" and "rotates" as "man"). A word without such a
+training word keeps its own reading.
 
 WordNet comes from the package ``wn`` 0.0.23, which bundles its data files and reads them with
 NLTK's API; later versions of ``wn`` are another project, which downloads its data, so the
@@ -75,9 +79,17 @@ class WordNetLexicon:
         here, at the first look-up, so that a model that never meets an unknown word never loads it)."""
         if self._training is None:
             self._net = wordnet()
-            reached = [(w, climb([s for pos in PARTS for s in self._senses(w, pos)], self.depth)) for w in self._words]
+            reached = [(w, climb([s for pos in self._training_parts(w) for s in self._senses(w, pos)], self.depth))
+                       for w in self._words]  # fmt: skip
             self._training = [(w, reach) for w, reach in reached if reach]
         return self._training
+
+    def _training_parts(self, word: str) -> tuple[str, ...]:
+        """The parts of speech a training word is read in: its verb senses only where ``word`` is an
+        inflected verb form, that is, none of its first senses lists ``word`` itself as a lemma."""
+        verbs = self._senses(word, "v")
+        inflected = bool(verbs) and all(word not in s.lemma_names() for s in verbs)
+        return PARTS if inflected else tuple(p for p in PARTS if p != "v")
 
     def _senses(self, word: str, pos: str) -> list[Any]:
         if not word.isalpha():

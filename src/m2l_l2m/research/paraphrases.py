@@ -24,6 +24,8 @@ import numpy as np
 import torch
 
 FIXTURE = Path(__file__).resolve().parents[3] / "tests" / "fixtures" / "language" / "paraphrases.json"
+DEV_FIXTURE = FIXTURE.with_name("paraphrases_dev.json")
+"""The paraphrases' development set: other verbs, on which the word lexicon's rules are chosen."""
 
 
 def paraphrases(run: str, path: str | Path = FIXTURE, word_lexicon: str | None = None) -> dict[str, Any]:
