@@ -19,12 +19,21 @@ def load_generator(run: str, batch_size: int = 64) -> tuple[Any, Any]:
     return module, dm
 
 
+def load_run(run: str, batch_size: int = 64) -> tuple[Any, Any]:
+    """:func:`load_generator` for a checkpoint or run folder of any task (a token model's clause
+    openers adopted)."""
+    module, dm = _load_with_corpus(run, None, batch_size)
+    if hasattr(module, "adopt_clause_openers"):
+        module.adopt_clause_openers(dm.checkpoint_state())
+    return module, dm
+
+
 def load_describer(run: str, batch_size: int = 64) -> tuple[Any, Any]:
     """:func:`load_generator` for a motion-to-language checkpoint or run folder."""
     return _load_with_corpus(run, "m2l", batch_size)
 
 
-def _load_with_corpus(run: str, task: str, batch_size: int) -> tuple[Any, Any]:
+def _load_with_corpus(run: str, task: str | None, batch_size: int) -> tuple[Any, Any]:
     from m2l_l2m.checkpoints import resolve_checkpoint_path
     from m2l_l2m.evaluation.common import datamodule_for
     from m2l_l2m.lit.loading import load_module
