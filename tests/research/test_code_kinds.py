@@ -13,6 +13,7 @@ def test_each_kind_gets_its_share_per_side_and_the_kind_named_instead():
     bow, stir = kind_rows(judged)
     assert bow == {"kind": "bow", "recorded": 1.0, "recorded_n": 2, "recorded_instead": None,
                    "rebuilt": 0.5, "rebuilt_n": 2, "rebuilt_instead": "pushed",
+                   "rebuilt_joints": None, "rebuilt_joints_n": 0, "rebuilt_joints_instead": None,
                    "generated": 0.0, "generated_n": 3, "generated_instead": "pushed"}  # fmt: skip
     assert stir["rebuilt"] == 0.0 and stir["rebuilt_instead"] == "kick"
     assert stir["generated"] is None and stir["generated_n"] == 0

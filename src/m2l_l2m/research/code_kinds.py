@@ -2,7 +2,9 @@
 the independent judge (the random forest fit on the corpus's recorded training motions) on three
 versions of a split: the recorded motions, their tokenizer reconstructions (encoded to codes and
 decoded again: what the codes can say), and the token model's rank-1 motions of the sentences of
-those motions; beside each share, the kind most often named instead.
+those motions; beside each share, the kind most often named instead. With a root block, also the
+reconstructions' joint angles alone, by a judge fit on the recordings' joint angles: where these
+keep a kind that the whole reconstruction loses, its root block misleads the judge.
 
     python -m m2l_l2m.research.code_kinds L2M_TOKENS_RUN|TOKENIZER_RUN [SPLIT]
 
@@ -22,7 +24,7 @@ from typing import Any
 import numpy as np
 import torch
 
-SIDES = ("recorded", "rebuilt", "generated")
+SIDES = ("recorded", "rebuilt", "rebuilt_joints", "generated")
 
 
 def kind_rows(judged: dict[str, list[tuple[str, str]]]) -> list[dict[str, Any]]:
@@ -57,6 +59,8 @@ def code_kinds(tokens_run: str, split: str = "test") -> dict[str, Any]:
     module, dm = load_run(tokens_run)
     generates = hasattr(module, "generate")
     judge, tokenizer = train_kind_judge(dm), module.tokenizer if generates else module.model
+    joints = len(module.layout.joints)
+    joints_judge = train_kind_judge(dm, columns=joints) if module.layout.has_root else None
     kind_of = {m: meta["synthetic"]["kind"] for m, meta in zip(dm.corpus.motion_ids, dm.corpus.meta)}
     judged: dict[str, list[tuple[str, str]]] = {side: [] for side in SIDES}
     with torch.no_grad():
@@ -66,6 +70,9 @@ def code_kinds(tokens_run: str, split: str = "test") -> dict[str, Any]:
             rebuilt, rebuilt_lengths = tokenizer.decode(tokens), tokens.counts * tokenizer.cfg.stride
             for side, motions, n in (("recorded", frames, lengths), ("rebuilt", rebuilt, rebuilt_lengths)):
                 _judge_batch(judged[side], judge, batch.motion_ids, kind_of, motions, n, is_one_action)
+            if joints_judge is not None:
+                _judge_batch(judged["rebuilt_joints"], joints_judge, batch.motion_ids, kind_of,
+                             rebuilt[..., :joints], rebuilt_lengths, is_one_action)  # fmt: skip
         for batch in dm.eval_dataloader(split, "annotations", shard=False) if generates else []:
             result = module.generate(batch.words, batch.word_lengths)
             motions, n = result.frames[:, 0, :, :-1], result.lengths[:, 0]
@@ -98,10 +105,11 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     result = code_kinds(*args.positional)
     print(f"{result['split']}: the judge on recorded motions of one action, their reconstructions, the rank-1 motions")
-    print("| kind | recorded | reconstructed | generated | generated instead |\n|---|---:|---:|---:|---|")
+    print("| kind | recorded | reconstructed | its joint angles alone | generated | generated instead |\n"
+          "|---|---:|---:|---:|---:|---|")  # fmt: skip
     for r in result["rows"]:
         print(f"| {r['kind']} | {r['recorded']} | {r['rebuilt']} (instead {r['rebuilt_instead']}) | "
-              f"{r['generated']} | {r['generated_instead']} |")  # fmt: skip
+              f"{r['rebuilt_joints']} | {r['generated']} | {r['generated_instead']} |")  # fmt: skip
     print(json.dumps(result["mean"]))
     return 0
 
