@@ -3,6 +3,7 @@ sentence so rewritten read by the grammar's reader."""
 
 import numpy as np
 
+from m2l_l2m.data.lexicon import LexiconVocabulary
 from m2l_l2m.data.word_vectors import WordVectors
 from m2l_l2m.research.vector_neighbours import (
     lexicon_training_words,
@@ -38,10 +39,11 @@ class ToyLexicon:
 
 
 def test_the_lexicon_rewrites_new_words_and_leaves_count_words_alone():
-    found = lexicon_training_words(TRAINING, ["strolls", "twice", "zorblat"], ToyLexicon())
+    vocab = LexiconVocabulary([*TRAINING, "strolls"], len(TRAINING), ToyLexicon())
+    found = lexicon_training_words(TRAINING, ["strolls", "twice", "zorblat"], vocab)
     assert found == {"strolls": "walks"}
     entries = [{"text": "a person strolls twice", "kind": "walk"}]
-    result = rewritten_kinds(entries, TRAINING, ToyLexicon(), lexicon_training_words)
+    result = rewritten_kinds(entries, TRAINING, vocab, lexicon_training_words)
     assert result["rows"][0]["rewritten"] == "a person walks twice" and result["read"] == 1.0
 
 

@@ -53,7 +53,7 @@ def code_kinds(tokens_run: str, split: str = "test") -> dict[str, Any]:
     """``{"split", "rows": kind_rows(...), "mean": {side: mean over kinds}}`` for the motions of one
     action of ``split`` of the run's corpus; ``tokens_run`` a token model's run, or a tokenizer's
     (then no ``generated`` side)."""
-    from m2l_l2m.evaluation.kind_judging import is_one_action, train_kind_judge
+    from m2l_l2m.evaluation.kind_judging import train_kind_judge
     from m2l_l2m.research.runs import load_run
 
     module, dm = load_run(tokens_run)
@@ -69,23 +69,25 @@ def code_kinds(tokens_run: str, split: str = "test") -> dict[str, Any]:
             tokens = tokenizer.encode(frames, lengths)
             rebuilt, rebuilt_lengths = tokenizer.decode(tokens), tokens.counts * tokenizer.cfg.stride
             for side, motions, n in (("recorded", frames, lengths), ("rebuilt", rebuilt, rebuilt_lengths)):
-                _judge_batch(judged[side], judge, batch.motion_ids, kind_of, motions, n, is_one_action)
+                _judge_batch(judged[side], judge, batch.motion_ids, kind_of, motions, n)
             if joints_judge is not None:
                 _judge_batch(judged["rebuilt_joints"], joints_judge, batch.motion_ids, kind_of,
-                             rebuilt[..., :joints], rebuilt_lengths, is_one_action)  # fmt: skip
+                             rebuilt[..., :joints], rebuilt_lengths)  # fmt: skip
         for batch in dm.eval_dataloader(split, "annotations", shard=False) if generates else []:
             result = module.generate(batch.words, batch.word_lengths)
             motions, n = result.frames[:, 0, :, :-1], result.lengths[:, 0]
-            _judge_batch(judged["generated"], judge, batch.motion_ids, kind_of, motions, n, is_one_action)
+            _judge_batch(judged["generated"], judge, batch.motion_ids, kind_of, motions, n)
     rows = kind_rows(judged)
     mean = {side: _mean([r[side] for r in rows]) for side in SIDES}
     return {"split": split, "rows": rows, "mean": mean}
 
 
 def _judge_batch(into: list[tuple[str, str]], judge: Any, motion_ids: list[str], kind_of: dict[str, str],
-                 motions: torch.Tensor, lengths: torch.Tensor, one_action: Any) -> None:  # fmt: skip
+                 motions: torch.Tensor, lengths: torch.Tensor) -> None:  # fmt: skip
     """Adds (true kind, judged kind) for each motion [T, F] of one action of a batch [B, T, F]."""
-    keep = [i for i, m in enumerate(motion_ids) if one_action(kind_of[m])]
+    from m2l_l2m.evaluation.kind_judging import is_one_action
+
+    keep = [i for i, m in enumerate(motion_ids) if is_one_action(kind_of[m])]
     if not keep:
         return
     pieces = [motions[i, : max(int(lengths[i]), 1)].cpu().numpy() for i in keep]

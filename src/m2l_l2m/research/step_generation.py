@@ -13,6 +13,7 @@ sentence names; the recordings as the ceiling; the jerk at the step boundaries.
 from __future__ import annotations
 
 import json
+from collections.abc import Iterator
 from dataclasses import replace
 from typing import Any
 
@@ -24,27 +25,37 @@ def step_generation(
     (:func:`~m2l_l2m.evaluation.step_generation.step_generation_figures`); with ``misses`` also
     the generated motions read otherwise than their sentences, counted by how (:func:`miss_report`)."""
     from m2l_l2m.evaluation.kind_judging import train_step_reader
-    from m2l_l2m.evaluation.step_generation import step_generation_figures, step_sentence
+    from m2l_l2m.evaluation.step_generation import step_generation_figures
     from m2l_l2m.research.runs import load_generator
 
     module, dm = load_generator(run)
     if settings:
         module.configure_generation(**settings)
     reader = train_step_reader(dm)
-    position = {m: i for i, m in enumerate(dm.corpus.motion_ids)}
     sentences = []
+    for sentence, frames, lengths, _ in generated_step_sentences(module, dm, split):
+        n = max(int(lengths[0]), 1)
+        sentences.append(replace(sentence, generated=frames[0, :n, :-1].cpu().numpy()))
+    figures = {"split": split, **step_generation_figures(reader, sentences)}
+    if misses:
+        figures["misses"] = miss_report(reader, sentences)
+    return figures
+
+
+def generated_step_sentences(module: Any, dm: Any, split: str) -> Iterator[tuple[Any, Any, Any, str]]:
+    """Each sentence of a motion of several steps of ``split`` that names two or more steps, as a
+    :class:`~m2l_l2m.evaluation.step_generation.StepSentence` (its recording, not its generation),
+    with ``module``'s W generated motions of it: frames [W, T, F+1], lengths [W], and the text."""
+    from m2l_l2m.evaluation.step_generation import step_sentence
+
+    position = {m: i for i, m in enumerate(dm.corpus.motion_ids)}
     for batch in dm.eval_dataloader(split, "annotations", shard=False):
         result = module.generate(batch.words, batch.word_lengths)
         for i, motion_id in enumerate(batch.motion_ids):
             recorded = batch.motion[i, : int(batch.motion_lengths[i]), :-1].cpu().numpy()
             sentence = step_sentence(dm.corpus.meta[position[motion_id]].get("synthetic"), batch.texts[i], recorded)
             if sentence is not None:
-                n = max(int(result.lengths[i, 0]), 1)
-                sentences.append(replace(sentence, generated=result.frames[i, 0, :n, :-1].cpu().numpy()))
-    figures = {"split": split, **step_generation_figures(reader, sentences)}
-    if misses:
-        figures["misses"] = miss_report(reader, sentences)
-    return figures
+                yield sentence, result.frames[i], result.lengths[i], batch.texts[i]
 
 
 def miss_report(reader: Any, sentences: list[Any], shown: int = 25) -> dict[str, Any]:

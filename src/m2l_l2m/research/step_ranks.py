@@ -60,29 +60,20 @@ def step_ranks(run: str, describer_run: str, split: str = "val") -> dict[str, An
     """:func:`rank_figures` of ``run``'s W motions of each sentence of several steps of ``split``,
     re-ranked by ``describer_run``'s :func:`sentence_log_probs`; with ``split``."""
     from m2l_l2m.evaluation.kind_judging import train_step_reader
-    from m2l_l2m.evaluation.step_generation import step_sentence
     from m2l_l2m.lit.l2m_module import reader_input
     from m2l_l2m.research.runs import load_describer, load_generator
+    from m2l_l2m.research.step_generation import generated_step_sentences
 
     module, dm = load_generator(run)
     describer, _ = load_describer(describer_run)
-    describer.eval()
     reader = train_step_reader(dm)
-    position = {m: i for i, m in enumerate(dm.corpus.motion_ids)}
     rows = []
-    for batch in dm.eval_dataloader(split, "annotations", shard=False):
-        result = module.generate(batch.words, batch.word_lengths)
-        for i, motion_id in enumerate(batch.motion_ids):
-            recorded = batch.motion[i, : int(batch.motion_lengths[i]), :-1].cpu().numpy()
-            sentence = step_sentence(dm.corpus.meta[position[motion_id]].get("synthetic"), batch.texts[i], recorded)
-            if sentence is None:
-                continue
-            lengths = result.lengths[i].clamp(min=1)
-            right = [reader.read(result.frames[i, w, : int(n), :-1].cpu().numpy()) == sentence.named
-                     for w, n in enumerate(lengths)]  # fmt: skip
-            motions = reader_input(result.frames[i], module.layout, module.norm, describer.layout, describer.norm)
-            scores = sentence_log_probs(describer, motions.to(describer.device), lengths.cpu(), batch.texts[i])
-            rows.append({"held_out": sentence.held_out, "right": right, "scores": scores.tolist()})
+    for sentence, frames, lengths, text in generated_step_sentences(module, dm, split):
+        lengths = lengths.clamp(min=1)
+        right = [reader.read(frames[w, : int(n), :-1].cpu().numpy()) == sentence.named for w, n in enumerate(lengths)]
+        motions = reader_input(frames, module.layout, module.norm, describer.layout, describer.norm)
+        scores = sentence_log_probs(describer, motions.to(describer.device), lengths.cpu(), text)
+        rows.append({"held_out": sentence.held_out, "right": right, "scores": scores.tolist()})
     return {"split": split, **rank_figures(rows)}
 
 

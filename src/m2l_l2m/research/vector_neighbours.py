@@ -34,14 +34,11 @@ def nearest_training_words(training: list[str], words: list[str], vectors: Any) 
     return {w: held[int(np.argmax(table @ unit[index[w]]))] for w in words if w in index}
 
 
-def lexicon_training_words(training: list[str], words: list[str], lexicon: Any) -> dict[str, str]:
-    """Each of ``words`` that ``lexicon`` (a :class:`~m2l_l2m.data.lexicon.WordNetLexicon` over
-    ``training``) reads as a training word -> that word; a count word keeps its own reading, as in
-    the models' :class:`~m2l_l2m.data.lexicon.LexiconVocabulary`."""
-    from m2l_l2m.data.text import is_count_word
-
-    found = {w: lexicon.nearest(w) for w in words if not is_count_word(w)}
-    return {w: near for w, near in found.items() if near is not None}
+def lexicon_training_words(training: list[str], words: list[str], vocab: Any) -> dict[str, str]:
+    """Each of ``words`` that ``vocab`` (a :class:`~m2l_l2m.data.lexicon.LexiconVocabulary` whose
+    training words are ``training``) reads as another word -> that word, as the models read it."""
+    read = {w: vocab.read_as(w) for w in words}
+    return {w: near for w, near in read.items() if near != w}
 
 
 def rewritten_kinds(
@@ -99,8 +96,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.options["word_lexicon"] is not None:
         from m2l_l2m.data.lexicon import lexicon_vocabulary
 
-        lexicon = lexicon_vocabulary(module.vocab, module.trained_words, args.options["word_lexicon"]).lexicon
-        result = rewritten_kinds(entries, training, lexicon, lexicon_training_words)
+        vocab = lexicon_vocabulary(module.vocab, module.trained_words, args.options["word_lexicon"])
+        result = rewritten_kinds(entries, training, vocab, lexicon_training_words)
     else:
         result = rewritten_kinds(entries, training, load_word_vectors(name, int(limit)))
     for row in result["rows"]:
