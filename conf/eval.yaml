@@ -30,6 +30,7 @@ generation:              # language to motion; null: the checkpoint's own settin
   steps: null            # the token model: sentence | clauses (a sentence of several steps written a clause at a time)
   step_blend: null
   step_rests: null
+  rank: null             # the token model: score | consensus (the motion nearest to the others first)
 decoding:                # motion to language; null: the checkpoint's own settings
   width: null
   max_length: null

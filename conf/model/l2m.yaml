@@ -23,6 +23,7 @@ net:
   word_vectors: null      # glove-6b-50d: the sentence encoder reads pretrained word vectors (a word the corpus never wrote keeps its meaning); null: learned
   word_vectors_mode: frozen  # frozen | fine_tuned (the training words' vectors trained) | hybrid (+ a learned part)
   word_vectors_dropout: 0.05  # hybrid: the share of training words read without their learned part in training
+  word_dropout: 0.0  # the share of a training sentence's words the encoder reads as UNK (word dropout)
   word_vectors_limit: 200000  # the vectors' most frequent words added to the input vocabulary
 optim:                    # NAdam; the paper clips gradients at 25 (trainer.gradient_clip_val)
   lr: 1.0e-3

@@ -89,6 +89,10 @@ def test_the_token_model_trains_with_the_round_trip_and_generates_from_its_check
         assert (result.frames[0, k, :n, -1] == 1).all() and (result.frames[0, k, n:] == 0).all()
     again = module.generate(words, torch.tensor([words.shape[1]]))
     assert torch.equal(result.frames, again.frames)  # seeded
+    agreed = module.generate(words, torch.tensor([words.shape[1]]), rank="consensus")  # the same five, reordered
+    assert sorted(agreed.scores[0].tolist()) == sorted(result.scores[0].tolist())
+    first = result.scores[0].tolist().index(agreed.scores[0, 0].item())
+    assert torch.equal(agreed.frames[0, 0], result.frames[0, first])
 
 
 def test_a_sentence_of_several_steps_is_written_a_clause_at_a_time(tokens_run):

@@ -4,6 +4,7 @@ import pytest
 import torch
 from helpers import assert_steps_follow_teacher_forcing
 
+from m2l_l2m.errors import ConfigError
 from m2l_l2m.models.gru import LayerNormBiGRU, LayerNormGRUCell, reverse_padded
 from m2l_l2m.models.l2m import PAPER_PARAMETERS, L2MConfig, LanguageToMotion, parameter_report
 from m2l_l2m.models.mdn import (
@@ -160,3 +161,40 @@ def test_beta_nll_weights_each_dimension_by_its_scale_without_gradient_through_t
     assert float(grad_mu) == pytest.approx((0.5 - 1.5) / 2.0**2 * 2.0)  # the mean's gradient times sigma
     with pytest.raises(ValueError, match="needs model.loss=surrogate"):
         mdn_loss(params, targets, mask, mask, kind="exact", beta=0.5)
+
+
+def _reads(encoder: torch.nn.Module, words: torch.Tensor) -> torch.Tensor:
+    """The ids the encoder's embedding is handed for ``words`` (its lookup recorded)."""
+    seen = []
+    handle = encoder.embedding.register_forward_hook(lambda _m, args, _out: seen.append(args[0].clone()))
+    encoder(words, torch.tensor([words.shape[1]] * words.shape[0]))
+    handle.remove()
+    return seen[0]
+
+
+def test_word_dropout_reads_words_as_unk_in_training_only_and_never_the_special_tokens():
+    from m2l_l2m.data.text import EOS_ID, PAD_ID, SOS_ID, UNK_ID
+    from m2l_l2m.models.l2m import SentenceEncoder
+
+    torch.manual_seed(0)
+    words = torch.tensor([[SOS_ID, 5, 6, 7, EOS_ID, PAD_ID]] * 200)
+    encoder = SentenceEncoder(L2MConfig(vocab_size=10, word_dropout=0.5))
+    read = _reads(encoder.train(), words)
+    assert torch.equal(read[:, [0, 4, 5]], words[:, [0, 4, 5]])  # SOS, EOS and PAD are never dropped
+    dropped = (read[:, 1:4] == UNK_ID).float().mean().item()
+    assert 0.4 < dropped < 0.6 and ((read[:, 1:4] == UNK_ID) | (read[:, 1:4] == words[:, 1:4])).all()
+    assert torch.equal(_reads(encoder.eval(), words), words)  # generation reads every word
+
+
+def test_no_word_dropout_draws_nothing_from_the_random_stream():
+    from m2l_l2m.models.l2m import SentenceEncoder
+
+    encoder = SentenceEncoder(L2MConfig(vocab_size=10, dropout=0.0)).train()
+    torch.manual_seed(3)
+    _reads(encoder, torch.tensor([[1, 5, 6, 2]]))
+    assert torch.equal(torch.rand(1), (torch.manual_seed(3), torch.rand(1))[1])
+
+
+def test_word_dropout_must_be_a_share_below_one():
+    with pytest.raises(ConfigError, match="word_dropout"):
+        L2MConfig(vocab_size=10, word_dropout=1.0)

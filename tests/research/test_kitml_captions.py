@@ -18,3 +18,21 @@ def test_the_caption_counts_and_the_grammars_share_of_their_wording(capsys):
     assert (widened["token_share"], widened["verb_share"]) == (0.7906, 0.8039)
     assert main([]) == 0 and '"kept": 148' in capsys.readouterr().out
     assert main(["a", "b"]) == 2
+
+
+def test_the_development_captions_are_other_train_motions_labelled_alike(capsys):
+    import json
+
+    from m2l_l2m.data.synthetic.spec import KINDS
+    from m2l_l2m.research.kitml_captions import DEV_FIXTURE, FIXTURE
+
+    dev, test = (json.loads(p.read_text()) for p in (DEV_FIXTURE, FIXTURE))
+    ids = {r["id"] for r in dev["captions"]}
+    assert len(dev["captions"]) == 165 and len(ids) == 67 and len(dev["missing"]) == 21
+    assert not (ids | set(dev["missing"])) & ({r["id"] for r in test["captions"]} | set(test["missing"]))
+    for row in dev["captions"]:  # exactly one label each, a kind of the corpus's
+        assert sum(k in row for k in ("kind", "steps", "outside")) == 1, row
+        assert row.get("kind", "walk") in KINDS and set(row.get("steps", [])) <= set(KINDS), row
+    assert sum("kind" in r for r in dev["captions"]) == 102
+    assert main(["--captions", "dev"]) == 2 and "dev needs L2M_RUN" in capsys.readouterr().err
+    assert main(["--captions", "val"]) == 2

@@ -28,6 +28,7 @@ TOKEN_ENDS = ("eos", "duration")
 TOKEN_STEPS = ("sentence", "clauses")
 DESCRIPTION_STEPS = ("segments", "whole")
 STEP_RESTS = ("cut", "keep")
+TOKEN_RANKS = ("score", "consensus")
 
 
 @dataclass
@@ -169,6 +170,9 @@ class TokenGenerationConfig(CheckedConfig):
     :ivar step_blend: frames (10 Hz) over which two successive steps' motions are cross-faded.
     :ivar step_rests: ``cut`` (where two steps meet, each step's rest before or after its action,
         as the rest head predicts it, is cut) or ``keep``.
+    :ivar rank: the order of each input's W motions (of each clause's, written a clause at a time):
+        ``score`` (the token sequences' log probabilities) or ``consensus`` (the motion nearest to
+        the others first, :mod:`~m2l_l2m.decoding.consensus`).
     """
 
     strategy: str = "sample"
@@ -186,9 +190,11 @@ class TokenGenerationConfig(CheckedConfig):
     steps: str = "clauses"
     step_blend: int = 3
     step_rests: str = "cut"
+    rank: str = "score"
 
     def __post_init__(self) -> None:
         self._choice("end", TOKEN_ENDS)
+        self._choice("rank", TOKEN_RANKS)
         self._choice("steps", TOKEN_STEPS)
         self._choice("step_rests", STEP_RESTS)
         if not (isinstance(self.duration_slack, (int, float)) and 0.0 <= self.duration_slack < 1.0):

@@ -14,6 +14,7 @@ from m2l_l2m.data.clauses import split_clauses
 from m2l_l2m.data.datasets import MotionLanguageBatch
 from m2l_l2m.data.text import count_lexicon
 from m2l_l2m.decoding.config import TokenGenerationConfig
+from m2l_l2m.decoding.consensus import by_consensus
 from m2l_l2m.decoding.sampling_beam_search import SampledBeamResult
 from m2l_l2m.decoding.step_composition import compose_steps, sentence_clauses, with_rows
 from m2l_l2m.decoding.token_generate import search_tokens
@@ -288,12 +289,13 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
         if posture is not None:
             posture = posture.repeat_interleave(w, dim=0)
         frames = self.decode_tokens(Tokens(codes, counts, posture))
-        return SampledBeamResult(
+        generated = SampledBeamResult(
             frames=frames.reshape(b, w, *frames.shape[1:]),
             lengths=(counts * self.tokenizer.cfg.stride).reshape(b, w),
             scores=result.scores,
             finished=result.finished,
         )
+        return by_consensus(generated) if cfg.rank == "consensus" else generated
 
     def decode_tokens(self, tokens: Tokens) -> torch.Tensor:
         """Z-scored frames [N, T, F+1] (the flag 1 at each code's frames, 0 after) of N motions' tokens."""

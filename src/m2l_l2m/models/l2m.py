@@ -8,6 +8,7 @@ from dataclasses import asdict, dataclass
 import torch
 from torch import nn
 
+from m2l_l2m.data.text import UNK_ID
 from m2l_l2m.errors import ConfigError
 from m2l_l2m.models.attention import length_mask
 from m2l_l2m.models.gru import LayerNormBiGRU, LayerNormGRUCell
@@ -51,9 +52,12 @@ class L2MConfig:
     word_vectors_mode: str = "frozen"  # frozen | fine_tuned | hybrid
     word_vectors_dropout: float = 0.05  # hybrid: the share of training words read without their learned part
     word_vectors_limit: int = 200_000  # the vectors' most frequent words added to the input vocabulary
+    word_dropout: float = 0.0  # the share of a training sentence's words the encoder reads as UNK
 
     def __post_init__(self) -> None:
         check_word_vector_options(self.word_vectors_mode)
+        if not 0.0 <= self.word_dropout < 1.0:
+            raise ConfigError(f"model.net.word_dropout must be in [0, 1), got {self.word_dropout}")
         if self.reduction < 1:
             raise ConfigError(f"model.net.reduction must be >= 1, got {self.reduction}")
         if self.progress_input and not self.duration_head:
@@ -94,6 +98,12 @@ class L2MConfig:
 class SentenceEncoder(nn.Module):
     """Word embedding and a stacked layer-normalised BiGRU; context c at each sentence's true end.
 
+    With ``cfg.word_dropout`` p > 0, in training each word (not SOS, EOS or PAD) is read as UNK with
+    probability p (word dropout, Bowman et al. 2016), so that no one word's presence decides the
+    context (a "squats" the grammar always writes with "down") and UNK itself is learnt, the
+    reading of a word the model cannot read. Only the encoder's reading changes: the ids that other
+    inputs read (the count's words) stay as they are.
+
     :param word_table: the pretrained vectors of every input id, with ``cfg.word_vectors`` (else None).
     """
 
@@ -105,17 +115,25 @@ class SentenceEncoder(nn.Module):
             cfg.vocab_size, cfg.embedding_size, word_table, cfg.word_vectors_mode, cfg.word_vectors_dropout
         )
         self.dropout = nn.Dropout(cfg.dropout)
+        self.word_dropout = cfg.word_dropout
         self.rnn = LayerNormBiGRU(cfg.embedding_size, cfg.encoder_units, cfg.encoder_layers, cfg.dropout)
+
+    def _read(self, words: torch.Tensor) -> torch.Tensor:
+        """[B, L] ids -> [B, L] embedded inputs, word dropout applied in training."""
+        if self.training and self.word_dropout > 0:
+            dropped = (words > UNK_ID) & (torch.rand(words.shape, device=words.device) < self.word_dropout)
+            words = words.masked_fill(dropped, UNK_ID)
+        return self.dropout(self.embedding(words))
 
     def forward(self, words: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
         """[B, L] ids with true lengths [B] -> context [B, 2*units]."""
-        _, context = self.rnn(self.dropout(self.embedding(words)), lengths)
+        _, context = self.rnn(self._read(words), lengths)
         return context
 
     def encode(self, words: torch.Tensor, lengths: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """The context [B, 2*units], the top layer's output at every word [B, L, 2*units] and their
         mask [B, L] (True at real words), for a decoder that attends to the words (the token model's)."""
-        outputs, context = self.rnn(self.dropout(self.embedding(words)), lengths)
+        outputs, context = self.rnn(self._read(words), lengths)
         return context, outputs, length_mask(lengths.to(outputs.device), outputs.shape[1])
 
 

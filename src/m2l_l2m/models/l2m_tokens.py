@@ -58,6 +58,7 @@ class TokenL2MConfig:
     word_vectors_mode: str = "frozen"  # frozen | fine_tuned | hybrid
     word_vectors_dropout: float = 0.05  # hybrid: the share of training words read without their learned part
     word_vectors_limit: int = 200_000  # the vectors' most frequent words added to the input vocabulary
+    word_dropout: float = 0.0  # the share of a training sentence's words the encoder reads as UNK
 
     def __post_init__(self) -> None:
         check_word_vector_options(self.word_vectors_mode)
@@ -86,7 +87,8 @@ class TokenL2MConfig:
                          encoder_units=self.encoder_units, embedding_size=self.embedding_size,
                          dropout=self.encoder_dropout, word_vectors=self.word_vectors,
                          word_vectors_mode=self.word_vectors_mode, word_vectors_limit=self.word_vectors_limit,
-                         word_vectors_dropout=self.word_vectors_dropout)  # fmt: skip
+                         word_vectors_dropout=self.word_vectors_dropout,
+                         word_dropout=self.word_dropout)  # fmt: skip
 
     def decoder_config(self) -> M2LConfig:
         """The discrete decoder's sizes, as motion to language's with the tokens as vocabulary."""

@@ -4,19 +4,24 @@ grammar writes (the share of their word tokens and of their verbs), how many nam
 corpus has, and, given a language-to-motion run, how often the judge names the kind of the rank-1
 motion of each caption of one action, per kind and as the mean over kinds.
 
-    python -m m2l_l2m.research.kitml_captions [L2M_RUN] [--word-lexicon wordnet|none]
+    python -m m2l_l2m.research.kitml_captions [L2M_RUN] [--word-lexicon wordnet|none] [--captions dev]
 
-``--word-lexicon``: as :mod:`~m2l_l2m.research.paraphrases`.
+``--word-lexicon``: as :mod:`~m2l_l2m.research.paraphrases`. ``--captions dev``: the development set
+(``kitml_train_captions_dev.json``: 165 captions of 67 other train-split motions, labelled the same
+way, without the verbs' tags), on which the word lexicon's rules are chosen, so that the fixture
+stays a test; it is judged only (its wording is not counted).
 """
 
 from __future__ import annotations
 
 import json
+import sys
 from collections import Counter
 from pathlib import Path
 from typing import Any
 
 FIXTURE = Path(__file__).resolve().parents[3] / "tests" / "fixtures" / "language" / "kitml_train_captions.json"
+DEV_FIXTURE = FIXTURE.with_name("kitml_train_captions_dev.json")
 
 
 def caption_wording(path: str | Path = FIXTURE) -> dict[str, Any]:
@@ -46,16 +51,21 @@ def caption_wording(path: str | Path = FIXTURE) -> dict[str, Any]:
 def main(argv: list[str] | None = None) -> int:
     from m2l_l2m.research.runs import parse_arguments
 
-    usage = "python -m m2l_l2m.research.kitml_captions [L2M_RUN] [--word-lexicon wordnet|none]"
-    args = parse_arguments(argv, usage, (0, 1), options={"--word-lexicon": (str, None)})
+    usage = "python -m m2l_l2m.research.kitml_captions [L2M_RUN] [--word-lexicon wordnet|none] [--captions dev]"
+    options = {"--word-lexicon": (str, None), "--captions": (str, "test")}
+    args = parse_arguments(argv, usage, (0, 1), options=options)
     if args is None:
         return 2
-    out = caption_wording()
+    dev = args.options["captions"] == "dev"
+    if args.options["captions"] not in ("dev", "test") or (dev and not args.positional):
+        print(f"usage: {usage}\n--captions is dev or test (the default); dev needs L2M_RUN", file=sys.stderr)
+        return 2
+    out = {} if dev else caption_wording()
     if args.positional:
         from m2l_l2m.research.paraphrases import judge_sentences, load_reader
 
         module, dm = load_reader(args.positional[0], args.options["word_lexicon"])
-        rows = [r for r in json.loads(FIXTURE.read_text())["captions"] if "kind" in r]
+        rows = [r for r in json.loads((DEV_FIXTURE if dev else FIXTURE).read_text())["captions"] if "kind" in r]
         judged = judge_sentences(module, dm, rows)
         out["judge"] = {k: v for k, v in judged.items() if k != "rows"}
     print(json.dumps(out, indent=1))
