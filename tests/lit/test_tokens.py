@@ -307,10 +307,13 @@ def test_the_paraphrase_set_is_generated_and_judged_with_its_unknown_words(token
     strolls = next(r for r in result["rows"] if r["text"] == "a person strolls forward")
     assert strolls["read_as"] == {"strolls": "walks"} and strolls["unknown"] == [] and strolls["kind"] == "walk"
     assert result["vector_share"] == 0.0 and 0.0 < result["lexicon_share"] < 1.0
-    (tmp_path / "one.json").write_text('[{"text": "a person strolls forward", "kind": "walk"}]')
+    two = "a person walks forward and then waves"  # written a clause at a time: two clauses
+    (tmp_path / "one.json").write_text(f'[{{"text": "a person strolls forward", "kind": "walk"}}, '
+                                       f'{{"text": "{two}", "kind": "walk"}}]')  # fmt: skip
     plain = paraphrases(str(tokens_run), tmp_path / "one.json", word_lexicon="none")
     strolls = next(r for r in plain["rows"] if r["text"] == "a person strolls forward")
     assert strolls["unknown"] == ["strolls"] and strolls["read_as"] == {} and plain["lexicon_share"] == 0.0
+    assert [r["clauses"] for r in plain["rows"]] == [1, 2]
 
 
 def test_the_count_forms_are_generated_and_counted_with_what_the_count_input_reads(tokens_run):

@@ -36,3 +36,26 @@ def test_the_development_captions_are_other_train_motions_labelled_alike(capsys)
     assert sum("kind" in r for r in dev["captions"]) == 102
     assert main(["--captions", "dev"]) == 2 and "dev needs L2M_RUN" in capsys.readouterr().err
     assert main(["--captions", "val"]) == 2
+
+
+def test_each_judged_caption_prints_on_a_line_with_its_reading_and_clauses(capsys):
+    from types import SimpleNamespace
+
+    import torch
+
+    from m2l_l2m.data.text import Vocabulary
+    from m2l_l2m.research.paraphrases import clause_count, print_rows
+
+    print_rows([{"text": "a person performs a squat", "kind": "squat", "judged": "jump", "unknown": ["performs"],
+                 "by_vector": [], "read_as": {"squat": "squats"}, "clauses": 2}])  # fmt: skip
+    line = capsys.readouterr().out
+    assert line.startswith("--      squat judged       jump | a person performs a squat | unknown: performs")
+    assert line.rstrip().endswith("read: squat as squats | clauses: 2")
+    vocab = Vocabulary(["PAD", "SOS", "EOS", "UNK", "a", "person", "walks", "and", "then", "waves"])
+    ids = torch.tensor(vocab.encode(["a", "person", "walks", "and", "then", "waves"]))
+    writer = SimpleNamespace(vocab=vocab, clause_openers=frozenset({"walks", "waves"}),
+                             generation_config=SimpleNamespace(steps="clauses"))  # fmt: skip
+    assert clause_count(writer, ids) == 2
+    writer.generation_config.steps = "sentence"
+    assert clause_count(writer, ids) == 1
+    assert clause_count(SimpleNamespace(), ids) == 1  # the mixture model writes a sentence whole

@@ -4,12 +4,15 @@ grammar writes (the share of their word tokens and of their verbs), how many nam
 corpus has, and, given a language-to-motion run, how often the judge names the kind of the rank-1
 motion of each caption of one action, per kind and as the mean over kinds.
 
-    python -m m2l_l2m.research.kitml_captions [L2M_RUN] [--word-lexicon wordnet|none] [--captions dev]
+    python -m m2l_l2m.research.kitml_captions [L2M_RUN] [--word-lexicon wordnet|none] [--captions dev] [--rows]
 
 ``--word-lexicon``: as :mod:`~m2l_l2m.research.paraphrases`. ``--captions dev``: the development set
 (``kitml_train_captions_dev.json``: 165 captions of 67 other train-split motions, labelled the same
 way, without the verbs' tags), on which the word lexicon's rules are chosen, so that the fixture
-stays a test; it is judged only (its wording is not counted).
+stays a test; it is judged only (its wording is not counted). ``--rows``: each judged caption on a
+line (its reading, the judged kind, the clauses the token model cuts it into), as
+:mod:`~m2l_l2m.research.paraphrases` prints its sentences; ``cut_into_clauses`` counts the
+captions cut into more than one.
 """
 
 from __future__ import annotations
@@ -51,9 +54,10 @@ def caption_wording(path: str | Path = FIXTURE) -> dict[str, Any]:
 def main(argv: list[str] | None = None) -> int:
     from m2l_l2m.research.runs import parse_arguments
 
-    usage = "python -m m2l_l2m.research.kitml_captions [L2M_RUN] [--word-lexicon wordnet|none] [--captions dev]"
+    usage = ("python -m m2l_l2m.research.kitml_captions [L2M_RUN] [--word-lexicon wordnet|none] [--captions dev] "
+             "[--rows]")  # fmt: skip
     options = {"--word-lexicon": (str, None), "--captions": (str, "test")}
-    args = parse_arguments(argv, usage, (0, 1), options=options)
+    args = parse_arguments(argv, usage, (0, 1), flags=("--rows",), options=options)
     if args is None:
         return 2
     dev = args.options["captions"] == "dev"
@@ -62,12 +66,15 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     out = {} if dev else caption_wording()
     if args.positional:
-        from m2l_l2m.research.paraphrases import judge_sentences, load_reader
+        from m2l_l2m.research.paraphrases import judge_sentences, load_reader, print_rows
 
         module, dm = load_reader(args.positional[0], args.options["word_lexicon"])
         rows = [r for r in json.loads((DEV_FIXTURE if dev else FIXTURE).read_text())["captions"] if "kind" in r]
         judged = judge_sentences(module, dm, rows)
         out["judge"] = {k: v for k, v in judged.items() if k != "rows"}
+        out["judge"]["cut_into_clauses"] = sum(r["clauses"] > 1 for r in judged["rows"])
+        if "rows" in args.flags:
+            print_rows(judged["rows"])
     print(json.dumps(out, indent=1))
     return 0
 

@@ -70,12 +70,32 @@ def judge_sentences(module: Any, dm: Any, entries: list[dict[str, Any]]) -> dict
         n = max(int(result.lengths[0, 0]), 1)
         judged = judge.predict([result.frames[0, 0, :n, :-1].cpu().numpy()])[0]
         rows.append({"text": entry["text"], "kind": entry["kind"], "judged": judged, "unknown": unknown,
-                     "by_vector": by_vector, "read_as": read_as})  # fmt: skip
+                     "by_vector": by_vector, "read_as": read_as, "clauses": clause_count(module, ids[0])})  # fmt: skip
     share, mean_over_kinds, per_kind = kind_shares(rows, "judged")
     return {"n": len(rows), "judge": share, "mean_over_kinds": mean_over_kinds, "per_kind": per_kind,
             "unknown_share": round(unknown_words / max(words, 1), 4),
             "vector_share": round(vector_words / max(words, 1), 4),
             "lexicon_share": round(lexicon_words / max(words, 1), 4), "rows": rows}  # fmt: skip
+
+
+def clause_count(module: Any, ids: torch.Tensor) -> int:
+    """How many clauses ``module`` writes the sentence of ``ids`` [L] in: a token model writing a
+    clause at a time cuts it as its splitter does after the words' reading (1 otherwise)."""
+    from m2l_l2m.data.clauses import split_clauses
+
+    if getattr(getattr(module, "generation_config", None), "steps", None) != "clauses":
+        return 1
+    return len(split_clauses(module.vocab.decode(ids.tolist()), module.clause_openers))
+
+
+def print_rows(rows: list[dict[str, Any]]) -> None:
+    """One line per judged sentence: right or not, its kind, the judged kind, its words' reading."""
+    for row in rows:
+        mark = "ok " if row["judged"] == row["kind"] else "-- "
+        unknown, by_vector = ", ".join(row["unknown"]), ", ".join(row["by_vector"])
+        read_as = ", ".join(f"{w} as {t}" for w, t in row["read_as"].items())
+        print(f"{mark}{row['kind']:>10} judged {row['judged']:>10} | {row['text']} | unknown: {unknown}"
+              f" | by vector: {by_vector} | read: {read_as} | clauses: {row['clauses']}")  # fmt: skip
 
 
 def kind_shares(rows: list[dict[str, Any]], named: str) -> tuple[float, float, dict[str, float]]:
@@ -97,12 +117,7 @@ def main(argv: list[str] | None = None) -> int:
     if args is None:
         return 2
     result = paraphrases(*args.positional, word_lexicon=args.options["word_lexicon"])
-    for row in result["rows"]:
-        mark = "ok " if row["judged"] == row["kind"] else "-- "
-        unknown, by_vector = ", ".join(row["unknown"]), ", ".join(row["by_vector"])
-        read_as = ", ".join(f"{w} as {t}" for w, t in row["read_as"].items())
-        print(f"{mark}{row['kind']:>10} judged {row['judged']:>10} | {row['text']} | unknown: {unknown}"
-              f" | by vector: {by_vector} | read: {read_as}")  # fmt: skip
+    print_rows(result["rows"])
     print(json.dumps({k: v for k, v in result.items() if k != "rows"}, indent=1))
     return 0
 
