@@ -12,9 +12,7 @@ from __future__ import annotations
 import torch
 
 from m2l_l2m.decoding.sampling_beam_search import SampledBeamResult
-
-RATE_HZ = 10.0
-"""Frames per second of a generated motion (its duration enters the description in seconds)."""
+from m2l_l2m.metrics.motion_stats import RATE_HZ  # a generated motion's frames per second
 
 
 def motion_descriptions(frames: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
