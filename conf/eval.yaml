@@ -31,6 +31,7 @@ generation:              # language to motion; null: the checkpoint's own settin
   step_blend: null
   step_rests: null
   rank: null             # the token model: score | consensus (the motion nearest to the others first)
+  candidates: null       # the token model, rank=consensus: motions drawn per input, the W nearest to the others kept
 decoding:                # motion to language; null: the checkpoint's own settings
   width: null
   max_length: null

@@ -48,6 +48,33 @@ def test_by_consensus_moves_scores_lengths_and_flags_with_their_motions():
     assert ranked.lengths.tolist() == [[3, 3, 3]]
 
 
+def test_by_consensus_keeps_the_nearest_of_the_candidates_drawn():
+    # four motions hold still at 0, 5, 0.1 and 0.2: the three near 0 are kept, nearest first
+    values = torch.tensor([0.0, 5.0, 0.1, 0.2])
+    frames = torch.cat([values.view(1, 4, 1, 1).expand(1, 4, 3, 1), torch.ones(1, 4, 3, 1)], dim=-1)
+    result = SampledBeamResult(frames=frames, lengths=torch.full((1, 4), 3),
+                               scores=torch.tensor([[-1.0, -2.0, -3.0, -4.0]]),
+                               finished=torch.ones(1, 4, dtype=torch.bool))  # fmt: skip
+    kept = by_consensus(result, keep=3)
+    assert kept.frames.shape == (1, 3, 3, 2) and kept.lengths.shape == (1, 3)
+    assert kept.scores.tolist() == [[-3.0, -4.0, -1.0]]
+    assert kept.frames[0, :, 0, 0].tolist() == pytest.approx([0.1, 0.2, 0.0])
+    for bad in (0, 5):
+        with pytest.raises(ValueError, match="keep must be in 1..4"):
+            by_consensus(result, keep=bad)
+
+
+def test_candidates_need_the_consensus_and_at_least_the_width():
+    assert TokenGenerationConfig(rank="consensus", candidates=20).candidates == 20
+    assert TokenGenerationConfig().candidates == 0  # the W motions drawn are the W kept
+    with pytest.raises(ConfigError, match="candidates .* needs rank=consensus"):
+        TokenGenerationConfig(candidates=20)
+    with pytest.raises(ConfigError, match="at least width"):
+        TokenGenerationConfig(rank="consensus", candidates=3)
+    with pytest.raises(ConfigError, match="candidates must be an integer"):
+        TokenGenerationConfig(rank="consensus", candidates=-1)
+
+
 def test_the_rank_setting_is_checked():
     assert TokenGenerationConfig().rank == "score"
     assert TokenGenerationConfig(rank="consensus").rank == "consensus"

@@ -93,6 +93,11 @@ def test_the_token_model_trains_with_the_round_trip_and_generates_from_its_check
     assert sorted(agreed.scores[0].tolist()) == sorted(result.scores[0].tolist())
     first = result.scores[0].tolist().index(agreed.scores[0, 0].item())
     assert torch.equal(agreed.frames[0, 0], result.frames[0, first])
+    # eight drawn, the five nearest the others kept: the first five of the eight ordered by consensus
+    chosen = module.generate(words, torch.tensor([words.shape[1]]), rank="consensus", candidates=8)
+    eight = module.generate(words, torch.tensor([words.shape[1]]), rank="consensus", width=8)
+    assert chosen.frames.shape[1] == 5 and torch.equal(chosen.scores, eight.scores[:, :5])
+    assert torch.equal(chosen.frames[:, :, : eight.frames.shape[2]], eight.frames[:, :5, : chosen.frames.shape[2]])
 
 
 def test_a_sentence_of_several_steps_is_written_a_clause_at_a_time(tokens_run):
@@ -120,6 +125,11 @@ def test_a_sentence_of_several_steps_is_written_a_clause_at_a_time(tokens_run):
     second = int(alone.lengths[1, 0])
     assert torch.equal(stepwise.frames[1, 0, n : n - 2 + second], alone.frames[1, 0, 2:second])
     assert module._rest_shares(both, torch.tensor([6, 5])) is None  # no rest head (net.span_input): nothing cut
+    from m2l_l2m.research.step_generation import clause_pieces
+
+    (pieces,) = clause_pieces(module, ["A person walks forward, and then waves."])  # each clause alone
+    assert [p.shape[0] for p in pieces] == alone.lengths[:, 0].tolist()
+    assert all(torch.equal(torch.from_numpy(p), alone.frames[c, 0, : p.shape[0], :-1]) for c, p in enumerate(pieces))
     assert torch.equal(module.generate(words, lengths, steps="clauses", step_blend=2).frames, stepwise.frames)
 
 

@@ -5,6 +5,8 @@ import torch
 
 from m2l_l2m.models.gru import LayerNormGRUCell
 
+pytestmark = pytest.mark.slow  # torch.compile of the cell: 35-40 s on the 2-core machine, for an option that is off
+
 
 @pytest.fixture(scope="module")
 def cells():

@@ -1,6 +1,9 @@
 """Does the tokenizer keep the kinds apart (research/code_kinds.py): the per-kind table of a small
 case, and a tokenizer run judged on its own."""
 
+import pytest
+
+from m2l_l2m.errors import ConfigError
 from m2l_l2m.research.code_kinds import code_kinds, kind_rows
 
 
@@ -30,3 +33,8 @@ def test_a_token_run_adds_its_rank1_motions_of_the_same_sentences(tokens_run):
     result = code_kinds(str(tokens_run), "val")
     assert sum(r["generated_n"] for r in result["rows"]) > 0
     assert 0.0 <= result["mean"]["generated"] <= 1.0
+
+
+def test_the_generation_settings_reach_the_token_model(tokens_run):
+    with pytest.raises(ConfigError, match="candidates"):
+        code_kinds(str(tokens_run), "val", {"candidates": 20})  # candidates without rank=consensus

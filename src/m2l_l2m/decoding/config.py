@@ -173,6 +173,8 @@ class TokenGenerationConfig(CheckedConfig):
     :ivar rank: the order of each input's W motions (of each clause's, written a clause at a time):
         ``score`` (the token sequences' log probabilities) or ``consensus`` (the motion nearest to
         the others first, :mod:`~m2l_l2m.decoding.consensus`).
+    :ivar candidates: with ``rank=consensus``, the motions drawn per input (at least ``width``; 0:
+        ``width``), of which the ``width`` nearest to all the others are kept, nearest first.
     """
 
     strategy: str = "sample"
@@ -191,6 +193,7 @@ class TokenGenerationConfig(CheckedConfig):
     step_blend: int = 3
     step_rests: str = "cut"
     rank: str = "score"
+    candidates: int = 0
 
     def __post_init__(self) -> None:
         self._choice("end", TOKEN_ENDS)
@@ -200,7 +203,8 @@ class TokenGenerationConfig(CheckedConfig):
         if not (isinstance(self.duration_slack, (int, float)) and 0.0 <= self.duration_slack < 1.0):
             raise ConfigError(f"{self.prefix}.duration_slack must be in [0, 1), got {self.duration_slack!r}")
         self._choice("strategy", TOKEN_STRATEGIES)
-        integers = (("width", 1), ("max_length", 1), ("min_length", 0), ("top_k", 0), ("seed", 0), ("step_blend", 0))
+        integers = (("width", 1), ("max_length", 1), ("min_length", 0), ("top_k", 0), ("seed", 0), ("step_blend", 0),
+                    ("candidates", 0))  # fmt: skip
         for name, low in integers:
             self._integer(name, low)
         self._number("temperature", 0.0, low_open=True)
@@ -210,6 +214,9 @@ class TokenGenerationConfig(CheckedConfig):
         if self.min_length >= self.max_length:
             raise ConfigError(f"{self.prefix}.min_length ({self.min_length}) must be below max_length "
                               f"({self.max_length})")  # fmt: skip
+        if self.candidates and (self.rank != "consensus" or self.candidates < self.width):
+            raise ConfigError(f"{self.prefix}.candidates ({self.candidates}) needs rank=consensus and at least "
+                              f"width ({self.width}) motions, or 0")  # fmt: skip
 
 
 SCHEMAS: dict[str, type[CheckedConfig]] = {

@@ -2,6 +2,9 @@
 nearest to the others, so that a draw that wanders (a step the sentence does not name, written
 into one sample and not into the rest) falls back, whatever its log probability.
 
+Drawing more candidates than the W motions kept (``generation.candidates``) gives the consensus
+more draws to agree with, as minimum Bayes risk decoding does with its sample.
+
 A motion is described by each feature's mean and standard deviation over its frames and by its
 duration in seconds; two motions' distance is the Euclidean distance of their descriptions, and
 a motion's risk is its summed distance to the other W - 1 of its input.
@@ -33,10 +36,17 @@ def consensus_order(frames: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor
     return torch.sort(risk, dim=-1, stable=True).indices
 
 
-def by_consensus(result: SampledBeamResult) -> SampledBeamResult:
+def by_consensus(result: SampledBeamResult, keep: int | None = None) -> SampledBeamResult:
     """``result`` with each input's W motions reordered by :func:`consensus_order` (frames with the
-    active flag last; scores and finished move with their motions)."""
-    order = consensus_order(result.frames[..., :-1], result.lengths)
+    active flag last; scores and finished move with their motions), the first ``keep`` of them
+    (all W when None), so that W candidates drawn give ``keep`` motions [B, keep, ...].
+
+    :raises ValueError: when ``keep`` is not in 1..W.
+    """
+    width = result.lengths.shape[1]
+    if keep is not None and not 1 <= keep <= width:
+        raise ValueError(f"keep must be in 1..{width} (the motions drawn), got {keep}")
+    order = consensus_order(result.frames[..., :-1], result.lengths)[:, :keep]
 
     def pick(values: torch.Tensor) -> torch.Tensor:
         index = order.view(*order.shape, *([1] * (values.dim() - 2))).expand(*order.shape, *values.shape[2:])

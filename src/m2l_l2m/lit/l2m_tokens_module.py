@@ -278,9 +278,10 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
     ) -> SampledBeamResult:
         was_training = self.model.training
         self.model.eval()
+        drawn = cfg.replace(width=cfg.candidates) if cfg.candidates else cfg
         try:
             with torch.no_grad():
-                result, posture = search_tokens(self.model, words, word_lengths, cfg)
+                result, posture = search_tokens(self.model, words, word_lengths, drawn)
         finally:
             self.model.train(was_training)
         b, w, steps = result.tokens.shape
@@ -295,7 +296,7 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
             scores=result.scores,
             finished=result.finished,
         )
-        return by_consensus(generated) if cfg.rank == "consensus" else generated
+        return by_consensus(generated, cfg.width) if cfg.rank == "consensus" else generated
 
     def decode_tokens(self, tokens: Tokens) -> torch.Tensor:
         """Z-scored frames [N, T, F+1] (the flag 1 at each code's frames, 0 after) of N motions' tokens."""

@@ -6,7 +6,9 @@ those motions; beside each share, the kind most often named instead. With a root
 reconstructions' joint angles alone, by a judge fit on the recordings' joint angles: where these
 keep a kind that the whole reconstruction loses, its root block misleads the judge.
 
-    python -m m2l_l2m.research.code_kinds L2M_TOKENS_RUN|TOKENIZER_RUN [SPLIT]
+    python -m m2l_l2m.research.code_kinds L2M_TOKENS_RUN|TOKENIZER_RUN [SPLIT] [KEY=VALUE ...]
+
+``KEY=VALUE``: the token model's generation settings (``rank=consensus``, ``top_p=0.5``, ...).
 
 A tokenizer run gives the recorded and reconstructed sides alone (a tokenizer is judged before a
 token model is trained on it). Where the reconstructions keep a kind the judge knows and the
@@ -49,15 +51,17 @@ def kind_rows(judged: dict[str, list[tuple[str, str]]]) -> list[dict[str, Any]]:
     return rows
 
 
-def code_kinds(tokens_run: str, split: str = "test") -> dict[str, Any]:
+def code_kinds(tokens_run: str, split: str = "test", settings: dict[str, Any] | None = None) -> dict[str, Any]:
     """``{"split", "rows": kind_rows(...), "mean": {side: mean over kinds}}`` for the motions of one
-    action of ``split`` of the run's corpus; ``tokens_run`` a token model's run, or a tokenizer's
-    (then no ``generated`` side)."""
+    action of ``split`` of the run's corpus; ``tokens_run`` a token model's run (generating with
+    ``settings``), or a tokenizer's (then no ``generated`` side)."""
     from m2l_l2m.evaluation.kind_judging import train_kind_judge
     from m2l_l2m.research.runs import load_run
 
     module, dm = load_run(tokens_run)
     generates = hasattr(module, "generate")
+    if generates and settings:
+        module.configure_generation(**settings)
     judge, tokenizer = train_kind_judge(dm), module.tokenizer if generates else module.model
     joints = len(module.layout.joints)
     joints_judge = train_kind_judge(dm, columns=joints) if module.layout.has_root else None
@@ -102,10 +106,11 @@ def _mean(values: list[float | None]) -> float | None:
 def main(argv: list[str] | None = None) -> int:
     from m2l_l2m.research.runs import parse_arguments
 
-    args = parse_arguments(argv, "python -m m2l_l2m.research.code_kinds L2M_TOKENS_RUN|TOKENIZER_RUN [SPLIT]", (1, 2))
+    usage = "python -m m2l_l2m.research.code_kinds L2M_TOKENS_RUN|TOKENIZER_RUN [SPLIT] [KEY=VALUE ...]"
+    args = parse_arguments(argv, usage, (1, 2), settings=True)
     if args is None:
         return 2
-    result = code_kinds(*args.positional)
+    result = code_kinds(*args.positional, settings=args.settings)
     print(f"{result['split']}: the judge on recorded motions of one action, their reconstructions, the rank-1 motions")
     print("| kind | recorded | reconstructed | its joint angles alone | generated | generated instead |\n"
           "|---|---:|---:|---:|---:|---|")  # fmt: skip

@@ -7,12 +7,17 @@ sentence names; the recordings as the ceiling; the jerk at the step boundaries.
     python -m m2l_l2m.research.step_generation L2M_RUN [SPLIT] [--misses] [KEY=VALUE ...]
 
 ``KEY=VALUE``: the generation's settings (``steps=sentence``, ``step_blend=0``, ...);
-``--misses``: how the motions that miss do (more steps read, fewer, as many) and the first of them.
+``--misses``: how the motions that miss do (more steps read, fewer, as many) and the first of them,
+and whose the miss is: each clause written alone, as a sentence of its own, read by the step
+reader as its one named step or not (``clause_wrong_alone``: the single-step generator's miss;
+``clauses_right_alone``: the joining's; ``split_otherwise``: the splitter cut another number of
+clauses than the sentence names steps).
 """
 
 from __future__ import annotations
 
 import json
+from collections import Counter
 from collections.abc import Iterator
 from dataclasses import replace
 from typing import Any
@@ -32,13 +37,18 @@ def step_generation(
     if settings:
         module.configure_generation(**settings)
     reader = train_step_reader(dm)
-    sentences = []
-    for sentence, frames, lengths, _ in generated_step_sentences(module, dm, split):
+    sentences, texts = [], []
+    for sentence, frames, lengths, text in generated_step_sentences(module, dm, split):
         n = max(int(lengths[0]), 1)
         sentences.append(replace(sentence, generated=frames[0, :n, :-1].cpu().numpy()))
+        texts.append(text)
     figures = {"split": split, **step_generation_figures(reader, sentences)}
     if misses:
         figures["misses"] = miss_report(reader, sentences)
+        missed = [(s, text) for s, text in zip(sentences, texts, strict=True) if reader.read(s.generated) != s.named]
+        pieces = clause_pieces(module, [text for _, text in missed])
+        verdicts = [piece_verdict(reader, s.named, p) for (s, _), p in zip(missed, pieces, strict=True)]
+        figures["misses"]["whose"] = dict(Counter(verdicts))
     return figures
 
 
@@ -56,6 +66,39 @@ def generated_step_sentences(module: Any, dm: Any, split: str) -> Iterator[tuple
             sentence = step_sentence(dm.corpus.meta[position[motion_id]].get("synthetic"), batch.texts[i], recorded)
             if sentence is not None:
                 yield sentence, result.frames[i], result.lengths[i], batch.texts[i]
+
+
+def clause_pieces(module: Any, texts: list[str]) -> list[list[Any]]:
+    """Each text's clauses (the token model's own splitter) written alone, each as a sentence of
+    its own: per text the rank-1 motions [T, F] (numpy, rests kept) of its clauses in order."""
+    import torch
+
+    from m2l_l2m.data.text import tokenize
+    from m2l_l2m.decoding.step_composition import sentence_clauses
+
+    if not texts:
+        return []
+    encoded = [module.vocab.encode(tokenize(text)) for text in texts]
+    words = torch.zeros(len(encoded), max(map(len, encoded)), dtype=torch.long)
+    for i, ids in enumerate(encoded):
+        words[i, : len(ids)] = torch.tensor(ids)
+    (ids, lengths), owners = sentence_clauses(module.vocab, words, torch.tensor([len(e) for e in encoded]),
+                                              module.clause_openers)  # fmt: skip
+    result = module.generate(ids, lengths, steps="sentence")
+    pieces: list[list[Any]] = [[] for _ in texts]
+    for c, owner in enumerate(owners):
+        n = max(int(result.lengths[c, 0]), 1)
+        pieces[owner].append(result.frames[c, 0, :n, :-1].cpu().numpy())
+    return pieces
+
+
+def piece_verdict(reader: Any, named: list[str], pieces: list[Any]) -> str:
+    """Whose is a miss: ``split_otherwise`` (not one clause per named step), ``clause_wrong_alone``
+    (a clause's motion alone does not read as its one named step) or ``clauses_right_alone``."""
+    if len(pieces) != len(named):
+        return "split_otherwise"
+    right = all(reader.read(piece) == [kind] for piece, kind in zip(pieces, named, strict=True))
+    return "clauses_right_alone" if right else "clause_wrong_alone"
 
 
 def miss_report(reader: Any, sentences: list[Any], shown: int = 25) -> dict[str, Any]:
