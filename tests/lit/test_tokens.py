@@ -307,6 +307,8 @@ def test_step_generation_counts_no_sentence_of_several_steps_on_a_corpus_of_sing
     result = step_generation(str(tokens_run), "test")
     assert result["seen"] == {"n": 0, "generated": None, "recorded": None}
     assert result["held_out"]["n"] == 0 and set(result["transitions"]) == {"generated", "recorded"}
+    missed = step_generation(str(tokens_run), "test", misses=True)["misses"]
+    assert missed == {"fewer": 0, "more": 0, "as_many": 0, "examples": [], "whose": {}}
 
 
 def test_the_paraphrase_set_is_generated_and_judged_with_its_unknown_words(tokens_run, tmp_path):

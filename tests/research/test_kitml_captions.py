@@ -44,6 +44,7 @@ def test_each_judged_caption_prints_on_a_line_with_its_reading_and_clauses(capsy
     import torch
 
     from m2l_l2m.data.text import Vocabulary
+    from m2l_l2m.lit.l2m_tokens_module import L2MTokensModule
     from m2l_l2m.research.paraphrases import clause_count, print_rows
 
     print_rows([{"text": "a person performs a squat", "kind": "squat", "judged": "jump", "unknown": ["performs"],
@@ -55,6 +56,7 @@ def test_each_judged_caption_prints_on_a_line_with_its_reading_and_clauses(capsy
     ids = torch.tensor(vocab.encode(["a", "person", "walks", "and", "then", "waves"]))
     writer = SimpleNamespace(vocab=vocab, clause_openers=frozenset({"walks", "waves"}),
                              generation_config=SimpleNamespace(steps="clauses"))  # fmt: skip
+    writer.clauses = lambda tokens: L2MTokensModule.clauses(writer, tokens)  # the token model's own splitting
     assert clause_count(writer, ids) == 2
     writer.generation_config.steps = "sentence"
     assert clause_count(writer, ids) == 1

@@ -79,13 +79,11 @@ def judge_sentences(module: Any, dm: Any, entries: list[dict[str, Any]]) -> dict
 
 
 def clause_count(module: Any, ids: torch.Tensor) -> int:
-    """How many clauses ``module`` writes the sentence of ``ids`` [L] in: a token model writing a
-    clause at a time cuts it as its splitter does after the words' reading (1 otherwise)."""
-    from m2l_l2m.data.clauses import split_clauses
-
-    if getattr(getattr(module, "generation_config", None), "steps", None) != "clauses":
+    """How many clauses ``module`` writes the sentence of ``ids`` [L] in, after the words' reading:
+    the token model's own :meth:`clauses` (1 for a model that writes every sentence whole)."""
+    if not hasattr(module, "clauses"):
         return 1
-    return len(split_clauses(module.vocab.decode(ids.tolist()), module.clause_openers))
+    return len(module.clauses(module.vocab.decode(ids.tolist())))
 
 
 def print_rows(rows: list[dict[str, Any]]) -> None:

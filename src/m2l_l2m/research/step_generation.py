@@ -44,10 +44,11 @@ def step_generation(
         texts.append(text)
     figures = {"split": split, **step_generation_figures(reader, sentences)}
     if misses:
-        figures["misses"] = miss_report(reader, sentences)
-        missed = [(s, text) for s, text in zip(sentences, texts, strict=True) if reader.read(s.generated) != s.named]
-        pieces = clause_pieces(module, [text for _, text in missed])
-        verdicts = [piece_verdict(reader, s.named, p) for (s, _), p in zip(missed, pieces, strict=True)]
+        reads = [reader.read(s.generated) for s in sentences]
+        figures["misses"] = miss_report(sentences, reads)
+        missed = [i for i, read in enumerate(reads) if read != sentences[i].named]
+        pieces = clause_pieces(module, [texts[i] for i in missed])
+        verdicts = [piece_verdict(reader, sentences[i].named, p) for i, p in zip(missed, pieces, strict=True)]
         figures["misses"]["whose"] = dict(Counter(verdicts))
     return figures
 
@@ -69,21 +70,19 @@ def generated_step_sentences(module: Any, dm: Any, split: str) -> Iterator[tuple
 
 
 def clause_pieces(module: Any, texts: list[str]) -> list[list[Any]]:
-    """Each text's clauses (the token model's own splitter) written alone, each as a sentence of
-    its own: per text the rank-1 motions [T, F] (numpy, rests kept) of its clauses in order."""
-    import torch
-
+    """Each text's clauses (the token model's own, :meth:`clauses`) written alone, each as a
+    sentence of its own: per text the rank-1 motions [T, F] (numpy, rests kept) of its clauses in order."""
+    from m2l_l2m.data.motion import pad_words
     from m2l_l2m.data.text import tokenize
-    from m2l_l2m.decoding.step_composition import sentence_clauses
 
-    if not texts:
+    encoded, owners = [], []
+    for t, text in enumerate(texts):
+        for clause in module.clauses(tokenize(text)):
+            encoded.append(module.vocab.encode(clause))
+            owners.append(t)
+    if not encoded:
         return []
-    encoded = [module.vocab.encode(tokenize(text)) for text in texts]
-    words = torch.zeros(len(encoded), max(map(len, encoded)), dtype=torch.long)
-    for i, ids in enumerate(encoded):
-        words[i, : len(ids)] = torch.tensor(ids)
-    (ids, lengths), owners = sentence_clauses(module.vocab, words, torch.tensor([len(e) for e in encoded]),
-                                              module.clause_openers)  # fmt: skip
+    ids, lengths = pad_words(encoded)
     result = module.generate(ids, lengths, steps="sentence")
     pieces: list[list[Any]] = [[] for _ in texts]
     for c, owner in enumerate(owners):
@@ -101,14 +100,14 @@ def piece_verdict(reader: Any, named: list[str], pieces: list[Any]) -> str:
     return "clauses_right_alone" if right else "clause_wrong_alone"
 
 
-def miss_report(reader: Any, sentences: list[Any], shown: int = 25) -> dict[str, Any]:
-    """How the generated motions that do not read as their sentences' steps miss: fewer steps read,
-    more, or as many in another order or of other kinds; and the first ``shown`` of them, the kinds
-    named beside the kinds read."""
+def miss_report(sentences: list[Any], reads: list[list[str]], shown: int = 25) -> dict[str, Any]:
+    """How the generated motions that do not read as their sentences' steps (``reads``, the step
+    reader's reading of each sentence's generated motion) miss: fewer steps read, more, or as many
+    in another order or of other kinds; and the first ``shown`` of them, the kinds named beside the
+    kinds read."""
     tally = {"fewer": 0, "more": 0, "as_many": 0}
     examples = []
-    for sentence in sentences:
-        read = reader.read(sentence.generated)
+    for sentence, read in zip(sentences, reads, strict=True):
         if read == sentence.named:
             continue
         how = "fewer" if len(read) < len(sentence.named) else "more" if len(read) > len(sentence.named) else "as_many"
