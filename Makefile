@@ -42,6 +42,7 @@ TRAIN_ARGS ?=
 EVAL_ARGS ?=
 # added to one stage's m2l-train only (e.g. M2L_ROOT_ARGS=model.net.attention=true)
 M2L_ROOT_ARGS ?=
+TOKENIZER_ARGS ?=
 L2M_TOKENS_ARGS ?=
 export WANDB_MODE ?= offline
 DONE = $(RUN_DIR)/.done
@@ -74,7 +75,7 @@ train: $(TRAIN_STAMP) ## both directions on the embedded synthetic corpus, the r
 $(DONE)/m2l_root:
 	$(call stage,m2l_root,$(TRAIN) experiment=synthetic_root_m2l $(M2L_ROOT_ARGS) hydra.run.dir=$(RUN_DIR)/m2l_root)
 $(DONE)/tokenizer:
-	$(call stage,tokenizer,$(TRAIN) experiment=synthetic_tokenizer hydra.run.dir=$(RUN_DIR)/tokenizer)
+	$(call stage,tokenizer,$(TRAIN) experiment=synthetic_tokenizer $(TOKENIZER_ARGS) hydra.run.dir=$(RUN_DIR)/tokenizer)
 $(DONE)/l2m_tokens: $(DONE)/m2l_root $(DONE)/tokenizer
 	$(call stage,l2m_tokens,$(TRAIN) experiment=synthetic_l2m_tokens model.tokenizer_ckpt=$(RUN_DIR)/tokenizer \
 		roundtrip.m2l_ckpt=$(RUN_DIR)/m2l_root $(L2M_TOKENS_ARGS) hydra.run.dir=$(RUN_DIR)/l2m_tokens)

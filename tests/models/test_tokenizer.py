@@ -4,15 +4,27 @@ short training that reconstructs a motion."""
 import pytest
 import torch
 
+from m2l_l2m.errors import ConfigError
 from m2l_l2m.models.masks import code_lengths
 from m2l_l2m.models.quantizer import EMACodebook, perplexity
-from m2l_l2m.models.tokenizer import MotionTokenizer, TokenizerConfig, root_moves, with_active_flag
+from m2l_l2m.models.tokenizer import (
+    SPREAD_FLOOR,
+    MotionTokenizer,
+    TokenizerConfig,
+    frame_spread,
+    mean_frame,
+    root_moves,
+    with_active_flag,
+)
 from m2l_l2m.models.tokenizer_losses import reconstruction_loss, root_gate_loss
 
 
-def _tokenizer(levels: int = 1, features: int = 6, seed: int = 0, posture: bool = True) -> MotionTokenizer:
+def _tokenizer(
+    levels: int = 1, features: int = 6, seed: int = 0, posture: bool = True, spread: bool = False
+) -> MotionTokenizer:
     torch.manual_seed(seed)
-    cfg = TokenizerConfig(motion_features=features, codes=16, code_size=8, width=16, levels=levels, posture=posture)
+    cfg = TokenizerConfig(motion_features=features, codes=16, code_size=8, width=16, levels=levels, posture=posture,
+                          spread=spread)  # fmt: skip
     return MotionTokenizer(cfg)
 
 
@@ -45,6 +57,44 @@ def test_the_posture_is_added_back_and_required():
         model.decode(tokens._replace(posture=None))
     plain = _tokenizer(posture=False).eval()
     assert plain.encode(frames, torch.tensor([8])).posture is None
+
+
+def test_frame_spread_is_each_feature_s_spread_over_real_frames_with_a_floor():
+    frames = torch.tensor([[[1.0, 0.0], [3.0, 0.0], [9.0, 7.0]]])  # the third frame is padding
+    lengths = torch.tensor([2])
+    spread = frame_spread(frames, lengths, mean_frame(frames, lengths))
+    torch.testing.assert_close(spread, torch.tensor([[(1.0 + SPREAD_FLOOR**2) ** 0.5, SPREAD_FLOOR]]))
+
+
+def test_the_spread_scales_what_the_codes_say_and_is_required():
+    model = _tokenizer(spread=True).eval()
+    frames, lengths = torch.randn(2, 8, 6) * 3.0, torch.tensor([8, 5])
+    tokens = model.encode(frames, lengths)
+    torch.testing.assert_close(tokens.spread, frame_spread(frames, lengths, tokens.posture))
+    about = model.decode(tokens) - tokens.posture[:, None]
+    doubled = model.decode(tokens._replace(spread=tokens.spread * 2)) - tokens.posture[:, None]
+    torch.testing.assert_close(doubled[0], 2 * about[0])
+    torch.testing.assert_close(doubled[1, :6], 2 * about[1, :6])  # 3 codes of 2 frames: 6 frames of row 1
+    assert (model.decode(tokens)[1, 6:] == 0).all()
+    with pytest.raises(ValueError, match="spread"):
+        model.decode(tokens._replace(spread=None))
+    with pytest.raises(ConfigError, match="model.net.spread needs model.net.posture=true"):
+        _tokenizer(posture=False, spread=True)
+    assert _tokenizer().encode(frames, lengths).spread is None
+
+
+def test_the_statistics_beside_the_codes_go_there_and_back():
+    model = _tokenizer(spread=True).eval()
+    tokens = model.encode(torch.randn(2, 8, 6), torch.tensor([8, 6]))
+    statistics = model.statistics(tokens)
+    assert model.statistics_width == 12 and statistics.shape == (2, 12)
+    torch.testing.assert_close(statistics[:, 6:], tokens.spread.log())
+    again = model.tokens_with(tokens.codes, tokens.counts, statistics)
+    torch.testing.assert_close(again.posture, tokens.posture)
+    torch.testing.assert_close(again.spread, tokens.spread)
+    plain = _tokenizer()
+    assert plain.statistics_width == 6 and _tokenizer(posture=False).statistics_width == 0
+    assert plain.tokens_with(tokens.codes, tokens.counts, tokens.posture).spread is None
 
 
 def test_a_motion_gets_the_same_codes_alone_and_in_a_padded_batch():

@@ -17,6 +17,8 @@ from m2l_l2m.errors import ConfigError
 from m2l_l2m.models.word_embedding import WordTable
 
 CHECKPOINT_KEY = "m2l_l2m"
+SCHEDULES = (None, "cosine")
+"""``model.optim.schedule``: a constant learning rate (None) or a cosine decay to 0 over the run."""
 
 
 class SequenceModule(L.LightningModule):
@@ -39,7 +41,9 @@ class SequenceModule(L.LightningModule):
         self.norm = NormStats.from_dict(data_state["norm"])
         self.layout = MotionLayout.of(data_state)
         self.motion_features = self.layout.width + 1
-        self.optim = {"lr": 1e-3, "betas": (0.9, 0.999), "weight_decay": 0.0, **(optim or {})}
+        self.optim = {"lr": 1e-3, "betas": (0.9, 0.999), "weight_decay": 0.0, "schedule": None, **(optim or {})}
+        if self.optim["schedule"] not in SCHEDULES:
+            raise ConfigError(f"model.optim.schedule must be one of {SCHEDULES}, got {self.optim['schedule']!r}")
         for key, positive in (("lr", True), ("weight_decay", False)):
             value = self.optim[key]
             if isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0 or (positive and not value):
@@ -117,10 +121,19 @@ class SequenceModule(L.LightningModule):
         last = self.trainer.max_epochs is not None and epoch >= self.trainer.max_epochs
         return epoch % max(1, every_n_epochs) == 0 or last
 
-    def configure_optimizers(self) -> torch.optim.Optimizer:
-        """NAdam (Adam with Nesterov momentum), as the paper."""
+    def configure_optimizers(self) -> torch.optim.Optimizer | dict[str, Any]:
+        """NAdam (Adam with Nesterov momentum), as the paper; with ``model.optim.schedule=cosine``
+        its learning rate falls from ``lr`` to 0 along a half cosine over the run's training steps
+        (``trainer.max_epochs``), stepped every batch."""
         o = self.optim
-        return torch.optim.NAdam(self.parameters(), lr=o["lr"], betas=tuple(o["betas"]), weight_decay=o["weight_decay"])
+        optimizer = torch.optim.NAdam(
+            self.parameters(), lr=o["lr"], betas=tuple(o["betas"]), weight_decay=o["weight_decay"]
+        )
+        if o["schedule"] is None:
+            return optimizer
+        steps = max(int(self.trainer.estimated_stepping_batches), 1)
+        scheduler = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, T_max=steps)
+        return {"optimizer": optimizer, "lr_scheduler": {"scheduler": scheduler, "interval": "step"}}
 
     def on_save_checkpoint(self, checkpoint: dict[str, Any]) -> None:
         checkpoint[CHECKPOINT_KEY] = {"task": self.task, "vocab_size": len(self.vocab)}

@@ -104,7 +104,7 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
         if weights is not None:
             self.tokenizer.load_state_dict(weights)
         self.tokenizer.requires_grad_(False)
-        posture = self.tokenizer.cfg.motion_features if self.tokenizer.cfg.posture else 0
+        posture = self.tokenizer.statistics_width  # the posture head also writes the log spread with one
         words = self._input_words(net)
         self.use_word_lexicon(word_lexicon)
         cfg = TokenL2MConfig.from_options(vocab_size=len(self.vocab), codes=self.tokenizer.cfg.codes,
@@ -164,7 +164,8 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
     def _losses(self, batch: MotionLanguageBatch) -> tuple[torch.Tensor, torch.Tensor | None, torch.Tensor]:
         """(mean cross entropy per target token, the heads' loss or None, the number of target
         tokens) of a batch, teacher-forced on the tokens of its recorded motions. The heads' loss is
-        the posture's mean squared error (z units) plus that of the log count of codes (and, with
+        the posture's mean squared error (z units; with the tokenizer's spread, over the posture and
+        the log spread) plus that of the log count of codes (and, with
         the span input, that of the shares of the codes at rest before and after the action; with
         the pace input, :func:`~m2l_l2m.models.phases.pace_loss`)."""
         target = self.tokenizer.encode(batch.motion[..., :-1], batch.motion_lengths.to(batch.motion.device))
@@ -185,7 +186,7 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
         out = self.model(batch.words, batch.word_lengths, inputs, target.counts, spans, cycles)
         heads = []
         if out.posture is not None:
-            heads.append(((out.posture - target.posture) ** 2).mean())
+            heads.append(((out.posture - self.tokenizer.statistics(target)) ** 2).mean())
         if out.log_count is not None:
             heads.append(((out.log_count - target.counts.clamp(min=1).to(out.log_count).log()) ** 2).mean())
         if out.rests is not None:
@@ -289,7 +290,7 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
                                         result.finished.reshape(-1))  # fmt: skip
         if posture is not None:
             posture = posture.repeat_interleave(w, dim=0)
-        frames = self.decode_tokens(Tokens(codes, counts, posture))
+        frames = self.decode_tokens(self.tokenizer.tokens_with(codes, counts, posture))
         generated = SampledBeamResult(
             frames=frames.reshape(b, w, *frames.shape[1:]),
             lengths=(counts * self.tokenizer.cfg.stride).reshape(b, w),

@@ -51,6 +51,7 @@ class TokenizerConfig:
     posture: bool = True  # each motion's mean frame travels beside its codes (see MotionTokenizer)
     root_columns: int = 0  # the last this many features are the root block (set from the data layout)
     root_gate: bool = False  # the decoder also says whether the root moves at all (see MotionTokenizer)
+    spread: bool = False  # each motion's spread per feature travels beside its codes too (see MotionTokenizer)
 
     def __post_init__(self) -> None:
         for name in ("motion_features", "codes", "code_size", "width", "levels", "depth", "dead_after"):
@@ -63,6 +64,8 @@ class TokenizerConfig:
         if self.root_gate and not (self.root_columns and self.posture):
             raise ConfigError("model.net.root_gate needs the root block (data.root_features=true) and "
                               "model.net.posture=true: it gates the root's motion about its mean")  # fmt: skip
+        if self.spread and not self.posture:
+            raise ConfigError("model.net.spread needs model.net.posture=true: the spread is about the mean frame")
         if not 0.0 < self.decay < 1.0:
             raise ConfigError(f"model.net.decay must be in (0, 1), got {self.decay}")
         if self.commitment < 0:
@@ -102,17 +105,32 @@ class Tokens(NamedTuple):
     :ivar codes: [B, N] int64 code indices (0 after each row's end).
     :ivar counts: [B] codes per row.
     :ivar posture: [B, F] each motion's mean frame (z units), or None without ``posture``.
+    :ivar spread: [B, F] each motion's spread about it (:func:`frame_spread`), or None without ``spread``.
     """
 
     codes: torch.Tensor
     counts: torch.Tensor
     posture: torch.Tensor | None = None
+    spread: torch.Tensor | None = None
+
+
+SPREAD_FLOOR = 0.1
+"""z units: the least spread a feature is divided by, so that a feature that barely moves (the
+subject's noise on a joint the action leaves alone, a still root) is not blown up for the codes."""
 
 
 def mean_frame(frames: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
     """[B, T, F] frames with [B] lengths -> [B, F], the mean over each row's real frames."""
     mask = step_mask(lengths, frames.shape[1]).transpose(1, 2)
     return (frames * mask).sum(1) / lengths.clamp(min=1)[:, None].to(frames.dtype)
+
+
+def frame_spread(frames: torch.Tensor, lengths: torch.Tensor, posture: torch.Tensor) -> torch.Tensor:
+    """[B, T, F] frames with [B] lengths about their [B, F] mean frames -> [B, F], each feature's
+    spread over the row's real frames: ``sqrt(variance + SPREAD_FLOOR**2)``."""
+    mask = step_mask(lengths, frames.shape[1]).transpose(1, 2)
+    variance = ((frames - posture[:, None]) ** 2 * mask).sum(1) / lengths.clamp(min=1)[:, None].to(frames.dtype)
+    return (variance + SPREAD_FLOOR**2).sqrt()
 
 
 class MotionTokenizer(nn.Module):
@@ -130,6 +148,11 @@ class MotionTokenizer(nn.Module):
     exactly still, which a reconstruction's jitter of a few hundredths of z unsettles
     (docs/experiments.md); the gate is trained by
     :func:`~m2l_l2m.models.tokenizer_losses.root_gate_loss`.
+
+    With ``spread`` each motion's spread per feature (:func:`frame_spread`) travels beside the
+    posture: the encoder reads the frames about their mean divided by it, and the decoder's output is
+    multiplied by it, so that a motion's amplitude (a jog's, between a walk's and a run's) is carried
+    as a number rather than by the nearest code (docs/steps.md, "What the codes lose of a gait").
     """
 
     def __init__(self, cfg: TokenizerConfig) -> None:
@@ -139,11 +162,52 @@ class MotionTokenizer(nn.Module):
         self.codebook = EMACodebook(cfg.codes, cfg.code_size, cfg.decay, cfg.dead_after)
         self.decoder = MotionDecoder1D(cfg)
 
-    def _centred(self, frames: torch.Tensor, lengths: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
+    def _centred(self, frames: torch.Tensor, lengths: torch.Tensor) -> tuple[torch.Tensor, Tokens]:
+        """Frames [B, T, F] -> (what the encoder reads [B, T, F], Tokens without codes that hold the
+        posture and spread, or None for each the tokenizer has not)."""
         if not self.cfg.posture:
-            return frames, None
+            return frames, Tokens(frames.new_zeros(0), lengths)
         posture = mean_frame(frames, lengths)
-        return (frames - posture[:, None]) * step_mask(lengths, frames.shape[1]).transpose(1, 2), posture
+        spread = frame_spread(frames, lengths, posture) if self.cfg.spread else None
+        centred = (frames - posture[:, None]) * step_mask(lengths, frames.shape[1]).transpose(1, 2)
+        return (centred if spread is None else centred / spread[:, None]), Tokens(
+            frames.new_zeros(0), lengths, posture, spread
+        )
+
+    def _restored(self, frames: torch.Tensor, about: Tokens, lengths: torch.Tensor) -> torch.Tensor:
+        """Decoded frames [B, T, F] about the posture -> frames: times the spread, plus the posture,
+        zero after each row's [B] ``lengths``.
+
+        :raises ValueError: when a tokenizer with ``posture`` (``spread``) gets none.
+        """
+        if self.cfg.posture:
+            if about.posture is None:
+                raise ValueError("this tokenizer's motions need a posture (each motion's mean frame) beside the codes")
+            if self.cfg.spread:
+                if about.spread is None:
+                    raise ValueError("this tokenizer's motions need a spread (model.net.spread) beside the codes")
+                frames = frames * about.spread[:, None]
+            frames = frames + about.posture[:, None]
+        return frames * step_mask(lengths, frames.shape[1]).transpose(1, 2)
+
+    @property
+    def statistics_width(self) -> int:
+        """How many numbers travel beside a motion's codes: F for the posture, 2F with the spread, 0."""
+        return self.cfg.motion_features * (int(self.cfg.posture) + int(self.cfg.spread))
+
+    def statistics(self, tokens: Tokens) -> torch.Tensor | None:
+        """[B, statistics_width]: the posture, then the log spread (what a language model predicts
+        beside the codes), or None without a posture."""
+        if not self.cfg.posture:
+            return None
+        return tokens.posture if not self.cfg.spread else torch.cat([tokens.posture, tokens.spread.log()], dim=-1)
+
+    def tokens_with(self, codes: torch.Tensor, counts: torch.Tensor, statistics: torch.Tensor | None) -> Tokens:
+        """Tokens of [B, N] codes and [B] counts with [B, statistics_width] :meth:`statistics`."""
+        if statistics is None or not self.cfg.spread:
+            return Tokens(codes, counts, statistics)
+        posture, log_spread = statistics.split(self.cfg.motion_features, dim=-1)
+        return Tokens(codes, counts, posture, log_spread.exp())
 
     def _gated(
         self, decoded: torch.Tensor, lengths: torch.Tensor, gate: bool
@@ -164,41 +228,35 @@ class MotionTokenizer(nn.Module):
     def forward(self, frames: torch.Tensor, lengths: torch.Tensor) -> Reconstruction:
         """Reconstruct frames [B, T, F] with [B] lengths (out of training with the root gated)."""
         n = code_lengths(lengths, self.cfg.stride)
-        centred, posture = self._centred(frames, lengths)
+        centred, about = self._centred(frames, lengths)
         quantized = self.codebook(self.encoder(centred, lengths), n)
         decoded = self.decoder(quantized.vectors, n)[:, : frames.shape[1]]
         rebuilt, root_moving = self._gated(decoded, lengths, gate=not self.training)
-        if posture is not None:
-            rebuilt = rebuilt + posture[:, None]
-        return Reconstruction(rebuilt * step_mask(lengths, frames.shape[1]).transpose(1, 2), quantized, root_moving)
+        return Reconstruction(self._restored(rebuilt, about, lengths), quantized, root_moving)
 
     @torch.no_grad()
     def encode(self, frames: torch.Tensor, lengths: torch.Tensor) -> Tokens:
         """The tokens of frames [B, T, F] with [B] lengths."""
         n = code_lengths(lengths, self.cfg.stride)
-        centred, posture = self._centred(frames, lengths)
+        centred, about = self._centred(frames, lengths)
         outputs = self.encoder(centred, lengths)
         real = step_mask(n, outputs.shape[1])[:, 0, :].bool()
         codes = torch.zeros(outputs.shape[:2], dtype=torch.long, device=frames.device)
         codes[real] = self.codebook.nearest(outputs[real])
-        return Tokens(codes, n, posture)
+        return Tokens(codes, n, about.posture, about.spread)
 
     @torch.no_grad()
     def decode(self, tokens: Tokens) -> torch.Tensor:
         """Frames [B, N * stride, F] of tokens (zeros after each row's ``counts * stride`` frames).
 
-        :raises ValueError: when a tokenizer with ``posture`` gets tokens without one.
+        :raises ValueError: when a tokenizer with ``posture`` (``spread``) gets tokens without one.
         """
         codes, counts = tokens.codes, tokens.counts
         vectors = self.codebook.embedding[codes] * step_mask(counts, codes.shape[1]).transpose(1, 2)
         frames, _ = self._gated(self.decoder(vectors, counts), counts * self.cfg.stride, gate=True)
-        if self.cfg.posture:
-            if tokens.posture is None:
-                raise ValueError("this tokenizer's motions need a posture (each motion's mean frame) beside the codes")
-            frames = (frames + tokens.posture[:, None]) * step_mask(
-                counts * self.cfg.stride, frames.shape[1]
-            ).transpose(1, 2)
-        return frames
+        if not self.cfg.posture:
+            return frames
+        return self._restored(frames, tokens, counts * self.cfg.stride)
 
 
 STILL_ROOT = 1e-4

@@ -110,7 +110,6 @@ def code_repeats(tokens_run: str, split: str = "test", by_speed: bool = False, *
     codes with those of the group's training recordings."""
     from m2l_l2m.decoding.token_generate import search_tokens
     from m2l_l2m.models.l2m_tokens import tokens_to_codes
-    from m2l_l2m.models.tokenizer import Tokens
 
     module, dm = load_generator(tokens_run)
     cfg = module.generation_config.replace(**generation)
@@ -128,7 +127,8 @@ def code_repeats(tokens_run: str, split: str = "test", by_speed: bool = False, *
         for batch in dm.eval_dataloader(split, "annotations", shard=False):
             result, posture = search_tokens(module.model, batch.words, batch.word_lengths, cfg)
             codes, counts = tokens_to_codes(result.tokens[:, 0], result.lengths[:, 0], result.finished[:, 0])
-            moved = joint_movement(tokenizer.decode(Tokens(codes, counts, posture)), counts * stride, joints)
+            frames = tokenizer.decode(tokenizer.tokens_with(codes, counts, posture))
+            moved = joint_movement(frames, counts * stride, joints)
             _pool(pooled["generated"], batch.motion_ids, group_of, codes, counts)
             for m, record, movement in zip(batch.motion_ids, sequence_records(codes, counts, known), moved):
                 generated.append((group_of[m], {**record, "movement": movement}))

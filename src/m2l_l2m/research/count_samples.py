@@ -28,7 +28,6 @@ def count_samples(tokens_run: str, split: str = "test", strategy: str | None = N
     from m2l_l2m.data.synthetic import attributes
     from m2l_l2m.decoding.token_generate import search_tokens
     from m2l_l2m.models.l2m_tokens import tokens_to_codes
-    from m2l_l2m.models.tokenizer import Tokens
     from m2l_l2m.research.runs import load_synthetic_run
 
     module, dm, counter = load_synthetic_run(tokens_run)
@@ -45,7 +44,7 @@ def count_samples(tokens_run: str, split: str = "test", strategy: str | None = N
             codes, counts = tokens_to_codes(result.tokens.reshape(b * w, steps), result.lengths.reshape(-1),
                                             result.finished.reshape(-1))  # fmt: skip
             rows = None if posture is None else posture.repeat_interleave(w, 0)
-            frames = module.decode_tokens(Tokens(codes, counts, rows))
+            frames = module.decode_tokens(module.tokenizer.tokens_with(codes, counts, rows))
         for i, text in enumerate(batch.texts):
             named = attributes(text)["count"]
             if named is None or kinds[i] not in counter.rules:

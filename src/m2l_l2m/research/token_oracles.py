@@ -94,7 +94,6 @@ def _variants(module: Any, batch: Any) -> dict[str, tuple[torch.Tensor, torch.Te
     """{variant: (z-scored frames [B, T, F+1] with the active flag, lengths [B])} of one batch."""
     from m2l_l2m.decoding.token_generate import search_tokens
     from m2l_l2m.models.l2m_tokens import tokens_to_codes
-    from m2l_l2m.models.tokenizer import Tokens
 
     tokenizer, stride, cfg = module.tokenizer, module.tokenizer.cfg.stride, module.generation_config
     recorded = tokenizer.encode(batch.motion[..., :-1], batch.motion_lengths)
@@ -105,11 +104,12 @@ def _variants(module: Any, batch: Any) -> dict[str, tuple[torch.Tensor, torch.Te
 
     codes, counts, posture = rank1()
     fixed_codes, fixed_counts, _ = rank1(codes=recorded.counts)
+    statistics = tokenizer.statistics(recorded)  # the recording's posture (and spread)
     tokens = {
-        "generated": Tokens(codes, counts, posture),
-        "recorded_posture": Tokens(codes, counts, recorded.posture),
-        "recorded_codes": Tokens(recorded.codes, recorded.counts, posture),
-        "recorded_length": Tokens(fixed_codes, fixed_counts, posture),
+        "generated": tokenizer.tokens_with(codes, counts, posture),
+        "recorded_posture": tokenizer.tokens_with(codes, counts, statistics),
+        "recorded_codes": tokenizer.tokens_with(recorded.codes, recorded.counts, posture),
+        "recorded_length": tokenizer.tokens_with(fixed_codes, fixed_counts, posture),
     }
     out = {name: (module.decode_tokens(t), t.counts * stride) for name, t in tokens.items()}
     out["recorded"] = (batch.motion, batch.motion_lengths)

@@ -1,0 +1,50 @@
+"""The token model over a tokenizer with ``model.net.spread``: its posture head writes the posture and
+the log spread, is trained on both, and its motions are decoded with the spread it predicts."""
+
+import torch
+
+
+def _module(tiny_release):
+    from m2l_l2m.data.datamodule import MotionLanguageDataModule
+    from m2l_l2m.lit.l2m_tokens_module import L2MTokensModule
+
+    dm = MotionLanguageDataModule(source="kitml", path=str(tiny_release), cache_dir=None, batch_size=4)
+    dm.setup()
+    features = len(dm.checkpoint_state()["joints"])
+    tokenizer = {"motion_features": features, "codes": 8, "code_size": 4, "width": 8, "spread": True}
+    torch.manual_seed(0)
+    module = L2MTokensModule(dm.checkpoint_state(), tokenizer_net=tokenizer, net={"decoder_units": 16},
+                             generation={"max_length": 6})  # fmt: skip
+    return module, dm, features
+
+
+def test_the_posture_head_writes_the_posture_and_the_log_spread(tiny_release):
+    module, dm, features = _module(tiny_release)
+    assert module.model.cfg.posture_features == 2 * features
+    batch = next(iter(dm.train_dataloader()))
+    target = module.tokenizer.encode(batch.motion[..., :-1], batch.motion_lengths)
+    statistics = module.tokenizer.statistics(target)
+    torch.testing.assert_close(statistics[:, features:], target.spread.log())
+    _, head_loss, _ = module._losses(batch)
+    context = module.model.initial_state(batch.words, batch.word_lengths)[1]
+    posture = module.model.predict(context)[0]
+    # the heads' loss holds the posture head's squared error over both halves (and the count's)
+    assert head_loss.item() >= ((posture - statistics) ** 2).mean().item() - 1e-6
+
+
+def test_generated_motions_are_decoded_with_the_predicted_spread(tiny_release):
+    module, dm, features = _module(tiny_release)
+    module.eval()
+    batch = next(iter(dm.train_dataloader()))
+    words, lengths = batch.words[:2], batch.word_lengths[:2]
+    result = module.generate(words, lengths, width=1, strategy="beam")
+    from m2l_l2m.decoding.token_generate import search_tokens
+    from m2l_l2m.lit.l2m_tokens_module import tokens_to_codes
+
+    cfg = module.generation_config.replace(width=1, strategy="beam")
+    searched, statistics = search_tokens(module.model, words, lengths, cfg)
+    codes, counts = tokens_to_codes(searched.tokens[:, 0], searched.lengths[:, 0], searched.finished[:, 0])
+    tokens = module.tokenizer.tokens_with(codes, counts, statistics)
+    torch.testing.assert_close(tokens.spread, statistics[:, features:].exp())
+    expected = module.tokenizer.decode(tokens)
+    torch.testing.assert_close(result.frames[:, 0, : expected.shape[1], :-1], expected)
