@@ -114,6 +114,9 @@ class Tokens(NamedTuple):
     spread: torch.Tensor | None = None
 
 
+Statistics = tuple[torch.Tensor | None, torch.Tensor | None]
+"""A motion's (posture, spread) beside its codes, [B, F] each or None."""
+
 SPREAD_FLOOR = 0.1
 """z units: the least spread a feature is divided by, so that a feature that barely moves (the
 subject's noise on a joint the action leaves alone, a still root) is not blown up for the codes."""
@@ -162,32 +165,31 @@ class MotionTokenizer(nn.Module):
         self.codebook = EMACodebook(cfg.codes, cfg.code_size, cfg.decay, cfg.dead_after)
         self.decoder = MotionDecoder1D(cfg)
 
-    def _centred(self, frames: torch.Tensor, lengths: torch.Tensor) -> tuple[torch.Tensor, Tokens]:
-        """Frames [B, T, F] -> (what the encoder reads [B, T, F], Tokens without codes that hold the
-        posture and spread, or None for each the tokenizer has not)."""
+    def _centred(self, frames: torch.Tensor, lengths: torch.Tensor) -> tuple[torch.Tensor, Statistics]:
+        """Frames [B, T, F] -> (what the encoder reads [B, T, F], (posture, spread) [B, F] each, None
+        for each the tokenizer has not)."""
         if not self.cfg.posture:
-            return frames, Tokens(frames.new_zeros(0), lengths)
+            return frames, (None, None)
         posture = mean_frame(frames, lengths)
         spread = frame_spread(frames, lengths, posture) if self.cfg.spread else None
         centred = (frames - posture[:, None]) * step_mask(lengths, frames.shape[1]).transpose(1, 2)
-        return (centred if spread is None else centred / spread[:, None]), Tokens(
-            frames.new_zeros(0), lengths, posture, spread
-        )
+        return (centred if spread is None else centred / spread[:, None]), (posture, spread)
 
-    def _restored(self, frames: torch.Tensor, about: Tokens, lengths: torch.Tensor) -> torch.Tensor:
+    def _restored(self, frames: torch.Tensor, about: Statistics, lengths: torch.Tensor) -> torch.Tensor:
         """Decoded frames [B, T, F] about the posture -> frames: times the spread, plus the posture,
         zero after each row's [B] ``lengths``.
 
         :raises ValueError: when a tokenizer with ``posture`` (``spread``) gets none.
         """
+        posture, spread = about
         if self.cfg.posture:
-            if about.posture is None:
+            if posture is None:
                 raise ValueError("this tokenizer's motions need a posture (each motion's mean frame) beside the codes")
             if self.cfg.spread:
-                if about.spread is None:
+                if spread is None:
                     raise ValueError("this tokenizer's motions need a spread (model.net.spread) beside the codes")
-                frames = frames * about.spread[:, None]
-            frames = frames + about.posture[:, None]
+                frames = frames * spread[:, None]
+            frames = frames + posture[:, None]
         return frames * step_mask(lengths, frames.shape[1]).transpose(1, 2)
 
     @property
@@ -243,7 +245,7 @@ class MotionTokenizer(nn.Module):
         real = step_mask(n, outputs.shape[1])[:, 0, :].bool()
         codes = torch.zeros(outputs.shape[:2], dtype=torch.long, device=frames.device)
         codes[real] = self.codebook.nearest(outputs[real])
-        return Tokens(codes, n, about.posture, about.spread)
+        return Tokens(codes, n, *about)
 
     @torch.no_grad()
     def decode(self, tokens: Tokens) -> torch.Tensor:
@@ -256,7 +258,7 @@ class MotionTokenizer(nn.Module):
         frames, _ = self._gated(self.decoder(vectors, counts), counts * self.cfg.stride, gate=True)
         if not self.cfg.posture:
             return frames
-        return self._restored(frames, tokens, counts * self.cfg.stride)
+        return self._restored(frames, (tokens.posture, tokens.spread), counts * self.cfg.stride)
 
 
 STILL_ROOT = 1e-4
