@@ -131,9 +131,7 @@ def mean_frame(frames: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
 def frame_spread(frames: torch.Tensor, lengths: torch.Tensor, posture: torch.Tensor) -> torch.Tensor:
     """[B, T, F] frames with [B] lengths about their [B, F] mean frames -> [B, F], each feature's
     spread over the row's real frames: ``sqrt(variance + SPREAD_FLOOR**2)``."""
-    mask = step_mask(lengths, frames.shape[1]).transpose(1, 2)
-    variance = ((frames - posture[:, None]) ** 2 * mask).sum(1) / lengths.clamp(min=1)[:, None].to(frames.dtype)
-    return (variance + SPREAD_FLOOR**2).sqrt()
+    return (mean_frame((frames - posture[:, None]) ** 2, lengths) + SPREAD_FLOOR**2).sqrt()
 
 
 class MotionTokenizer(nn.Module):

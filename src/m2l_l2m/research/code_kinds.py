@@ -56,13 +56,13 @@ def code_kinds(tokens_run: str, split: str = "test", settings: dict[str, Any] | 
     action of ``split`` of the run's corpus; ``tokens_run`` a token model's run (generating with
     ``settings``), or a tokenizer's (then no ``generated`` side)."""
     from m2l_l2m.evaluation.kind_judging import train_kind_judge
-    from m2l_l2m.research.runs import load_run
+    from m2l_l2m.research.runs import load_run, run_tokenizer
 
     module, dm = load_run(tokens_run)
     generates = hasattr(module, "generate")
     if generates and settings:
         module.configure_generation(**settings)
-    judge, tokenizer = train_kind_judge(dm), module.tokenizer if generates else module.model
+    judge, tokenizer = train_kind_judge(dm), run_tokenizer(module)
     joints = len(module.layout.joints)
     joints_judge = train_kind_judge(dm, columns=joints) if module.layout.has_root else None
     kind_of = {m: meta["synthetic"]["kind"] for m, meta in zip(dm.corpus.motion_ids, dm.corpus.meta)}

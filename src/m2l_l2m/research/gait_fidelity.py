@@ -184,10 +184,10 @@ def gait_fidelity(run: str, splits: tuple[str, ...] = ("val", "test"), top: int 
     from m2l_l2m.evaluation.kind_judging import train_kind_judge
     from m2l_l2m.metrics.kind_judge import kind_features
     from m2l_l2m.models.phases import motion_period
-    from m2l_l2m.research.runs import load_run
+    from m2l_l2m.research.runs import load_run, run_tokenizer
 
     module, dm = load_run(run)
-    tokenizer = module.tokenizer if hasattr(module, "generate") else module.model
+    tokenizer = run_tokenizer(module)
     judge = train_kind_judge(dm)
     kind_of = {m: meta["synthetic"]["kind"] for m, meta in zip(dm.corpus.motion_ids, dm.corpus.meta)}
     layout = module.layout
@@ -209,16 +209,15 @@ def gait_fidelity(run: str, splits: tuple[str, ...] = ("val", "test"), top: int 
                     kinds.append(kind_of[batch.motion_ids[i]])
                     periods.append(period[i].numpy())
                     amplitudes.append([leg_amplitude(pair[0], legs), leg_amplitude(pair[1][: len(pair[0])], legs)])
-    groups = feature_groups(parts)
-    forest = judge.forest
+    groups, forest = feature_groups(parts), judge.forest
+    recorded_x, rebuilt_x = np.stack(recorded), np.stack(rebuilt)
 
     def chance(x: np.ndarray, kind: str) -> np.ndarray:
         return forest.predict_proba(x)[:, list(forest.classes_).index(kind)]
 
-    rows = gait_rows(lambda x: [str(k) for k in forest.predict(x)], np.stack(recorded), np.stack(rebuilt),
-                     kinds, groups, np.stack(periods), chance, np.array(amplitudes))  # fmt: skip
-    names = list(layout.names)
-    features = judged_features(forest.feature_importances_, names, np.stack(recorded), np.stack(rebuilt), kinds, top)
+    rows = gait_rows(lambda x: [str(k) for k in forest.predict(x)], recorded_x, rebuilt_x, kinds, groups,
+                     np.stack(periods), chance, np.array(amplitudes))  # fmt: skip
+    features = judged_features(forest.feature_importances_, list(layout.names), recorded_x, rebuilt_x, kinds, top)
     return {"splits": list(splits), "rows": rows, "features": features}
 
 

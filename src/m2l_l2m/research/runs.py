@@ -28,6 +28,11 @@ def load_run(run: str, batch_size: int = 64) -> tuple[Any, Any]:
     return module, dm
 
 
+def run_tokenizer(module: Any) -> Any:
+    """The motion tokenizer of a loaded run: a token model's frozen one, or a tokenizer run's own."""
+    return module.tokenizer if hasattr(module, "generate") else module.model
+
+
 def load_describer(run: str, batch_size: int = 64) -> tuple[Any, Any]:
     """:func:`load_generator` for a motion-to-language checkpoint or run folder."""
     return _load_with_corpus(run, "m2l", batch_size)
