@@ -32,6 +32,7 @@ generation:              # language to motion; null: the checkpoint's own settin
   step_rests: null
   rank: null             # the token model: score | consensus (the motion nearest to the others first)
   candidates: null       # the token model, rank=consensus: motions drawn per input, the W nearest to the others kept
+  spread_draw: null      # the token model with a spread tokenizer: std of each motion's drawn log amplitude factor
 decoding:                # motion to language; null: the checkpoint's own settings
   width: null
   max_length: null

@@ -19,6 +19,7 @@ model:
   generation:
     top_p: 0.8            # nucleus 0.9 -> 0.8 on six seeds' checkpoints: speed 13 of 15 on six (five), kinds >= 95 % on five (four), the five ranks keep the kind 86.6 -> 88.2 % (docs/experiments.md)
     repeat_penalty: 2.0   # the decoder repeats its last code more than the recordings do; 0 -> 2 on three seeds: all W judged right 79.5 -> 83.6 %, all W keep the kind 86.9 -> 89.0 % (both up on all three), counts 65.3 -> 70.7 %, kinds 96.9 -> 96.4 % (docs/experiments.md)
+    spread_draw: 0.13     # with the tokenizer's spread, ranks 2-5 draw their amplitude (log std 0.13: the head's miss on train, 0.126; recordings of a kind, 0.136): the W ranks' spread 0.11 -> 0.21, all W judged right -3 points, rank 1 unchanged (docs/steps.md)
   token_noise: 0.2        # T2M-GPT's corruption of the teacher-forced codes: kinds 92.5 -> 97.7 % (seed 7: 91.5 -> 98.1 %; docs/experiments.md)
   net:
     progress_input: true  # with count_input: counts 31.7 -> 38.0 % over four seeds (3 of 4 up), speed 11.25 -> 12.0 kinds (docs/experiments.md)

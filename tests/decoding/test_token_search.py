@@ -484,3 +484,17 @@ def test_the_retired_token_model_options_load_at_their_neutral_value_only():
     for key, value in {"heads_encoder": True, "pace_detached": True, "guidance_dropout": 0.1}.items():
         with pytest.raises(ConfigError, match=f"model.net.{key}={value!r} is retired"):
             TokenL2MConfig.from_options(**sizes, **{key: value})
+
+
+def test_amplitude_draws_are_seeded_and_scaled_and_keep_each_first_motion():
+    from m2l_l2m.decoding.token_generate import amplitude_draws
+
+    a, b = amplitude_draws(1000, 5, 0.2, seed=3), amplitude_draws(1000, 5, 0.2, seed=3)
+    assert a.shape == (5000,) and torch.equal(a, b) and not torch.equal(a, amplitude_draws(1000, 5, 0.2, seed=4))
+    by_sentence = a.reshape(1000, 5)
+    assert torch.equal(by_sentence[:, 0], torch.zeros(1000))  # the best motion keeps the predicted spread
+    assert by_sentence[:, 1:].std().item() == pytest.approx(0.2, rel=0.05) and abs(by_sentence[:, 1:].mean()) < 0.02
+    assert torch.equal(amplitude_draws(3, 2, 0.0, seed=0), torch.zeros(6))
+    assert TokenGenerationConfig().spread_draw == 0.0
+    with pytest.raises(ConfigError, match="spread_draw"):
+        TokenGenerationConfig(spread_draw=-0.1)

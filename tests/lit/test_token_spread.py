@@ -48,3 +48,47 @@ def test_generated_motions_are_decoded_with_the_predicted_spread(tiny_release):
     torch.testing.assert_close(tokens.spread, statistics[:, features:].exp())
     expected = module.tokenizer.decode(tokens)
     torch.testing.assert_close(result.frames[:, 0, : expected.shape[1], :-1], expected)
+
+
+def test_a_drawn_amplitude_scales_each_motions_whole_spread(tiny_release):
+    from m2l_l2m.decoding.token_generate import amplitude_draws, search_tokens
+
+    module, dm, features = _module(tiny_release)
+    module.eval()
+    batch = next(iter(dm.train_dataloader()))
+    words, lengths = batch.words[:2], batch.word_lengths[:2]
+    plain = module.generate(words, lengths, width=3, strategy="beam")
+    drawn = module.generate(words, lengths, width=3, strategy="beam", spread_draw=0.5)
+    assert torch.equal(drawn.lengths, plain.lengths)  # the same codes: only the amplitude moves
+    factors = amplitude_draws(2, 3, 0.5, module.generation_config.seed).exp().reshape(2, 3)
+    assert factors[:, 0].tolist() == [1.0, 1.0] and len({round(float(f), 4) for f in factors[:, 1:].flatten()}) == 4
+    assert torch.equal(drawn.frames[:, 0], plain.frames[:, 0])  # the best motion of each sentence as it was
+    _, statistics = search_tokens(module.model, words, lengths, module.generation_config.replace(width=3))
+    posture = statistics[:, :features]
+    for i in range(2):
+        for r in range(3):
+            n = int(plain.lengths[i, r])
+            about = plain.frames[i, r, :n, :-1] - posture[i]
+            torch.testing.assert_close(drawn.frames[i, r, :n, :-1] - posture[i], about * factors[i, r],
+                                       atol=1e-5, rtol=1e-4)  # fmt: skip
+
+
+def test_the_spread_residual_diagnostic_reads_the_heads_miss(tiny_release, monkeypatch):
+    import numpy as np
+
+    import m2l_l2m.research.runs as runs
+    from m2l_l2m.research.spread_residual import spread_residuals
+
+    module, dm, features = _module(tiny_release)
+    module.eval()
+    monkeypatch.setattr(runs, "load_generator", lambda run: (module, dm))
+    out = spread_residuals("unused", ("train",))["train"]
+    shared = []
+    for batch in dm.eval_dataloader("train", "annotations", shard=False):
+        with torch.no_grad():
+            truth = module.tokenizer.encode(batch.motion[..., :-1], batch.motion_lengths).spread.log()
+            context = module.model.initial_state(batch.words, batch.word_lengths)[1]
+            shared += (module.model.predict(context)[0][:, features:] - truth).mean(-1).tolist()
+    assert out["annotations"] == len(shared)
+    assert out["amplitude_miss"] == {"mean": round(float(np.mean(shared)), 4), "std": round(float(np.std(shared)), 4)}
+    assert out["feature_miss_std"] > 0 and out["recorded_amplitude_std"] >= 0

@@ -294,3 +294,17 @@ def test_the_tokenizer_module_trains_the_root_gate_on_the_root_block(tiny_releas
     dm_plain.setup()
     with pytest.raises(ConfigError, match="root_gate needs the root block"):
         TokenizerModule(dm_plain.checkpoint_state(), net=net)
+
+
+def test_amplified_statistics_multiply_the_whole_spread_and_keep_the_posture():
+    from m2l_l2m.models.tokenizer import MotionTokenizer, TokenizerConfig
+
+    spread = MotionTokenizer(TokenizerConfig(motion_features=3, codes=4, code_size=2, width=4, spread=True))
+    statistics = torch.tensor([[0.1, 0.2, 0.3, 0.0, -1.0, 0.5], [1.0, 1.0, 1.0, 0.2, 0.2, 0.2]])
+    out = spread.amplified(statistics, torch.tensor([0.5, -0.25]))
+    torch.testing.assert_close(out[:, :3], statistics[:, :3])
+    torch.testing.assert_close(out[:, 3:], statistics[:, 3:] + torch.tensor([[0.5], [-0.25]]))
+    tokens = spread.tokens_with(torch.zeros(2, 1, dtype=torch.long), torch.ones(2, dtype=torch.long), out)
+    torch.testing.assert_close(tokens.spread[0], statistics[0, 3:].exp() * torch.tensor(0.5).exp())
+    plain = MotionTokenizer(TokenizerConfig(motion_features=3, codes=4, code_size=2, width=4))
+    torch.testing.assert_close(plain.amplified(statistics[:, :3], torch.tensor([0.5, 0.5])), statistics[:, :3])

@@ -175,6 +175,10 @@ class TokenGenerationConfig(CheckedConfig):
         the others first, :mod:`~m2l_l2m.decoding.consensus`).
     :ivar candidates: with ``rank=consensus``, the motions drawn per input (at least ``width``; 0:
         ``width``), of which the ``width`` nearest to all the others are kept, nearest first.
+    :ivar spread_draw: with a tokenizer that carries each motion's spread, the standard deviation
+        of a log factor drawn for each of a sentence's motions but the first and multiplied into
+        its whole predicted spread (its amplitude), so that the W motions differ in amplitude as
+        recordings do; the first keeps the predicted spread (0: every motion keeps it).
     """
 
     strategy: str = "sample"
@@ -194,6 +198,7 @@ class TokenGenerationConfig(CheckedConfig):
     step_rests: str = "cut"
     rank: str = "score"
     candidates: int = 0
+    spread_draw: float = 0.0
 
     def __post_init__(self) -> None:
         self._choice("end", TOKEN_ENDS)
@@ -211,6 +216,7 @@ class TokenGenerationConfig(CheckedConfig):
         self._number("top_p", 0.0, 1.0, low_open=True)
         self._number("repeat_penalty", 0.0)
         self._number("length_penalty", 0.0)
+        self._number("spread_draw", 0.0)
         if self.min_length >= self.max_length:
             raise ConfigError(f"{self.prefix}.min_length ({self.min_length}) must be below max_length "
                               f"({self.max_length})")  # fmt: skip

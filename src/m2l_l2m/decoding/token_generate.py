@@ -61,3 +61,14 @@ def search_tokens(
                            length_penalty=cfg.length_penalty, min_length=min_length, stop_at=stop_at,
                            repeat_penalty=cfg.repeat_penalty)  # fmt: skip
     return result, posture
+
+
+def amplitude_draws(sentences: int, width: int, scale: float, seed: int) -> torch.Tensor:
+    """[sentences * width] log factors on the W motions' predicted spread, sentence by sentence
+    in the order the search returns them (``generation.spread_draw``): 0 for each sentence's first
+    (best) motion, which keeps the predicted spread, and for the others N(0, ``scale``²) drawn on the
+    CPU with a generator seeded by ``seed`` (the generation's)."""
+    generator = torch.Generator().manual_seed(seed * 1_000_003 + 999_983)
+    factors = torch.randn(sentences, width, generator=generator) * scale
+    factors[:, 0] = 0.0
+    return factors.reshape(-1)

@@ -17,7 +17,7 @@ from m2l_l2m.decoding.config import TokenGenerationConfig
 from m2l_l2m.decoding.consensus import by_consensus
 from m2l_l2m.decoding.sampling_beam_search import SampledBeamResult
 from m2l_l2m.decoding.step_composition import compose_steps, sentence_clauses, with_rows
-from m2l_l2m.decoding.token_generate import search_tokens
+from m2l_l2m.decoding.token_generate import amplitude_draws, search_tokens
 from m2l_l2m.errors import ConfigError
 from m2l_l2m.lit.base import SequenceModule
 from m2l_l2m.lit.l2m_module import RoundTripMixin, check_readable, load_roundtrip_describer
@@ -290,6 +290,8 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
                                         result.finished.reshape(-1))  # fmt: skip
         if posture is not None:
             posture = posture.repeat_interleave(w, dim=0)
+            if cfg.spread_draw > 0:
+                posture = self.tokenizer.amplified(posture, amplitude_draws(b, w, cfg.spread_draw, cfg.seed))
         frames = self.decode_tokens(self.tokenizer.tokens_with(codes, counts, posture))
         generated = SampledBeamResult(
             frames=frames.reshape(b, w, *frames.shape[1:]),

@@ -202,6 +202,14 @@ class MotionTokenizer(nn.Module):
             return None
         return tokens.posture if not self.cfg.spread else torch.cat([tokens.posture, tokens.spread.log()], dim=-1)
 
+    def amplified(self, statistics: torch.Tensor | None, log_factor: torch.Tensor) -> torch.Tensor | None:
+        """[B, statistics_width] :meth:`statistics` with each motion's whole spread multiplied by
+        exp(``log_factor`` [B]); unchanged without the spread."""
+        if statistics is None or not self.cfg.spread:
+            return statistics
+        posture, log_spread = statistics.split(self.cfg.motion_features, dim=-1)
+        return torch.cat([posture, log_spread + log_factor.to(log_spread)[:, None]], dim=-1)
+
     def tokens_with(self, codes: torch.Tensor, counts: torch.Tensor, statistics: torch.Tensor | None) -> Tokens:
         """Tokens of [B, N] codes and [B] counts with [B, statistics_width] :meth:`statistics`."""
         if statistics is None or not self.cfg.spread:
