@@ -18,6 +18,14 @@ def _module(tiny_release):
     return module, dm, features
 
 
+def _two_sentences(tiny_release):
+    """The module in eval mode, F, and the words [2, L] and lengths [2] of two training sentences."""
+    module, dm, features = _module(tiny_release)
+    module.eval()
+    batch = next(iter(dm.train_dataloader()))
+    return module, features, batch.words[:2], batch.word_lengths[:2]
+
+
 def test_the_posture_head_writes_the_posture_and_the_log_spread(tiny_release):
     module, dm, features = _module(tiny_release)
     assert module.model.cfg.posture_features == 2 * features
@@ -33,10 +41,7 @@ def test_the_posture_head_writes_the_posture_and_the_log_spread(tiny_release):
 
 
 def test_generated_motions_are_decoded_with_the_predicted_spread(tiny_release):
-    module, dm, features = _module(tiny_release)
-    module.eval()
-    batch = next(iter(dm.train_dataloader()))
-    words, lengths = batch.words[:2], batch.word_lengths[:2]
+    module, features, words, lengths = _two_sentences(tiny_release)
     result = module.generate(words, lengths, width=1, strategy="beam")
     from m2l_l2m.decoding.token_generate import search_tokens
     from m2l_l2m.lit.l2m_tokens_module import tokens_to_codes
@@ -53,10 +58,7 @@ def test_generated_motions_are_decoded_with_the_predicted_spread(tiny_release):
 def test_a_drawn_amplitude_scales_each_motions_whole_spread(tiny_release):
     from m2l_l2m.decoding.token_generate import amplitude_draws, search_tokens
 
-    module, dm, features = _module(tiny_release)
-    module.eval()
-    batch = next(iter(dm.train_dataloader()))
-    words, lengths = batch.words[:2], batch.word_lengths[:2]
+    module, features, words, lengths = _two_sentences(tiny_release)
     plain = module.generate(words, lengths, width=3, strategy="beam")
     drawn = module.generate(words, lengths, width=3, strategy="beam", spread_draw=0.5)
     assert torch.equal(drawn.lengths, plain.lengths)  # the same codes: only the amplitude moves

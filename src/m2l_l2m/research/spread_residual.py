@@ -55,6 +55,8 @@ def spread_residuals(run: str, splits: tuple[str, ...] = ("train", "test")) -> d
             misses += shared.tolist()
             rests += (miss - shared[:, None]).flatten().tolist()
             for motion_id, value in zip(batch.motion_ids, truth.mean(-1).tolist()):
+                if motion_id in amplitude:  # a motion of several annotations counts once
+                    continue
                 truths = dm.corpus.meta[position[motion_id]].get("synthetic")
                 if truths is None:
                     raise UsageError("spread_residual needs the synthetic corpus: its motions carry their kinds")
