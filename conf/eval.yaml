@@ -29,7 +29,9 @@ generation:              # language to motion; null: the checkpoint's own settin
   length_penalty: null
   steps: null            # the token model: sentence | clauses (a sentence of several steps written a clause at a time)
   step_blend: null
+  step_join: null
   step_rests: null
+  step_still: null
   rank: null             # the token model: score | consensus (the motion nearest to the others first)
   candidates: null       # the token model, rank=consensus: motions drawn per input, the W nearest to the others kept
   spread_draw: null      # the token model with a spread tokenizer: std of each motion's drawn log amplitude factor

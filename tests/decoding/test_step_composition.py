@@ -5,7 +5,15 @@ import torch
 
 from m2l_l2m.data.text import EOS_ID, PAD_ID, SOS_ID, Vocabulary
 from m2l_l2m.decoding.sampling_beam_search import SampledBeamResult
-from m2l_l2m.decoding.step_composition import compose_steps, cross_fade, sentence_clauses, with_rows
+from m2l_l2m.decoding.step_composition import (
+    compose_steps,
+    cross_fade,
+    frame_speed,
+    join_pieces,
+    sentence_clauses,
+    settle,
+    with_rows,
+)
 
 
 def test_cross_fade_mixes_the_overlap_linearly():
@@ -15,6 +23,17 @@ def test_cross_fade_mixes_the_overlap_linearly():
     assert joined.squeeze(1).tolist() == pytest.approx([0.0, 0.0, 1.0, 2.0, 3.0])
     assert cross_fade(first, second, blend=0).shape[0] == 7
     assert cross_fade(first, torch.ones(1, 1), blend=3).shape[0] == 5  # no frame of a one-frame motion is mixed
+
+
+def test_settle_starts_where_the_first_was_going_and_fades_the_offset_out():
+    first = torch.tensor([[0.0], [1.0], [2.0]])
+    second = torch.full((5, 1), 10.0)
+    joined = settle(first, second, frames=4).squeeze(1).tolist()
+    # 3 = 2 + its last change of 1; then the offset of -7 fades by a half cosine over 4 frames
+    fading = [10.0 - 3.5 * (1 + 2**-0.5), 6.5, 10.0 - 3.5 * (1 - 2**-0.5)]
+    assert joined == pytest.approx([0.0, 1.0, 2.0, 3.0, *fading, 10.0])
+    assert settle(first, second, frames=0).squeeze(1).tolist() == [0.0, 1.0, 2.0] + [10.0] * 5
+    assert settle(first[:1], second, frames=2).squeeze(1).tolist() == pytest.approx([0.0, 0.0, 5.0, 10.0, 10.0, 10.0])
 
 
 def _clauses(lengths: list[list[int]], frames: int = 6, features: int = 2) -> SampledBeamResult:
@@ -42,6 +61,7 @@ def test_compose_steps_joins_each_sentences_clauses_rank_by_rank():
     assert row[4:8, 0].tolist() == [2.0, 2.0, 2.0, 2.0]
     assert row[:8, -1].tolist() == [1.0] * 8  # active flag over the joined motion
     assert joined.frames[0, 1, 4:].abs().sum().item() == 0.0  # zeros after the end
+    assert joined.joins == [[[3], [2]], [[], []]]  # the middle of each one-frame cross-fade; none alone
 
 
 def test_compose_steps_cuts_the_rests_where_two_steps_meet():
@@ -54,11 +74,57 @@ def test_compose_steps_cuts_the_rests_where_two_steps_meet():
     assert values == [1.0] * 7 + [2.0] * 7 + [3.0] * 6
 
 
+def test_frame_speed_is_the_largest_change_to_the_next_frame_over_three_frames():
+    frames = torch.zeros(6, 2)
+    frames[3:, 0] = 3.0  # one jump of 3 in one of two features, between frames 2 and 3
+    frames[4:, 1] = -1.5  # and of 1.5 in the other, between frames 3 and 4
+    assert frame_speed(frames).tolist() == pytest.approx([0.0, 1.0, 1.5, 1.5, 0.5, 0.0])
+    assert frame_speed(torch.zeros(1, 2)).tolist() == [0.0]
+
+
+def _standing_ends(before: int, moving: int, after: int, value: float) -> torch.Tensor:
+    """[before + moving + after] frames of one feature: still, then rising by 1 a frame, then still."""
+    ramp = torch.arange(1, moving + 1, dtype=torch.float)
+    return torch.cat([torch.zeros(before), ramp, torch.full((after,), float(moving))]) + value
+
+
+def test_compose_steps_cuts_the_still_frames_where_two_steps_meet_only():
+    clauses = _clauses([[10], [10]], frames=10, features=1)
+    clauses.frames[0, 0, :, 0] = _standing_ends(3, 4, 3, 0.0)
+    clauses.frames[1, 0, :, 0] = _standing_ends(3, 4, 3, 100.0)
+    kept = compose_steps(clauses, owners=[0, 0], sentences=1, blend=0)
+    assert kept.lengths.tolist() == [[20]]
+    cut = compose_steps(clauses, owners=[0, 0], sentences=1, blend=0, still=0.2)
+    # the first keeps its still start, the second its still end; where they meet each keeps the
+    # one still frame whose 3-frame mean speed still reaches 0.2 (a third of the ramp's 1 a frame)
+    values = cut.frames[0, 0, : int(cut.lengths[0, 0]), 0].tolist()
+    assert values == [0.0, 0.0, 0.0, 1.0, 2.0, 3.0, 4.0] + [100.0, 100.0, 101.0, 102.0, 103.0] + [104.0] * 4
+
+
+def test_compose_steps_keeps_a_frame_of_a_step_that_never_moves():
+    clauses = _clauses([[5], [5]], frames=5, features=1)
+    joined = compose_steps(clauses, owners=[0, 0], sentences=1, blend=0, still=0.1)
+    assert joined.lengths.tolist() == [[2]]  # both all still: one frame of each
+    assert joined.frames[0, 0, :2, 0].tolist() == [1.0, 2.0]
+
+
 def test_compose_steps_refuses_a_sentence_without_clauses():
     with pytest.raises(ValueError, match="without one"):
         compose_steps(_clauses([[3], [3]]), owners=[0, 0], sentences=2, blend=1)
     with pytest.raises(ValueError, match="owners"):
         compose_steps(_clauses([[3], [3]]), owners=[0], sentences=1, blend=1)
+    with pytest.raises(ValueError, match="join must be one of .*'mix'"):
+        compose_steps(_clauses([[3], [3]]), owners=[0, 0], sentences=1, blend=1, join="mix")
+    with pytest.raises(ValueError, match="join must be one of"):
+        join_pieces([torch.zeros(3, 1), torch.zeros(3, 1)], blend=1, join="mix")
+
+
+def test_compose_steps_settles_each_step_onto_the_last_when_asked():
+    clauses = _clauses([[4], [4]], frames=4)
+    joined = compose_steps(clauses, owners=[0, 0], sentences=1, blend=2, join="settle")
+    assert joined.lengths.tolist() == [[8]]  # no frame shared, unlike a cross-fade
+    assert joined.joins == [[[4]]]
+    assert joined.frames[0, 0, :8, 0].tolist() == pytest.approx([1.0, 1.0, 1.0, 1.0, 1.0, 1.5, 2.0, 2.0])
 
 
 def test_sentence_clauses_encodes_each_clause_as_a_sentence():
@@ -78,7 +144,9 @@ def test_sentence_clauses_encodes_each_clause_as_a_sentence():
 def test_with_rows_replaces_the_sentences_of_several_clauses_only():
     base = _clauses([[2, 2], [3, 1], [2, 2]], frames=3)
     joined = _clauses([[5, 4]], frames=5)
+    joined.joins = [[[3], [2]]]
     out = with_rows(base, [1], joined)
+    assert out.joins == [[[], []], [[3], [2]], [[], []]]
     assert out.frames.shape == (3, 2, 5, 3)
     assert torch.equal(out.frames[0, :, :3], base.frames[0])
     assert torch.equal(out.frames[1], joined.frames[0])

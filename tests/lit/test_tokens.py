@@ -52,6 +52,7 @@ def test_the_tokenizer_evaluation_writes_reconstruction_and_codebook_tables(smok
     assert codes and all(line["split"] == "test" for line in codes)
 
 
+@pytest.mark.slow
 def test_a_tokenizer_evaluates_on_a_fresh_sample_of_the_generator(smoke_run, tokenizer_run, tmp_path):
     from m2l_l2m.evaluation.common import datamodule_for
 
@@ -124,6 +125,7 @@ def test_a_sentence_of_several_steps_is_written_a_clause_at_a_time(tokens_run):
     assert torch.equal(stepwise.frames[1, 0, : n - 2], alone.frames[0, 0, : n - 2])
     second = int(alone.lengths[1, 0])
     assert torch.equal(stepwise.frames[1, 0, n : n - 2 + second], alone.frames[1, 0, 2:second])
+    assert stepwise.joins[0] == [[]] * 5 and stepwise.joins[1][0] == [n - 1]  # the blend's middle
     assert module._rest_shares(both, torch.tensor([6, 5])) is None  # no rest head (net.span_input): nothing cut
     from m2l_l2m.research.step_generation import clause_pieces
 
@@ -133,6 +135,7 @@ def test_a_sentence_of_several_steps_is_written_a_clause_at_a_time(tokens_run):
     assert torch.equal(module.generate(words, lengths, steps="clauses", step_blend=2).frames, stepwise.frames)
 
 
+@pytest.mark.slow
 def test_m2l_generate_names_the_steps_it_writes_a_motion_each_for(tokens_run, tmp_path):
     sentence = "A person walks forward and then waves."
     two = _run("m2l", "generate", str(tokens_run), sentence, "--out", str(tmp_path / "a"))
@@ -301,6 +304,7 @@ def test_checkpoints_written_with_the_retired_options_still_load_and_generate_al
         load_module(_with_old_options(tokens_run / "checkpoints" / "last.ckpt", tmp_path, "g.ckpt", guided), "l2m")
 
 
+@pytest.mark.slow
 def test_step_generation_counts_no_sentence_of_several_steps_on_a_corpus_of_single_actions(tokens_run):
     from m2l_l2m.research.step_generation import step_generation
 
@@ -311,6 +315,7 @@ def test_step_generation_counts_no_sentence_of_several_steps_on_a_corpus_of_sing
     assert missed == {"fewer": 0, "more": 0, "as_many": 0, "examples": [], "whose": {}}
 
 
+@pytest.mark.slow
 def test_the_paraphrase_set_is_generated_and_judged_with_its_unknown_words(tokens_run, tmp_path):
     from m2l_l2m.research.paraphrases import paraphrases
 

@@ -28,6 +28,7 @@ TOKEN_ENDS = ("eos", "duration")
 TOKEN_STEPS = ("sentence", "clauses")
 DESCRIPTION_STEPS = ("segments", "whole")
 STEP_RESTS = ("cut", "keep")
+STEP_JOINS = ("fade", "settle")
 TOKEN_RANKS = ("score", "consensus")
 
 
@@ -167,9 +168,17 @@ class TokenGenerationConfig(CheckedConfig):
         several steps cut into a clause per step, :func:`~m2l_l2m.data.clauses.split_clauses`;
         each clause's motion written as a sentence of its own and the motions joined in order,
         :func:`~m2l_l2m.decoding.step_composition.compose_steps`).
-    :ivar step_blend: frames (10 Hz) over which two successive steps' motions are cross-faded.
+    :ivar step_blend: frames (10 Hz) over which two successive steps' motions are cross-faded
+        (``step_join=fade``) or the second settles onto its own (``settle``).
+    :ivar step_join: ``fade`` (the end of one step's motion mixed into the start of the next,
+        :func:`~m2l_l2m.decoding.step_composition.cross_fade`) or ``settle`` (the next starts where
+        the last one was going and its offset from there fades out,
+        :func:`~m2l_l2m.decoding.step_composition.settle`).
     :ivar step_rests: ``cut`` (where two steps meet, each step's rest before or after its action,
         as the rest head predicts it, is cut) or ``keep``.
+    :ivar step_still: where two steps meet, the frames at each one's edge that stand still are cut
+        too: those whose speed (:func:`~m2l_l2m.decoding.step_composition.frame_speed`, z-scored
+        features) is below this (0: none cut).
     :ivar rank: the order of each input's W motions (of each clause's, written a clause at a time):
         ``score`` (the token sequences' log probabilities) or ``consensus`` (the motion nearest to
         the others first, :mod:`~m2l_l2m.decoding.consensus`).
@@ -195,7 +204,9 @@ class TokenGenerationConfig(CheckedConfig):
     duration_slack: float = 0.15
     steps: str = "clauses"
     step_blend: int = 3
+    step_join: str = "fade"
     step_rests: str = "cut"
+    step_still: float = 0.0
     rank: str = "score"
     candidates: int = 0
     spread_draw: float = 0.0
@@ -205,6 +216,7 @@ class TokenGenerationConfig(CheckedConfig):
         self._choice("rank", TOKEN_RANKS)
         self._choice("steps", TOKEN_STEPS)
         self._choice("step_rests", STEP_RESTS)
+        self._choice("step_join", STEP_JOINS)
         if not (isinstance(self.duration_slack, (int, float)) and 0.0 <= self.duration_slack < 1.0):
             raise ConfigError(f"{self.prefix}.duration_slack must be in [0, 1), got {self.duration_slack!r}")
         self._choice("strategy", TOKEN_STRATEGIES)
@@ -217,6 +229,7 @@ class TokenGenerationConfig(CheckedConfig):
         self._number("repeat_penalty", 0.0)
         self._number("length_penalty", 0.0)
         self._number("spread_draw", 0.0)
+        self._number("step_still", 0.0)
         if self.min_length >= self.max_length:
             raise ConfigError(f"{self.prefix}.min_length ({self.min_length}) must be below max_length "
                               f"({self.max_length})")  # fmt: skip

@@ -25,12 +25,16 @@ class SampledBeamResult:
     :ivar lengths: [B, W] active frames per sequence.
     :ivar scores: [B, W] total log likelihood, the terminal (inactive) frame included.
     :ivar finished: [B, W] True where the flag was sampled off (False: stopped at the maximum length).
+    :ivar joins: for motions joined from one motion per step
+        (:func:`~m2l_l2m.decoding.step_composition.compose_steps`), per input and rank the frames
+        where each step after the first begins (``[]`` for a motion of one step); None otherwise.
     """
 
     frames: torch.Tensor
     lengths: torch.Tensor
     scores: torch.Tensor
     finished: torch.Tensor
+    joins: list[list[list[int]]] | None = None
 
 
 def step_noise(seed: int, step: int, rows: int, samples: int, dims: int) -> torch.Tensor:

@@ -15,13 +15,19 @@ import torch
 
 from m2l_l2m.data.clauses import split_clauses
 from m2l_l2m.data.text import PAD_ID, Vocabulary
+from m2l_l2m.decoding.config import STEP_JOINS
 from m2l_l2m.decoding.sampling_beam_search import SampledBeamResult
+
+
+def overlap(first: torch.Tensor, second: torch.Tensor, blend: int) -> int:
+    """The frames :func:`cross_fade` mixes: ``blend``, at most T1 - 1 and T2 - 1."""
+    return max(0, min(blend, first.shape[0] - 1, second.shape[0] - 1))
 
 
 def cross_fade(first: torch.Tensor, second: torch.Tensor, blend: int) -> torch.Tensor:
     """Frames [T1, F] then [T2, F] -> [T1 + T2 - k, F], the last k frames of ``first`` mixed into
     the first k of ``second`` with weights rising linearly (k = ``blend``, at most T1 - 1 and T2 - 1)."""
-    k = max(0, min(blend, first.shape[0] - 1, second.shape[0] - 1))
+    k = overlap(first, second, blend)
     if k == 0:
         return torch.cat([first, second])
     weight = torch.arange(1, k + 1, dtype=first.dtype, device=first.device)[:, None] / (k + 1)
@@ -29,9 +35,55 @@ def cross_fade(first: torch.Tensor, second: torch.Tensor, blend: int) -> torch.T
     return torch.cat([first[:-k], mixed, second[k:]])
 
 
+def settle(first: torch.Tensor, second: torch.Tensor, frames: int) -> torch.Tensor:
+    """Frames [T1, F] then [T2, F] -> [T1 + T2, F], ``second`` moved to start where ``first`` was
+    going (its last frame plus its last change) and the offset faded out over ``frames`` frames
+    (a half cosine; 0: no offset), so that no two motions are mixed and no pose jumps."""
+    if frames <= 0 or first.shape[0] == 0 or second.shape[0] == 0:
+        return torch.cat([first, second])
+    going = first[-1] + (first[-1] - first[-2]) if first.shape[0] > 1 else first[-1]
+    t = torch.arange(second.shape[0], dtype=second.dtype, device=second.device)
+    weight = torch.where(t < frames, 0.5 * (1 + torch.cos(torch.pi * t / frames)), torch.zeros_like(t))
+    return torch.cat([first, second + weight[:, None] * (going - second[0])])
+
+
+def frame_speed(frames: torch.Tensor) -> torch.Tensor:
+    """Frames [T, F] -> [T] each frame's largest |change| of a feature to the next frame (the last
+    frame repeats the one before), averaged over 3 frames: a wave or a turn on the spot moves few
+    features, and a body stands still only when none moves."""
+    if frames.shape[0] < 2:
+        return frames.new_zeros(frames.shape[0])
+    step = (frames[1:] - frames[:-1]).abs().amax(1)
+    step = torch.cat([step, step[-1:]])
+    padded = torch.cat([step[:1], step, step[-1:]])
+    return (padded[:-2] + padded[1:-1] + padded[2:]) / 3
+
+
+def join_pieces(pieces: Sequence[torch.Tensor], blend: int, join: str = "fade") -> tuple[torch.Tensor, list[int]]:
+    """Step motions [T_k, F] in order -> the joined motion [T, F] and the frame where each step
+    after the first begins (the middle of a cross-fade, the first frame of a settled step).
+
+    :param join: ``fade`` (:func:`cross_fade`) or ``settle`` (:func:`settle`), over ``blend`` frames.
+    :raises ValueError: when ``join`` is neither.
+    """
+    if join not in STEP_JOINS:
+        raise ValueError(f"join must be one of {STEP_JOINS}, got {join!r}")
+    motion, begins = pieces[0], []
+    for piece in pieces[1:]:
+        if join == "fade":
+            k = overlap(motion, piece, blend)
+            begins.append(motion.shape[0] - k + k // 2)
+            motion = cross_fade(motion, piece, blend)
+        else:
+            begins.append(motion.shape[0])
+            motion = settle(motion, piece, blend)
+    return motion, begins
+
+
 def compose_steps(
-    clauses: SampledBeamResult, owners: Sequence[int], sentences: int, blend: int, rests: torch.Tensor | None = None
-) -> SampledBeamResult:
+    clauses: SampledBeamResult, owners: Sequence[int], sentences: int, blend: int, rests: torch.Tensor | None = None,
+    still: float = 0.0, join: str = "fade",
+) -> SampledBeamResult:  # fmt: skip
     """Join each sentence's clause motions, rank by rank: the rank-w motion of a sentence is its
     clauses' rank-w motions in order, its score their scores' sum.
 
@@ -41,9 +93,18 @@ def compose_steps(
     :param rests: [C, 2] the shares of each clause's motion at rest before and after its action
         (the token model's rest head), or None: where two steps meet, the rest of each is cut
         (a motion of one action stands still before and after it; successive steps do not).
-    :returns: frames [B, W, T', F+1] (zeros after each motion's end), lengths, scores and finished [B, W].
-    :raises ValueError: when a sentence owns no clause or ``owners`` does not match the clauses.
+    :param still: where two steps meet, each one's frames at that edge whose speed
+        (:func:`frame_speed`) is below ``still`` are cut too (0: none).
+    :param join: ``fade`` (:func:`cross_fade` over ``blend`` frames) or ``settle`` (:func:`settle`
+        over ``blend`` frames).
+    :returns: frames [B, W, T', F+1] (zeros after each motion's end), lengths, scores and finished
+        [B, W], and the joins (the frame where each step after the first begins: the middle of a
+        cross-fade, the first frame of a settled step).
+    :raises ValueError: when a sentence owns no clause, ``owners`` does not match the clauses or
+        ``join`` is neither.
     """
+    if join not in STEP_JOINS:
+        raise ValueError(f"join must be one of {STEP_JOINS}, got {join!r}")
     if len(owners) != clauses.frames.shape[0]:
         raise ValueError(f"{len(owners)} owners for {clauses.frames.shape[0]} clauses")
     rows = [[c for c, owner in enumerate(owners) if owner == b] for b in range(sentences)]
@@ -52,15 +113,16 @@ def compose_steps(
         raise ValueError(f"every sentence needs a clause; sentences without one: {missing}")
     width = clauses.frames.shape[1]
     joined: list[list[torch.Tensor]] = []
+    joins: list[list[list[int]]] = []
     for row in rows:
-        ranks = []
+        ranks, starts = [], []
         for w in range(width):
-            pieces = [_active(clauses, c, w, rests, k > 0, k < len(row) - 1) for k, c in enumerate(row)]
-            motion = pieces[0]
-            for piece in pieces[1:]:
-                motion = cross_fade(motion, piece, blend)
+            pieces = [_active(clauses, c, w, rests, k > 0, k < len(row) - 1, still) for k, c in enumerate(row)]
+            motion, begins = join_pieces(pieces, blend, join)
             ranks.append(motion)
+            starts.append(begins)
         joined.append(ranks)
+        joins.append(starts)
     longest = max(m.shape[0] for ranks in joined for m in ranks)
     frames = clauses.frames.new_zeros(sentences, width, longest, clauses.frames.shape[-1])
     lengths = torch.zeros(sentences, width, dtype=clauses.lengths.dtype, device=clauses.lengths.device)
@@ -72,20 +134,30 @@ def compose_steps(
     index = [torch.tensor(row, device=clauses.scores.device) for row in rows]
     scores = torch.stack([clauses.scores[i].sum(0) for i in index])
     finished = torch.stack([clauses.finished[i].all(0) for i in index])
-    return SampledBeamResult(frames=frames, lengths=lengths, scores=scores, finished=finished)
+    return SampledBeamResult(frames=frames, lengths=lengths, scores=scores, finished=finished, joins=joins)
 
 
 def _active(
-    clauses: SampledBeamResult, c: int, w: int, rests: torch.Tensor | None, cut_before: bool, cut_after: bool
-) -> torch.Tensor:
-    """Clause c's rank-w frames [T, F] (the flag dropped), less its rests where another step meets it."""
+    clauses: SampledBeamResult, c: int, w: int, rests: torch.Tensor | None, cut_before: bool, cut_after: bool,
+    still: float = 0.0,
+) -> torch.Tensor:  # fmt: skip
+    """Clause c's rank-w frames [T, F] (the flag dropped), less its rests where another step meets
+    it, and less the still frames left at that edge (speed below ``still``; one frame kept at least)."""
     n = int(clauses.lengths[c, w])
     start, end = 0, n
     if rests is not None:
         before, after = (rests[c].clamp(0.0, 1.0) * n).floor().long().tolist()
         start = before if cut_before else 0
         end = max(start + 1, n - after if cut_after else n)
-    return clauses.frames[c, w, start:end, :-1]
+    frames = clauses.frames[c, w, start:end, :-1]
+    if still > 0 and (cut_before or cut_after):
+        moving = torch.nonzero(frame_speed(frames) >= still).flatten()
+        if len(moving) == 0:
+            return frames[:1]
+        first = int(moving[0]) if cut_before else 0
+        last = int(moving[-1]) + 1 if cut_after else frames.shape[0]
+        frames = frames[first:last]
+    return frames
 
 
 def sentence_clauses(
@@ -110,7 +182,7 @@ def sentence_clauses(
 
 def with_rows(base: SampledBeamResult, rows: Sequence[int], replacement: SampledBeamResult) -> SampledBeamResult:
     """``base`` with its sentences ``rows`` replaced by ``replacement``'s, in order (frames padded
-    with zeros to the longer of the two)."""
+    with zeros to the longer of the two; the joins ``replacement``'s, ``[]`` for the other rows)."""
     longest = max(base.frames.shape[2], replacement.frames.shape[2])
     frames = base.frames.new_zeros(*base.frames.shape[:2], longest, base.frames.shape[-1])
     frames[:, :, : base.frames.shape[2]] = base.frames
@@ -119,4 +191,7 @@ def with_rows(base: SampledBeamResult, rows: Sequence[int], replacement: Sampled
     frames[index, :, : replacement.frames.shape[2]] = replacement.frames
     lengths, scores, finished = base.lengths.clone(), base.scores.clone(), base.finished.clone()
     lengths[index], scores[index], finished[index] = replacement.lengths, replacement.scores, replacement.finished
-    return SampledBeamResult(frames=frames, lengths=lengths, scores=scores, finished=finished)
+    joins = [[[] for _ in range(base.frames.shape[1])] for _ in range(base.frames.shape[0])]
+    for row, replaced in zip(rows, replacement.joins or [], strict=False):
+        joins[row] = replaced
+    return SampledBeamResult(frames=frames, lengths=lengths, scores=scores, finished=finished, joins=joins)
