@@ -19,7 +19,7 @@ from __future__ import annotations
 import json
 from collections import Counter
 from collections.abc import Iterator
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 
@@ -53,20 +53,49 @@ def step_generation(
     return figures
 
 
-def generated_step_sentences(module: Any, dm: Any, split: str) -> Iterator[tuple[Any, Any, Any, str]]:
-    """Each sentence of a motion of several steps of ``split`` that names two or more steps, as a
-    :class:`~m2l_l2m.evaluation.step_generation.StepSentence` (its recording, not its generation),
-    with ``module``'s W generated motions of it: frames [W, T, F+1], lengths [W], and the text."""
+@dataclass
+class StepGeneration:
+    """One sentence of several steps of a split with a generator's W motions of it.
+
+    :ivar sentence: the :class:`~m2l_l2m.evaluation.step_generation.StepSentence` (its recording).
+    :ivar frames: [W, T, F+1] the generated motions; :ivar lengths: [W] their frames.
+    :ivar joins: the frames where each step after the first begins in the rank-1 motion
+        (``SampledBeamResult.joins``; ``[]`` where the generator writes one motion per sentence).
+    :ivar boundaries: the frames (10 Hz) where each recorded step after the first begins.
+    """
+
+    sentence: Any
+    frames: Any
+    lengths: Any
+    text: str
+    joins: list[int] = field(default_factory=list)
+    boundaries: list[int] = field(default_factory=list)
+
+
+def step_generations(module: Any, dm: Any, split: str) -> Iterator[StepGeneration]:
+    """Each sentence of a motion of several steps of ``split`` that names two or more steps, with
+    ``module``'s W generated motions of it (:class:`StepGeneration`)."""
     from m2l_l2m.evaluation.step_generation import step_sentence
 
     position = {m: i for i, m in enumerate(dm.corpus.motion_ids)}
     for batch in dm.eval_dataloader(split, "annotations", shard=False):
         result = module.generate(batch.words, batch.word_lengths)
         for i, motion_id in enumerate(batch.motion_ids):
+            truth = dm.corpus.meta[position[motion_id]].get("synthetic")
             recorded = batch.motion[i, : int(batch.motion_lengths[i]), :-1].cpu().numpy()
-            sentence = step_sentence(dm.corpus.meta[position[motion_id]].get("synthetic"), batch.texts[i], recorded)
+            sentence = step_sentence(truth, batch.texts[i], recorded)
             if sentence is not None:
-                yield sentence, result.frames[i], result.lengths[i], batch.texts[i]
+                joins = result.joins[i][0] if result.joins else []
+                bounds = [round(step["span"][0] / dm.factor) for step in truth["steps"][1:]]
+                yield StepGeneration(sentence, result.frames[i], result.lengths[i], batch.texts[i], joins, bounds)
+
+
+def generated_step_sentences(module: Any, dm: Any, split: str) -> Iterator[tuple[Any, Any, Any, str]]:
+    """Each sentence of a motion of several steps of ``split`` that names two or more steps, as a
+    :class:`~m2l_l2m.evaluation.step_generation.StepSentence` (its recording, not its generation),
+    with ``module``'s W generated motions of it: frames [W, T, F+1], lengths [W], and the text."""
+    for item in step_generations(module, dm, split):
+        yield item.sentence, item.frames, item.lengths, item.text
 
 
 def clause_pieces(module: Any, texts: list[str]) -> list[list[Any]]:
