@@ -14,7 +14,7 @@ TRAIN_STAMP := $(VENV)/.installed-train
 # one folder per `make train`, fixed when make starts (simple expansion)
 RUN_DIR := outputs/make_train/$(shell date +%Y-%m-%d_%H-%M-%S)
 
-.PHONY: help setup train seeds test test-slow lint clean
+.PHONY: help setup train seeds test test-slow test-slow-only lint clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/'
@@ -132,6 +132,9 @@ test: setup ## the default test suite (no slow tests)
 
 test-slow: setup ## every test, the slow ones included
 	WANDB_MODE=offline WANDB_SILENT=true $(BIN)/pytest -q
+
+test-slow-only: setup ## the slow tests only (CI runs them after `make test`)
+	WANDB_MODE=offline WANDB_SILENT=true $(BIN)/pytest -m slow -q
 
 lint: setup ## ruff check and ruff format --check (`$(BIN)/ruff format .` formats)
 	$(BIN)/ruff check .

@@ -97,6 +97,7 @@ def test_bench_decode_on_a_checkpoint_needs_motions(capsys):
     assert "--ckpt needs --motions" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_bench_train_m2l_reports_both_batchings_and_the_epoch_projection(capsys):
     assert main(["bench", "train", "--task", "m2l", "--json", "--batch", "4", "--batches", "1"]) == 0
     result = json.loads(capsys.readouterr().out)
@@ -111,6 +112,7 @@ def test_bench_train_m2l_reports_both_batchings_and_the_epoch_projection(capsys)
     assert result["bucketed"]["padding_fraction"] < result["random"]["padding_fraction"]
 
 
+@pytest.mark.slow
 def test_bench_generate_reports_both_likelihoods_and_flops(capsys):
     assert main(["bench", "generate", "--json", "--batch", "2", "--beam", "2", "--samples", "3", "--steps", "4",
                  "--single-items", "1"]) == 0  # fmt: skip
@@ -129,6 +131,7 @@ def test_bench_generate_reports_both_likelihoods_and_flops(capsys):
         assert result[key] >= 0 if key.endswith("fraction") else result[key] > 0, key
 
 
+@pytest.mark.slow
 def test_bench_generate_on_a_checkpoint_uses_its_sentences(l2m_run, capsys):
     assert main(["bench", "generate", "--json", "--ckpt", str(l2m_run), "--batch", "3", "--beam", "2",
                  "--samples", "2", "--steps", "6", "--single-items", "1"]) == 0  # fmt: skip

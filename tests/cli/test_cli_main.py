@@ -57,6 +57,7 @@ def test_stats_filter_counts_on_synthetic(tiny_release: Path, capsys):
     assert result["after"]["annotations"] <= result["before"]["annotations"]
 
 
+@pytest.mark.slow
 def test_synth_writes_refuses_and_plots(tmp_path: Path, capsys):
     out = tmp_path / "corpus"
     assert main(["data", "synth", "--preset", "tiny", "--seed", "2", "--out", str(out), "--plot",

@@ -42,8 +42,9 @@ def _uninterrupted(shared: dict, task: str) -> Path:
     return shared["whole"][task]
 
 
-# the language-to-motion kill is slow: the describer's two cover the resumption in the default suite
-KILLS = [("m2l", signal.SIGKILL), pytest.param("l2m", signal.SIGKILL, marks=pytest.mark.slow), ("m2l", signal.SIGTERM)]
+# the kills are slow but the describer's SIGTERM, which covers the resumption in the default suite
+KILLS = [pytest.param("m2l", signal.SIGKILL, marks=pytest.mark.slow),
+         pytest.param("l2m", signal.SIGKILL, marks=pytest.mark.slow), ("m2l", signal.SIGTERM)]  # fmt: skip
 
 
 @pytest.mark.parametrize("task, kill", KILLS)
@@ -88,6 +89,7 @@ def test_config_mistakes_get_one_line_saying_what_to_pass(shared: dict, tmp_path
     assert evaluation.returncode == 1 and "m2l-eval: error: ckpt_path is required" in evaluation.stderr
 
 
+@pytest.mark.slow
 def test_two_runs_started_together_on_a_fresh_output_root_share_one_corpus(tmp_path: Path) -> None:
     root = tmp_path / "out"
     runs = [start_tool("m2l-train", *SETTINGS, "trainer.max_epochs=1", "trainer.limit_train_batches=1",

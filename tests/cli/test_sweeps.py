@@ -25,6 +25,7 @@ def _jobs(sweep: Path) -> list[str]:
     return sorted((p.name for p in sweep.iterdir() if (p / ".hydra").is_dir()), key=int)
 
 
+@pytest.mark.slow
 def test_two_trial_optuna_sweep_finishes_and_summarises(output_root: Path, tmp_path: Path):
     sweep = tmp_path / "optuna"
     _run("m2l-train", "hparams_search=optuna", *OPTUNA, "hydra.sweeper.n_trials=2", f"paths.output_root={output_root}",
@@ -61,6 +62,7 @@ def test_joblib_launcher_runs_jobs_in_parallel_processes(output_root: Path, tmp_
         assert json.loads((sweep / job / "metrics.json").read_text())["status"] == "finished"
 
 
+@pytest.mark.slow
 def test_a_failing_job_is_recorded_and_the_sweep_goes_on(output_root: Path, tmp_path: Path):
     sweep = tmp_path / "failing"
     _run("m2l-train", "-m", *SMOKE, "model.net.dropout=1.5,0.2", f"paths.output_root={output_root}",
@@ -82,6 +84,7 @@ def test_relaunching_ddp_is_refused_inside_a_multirun(output_root: Path, tmp_pat
     assert failed["status"] == "failed" and "breaks a Hydra multirun" in failed["error"]
 
 
+@pytest.mark.slow
 def test_a_killed_sweep_resumes_job_by_job_in_its_folder(output_root: Path, tmp_path: Path):
     import torch
 
@@ -113,6 +116,7 @@ def test_ddp_sim_trains_inside_a_multirun(output_root: Path, tmp_path: Path):
     assert [r["epoch"] for r in json.loads((sweep / "0" / "history.json").read_text())["epochs"]] == [0, 1]
 
 
+@pytest.mark.slow
 def test_a_failing_optuna_trial_is_marked_failed_and_the_study_goes_on(output_root: Path, tmp_path: Path):
     sweep = tmp_path / "optuna_failing"
     result = _run("m2l-train", "hparams_search=optuna", *OPTUNA, "hydra.sweeper.n_trials=2",

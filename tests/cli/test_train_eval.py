@@ -73,6 +73,7 @@ def test_smoke_evaluation_writes_the_tables(smoke_run):
     assert markdown.startswith("# Motion to language") and "| BLEU@1 | BLEU@4 | ROUGE-L | CIDEr |" in markdown
 
 
+@pytest.mark.slow
 def test_killed_run_resumes_from_last_checkpoint(smoke_run):
     run = smoke_run["run"]
     before = torch.load(run / "checkpoints" / "last.ckpt", weights_only=False)
@@ -125,6 +126,7 @@ def test_l2m_smoke_trains_with_the_round_trip(l2m_run):
     assert (l2m_run / "analysis" / "tsne_l2m_val_kind.png").is_file()
 
 
+@pytest.mark.slow
 def test_l2m_evaluation_writes_tables_3_and_4(smoke_run, l2m_run):
     out = smoke_run["root"] / "eval_l2m"
     result = _run("m2l-eval", f"ckpt_path={l2m_run}", f"roundtrip.m2l_ckpt={smoke_run['run']}",
@@ -195,6 +197,7 @@ def test_l2m_needs_a_motion_to_language_round_trip_checkpoint(smoke_run, l2m_run
     assert missing.returncode != 0 and "roundtrip.m2l_ckpt not found" in missing.stderr + missing.stdout
 
 
+@pytest.mark.slow
 def test_generate_writes_ranked_mmm_files_and_reports_unknown_words(l2m_run, tmp_path: Path):
     from m2l_l2m.data.mmm import read_mmm
 
@@ -223,6 +226,7 @@ def test_generate_renders_the_ranks_with_their_round_trip_descriptions(smoke_run
     assert wrong.returncode == 2 and "motion-to-language" in wrong.stderr and "Traceback" not in wrong.stderr
 
 
+@pytest.mark.slow
 def test_tsne_pictures_from_a_tiny_checkpoint(smoke_run, tmp_path: Path):
     result = _run("m2l", "analyze", "tsne", str(smoke_run["run"]), "--out", str(tmp_path), "--split", "train")
     assert (tmp_path / "tsne_m2l_train_kind.png").stat().st_size > 1000
@@ -234,6 +238,7 @@ def test_tsne_pictures_from_a_tiny_checkpoint(smoke_run, tmp_path: Path):
     assert bad.returncode != 0 and "expected key=value" in bad.stderr
 
 
+@pytest.mark.slow
 def test_multirun_gives_one_job_folder_with_metrics_per_value(smoke_run, tmp_path: Path):
     sweep = tmp_path / "sweep"
     _run("m2l-train", "-m", "experiment=smoke", "logger=[csv,wandb]", "model.optim.lr=1e-3,3e-3", *SMALL_NET,

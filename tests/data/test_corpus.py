@@ -12,6 +12,7 @@ from m2l_l2m.data.kitml import read_release
 from m2l_l2m.data.motion import NormStats
 
 
+@pytest.mark.slow
 def test_filter_drops_long_and_unannotated_motions(tiny_release: Path):
     corpus = build_corpus(CorpusConfig(str(tiny_release)))
     records = {r.id: r for r in read_release(tiny_release).records}

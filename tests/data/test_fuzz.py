@@ -76,6 +76,7 @@ def _valid(record: kitml.Record) -> bool:
             and all(isinstance(a, str) for a in record.annotations))  # fmt: skip
 
 
+@pytest.mark.slow
 @FUZZ
 @given(mutations, st.booleans())
 def test_a_mutated_record_is_read_validly_or_refused_naming_its_file(mutation, as_zip: bool) -> None:

@@ -250,6 +250,7 @@ def test_the_data_module_reads_the_layout_with_its_feature_names(exported: Path,
     assert again.corpus.motion_ids == dm.corpus.motion_ids
 
 
+@pytest.mark.slow
 def test_the_paper_model_trains_on_the_layout(exported: Path, tmp_path: Path):
     from helpers import run_tool
 

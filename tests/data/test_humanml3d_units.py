@@ -35,6 +35,7 @@ def _assert_published_units(export: Path) -> None:
     assert abs(gap) <= 0.03, f"foot contacts: {made['foot contacts']:.3f} against {published['foot contacts']:.3f}"
 
 
+@pytest.mark.slow
 def test_the_kit_units_export_has_the_published_block_statistics(tiny_release, tmp_path: Path):
     kit = _export(tiny_release, tmp_path / "kit")
     _assert_published_units(kit)

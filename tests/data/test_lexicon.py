@@ -88,6 +88,7 @@ def test_the_vocabulary_reads_only_words_outside_the_training_words_through_it(f
         lexicon_vocabulary(Vocabulary(words), 6, "thesaurus")
 
 
+@pytest.mark.slow
 def test_the_real_wordnet_reads_the_verbs_the_grammar_never_writes_as_its_own():
     training = [*SPECIAL_TOKENS, "a", "person", "walks", "runs", "jumps", "pushed", "throws", "forward"]
     near = WordNetLexicon(training)

@@ -27,6 +27,7 @@ def test_same_seed_same_bytes_other_seed_other_bytes(tiny_release: Path, tmp_pat
     assert not first_same_name.exists() or first_same_name.read_bytes() != first_other.read_bytes()
 
 
+@pytest.mark.slow
 def test_zip_is_deterministic_and_reads_like_the_folder(tiny_release: Path, tmp_path: Path):
     a = generate_release("tiny", 0, tmp_path / "a" / "corpus", as_zip=True)
     b = generate_release("tiny", 0, tmp_path / "b" / "corpus.zip", as_zip=True)

@@ -124,6 +124,7 @@ def test_the_corpora_of_one_action_per_motion_are_unchanged(tiny_release: Path):
     assert all("steps" not in json.loads(p.read_text())["synthetic"] for p in tiny_release.glob("*_meta.json"))
 
 
+@pytest.mark.slow
 def test_repeat_steps_repeats_the_training_motions_of_several_steps_only(tiny_steps: Path):
     from m2l_l2m.data.datamodule import MotionLanguageDataModule
     from m2l_l2m.errors import ConfigError
@@ -145,6 +146,7 @@ def test_repeat_steps_repeats_the_training_motions_of_several_steps_only(tiny_st
         MotionLanguageDataModule(source="kitml", path=str(tiny_steps), repeat_steps=0)
 
 
+@pytest.mark.slow
 def test_step_clauses_add_each_step_with_the_clause_that_names_it(tiny_steps: Path):
     from m2l_l2m.data.clauses import split_clauses
     from m2l_l2m.data.datamodule import MotionLanguageDataModule

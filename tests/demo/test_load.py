@@ -61,6 +61,7 @@ def _calls_at_once(url: str, clients: int, calls_each: int) -> tuple[list[str], 
     return messages, errors
 
 
+@pytest.mark.slow
 def test_twelve_calls_from_four_clients_are_answered_within_the_bound(bounded_page):
     url, service, admission = bounded_page
     messages, errors = _calls_at_once(url, clients=4, calls_each=3)
@@ -73,6 +74,7 @@ def test_twelve_calls_from_four_clients_are_answered_within_the_bound(bounded_pa
     assert again[0].startswith("1 motion in ")  # the server is alive after
 
 
+@pytest.mark.slow
 def test_calls_that_would_wait_too_long_are_told_so_and_the_page_stays_up(bounded_page):
     url, _, admission = bounded_page
     admission.max_wait_seconds = 0.01  # shorter than any answer: whoever finds the page busy is refused

@@ -47,6 +47,7 @@ def _chromium() -> tuple[str, str] | None:
     return (browser, driver) if browser and driver else None
 
 
+@pytest.mark.slow
 def test_the_page_in_a_real_browser_shows_ranked_motions(demo_url: str, tmp_path: Path):
     """Types a sentence, presses Generate, waits for the animations and saves a screenshot."""
     found = _chromium()

@@ -37,6 +37,7 @@ def test_every_stop_signal_sets_the_pages_stop_and_the_handlers_come_back():
     assert signal.getsignal(signal.SIGINT) is before
 
 
+@pytest.mark.slow
 def test_a_page_stopped_by_sigterm_leaves_no_process_behind(smoke_run, l2m_run, tmp_path: Path):
     """SIGTERM (a service manager's stop); Ctrl-C and SIGHUP take the same path (the test above)."""
     page, children = _start_page(smoke_run, l2m_run, tmp_path)

@@ -69,6 +69,7 @@ def one_thread():
     torch.set_num_threads(before)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("bucket", [False, True], ids=["plain", "length-buckets"])
 def test_ddp_sim_validation_bleu_equals_single_process_bleu(trained, tiny_release: Path, bucket: bool, one_thread):
     checkpoint, cache = trained

@@ -61,6 +61,7 @@ def tiny_steps(tmp_path_factory) -> Path:
     return generate_release("tiny_steps", 0, tmp_path_factory.mktemp("tiny_steps") / "tiny_steps")
 
 
+@pytest.mark.slow
 def test_validation_logs_the_steps_named_in_order_on_a_corpus_of_steps(tiny_steps: Path, tmp_path: Path):
     from m2l_l2m.data.synthetic.language import step_accuracy
 
@@ -157,6 +158,7 @@ def test_non_finite_loss_stops_with_the_batch_index(dm: MotionLanguageDataModule
         module.training_step(batch, 7)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["luong", "bahdanau"])
 def test_trains_a_few_batches_with_attention_and_reloads(dm: MotionLanguageDataModule, tmp_path: Path, kind: str):
     net = {**SMALL_NET, "attention": True, "attention_kind": kind}

@@ -136,6 +136,7 @@ def test_the_joint_angle_judge_of_a_root_model_is_the_judge_of_a_plain_one(dm, t
     assert "| Test, joint angles only | 25.0% | 50.0% | 0.0% | 4 | walk 3, run 1 |" in table
 
 
+@pytest.mark.slow
 def test_m2l_eval_judges_a_root_model_with_a_plain_judge(dm, smoke_run, tmp_path: Path):
     """A language-to-motion model with root features, judged by the smoke run's motion-to-language
     model without them: the round trip and the judge's own BLEU on the recorded motions drop the

@@ -269,6 +269,7 @@ def test_the_root_gate_needs_a_root_block_and_a_posture():
         TokenizerConfig(motion_features=6, root_columns=7)
 
 
+@pytest.mark.slow
 def test_the_tokenizer_module_trains_the_root_gate_on_the_root_block(tiny_release):
     from m2l_l2m.data.datamodule import MotionLanguageDataModule
     from m2l_l2m.errors import ConfigError

@@ -1,8 +1,11 @@
 """The step reader fit on a corpus of several steps and read on its other splits, end to end."""
 
+import pytest
+
 from m2l_l2m.research.step_reading import step_reading
 
 
+@pytest.mark.slow
 def test_step_reading_reports_each_group_of_each_split(tmp_path):
     result = step_reading("tiny_steps", 0, data_root=str(tmp_path), splits=("test",))
     test = result["test"]
