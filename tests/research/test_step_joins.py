@@ -4,7 +4,14 @@
 import numpy as np
 import pytest
 
-from m2l_l2m.research.step_joins import inner_still_runs, join_report, still_threshold, summarise
+from m2l_l2m.research.step_joins import (
+    inner_still_runs,
+    join_report,
+    step_stillness,
+    still_threshold,
+    stillness_by_kind,
+    summarise,
+)
 
 
 def _motion(still_spans: list[tuple[int, int]], frames: int = 20) -> np.ndarray:
@@ -55,3 +62,27 @@ def test_the_summary_means_over_motions_and_counts_stands_the_reader_can_read():
     assert (summary["unnamed_share_in_still"], summary["unnamed_share_at_joins"]) == (0.75, 0.25)
     assert summary["unnamed_kinds_in_still"] == {"pushed": 6}
     assert summarise([], min_run=8) == {"n": 0}
+
+
+def test_step_stillness_gives_each_step_its_share_of_the_inner_still_frames():
+    motion = _motion([(8, 14)])  # frames 7-12 still (as in the join report's test)
+    rows = step_stillness(motion, ["walk", "pushed", "wave"], begins=[5, 10], threshold=0.5)
+    assert rows == [
+        {"kind": "walk", "frames": 5, "still": 0, "longest": 0},
+        {"kind": "pushed", "frames": 5, "still": 3, "longest": 3},  # frames 7, 8, 9
+        {"kind": "wave", "frames": 10, "still": 3, "longest": 3},  # frames 10, 11, 12
+    ]
+    assert step_stillness(motion, ["walk", "wave"], begins=[5, 10], threshold=0.5) == []  # a start too many
+
+
+def test_stillness_by_kind_pools_the_frames_of_each_kind():
+    rows = [
+        {"kind": "pushed", "frames": 10, "still": 6, "longest": 6},
+        {"kind": "walk", "frames": 30, "still": 0, "longest": 0},
+        {"kind": "pushed", "frames": 10, "still": 2, "longest": 1},
+    ]
+    by_kind = stillness_by_kind(rows)
+    assert list(by_kind) == ["pushed", "walk"]
+    assert by_kind["pushed"] == {"steps": 2, "still_share": 0.4, "longest": 3.5}
+    assert by_kind["walk"] == {"steps": 1, "still_share": 0.0, "longest": 0.0}
+    assert stillness_by_kind([]) == {}

@@ -62,6 +62,7 @@ class StepGeneration:
     :ivar joins: the frames where each step after the first begins in the rank-1 motion
         (``SampledBeamResult.joins``; ``[]`` where the generator writes one motion per sentence).
     :ivar boundaries: the frames (10 Hz) where each recorded step after the first begins.
+    :ivar kinds: the recorded steps' kinds in order.
     """
 
     sentence: Any
@@ -70,6 +71,7 @@ class StepGeneration:
     text: str
     joins: list[int] = field(default_factory=list)
     boundaries: list[int] = field(default_factory=list)
+    kinds: list[str] = field(default_factory=list)
 
 
 def step_generations(module: Any, dm: Any, split: str) -> Iterator[StepGeneration]:
@@ -87,7 +89,9 @@ def step_generations(module: Any, dm: Any, split: str) -> Iterator[StepGeneratio
             if sentence is not None:
                 joins = result.joins[i][0] if result.joins else []
                 bounds = [round(step["span"][0] / dm.factor) for step in truth["steps"][1:]]
-                yield StepGeneration(sentence, result.frames[i], result.lengths[i], batch.texts[i], joins, bounds)
+                kinds = [step["kind"] for step in truth["steps"]]
+                frames, length = result.frames[i], result.lengths[i]
+                yield StepGeneration(sentence, frames, length, batch.texts[i], joins, bounds, kinds)
 
 
 def generated_step_sentences(module: Any, dm: Any, split: str) -> Iterator[tuple[Any, Any, Any, str]]:

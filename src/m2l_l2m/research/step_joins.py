@@ -1,5 +1,6 @@
 """Where two steps meet, does the generated motion stand still longer than the recordings do, and
-what does the step reader call the standing? For each sentence of a motion of several steps of a
+what does the step reader call the standing? Which kinds' steps stand still, against their
+recordings? For each sentence of a motion of several steps of a
 split: the rank-1 generated motion and the recording, their still frames inside the motion (not
 touching either end), and the step reader's labels there; of both, the share within
 :data:`JOIN_WINDOW` frames of a join (where the generator joined two steps' motions,
@@ -113,10 +114,44 @@ def summarise(reports: list[dict[str, Any]], min_run: int) -> dict[str, Any]:
     }
 
 
+def step_stillness(motion: np.ndarray, kinds: list[str], begins: list[int], threshold: float) -> list[dict[str, Any]]:
+    """Per step of a motion [T, F] (``kinds`` in order, the steps after the first beginning at the
+    frames ``begins``): its kind, its frames, its frames in the motion's inner still runs
+    (:func:`inner_still_runs`) and the longest part of one run inside it; [] when ``begins`` does not
+    give one start per step after the first."""
+    if len(begins) != len(kinds) - 1:
+        return []
+    spans = inner_still_runs(frame_speed(motion), threshold)
+    edges = [0, *begins, len(motion)]
+    rows = []
+    for kind, start, end in zip(kinds, edges[:-1], edges[1:], strict=True):
+        inside = [max(0, min(b, end) - max(a, start)) for a, b in spans]
+        rows.append({"kind": kind, "frames": end - start, "still": sum(inside), "longest": max(inside, default=0)})
+    return rows
+
+
+def stillness_by_kind(rows: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """:func:`step_stillness`'s rows of many motions -> per kind (most steps first) its steps, the
+    share of its frames that stand still and the mean longest still run inside one of its steps."""
+    kinds = Counter(r["kind"] for r in rows)
+    out = {}
+    for kind, steps in kinds.most_common():
+        mine = [r for r in rows if r["kind"] == kind]
+        frames = sum(r["frames"] for r in mine)
+        out[kind] = {
+            "steps": steps,
+            "still_share": round(sum(r["still"] for r in mine) / frames, 4) if frames else None,
+            "longest": round(float(np.mean([r["longest"] for r in mine])), 2),
+        }
+    return out
+
+
 def step_joins(run: str, split: str = "test", settings: dict[str, Any] | None = None) -> dict[str, Any]:
-    """``{"split", "threshold", "seen"|"held_out": {"generated"|"recorded": summarise(...)}}``: the
-    generated motions' joins where the generator joined one motion per step, the recordings' at
-    their true step boundaries."""
+    """``{"split", "threshold", "by_kind", "seen"|"held_out": {"generated"|"recorded":
+    summarise(...)}}``: the generated motions' joins where the generator joined one motion per step,
+    the recordings' at their true step boundaries; ``by_kind``: how much of each kind's steps stands
+    still, generated (a step per named step, where the generator wrote one motion per clause) and
+    recorded (:func:`stillness_by_kind`)."""
     from m2l_l2m.evaluation.kind_judging import train_step_reader
     from m2l_l2m.research.runs import load_generator
     from m2l_l2m.research.step_generation import step_generations
@@ -130,6 +165,11 @@ def step_joins(run: str, split: str = "test", settings: dict[str, Any] | None = 
     ]
     threshold = still_threshold([g.sentence.recorded for g, _ in items])
     out: dict[str, Any] = {"split": split, "threshold": round(threshold, 5)}
+    steps: dict[str, list] = {"generated": [], "recorded": []}
+    for g, generated in items:
+        steps["generated"] += step_stillness(generated, g.sentence.named, g.joins, threshold)
+        steps["recorded"] += step_stillness(g.sentence.recorded, g.kinds, g.boundaries, threshold)
+    out["by_kind"] = {name: stillness_by_kind(rows) for name, rows in steps.items()}
     for group, held_out in (("seen", False), ("held_out", True)):
         chosen = [(g, m) for g, m in items if g.sentence.held_out == held_out]
         reports: dict[str, list] = {"generated": [], "recorded": []}
