@@ -32,6 +32,8 @@ generation:              # language to motion; null: the checkpoint's own settin
   step_join: null
   step_rests: null
   step_still: null
+  step_hold: null        # the token model, a clause at a time: each step's holds longer than this many frames shortened
+  step_hold_speed: null
   rank: null             # the token model: score | consensus (the motion nearest to the others first)
   candidates: null       # the token model, rank=consensus: motions drawn per input, the W nearest to the others kept
   spread_draw: null      # the token model with a spread tokenizer: std of each motion's drawn log amplitude factor

@@ -4,6 +4,7 @@ import pytest
 import torch
 
 from m2l_l2m.data.text import EOS_ID, PAD_ID, SOS_ID, Vocabulary
+from m2l_l2m.decoding.config import TokenGenerationConfig
 from m2l_l2m.decoding.sampling_beam_search import SampledBeamResult
 from m2l_l2m.decoding.step_composition import (
     compose_steps,
@@ -12,8 +13,11 @@ from m2l_l2m.decoding.step_composition import (
     join_pieces,
     sentence_clauses,
     settle,
+    shorten_holds,
+    still_runs,
     with_rows,
 )
+from m2l_l2m.errors import ConfigError
 
 
 def test_cross_fade_mixes_the_overlap_linearly():
@@ -152,3 +156,43 @@ def test_with_rows_replaces_the_sentences_of_several_clauses_only():
     assert torch.equal(out.frames[1], joined.frames[0])
     assert out.lengths.tolist() == [[2, 2], [5, 4], [2, 2]]
     assert out.scores[1].tolist() == joined.scores[0].tolist()
+
+
+def _held_ramp() -> torch.Tensor:
+    """[16, 1]: a ramp of 1 a frame, a hold drifting 0.04 a frame over frames 3-11, a ramp again."""
+    hold = [3.0 + 0.04 * i for i in range(9)]
+    return torch.tensor([0.0, 1.0, 2.0, *hold, 4.5, 5.5, 6.5, 7.5])[:, None]
+
+
+def test_still_runs_are_the_slow_runs_that_touch_neither_end():
+    speed = torch.tensor([0.0, 0.0, 1.0, 0.1, 0.1, 1.0, 0.1])
+    assert still_runs(speed, 0.5) == [(3, 5)]  # the runs at the two ends are rests, not holds
+    assert still_runs(torch.zeros(4), 0.5) == []
+
+
+def test_shorten_holds_resamples_a_long_hold_keeping_its_first_and_last_poses():
+    frames = _held_ramp()
+    assert still_runs(frame_speed(frames), 0.5) == [(3, 11)]  # frames 3-10 by their 3-frame speed
+    shortened = shorten_holds(frames, 4, 0.5)[:, 0].tolist()
+    # frames 3..10 (3.0 .. 3.28) resampled to 4 at 3, 5.33, 7.67, 10; frame 11 (3.32) on
+    assert shortened == pytest.approx([0.0, 1.0, 2.0, 3.0, 3.0933, 3.1867, 3.28, 3.32, 4.5, 5.5, 6.5, 7.5], abs=1e-4)
+    assert torch.equal(shorten_holds(frames, 8, 0.5), frames)  # a hold no longer than 8 frames is kept
+    assert torch.equal(shorten_holds(frames, 0, 0.5), frames)  # 0: off
+
+
+def test_compose_steps_shortens_each_steps_holds_when_asked():
+    clauses = _clauses([[16], [16]], frames=16, features=1)
+    clauses.frames[0, 0, :, 0] = _held_ramp()[:, 0]
+    clauses.frames[1, 0, :, 0] = _held_ramp()[:, 0] + 10.0
+    assert compose_steps(clauses, owners=[0, 0], sentences=1, blend=0).lengths.tolist() == [[32]]
+    joined = compose_steps(clauses, owners=[0, 0], sentences=1, blend=0, hold=4, hold_speed=0.5)
+    assert joined.lengths.tolist() == [[24]]  # four frames fewer in each step
+    assert joined.joins == [[[12]]]
+
+
+def test_the_hold_settings_are_checked():
+    assert (TokenGenerationConfig().step_hold, TokenGenerationConfig().step_hold_speed) == (0, 0.23)
+    with pytest.raises(ConfigError, match="step_hold"):
+        TokenGenerationConfig(step_hold=-1)
+    with pytest.raises(ConfigError, match="step_hold_speed"):
+        TokenGenerationConfig(step_hold_speed=0.0)

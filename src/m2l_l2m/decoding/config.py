@@ -179,6 +179,12 @@ class TokenGenerationConfig(CheckedConfig):
     :ivar step_still: where two steps meet, the frames at each one's edge that stand still are cut
         too: those whose speed (:func:`~m2l_l2m.decoding.step_composition.frame_speed`, z-scored
         features) is below this (0: none cut).
+    :ivar step_hold: in a sentence written a clause at a time, each step's holds inside its motion
+        (runs of frames whose speed is below ``step_hold_speed``, touching neither end of the step)
+        longer than this many frames are resampled to this many
+        (:func:`~m2l_l2m.decoding.step_composition.shorten_holds`; 0: kept).
+    :ivar step_hold_speed: the speed below which a frame of a step holds still (z-scored features;
+        0.23 is the 90th percentile of the recordings' standing on ``small_steps``).
     :ivar rank: the order of each input's W motions (of each clause's, written a clause at a time):
         ``score`` (the token sequences' log probabilities) or ``consensus`` (the motion nearest to
         the others first, :mod:`~m2l_l2m.decoding.consensus`).
@@ -207,6 +213,8 @@ class TokenGenerationConfig(CheckedConfig):
     step_join: str = "fade"
     step_rests: str = "cut"
     step_still: float = 0.0
+    step_hold: int = 0
+    step_hold_speed: float = 0.23
     rank: str = "score"
     candidates: int = 0
     spread_draw: float = 0.0
@@ -221,7 +229,7 @@ class TokenGenerationConfig(CheckedConfig):
             raise ConfigError(f"{self.prefix}.duration_slack must be in [0, 1), got {self.duration_slack!r}")
         self._choice("strategy", TOKEN_STRATEGIES)
         integers = (("width", 1), ("max_length", 1), ("min_length", 0), ("top_k", 0), ("seed", 0), ("step_blend", 0),
-                    ("candidates", 0))  # fmt: skip
+                    ("candidates", 0), ("step_hold", 0))  # fmt: skip
         for name, low in integers:
             self._integer(name, low)
         self._number("temperature", 0.0, low_open=True)
@@ -230,6 +238,7 @@ class TokenGenerationConfig(CheckedConfig):
         self._number("length_penalty", 0.0)
         self._number("spread_draw", 0.0)
         self._number("step_still", 0.0)
+        self._number("step_hold_speed", 0.0, low_open=True)
         if self.min_length >= self.max_length:
             raise ConfigError(f"{self.prefix}.min_length ({self.min_length}) must be below max_length "
                               f"({self.max_length})")  # fmt: skip

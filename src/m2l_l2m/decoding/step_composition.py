@@ -59,6 +59,39 @@ def frame_speed(frames: torch.Tensor) -> torch.Tensor:
     return (padded[:-2] + padded[1:-1] + padded[2:]) / 3
 
 
+def still_runs(speed: torch.Tensor, below: float) -> list[tuple[int, int]]:
+    """Speeds [T] -> the (start, end) spans of the runs of frames with speed below ``below`` that
+    touch neither end (a step's rests at its two ends are not holds inside it)."""
+    still = (speed < below).tolist()
+    spans, start = [], None
+    for t, flag in enumerate([*still, False]):
+        if flag and start is None:
+            start = t
+        elif not flag and start is not None:
+            spans.append((start, t))
+            start = None
+    return [(a, b) for a, b in spans if a > 0 and b < len(still)]
+
+
+def shorten_holds(frames: torch.Tensor, longest: int, below: float) -> torch.Tensor:
+    """Frames [T, F] -> [T', F] with each hold inside them (a run of frames whose speed,
+    :func:`frame_speed`, is below ``below``, touching neither end) longer than ``longest`` frames
+    resampled to ``longest`` frames by linear interpolation: its first and last poses kept, so
+    that nothing jumps (0: unchanged)."""
+    if longest <= 0:
+        return frames
+    pieces, last = [], 0
+    for a, b in still_runs(frame_speed(frames), below):
+        if b - a <= longest:
+            continue
+        at = torch.linspace(a, b - 1, max(longest, 2), dtype=frames.dtype, device=frames.device)
+        low = at.floor().long().clamp(max=b - 2)
+        weight = (at - low)[:, None]
+        pieces += [frames[last:a], (1 - weight) * frames[low] + weight * frames[low + 1]]
+        last = b
+    return torch.cat([*pieces, frames[last:]]) if pieces else frames
+
+
 def join_pieces(pieces: Sequence[torch.Tensor], blend: int, join: str = "fade") -> tuple[torch.Tensor, list[int]]:
     """Step motions [T_k, F] in order -> the joined motion [T, F] and the frame where each step
     after the first begins (the middle of a cross-fade, the first frame of a settled step).
@@ -82,7 +115,7 @@ def join_pieces(pieces: Sequence[torch.Tensor], blend: int, join: str = "fade") 
 
 def compose_steps(
     clauses: SampledBeamResult, owners: Sequence[int], sentences: int, blend: int, rests: torch.Tensor | None = None,
-    still: float = 0.0, join: str = "fade",
+    still: float = 0.0, join: str = "fade", hold: int = 0, hold_speed: float = 0.23,
 ) -> SampledBeamResult:  # fmt: skip
     """Join each sentence's clause motions, rank by rank: the rank-w motion of a sentence is its
     clauses' rank-w motions in order, its score their scores' sum.
@@ -97,6 +130,8 @@ def compose_steps(
         (:func:`frame_speed`) is below ``still`` are cut too (0: none).
     :param join: ``fade`` (:func:`cross_fade` over ``blend`` frames) or ``settle`` (:func:`settle`
         over ``blend`` frames).
+    :param hold: each step's holds inside it (speed below ``hold_speed``) longer than this many
+        frames shortened to it (:func:`shorten_holds`; 0: kept).
     :returns: frames [B, W, T', F+1] (zeros after each motion's end), lengths, scores and finished
         [B, W], and the joins (the frame where each step after the first begins: the middle of a
         cross-fade, the first frame of a settled step).
@@ -118,6 +153,7 @@ def compose_steps(
         ranks, starts = [], []
         for w in range(width):
             pieces = [_active(clauses, c, w, rests, k > 0, k < len(row) - 1, still) for k, c in enumerate(row)]
+            pieces = [shorten_holds(p, hold, hold_speed) for p in pieces]
             motion, begins = join_pieces(pieces, blend, join)
             ranks.append(motion)
             starts.append(begins)

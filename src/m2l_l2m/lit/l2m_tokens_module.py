@@ -260,7 +260,8 @@ class L2MTokensModule(RoundTripMixin, SequenceModule):
         ids, lengths = ids[picked], lengths[picked]
         rests = self._rest_shares(ids, lengths) if cfg.step_rests == "cut" else None
         joined = compose_steps(self._generate(ids, lengths, cfg), [several.index(owners[c]) for c in picked],
-                               len(several), cfg.step_blend, rests, cfg.step_still, cfg.step_join)  # fmt: skip
+                               len(several), cfg.step_blend, rests, cfg.step_still, cfg.step_join,
+                               cfg.step_hold, cfg.step_hold_speed)  # fmt: skip
         return with_rows(result, several, joined)
 
     def _rest_shares(self, words: torch.Tensor, word_lengths: torch.Tensor) -> torch.Tensor | None:

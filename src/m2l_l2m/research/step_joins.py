@@ -47,16 +47,12 @@ def still_threshold(recordings: list[np.ndarray], quantile: float = STILL_QUANTI
 
 def inner_still_runs(speed: np.ndarray, threshold: float) -> list[tuple[int, int]]:
     """(start, end) frame spans of the still runs (speed < ``threshold``) that touch neither end
-    of the motion."""
-    still = np.asarray(speed) < threshold
-    spans, start = [], None
-    for t, flag in enumerate(still):
-        if flag and start is None:
-            start = t
-        elif not flag and start is not None:
-            spans.append((start, t))
-            start = None
-    return [(a, b) for a, b in spans if a > 0]  # a run still open at the end touches it
+    of the motion (:func:`m2l_l2m.decoding.step_composition.still_runs`)."""
+    import torch
+
+    from m2l_l2m.decoding.step_composition import still_runs
+
+    return still_runs(torch.as_tensor(np.asarray(speed, dtype=np.float64)), threshold)
 
 
 JOIN_WINDOW = 5
