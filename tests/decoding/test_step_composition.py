@@ -191,7 +191,7 @@ def test_compose_steps_shortens_each_steps_holds_when_asked():
 
 
 def test_the_hold_settings_are_checked():
-    assert (TokenGenerationConfig().step_hold, TokenGenerationConfig().step_hold_speed) == (0, 0.23)
+    assert (TokenGenerationConfig().step_hold, TokenGenerationConfig().step_hold_speed) == (2, 0.23)
     with pytest.raises(ConfigError, match="step_hold"):
         TokenGenerationConfig(step_hold=-1)
     with pytest.raises(ConfigError, match="step_hold_speed"):

@@ -182,7 +182,8 @@ class TokenGenerationConfig(CheckedConfig):
     :ivar step_hold: in a sentence written a clause at a time, each step's holds inside its motion
         (runs of frames whose speed is below ``step_hold_speed``, touching neither end of the step)
         longer than this many frames are resampled to this many
-        (:func:`~m2l_l2m.decoding.step_composition.shorten_holds`; 0: kept).
+        (:func:`~m2l_l2m.decoding.step_composition.shorten_holds`; 0: kept). The tokenizer's codes
+        hold still where a recording moves slowly, and a hold as long as a step is read as one.
     :ivar step_hold_speed: the speed below which a frame of a step holds still (z-scored features;
         0.23 is the 90th percentile of the recordings' standing on ``small_steps``).
     :ivar rank: the order of each input's W motions (of each clause's, written a clause at a time):
@@ -213,7 +214,7 @@ class TokenGenerationConfig(CheckedConfig):
     step_join: str = "fade"
     step_rests: str = "cut"
     step_still: float = 0.0
-    step_hold: int = 0
+    step_hold: int = 2
     step_hold_speed: float = 0.23
     rank: str = "score"
     candidates: int = 0
