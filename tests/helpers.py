@@ -100,3 +100,13 @@ def assert_steps_follow_teacher_forcing(model, words, lengths, motion, full, ste
         params, state = model.decoder.step(frame, state)
         torch.testing.assert_close(params.means, full.means[:, t], atol=1e-5, rtol=rtol)
         frame = motion[:, t]
+
+
+def held_ramp(still_spans: list[tuple[int, int]], frames: int = 20):  # noqa: ANN201
+    """numpy [frames, 1]: rising by 1 a frame except inside the given spans, where it holds."""
+    import numpy as np
+
+    step = np.ones(frames)
+    for a, b in still_spans:
+        step[a:b] = 0.0
+    return np.cumsum(step)[:, None]

@@ -1,23 +1,15 @@
 """Where the generated motions' holds come from, per kind (research/kind_holds.py)."""
 
-import numpy as np
+from helpers import held_ramp
 
 from m2l_l2m.research.kind_holds import hold_rows, motion_holds
 
 
-def _motion(still_spans: list[tuple[int, int]], frames: int = 20) -> np.ndarray:
-    """[frames, 1]: rising by 1 a frame except inside the given spans, where it holds."""
-    step = np.ones(frames)
-    for a, b in still_spans:
-        step[a:b] = 0.0
-    return np.cumsum(step)[:, None]
-
-
 def test_motion_holds_counts_the_inner_still_frames_and_the_longest_run():
     # the steps into frames 4-6 and 10-15 hold: by the 3-frame speed, frames 3-5 and 9-14 are still
-    assert motion_holds(_motion([(4, 7), (10, 16)]), threshold=0.5) == (9, 6)
-    assert motion_holds(_motion([(0, 5)]), threshold=0.5) == (0, 0)  # a rest at the start is no hold
-    assert motion_holds(_motion([]), threshold=0.5) == (0, 0)
+    assert motion_holds(held_ramp([(4, 7), (10, 16)]), threshold=0.5) == (9, 6)
+    assert motion_holds(held_ramp([(0, 5)]), threshold=0.5) == (0, 0)  # a rest at the start is no hold
+    assert motion_holds(held_ramp([]), threshold=0.5) == (0, 0)
 
 
 def test_hold_rows_give_each_kind_its_means_and_readable_share_per_side():

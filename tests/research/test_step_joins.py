@@ -3,6 +3,7 @@
 
 import numpy as np
 import pytest
+from helpers import held_ramp
 
 from m2l_l2m.research.step_joins import (
     inner_still_runs,
@@ -14,14 +15,6 @@ from m2l_l2m.research.step_joins import (
 )
 
 
-def _motion(still_spans: list[tuple[int, int]], frames: int = 20) -> np.ndarray:
-    """[frames, 1]: rising by 1 a frame except inside the given spans, where it holds."""
-    step = np.ones(frames)
-    for a, b in still_spans:
-        step[a:b] = 0.0
-    return np.cumsum(step)[:, None]
-
-
 def test_inner_still_runs_leave_out_the_runs_at_either_end():
     speed = np.array([0, 0, 1, 1, 0, 0, 0, 1, 0, 0], dtype=float)
     assert inner_still_runs(speed, 0.5) == [(4, 7)]
@@ -30,7 +23,7 @@ def test_inner_still_runs_leave_out_the_runs_at_either_end():
 
 def test_the_threshold_is_a_quantile_of_the_recordings_first_frames():
     standing = np.zeros((10, 2))
-    moving = _motion([])  # speed 1 from its first frame
+    moving = held_ramp([])  # speed 1 from its first frame
     assert still_threshold([standing, moving], quantile=0.0) == 0.0
     assert still_threshold([standing, moving], quantile=1.0) == pytest.approx(1.0)
     with pytest.raises(ValueError, match="at least one recording"):
@@ -38,7 +31,7 @@ def test_the_threshold_is_a_quantile_of_the_recordings_first_frames():
 
 
 def test_a_join_report_counts_the_still_frames_and_what_is_read_there():
-    motion = _motion([(8, 14)])  # still from frame 8 on for 6 frames (a little less after smoothing)
+    motion = held_ramp([(8, 14)])  # still from frame 8 on for 6 frames (a little less after smoothing)
     labels = ["walk"] * 9 + ["pushed"] * 4 + ["wave"] * 7
     report = join_report(motion, labels, ["walk", "wave"], threshold=0.5, joins=[16], window=4)
     assert report["longest"] == report["still_frames"] == 6  # frames 7-12 still: speeds 0.33, 0, 0, 0, 0, 0.33
@@ -65,7 +58,7 @@ def test_the_summary_means_over_motions_and_counts_stands_the_reader_can_read():
 
 
 def test_step_stillness_gives_each_step_its_share_of_the_inner_still_frames():
-    motion = _motion([(8, 14)])  # frames 7-12 still (as in the join report's test)
+    motion = held_ramp([(8, 14)])  # frames 7-12 still (as in the join report's test)
     rows = step_stillness(motion, ["walk", "pushed", "wave"], begins=[5, 10], threshold=0.5)
     assert rows == [
         {"kind": "walk", "frames": 5, "still": 0, "longest": 0},

@@ -84,7 +84,7 @@ def shorten_holds(frames: torch.Tensor, longest: int, below: float) -> torch.Ten
     for a, b in still_runs(frame_speed(frames), below):
         if b - a <= longest:
             continue
-        at = torch.linspace(a, b - 1, max(longest, 2), dtype=frames.dtype, device=frames.device)
+        at = torch.linspace(a, b - 1, longest, dtype=frames.dtype, device=frames.device)
         low = at.floor().long().clamp(max=b - 2)
         weight = (at - low)[:, None]
         pieces += [frames[last:a], (1 - weight) * frames[low] + weight * frames[low + 1]]

@@ -59,7 +59,7 @@ def hold_rows(holds: dict[str, dict[str, list[tuple[int, int]]]], min_run: int) 
 def kind_holds(run: str, split: str = "test", settings: dict[str, Any] | None = None) -> dict[str, Any]:
     """``{"split", "threshold", "min_run", "rows": hold_rows(...)}`` for the motions of one action of
     ``split`` of a token model's corpus, its rank-1 motions generated with ``settings``."""
-    from m2l_l2m.evaluation.kind_judging import is_one_action, recorded_motions, train_step_reader
+    from m2l_l2m.evaluation.kind_judging import is_one_action, train_step_reader
     from m2l_l2m.research.runs import load_run, run_tokenizer
 
     module, dm = load_run(run)
@@ -68,15 +68,17 @@ def kind_holds(run: str, split: str = "test", settings: dict[str, Any] | None = 
     if settings:
         module.configure_generation(**settings)
     tokenizer, min_run = run_tokenizer(module), train_step_reader(dm).min_run
-    threshold = still_threshold(recorded_motions(dm, split)[0])
     kind_of = {m: meta["synthetic"]["kind"] for m, meta in zip(dm.corpus.motion_ids, dm.corpus.meta)}
-    holds: dict[str, dict[str, list]] = {side: defaultdict(list) for side in SIDES}
+    recordings: list[np.ndarray] = []
+    motions: list[tuple[str, str, np.ndarray]] = []  # (side, kind, motion [T, F]) of one action
 
-    def add(side: str, motion_ids: list[str], motions: torch.Tensor, lengths: torch.Tensor) -> None:
+    def add(side: str, motion_ids: list[str], frames: torch.Tensor, lengths: torch.Tensor) -> None:
         for i, motion_id in enumerate(motion_ids):
+            motion = frames[i, : max(int(lengths[i]), 1)].cpu().numpy()
+            if side == "recorded":
+                recordings.append(motion)
             if is_one_action(kind_of[motion_id]):
-                motion = motions[i, : max(int(lengths[i]), 1)].cpu().numpy()
-                holds[side][kind_of[motion_id]].append(motion_holds(motion, threshold))
+                motions.append((side, kind_of[motion_id], motion))
 
     with torch.no_grad():
         for batch in dm.eval_dataloader(split, "motions", shard=False):
@@ -87,6 +89,10 @@ def kind_holds(run: str, split: str = "test", settings: dict[str, Any] | None = 
         for batch in dm.eval_dataloader(split, "annotations", shard=False):
             result = module.generate(batch.words, batch.word_lengths)
             add("generated", batch.motion_ids, result.frames[:, 0, :, :-1], result.lengths[:, 0])
+    threshold = still_threshold(recordings)  # every recording of the split starts standing
+    holds: dict[str, dict[str, list]] = {side: defaultdict(list) for side in SIDES}
+    for side, kind, motion in motions:
+        holds[side][kind].append(motion_holds(motion, threshold))
     return {"split": split, "threshold": round(threshold, 5), "min_run": min_run, "rows": hold_rows(holds, min_run)}
 
 
