@@ -37,6 +37,25 @@ def test_each_named_attribute_is_scored_and_a_motion_not_read_counts_as_missed()
     score_steps(scores, named, pieces, ["a man walks forward", "a man waves with the right hand"], Counter())
     score_steps(scores, named, None, [], Counter())
     summary = scores.summary()
-    assert summary["direction"] == {"n": 2, "share": 0.5, "n_read": 1, "share_read": 1.0}
-    assert summary["side"] == {"n": 2, "share": 0.0, "n_read": 1, "share_read": 0.0}
-    assert summary["count"] == {"n": 2, "share": 0.5, "n_read": 1, "share_read": 1.0}
+    assert summary["direction"] == {"n": 2, "share": 0.5, "n_read": 1, "share_read": 1.0, "by_kind": {"walk": [1, 1]}}
+    assert summary["side"] == {"n": 2, "share": 0.0, "n_read": 1, "share_read": 0.0, "by_kind": {"wave": [0, 1]}}
+    assert summary["count"] == {"n": 2, "share": 0.5, "n_read": 1, "share_read": 1.0, "by_kind": {"wave": [1, 1]}}
+
+
+class Judge:
+    """An attribute judge that reads every side as left and every direction as forward."""
+
+    def predict(self, motion: np.ndarray, kind: str, attribute: str) -> str:
+        return {"side": "left", "direction": "forward"}[attribute]
+
+
+def test_with_a_judge_sides_and_directions_are_its_reading_and_counts_the_counter_s():
+    named = [{"kind": "walk", "side": None, "direction": "backward", "count": None},
+             {"kind": "wave", "side": "left", "direction": None, "count": 2}]  # fmt: skip
+    scores = StepScores()
+    pieces = [np.zeros((4, 1)), np.zeros((6, 1))]
+    score_steps(scores, named, pieces, ["a man walks backward", "a man waves with the right hand"], Counter(), Judge())
+    summary = scores.summary()
+    assert summary["direction"]["share"] == 0.0  # the description says backward, the judge forward
+    assert summary["side"]["share"] == 1.0
+    assert summary["count"]["share"] == 1.0

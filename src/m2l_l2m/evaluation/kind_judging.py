@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from m2l_l2m.data.datamodule import MotionLanguageDataModule
 from m2l_l2m.data.motion import downsample
+from m2l_l2m.metrics.attribute_judge import AttributeJudge
 from m2l_l2m.metrics.kind_judge import KindJudge
 from m2l_l2m.metrics.step_reader import StepReader
 
@@ -83,3 +84,37 @@ def train_step_reader(dm: MotionLanguageDataModule) -> StepReader:
     """The step reader fit on the training split's recorded motions (2 offsets)."""
     motions, labels, _ = recorded_steps(dm, "train", offsets=(0, 5))
     return StepReader().fit(motions, labels)
+
+
+def recorded_attribute_examples(dm: MotionLanguageDataModule, split: str, offsets: tuple[int, ...] = (0,)):  # noqa: ANN201
+    """The split's recorded motions of one action and the steps of its motions of several steps (each
+    cut at its span, :func:`~m2l_l2m.data.step_clauses.step_bounds`), as numpy [T, F] at 10 Hz, with
+    their kinds and ``{"side", "direction"}`` (synthetic corpus)."""
+    from m2l_l2m.data.step_clauses import step_bounds
+
+    corpus = dm.corpus
+    motions, kinds, attributes = [], [], []
+    for i in corpus.splits[split]:
+        truth = corpus.meta[i].get("synthetic")
+        if truth is None:
+            raise ValueError(
+                f"motion {corpus.motion_ids[i]} has no synthetic truth: the attributes need the generator's"
+            )
+        steps = truth.get("steps") or [truth]
+        frames = corpus.joints[i].shape[0]
+        bounds = step_bounds([s["span"] for s in truth["steps"]], frames) if truth.get("steps") else [(0, frames)]
+        for offset in offsets:
+            motion = downsample(corpus.joints[i], dm.factor, offset).numpy()
+            for step, (start, end) in zip(steps, bounds):
+                a, b = max(0, -(-(start - offset) // dm.factor)), max(1, -(-(end - offset) // dm.factor))
+                if b - a >= 2:
+                    motions.append(motion[a:b])
+                    kinds.append(str(step["kind"]))
+                    attributes.append({"side": step.get("side"), "direction": step.get("direction")})
+    return motions, kinds, attributes
+
+
+def train_attribute_judge(dm: MotionLanguageDataModule) -> AttributeJudge:
+    """The judge of a step's side and direction fit on the training split's recorded motions and
+    steps (2 offsets)."""
+    return AttributeJudge().fit(*recorded_attribute_examples(dm, "train", offsets=(0, 5)))

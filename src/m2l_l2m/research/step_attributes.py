@@ -3,9 +3,11 @@ sentence names for it? The rank-1 motion of each such test sentence is read by t
 (fit on the recorded training motions); where it reads the named steps in order, it is cut at the
 reader's step boundaries and each piece is judged as a motion of its own: its side and direction by
 the round trip (the describer's rank-1 description of the piece, read as ``m2l-eval`` reads
-descriptions), its count by the cycle counter (fit on the recorded training motions, as
-``m2l-eval``'s count figure). A step of a motion not read in order counts as missed. The recordings
-of the same sentences, read and cut the same way, are the ceiling.
+descriptions) and, apart (``judged``), by the attribute judge (a random forest per kind fit on the
+recorded training motions and steps, :mod:`m2l_l2m.metrics.attribute_judge`: no model reads the
+piece), its count by the cycle counter (fit on the recorded training motions, as ``m2l-eval``'s
+count figure). A step of a motion not read in order counts as missed. The recordings of the same
+sentences, read and cut the same way, are the ceiling.
 
     python -m m2l_l2m.research.step_attributes L2M_RUN M2L_RUN [SPLIT]
 """
@@ -24,15 +26,20 @@ ATTRIBUTES = ("side", "direction", "count")
 @dataclass
 class StepScores:
     """Per attribute the hits of every step whose sentence names it (``all``: a step of a motion not
-    read in order is a miss) and of the steps of motions read in order (``read``)."""
+    read in order is a miss) and of the steps of motions read in order (``read``), and the latter
+    per kind of step (``read_by_kind``)."""
 
     all: dict[str, list[bool]] = field(default_factory=lambda: {a: [] for a in ATTRIBUTES})
     read: dict[str, list[bool]] = field(default_factory=lambda: {a: [] for a in ATTRIBUTES})
+    read_by_kind: dict[str, dict[str, list[bool]]] = field(default_factory=lambda: {a: {} for a in ATTRIBUTES})
 
     def summary(self) -> dict[str, Any]:
+        """Per attribute ``{"n", "share", "n_read", "share_read", "by_kind": {kind: [hits, n]}}``."""
         share = lambda hits: round(float(np.mean(hits)), 4) if hits else None  # noqa: E731
         return {a: {"n": len(self.all[a]), "share": share(self.all[a]), "n_read": len(self.read[a]),
-                    "share_read": share(self.read[a])} for a in ATTRIBUTES}  # fmt: skip
+                    "share_read": share(self.read[a]),
+                    "by_kind": {k: [sum(h), len(h)] for k, h in sorted(self.read_by_kind[a].items())}}
+                for a in ATTRIBUTES}  # fmt: skip
 
 
 def step_pieces(reader: Any, motion: np.ndarray, named: list[str]) -> list[np.ndarray] | None:
@@ -48,9 +55,11 @@ def step_pieces(reader: Any, motion: np.ndarray, named: list[str]) -> list[np.nd
 
 
 def score_steps(scores: StepScores, named: list[dict], pieces: list[np.ndarray] | None, descriptions: list[str],
-                counter: Any) -> None:  # fmt: skip
+                counter: Any, judge: Any = None) -> None:  # fmt: skip
     """Adds one sentence's steps (``named``: their attributes as the sentence names them) to
-    ``scores``: ``pieces`` (None: not read in order) with their rank-1 ``descriptions``."""
+    ``scores``: ``pieces`` (None: not read in order) with their rank-1 ``descriptions``; with a
+    ``judge`` (:class:`~m2l_l2m.metrics.attribute_judge.AttributeJudge`) the sides and directions
+    are its reading of the pieces instead of the descriptions'."""
     from m2l_l2m.data.synthetic.language import attributes
 
     for k, step in enumerate(named):
@@ -62,24 +71,28 @@ def score_steps(scores: StepScores, named: list[dict], pieces: list[np.ndarray] 
                 continue
             if attribute == "count":
                 hit = counter.count(pieces[k], str(step["kind"])) == step["count"]
+            elif judge is not None:
+                hit = judge.predict(pieces[k], str(step["kind"]), attribute) == step[attribute]
             else:
                 hit = attributes(descriptions[k])[attribute] == step[attribute]
             scores.all[attribute].append(hit)
             scores.read[attribute].append(hit)
+            scores.read_by_kind[attribute].setdefault(str(step["kind"]), []).append(hit)
 
 
 def step_attributes(generator_run: str, describer_run: str, split: str = "test") -> dict[str, Any]:
-    """``{"split", "n", "generated"|"recorded": {attribute: {"n", "share", "n_read", "share_read"}}}``
-    over the split's sentences of several steps (:class:`StepScores`)."""
+    """``{"split", "n", "generated"|"recorded": {attribute: {"n", "share", "n_read", "share_read"}},
+    "judged": {"generated"|"recorded": the same}}`` over the split's sentences of several steps
+    (:class:`StepScores`; ``judged``: sides and directions by the attribute judge)."""
     import torch
 
     from m2l_l2m.data.synthetic.language import read_steps
-    from m2l_l2m.evaluation.kind_judging import train_step_reader
+    from m2l_l2m.evaluation.kind_judging import train_attribute_judge, train_step_reader
     from m2l_l2m.research.runs import load_describer, load_synthetic_run
 
     module, dm, counter = load_synthetic_run(generator_run)
     describer, _ = load_describer(describer_run)
-    reader = train_step_reader(dm)
+    reader, judge = train_step_reader(dm), train_attribute_judge(dm)
     position = {m: i for i, m in enumerate(dm.corpus.motion_ids)}
     sentences = []  # (the steps named, {"generated"|"recorded": pieces or None})
     for batch in dm.eval_dataloader(split, "annotations", shard=False):
@@ -96,15 +109,17 @@ def step_attributes(generator_run: str, describer_run: str, split: str = "test")
             }
             kinds = [str(s["kind"]) for s in named]
             sentences.append((named, {k: step_pieces(reader, m, kinds) for k, m in motions.items()}))
-    out: dict[str, Any] = {"split": split, "n": len(sentences)}
+    out: dict[str, Any] = {"split": split, "n": len(sentences), "judged": {}}
     for name in ("generated", "recorded"):
         pieces = [p for _, cut in sentences for p in (cut[name] or [])]
         described = describer.describe_many([torch.from_numpy(p).float() for p in pieces], steps="whole")
-        texts, scores = iter([d[0].text for d in described]), StepScores()
+        texts, scores, judged = iter([d[0].text for d in described]), StepScores(), StepScores()
         for named, cut in sentences:
             pieces_of = cut[name]
-            score_steps(scores, named, pieces_of, [next(texts) for _ in pieces_of or []], counter)
-        out[name] = scores.summary()
+            descriptions = [next(texts) for _ in pieces_of or []]
+            score_steps(scores, named, pieces_of, descriptions, counter)
+            score_steps(judged, named, pieces_of, descriptions, counter, judge)
+        out[name], out["judged"][name] = scores.summary(), judged.summary()
     return out
 
 
