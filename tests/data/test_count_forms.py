@@ -27,6 +27,9 @@ def test_the_grammar_writes_none_of_the_new_count_words():
 def test_form_shares_count_the_input_and_the_motion_per_form():
     rows = [{"form": "a", "count": 2, "input": 2, "counted": 2}, {"form": "a", "count": 3, "input": None, "counted": 2},
             {"form": "b", "count": 4, "input": 4, "counted": 4}]  # fmt: skip
-    assert form_shares(rows) == {"a": {"n": 2, "input_reads": 0.5, "repeats": 0.5},
-                                 "b": {"n": 1, "input_reads": 1.0, "repeats": 1.0},
-                                 "all": {"n": 3, "input_reads": 0.6667, "repeats": 0.6667}}  # fmt: skip
+    a = {"n": 2, "input_reads": 0.5, "repeats": 0.5, "fewer": 0.5, "more": 0.0, "read_repeats": 1.0}
+    b = {"n": 1, "input_reads": 1.0, "repeats": 1.0, "fewer": 0.0, "more": 0.0, "read_repeats": 1.0}
+    every = {"n": 3, "input_reads": 0.6667, "repeats": 0.6667, "fewer": 0.3333, "more": 0.0, "read_repeats": 1.0}
+    assert form_shares(rows) == {"a": a, "b": b, "all": every}
+    unread = form_shares([{"form": "c", "count": 2, "input": None, "counted": 3}])["c"]
+    assert unread["more"] == 1.0 and unread["read_repeats"] is None

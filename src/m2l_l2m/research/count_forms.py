@@ -28,13 +28,19 @@ FIXTURE = Path(__file__).resolve().parents[3] / "tests" / "fixtures" / "language
 
 def form_shares(rows: list[dict[str, Any]]) -> dict[str, dict[str, float | int]]:
     """Per form (in the order the rows first name them) and ``all``: ``n``, ``input_reads`` and
-    ``repeats`` (shares of the rows whose ``input`` equals ``count`` and whose ``counted`` does)."""
+    ``repeats`` (shares of the rows whose ``input`` equals ``count`` and whose ``counted`` does),
+    ``fewer`` and ``more`` (counted below or above the count); and, over the rows whose input reads
+    the count, ``read_repeats`` (None where there are none)."""
     groups: dict[str, list[dict[str, Any]]] = defaultdict(list)
     for row in rows:
         groups[row["form"]].append(row)
     groups["all"] = list(rows)
-    return {form: {"n": len(g), "input_reads": round(float(np.mean([r["input"] == r["count"] for r in g])), 4),
-                   "repeats": round(float(np.mean([r["counted"] == r["count"] for r in g])), 4)}
+    share = lambda hits: round(float(np.mean(hits)), 4) if hits else None  # noqa: E731
+    return {form: {"n": len(g), "input_reads": share([r["input"] == r["count"] for r in g]),
+                   "repeats": share([r["counted"] == r["count"] for r in g]),
+                   "fewer": share([r["counted"] < r["count"] for r in g]),
+                   "more": share([r["counted"] > r["count"] for r in g]),
+                   "read_repeats": share([r["counted"] == r["count"] for r in g if r["input"] == r["count"]])}
             for form, g in groups.items()}  # fmt: skip
 
 
