@@ -59,3 +59,15 @@ def test_with_a_judge_sides_and_directions_are_its_reading_and_counts_the_counte
     assert summary["direction"]["share"] == 0.0  # the description says backward, the judge forward
     assert summary["side"]["share"] == 1.0
     assert summary["count"]["share"] == 1.0
+
+
+def test_clauses_alone_are_judged_a_piece_per_clause_and_another_number_of_clauses_is_missed(monkeypatch):
+    from m2l_l2m.research import step_attributes, step_generation
+
+    pieces = {"walks then waves": [np.zeros((4, 1)), np.zeros((6, 1))], "split once": [np.zeros((9, 1))]}
+    monkeypatch.setattr(step_generation, "clause_pieces", lambda module, texts: [pieces[t] for t in texts])
+    named = [{"kind": "walk", "side": None, "direction": "forward", "count": None},
+             {"kind": "wave", "side": "left", "direction": None, "count": 2}]  # fmt: skip
+    summary = step_attributes.clauses_alone(None, list(pieces), [named, named], Counter(), Judge())
+    assert summary["direction"]["n"] == 2 and summary["direction"]["share"] == 0.5  # the second text is missed
+    assert summary["count"]["share_read"] == 1.0  # 6 frames: 2 repetitions

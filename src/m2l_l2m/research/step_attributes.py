@@ -7,9 +7,11 @@ descriptions) and, apart (``judged``), by the attribute judge (a random forest p
 recorded training motions and steps, :mod:`m2l_l2m.metrics.attribute_judge`: no model reads the
 piece), its count by the cycle counter (fit on the recorded training motions, as ``m2l-eval``'s
 count figure). A step of a motion not read in order counts as missed. The recordings of the same
-sentences, read and cut the same way, are the ceiling.
+sentences, read and cut the same way, are the ceiling. ``--alone``: also each sentence's clauses
+written alone, each as a sentence of its own, judged the same way (``alone``): where the joined
+motion loses what its clauses alone have, the joining or the cut loses it.
 
-    python -m m2l_l2m.research.step_attributes L2M_RUN M2L_RUN [SPLIT]
+    python -m m2l_l2m.research.step_attributes L2M_RUN M2L_RUN [SPLIT] [--alone]
 """
 
 from __future__ import annotations
@@ -80,10 +82,24 @@ def score_steps(scores: StepScores, named: list[dict], pieces: list[np.ndarray] 
             scores.read_by_kind[attribute].setdefault(str(step["kind"]), []).append(hit)
 
 
-def step_attributes(generator_run: str, describer_run: str, split: str = "test") -> dict[str, Any]:
+def clauses_alone(module: Any, texts: list[str], named: list[list[dict]], counter: Any, judge: Any) -> dict[str, Any]:
+    """:class:`StepScores`' summary of each text's clauses written alone
+    (:func:`~m2l_l2m.research.step_generation.clause_pieces`), a piece per clause, sides and
+    directions by ``judge``, counts by ``counter``; a text whose clauses are not as many as its
+    ``named`` steps is missed."""
+    from m2l_l2m.research.step_generation import clause_pieces
+
+    scores = StepScores()
+    for steps, pieces in zip(named, clause_pieces(module, texts), strict=True):
+        score_steps(scores, steps, pieces if len(pieces) == len(steps) else None, [], counter, judge)
+    return scores.summary()
+
+
+def step_attributes(generator_run: str, describer_run: str, split: str = "test", alone: bool = False) -> dict[str, Any]:
     """``{"split", "n", "generated"|"recorded": {attribute: {"n", "share", "n_read", "share_read"}},
     "judged": {"generated"|"recorded": the same}}`` over the split's sentences of several steps
-    (:class:`StepScores`; ``judged``: sides and directions by the attribute judge)."""
+    (:class:`StepScores`; ``judged``: sides and directions by the attribute judge); with ``alone``
+    also ``"alone"``: :func:`clauses_alone`."""
     import torch
 
     from m2l_l2m.data.synthetic.language import read_steps
@@ -94,7 +110,7 @@ def step_attributes(generator_run: str, describer_run: str, split: str = "test")
     describer, _ = load_describer(describer_run)
     reader, judge = train_step_reader(dm), train_attribute_judge(dm)
     position = {m: i for i, m in enumerate(dm.corpus.motion_ids)}
-    sentences = []  # (the steps named, {"generated"|"recorded": pieces or None})
+    sentences, texts = [], []  # (the steps named, {"generated"|"recorded": pieces or None}), the sentences
     for batch in dm.eval_dataloader(split, "annotations", shard=False):
         result = module.generate(batch.words, batch.word_lengths)
         for i, motion_id in enumerate(batch.motion_ids):
@@ -109,27 +125,31 @@ def step_attributes(generator_run: str, describer_run: str, split: str = "test")
             }
             kinds = [str(s["kind"]) for s in named]
             sentences.append((named, {k: step_pieces(reader, m, kinds) for k, m in motions.items()}))
+            texts.append(batch.texts[i])
     out: dict[str, Any] = {"split": split, "n": len(sentences), "judged": {}}
     for name in ("generated", "recorded"):
         pieces = [p for _, cut in sentences for p in (cut[name] or [])]
         described = describer.describe_many([torch.from_numpy(p).float() for p in pieces], steps="whole")
-        texts, scores, judged = iter([d[0].text for d in described]), StepScores(), StepScores()
+        rank1, scores, judged = iter([d[0].text for d in described]), StepScores(), StepScores()
         for named, cut in sentences:
             pieces_of = cut[name]
-            descriptions = [next(texts) for _ in pieces_of or []]
+            descriptions = [next(rank1) for _ in pieces_of or []]
             score_steps(scores, named, pieces_of, descriptions, counter)
             score_steps(judged, named, pieces_of, descriptions, counter, judge)
         out[name], out["judged"][name] = scores.summary(), judged.summary()
+    if alone:
+        out["alone"] = clauses_alone(module, texts, [named for named, _ in sentences], counter, judge)
     return out
 
 
 def main(argv: list[str] | None = None) -> int:
     from m2l_l2m.research.runs import parse_arguments
 
-    args = parse_arguments(argv, "python -m m2l_l2m.research.step_attributes L2M_RUN M2L_RUN [SPLIT]", (2, 3))
+    usage = "python -m m2l_l2m.research.step_attributes L2M_RUN M2L_RUN [SPLIT] [--alone]"
+    args = parse_arguments(argv, usage, (2, 3), flags=("--alone",))
     if args is None:
         return 2
-    print(json.dumps(step_attributes(*args.positional), indent=1))
+    print(json.dumps(step_attributes(*args.positional, alone="alone" in args.flags), indent=1))
     return 0
 
 
