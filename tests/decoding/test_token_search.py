@@ -254,14 +254,15 @@ def test_generation_settings_are_checked_when_built():
         TokenGenerationConfig().replace(width=0)
 
 
-def _count_model(seed: int = 11, span_input: bool = False, pace_input: bool = False):
+def _count_model(seed: int = 11, span_input: bool = False, pace_input: bool = False, hide_counts: bool = False):
     from m2l_l2m.data.text import Vocabulary, count_lexicon
 
-    vocab = Vocabulary(["PAD", "SOS", "EOS", "UNK", "a", "twice", "three", "times", "waves"])
+    vocab = Vocabulary(["PAD", "SOS", "EOS", "UNK", "a", "twice", "three", "times", "waves", "3"])
     torch.manual_seed(seed)
     cfg = TokenL2MConfig(vocab_size=len(vocab), codes=6, encoder_units=8, embedding_size=8, decoder_units=16,
                          token_embedding_size=8, posture_features=3, progress_input=True,
-                         count_input=True, span_input=span_input, pace_input=pace_input)  # fmt: skip
+                         count_input=True, span_input=span_input, pace_input=pace_input,
+                         hide_counts=hide_counts)  # fmt: skip
     return TokenLanguageToMotion(cfg, count_lexicon(vocab)).eval(), vocab
 
 
@@ -281,6 +282,27 @@ def test_the_model_reads_the_named_count_from_word_ids_as_the_text_parser_does()
         TokenLanguageToMotion(model.cfg)
     with pytest.raises(ConfigError, match="progress_input"):
         TokenL2MConfig(vocab_size=9, codes=6, count_input=True)
+
+
+def test_hidden_counts_read_as_unk_by_the_encoder_and_as_counts_by_the_count_input():
+    from m2l_l2m.data.text import UNK_ID
+
+    model, vocab = _count_model(hide_counts=True)
+    sentences = [["a", "waves", "three", "times"], ["a", "waves", "3", "times"], ["a", "waves", "twice"],
+                 ["three", "a", "waves"]]  # fmt: skip
+    rows = [vocab.encode(s) for s in sentences]  # SOS ... EOS
+    words = torch.tensor([row + [PAD_ID] * (6 - len(row)) for row in rows])
+    read = model.encoder_words(words)
+    ids = vocab.index
+    assert read[:, 1:5].tolist() == [[ids["a"], ids["waves"], UNK_ID, ids["times"]]] * 2 + [
+        [ids["a"], ids["waves"], UNK_ID, EOS_ID], [ids["three"], ids["a"], ids["waves"], EOS_ID]]  # fmt: skip
+    assert model.named_counts(words).tolist() == [3, 3, 2, 0]
+    lengths = torch.tensor([6, 6, 5, 5])
+    contexts = model.initial_state(words, lengths)[1]
+    torch.testing.assert_close(contexts[0], contexts[1])  # "three times" and "3 times" read alike
+    assert _count_model()[0].encoder_words(words).equal(words)
+    with pytest.raises(ConfigError, match="hide_counts needs"):
+        TokenL2MConfig(vocab_size=9, codes=6, hide_counts=True)
 
 
 def test_with_the_count_input_steps_equal_teacher_forcing_and_the_count_matters():

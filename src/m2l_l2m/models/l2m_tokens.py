@@ -13,7 +13,7 @@ from typing import NamedTuple
 import torch
 from torch import nn
 
-from m2l_l2m.data.text import EOS_ID, PAD_ID, SOS_ID
+from m2l_l2m.data.text import EOS_ID, PAD_ID, SOS_ID, UNK_ID
 from m2l_l2m.errors import ConfigError
 from m2l_l2m.models.attention import ATTENTION_KINDS
 from m2l_l2m.models.decoding_state import DecodingState
@@ -59,9 +59,14 @@ class TokenL2MConfig:
     word_vectors_dropout: float = 0.05  # hybrid: the share of training words read without their learned part
     word_vectors_limit: int = 200_000  # the vectors' most frequent words added to the input vocabulary
     word_dropout: float = 0.0  # the share of a training sentence's words the encoder reads as UNK
+    hide_counts: bool = (
+        False  # the encoder reads the count's words as UNK: the count reaches the decoder by count_input
+    )
 
     def __post_init__(self) -> None:
         check_word_vector_options(self.word_vectors_mode)
+        if self.hide_counts and not self.count_input:
+            raise ConfigError("model.net.hide_counts needs model.net.count_input (else the count reaches nothing)")
         if self.attention_kind not in ATTENTION_KINDS:
             raise ConfigError(f"model.net.attention_kind must be one of {', '.join(ATTENTION_KINDS)}, "
                              f"got {self.attention_kind!r}")  # fmt: skip
@@ -202,11 +207,11 @@ class TokenLanguageToMotion(nn.Module):
             if cycles is None:
                 raise ValueError("a token model with the pace input needs each motion's cycles")
             named = paced_counts(named, cycles)
-        memory = None
+        memory, read = None, self.encoder_words(words)
         if self.decoder.attention is None:
-            context = self.encoder(words, word_lengths)
+            context = self.encoder(read, word_lengths)
         else:
-            context, values, mask = self.encoder.encode(words, word_lengths)
+            context, values, mask = self.encoder.encode(read, word_lengths)
             memory = self.decoder.memory(values, mask)
         logits = self.decoder(tokens_in, context, memory=memory, totals=counts, counts=named, spans=spans)[0]
         return TokenOutputs(logits, *self.predict(context))
@@ -225,13 +230,25 @@ class TokenLanguageToMotion(nn.Module):
     def initial_state(self, words: torch.Tensor, word_lengths: torch.Tensor) -> tuple[DecodingState, torch.Tensor]:
         """The search's state of B sentences, and the heads' contexts [B, C] (for :meth:`predict`).
         With the progress input the state still needs its totals (``decoder.with_totals``)."""
+        read = self.encoder_words(words)
         if self.decoder.attention is None:
-            context = self.encoder(words, word_lengths)
+            context = self.encoder(read, word_lengths)
             state = self.decoder.start(context)
         else:
-            context, values, mask = self.encoder.encode(words, word_lengths)
+            context, values, mask = self.encoder.encode(read, word_lengths)
             state = self.decoder.start(context, self.decoder.memory(values, mask))
         return state, context
+
+    def encoder_words(self, words: torch.Tensor) -> torch.Tensor:
+        """The word ids [B, L] the sentence encoder reads: ``words`` itself, or with
+        ``cfg.hide_counts`` each count adverb ("twice") and each number before a "times" word
+        ("three times", "4 reps") as UNK, in training and in generation alike, so that "3 times" and
+        "three times" read the same and the count reaches the decoder by the count input alone."""
+        if not self.cfg.hide_counts:
+            return words
+        hidden = self.count_adverbs[words] > 0
+        hidden[:, :-1] |= (self.count_numbers[words[:, :-1]] > 0) & self.count_times[words[:, 1:]]
+        return words.masked_fill(hidden, UNK_ID)
 
     def named_counts(self, words: torch.Tensor) -> torch.Tensor:
         """The count each sentence [B, L] (word ids) names, as :func:`~m2l_l2m.data.text.named_count`
