@@ -28,6 +28,7 @@ net:
   word_vectors_dropout: 0.05  # hybrid: the share of training words read without their learned part in training
   word_dropout: 0.0  # the share of a training sentence's words the encoder reads as UNK (word dropout)
   hide_counts: false  # the encoder reads the count's words ("three" of "three times", "twice") as UNK: the count reaches the decoder by count_input alone
+  count_heads: false  # the posture, duration, rest and pace heads also read the count the count input reads (log(1 + n), named or not)
   word_vectors_limit: 200000  # the vectors' most frequent words added to the input vocabulary
 optim:
   lr: 1.0e-3

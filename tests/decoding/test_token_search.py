@@ -1,6 +1,8 @@
 """The token model's searches: the shared beam search, seeded top-k / nucleus sampling, the token
 layout, and the validated generation settings."""
 
+import math
+
 import pytest
 import torch
 from oracles import beam_search_reference
@@ -254,7 +256,8 @@ def test_generation_settings_are_checked_when_built():
         TokenGenerationConfig().replace(width=0)
 
 
-def _count_model(seed: int = 11, span_input: bool = False, pace_input: bool = False, hide_counts: bool = False):
+def _count_model(seed: int = 11, span_input: bool = False, pace_input: bool = False, hide_counts: bool = False,
+                 count_heads: bool = False):  # fmt: skip
     from m2l_l2m.data.text import Vocabulary, count_lexicon
 
     vocab = Vocabulary(["PAD", "SOS", "EOS", "UNK", "a", "twice", "three", "times", "waves", "3"])
@@ -262,7 +265,7 @@ def _count_model(seed: int = 11, span_input: bool = False, pace_input: bool = Fa
     cfg = TokenL2MConfig(vocab_size=len(vocab), codes=6, encoder_units=8, embedding_size=8, decoder_units=16,
                          token_embedding_size=8, posture_features=3, progress_input=True,
                          count_input=True, span_input=span_input, pace_input=pace_input,
-                         hide_counts=hide_counts)  # fmt: skip
+                         hide_counts=hide_counts, count_heads=count_heads)  # fmt: skip
     return TokenLanguageToMotion(cfg, count_lexicon(vocab)).eval(), vocab
 
 
@@ -303,6 +306,27 @@ def test_hidden_counts_read_as_unk_by_the_encoder_and_as_counts_by_the_count_inp
     assert _count_model()[0].encoder_words(words).equal(words)
     with pytest.raises(ConfigError, match="hide_counts needs"):
         TokenL2MConfig(vocab_size=9, codes=6, hide_counts=True)
+
+
+def test_count_heads_read_the_named_count_beside_the_context_so_hidden_counts_still_set_the_length():
+    model, vocab = _count_model(hide_counts=True, count_heads=True, span_input=True)
+    words = torch.tensor([vocab.encode(["a", "waves", "three", "times"]), vocab.encode(["a", "waves", "3", "times"]),
+                          vocab.encode(["a", "waves", "twice"]) + [PAD_ID]])  # fmt: skip
+    lengths = torch.tensor([6, 6, 5])
+    _, heads = model.initial_state(words, lengths)
+    assert heads.shape == (3, 2 * 8 + 2)
+    torch.testing.assert_close(
+        heads[:, -2:], torch.tensor([[math.log(4), 1.0], [math.log(4), 1.0], [math.log(3), 1.0]])
+    )
+    _, log_count, rests, _ = model.predict(heads)
+    torch.testing.assert_close(log_count[0], log_count[1])  # "three times" and "3 times": the same count
+    assert abs(float(log_count[0] - log_count[2])) > 1e-4  # the count, not the hidden word, moves it
+    tokens_in = torch.full((3, 1), SOS_ID)
+    out = model(words, lengths, tokens_in, torch.tensor([4, 4, 4]), torch.tensor([[0, 4]] * 3))
+    torch.testing.assert_close(out.log_count, log_count)
+    torch.testing.assert_close(out.rests, rests)
+    with pytest.raises(ConfigError, match="count_heads needs"):
+        TokenL2MConfig(vocab_size=9, codes=6, count_heads=True)
 
 
 def test_with_the_count_input_steps_equal_teacher_forcing_and_the_count_matters():

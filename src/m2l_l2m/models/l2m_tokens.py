@@ -24,6 +24,8 @@ from m2l_l2m.models.retired import RETIRED_IN, drop_retired
 from m2l_l2m.models.word_embedding import WordTable, check_word_vector_options
 
 CODE_OFFSET = 3
+COUNT_HEAD_FEATURES = 2
+"""What the heads read of the named count with ``count_heads``: log(1 + count) and whether one is named."""
 """Token id of code 0: after PAD, SOS and EOS."""
 
 RETIRED_OPTIONS = {"heads_encoder": False, "pace_detached": False, "guidance_dropout": 0.0}
@@ -59,14 +61,15 @@ class TokenL2MConfig:
     word_vectors_dropout: float = 0.05  # hybrid: the share of training words read without their learned part
     word_vectors_limit: int = 200_000  # the vectors' most frequent words added to the input vocabulary
     word_dropout: float = 0.0  # the share of a training sentence's words the encoder reads as UNK
-    hide_counts: bool = (
-        False  # the encoder reads the count's words as UNK: the count reaches the decoder by count_input
-    )
+    hide_counts: bool = False  # the encoder reads the count's words as UNK (the count reaches it by count_input)
+    count_heads: bool = False  # the posture, duration, rest and pace heads also read the named count
 
     def __post_init__(self) -> None:
         check_word_vector_options(self.word_vectors_mode)
         if self.hide_counts and not self.count_input:
             raise ConfigError("model.net.hide_counts needs model.net.count_input (else the count reaches nothing)")
+        if self.count_heads and not self.count_input:
+            raise ConfigError("model.net.count_heads needs model.net.count_input (the heads read its count)")
         if self.attention_kind not in ATTENTION_KINDS:
             raise ConfigError(f"model.net.attention_kind must be one of {', '.join(ATTENTION_KINDS)}, "
                              f"got {self.attention_kind!r}")  # fmt: skip
@@ -188,7 +191,7 @@ class TokenLanguageToMotion(nn.Module):
         self.register_buffer("count_times", times, persistent=False)
         self.encoder = SentenceEncoder(cfg.sentence_config(), word_table)
         self.decoder = WordDecoder(cfg.decoder_config())
-        context = 2 * cfg.encoder_units
+        context = 2 * cfg.encoder_units + (COUNT_HEAD_FEATURES if cfg.count_heads else 0)
         self.posture = _head(context, cfg.posture_units, cfg.posture_features) if cfg.posture_features else None
         self.duration = _head(context, cfg.posture_units, 1) if cfg.duration_head else None
         self.rests = _head(context, cfg.posture_units, 2) if cfg.span_input else None
@@ -214,13 +217,23 @@ class TokenLanguageToMotion(nn.Module):
             context, values, mask = self.encoder.encode(read, word_lengths)
             memory = self.decoder.memory(values, mask)
         logits = self.decoder(tokens_in, context, memory=memory, totals=counts, counts=named, spans=spans)[0]
-        return TokenOutputs(logits, *self.predict(context))
+        return TokenOutputs(logits, *self.predict(self.head_context(context, words)))
+
+    def head_context(self, context: torch.Tensor, words: torch.Tensor) -> torch.Tensor:
+        """What the heads read of B sentences [B, L]: their contexts [B, C], and with
+        ``cfg.count_heads`` beside them the count each names [B, 2] (log(1 + count) and whether it
+        names one; :meth:`named_counts`), so that the length and the span know the count even where
+        the encoder does not (``cfg.hide_counts``)."""
+        if not self.cfg.count_heads:
+            return context
+        named = self.named_counts(words).to(context)
+        return torch.cat([context, torch.log1p(named)[:, None], (named > 0).to(context)[:, None]], dim=1)
 
     def predict(self, context: torch.Tensor) -> tuple[torch.Tensor | None, ...]:
-        """From the sentence contexts [B, C]: the motion's mean frame
-        [B, F], its log token count [B], the shares of its codes at rest before and after the
-        action [B, 2] (in (0, 1)) and the pace [B, 2] (:func:`cycles_from_pace`; each None without
-        its head)."""
+        """From the heads' contexts [B, C] (:meth:`head_context`, as :meth:`initial_state` gives
+        them): the motion's mean frame [B, F], its log token count [B], the shares of its codes at
+        rest before and after the action [B, 2] (in (0, 1)) and the pace [B, 2]
+        (:func:`cycles_from_pace`; each None without its head)."""
         posture = None if self.posture is None else self.posture(context)
         log_count = None if self.duration is None else self.duration(context)[:, 0]
         rests = None if self.rests is None else torch.sigmoid(self.rests(context))
@@ -228,7 +241,8 @@ class TokenLanguageToMotion(nn.Module):
         return posture, log_count, rests, pace
 
     def initial_state(self, words: torch.Tensor, word_lengths: torch.Tensor) -> tuple[DecodingState, torch.Tensor]:
-        """The search's state of B sentences, and the heads' contexts [B, C] (for :meth:`predict`).
+        """The search's state of B sentences, and the heads' contexts [B, C] (:meth:`head_context`, for
+        :meth:`predict`).
         With the progress input the state still needs its totals (``decoder.with_totals``)."""
         read = self.encoder_words(words)
         if self.decoder.attention is None:
@@ -237,7 +251,7 @@ class TokenLanguageToMotion(nn.Module):
         else:
             context, values, mask = self.encoder.encode(read, word_lengths)
             state = self.decoder.start(context, self.decoder.memory(values, mask))
-        return state, context
+        return state, self.head_context(context, words)
 
     def encoder_words(self, words: torch.Tensor) -> torch.Tensor:
         """The word ids [B, L] the sentence encoder reads: ``words`` itself, or with
