@@ -41,3 +41,27 @@ def test_motions_kinds_and_attributes_must_be_as_many():
         AttributeJudge().fit([np.zeros((3, 2))], ["wave", "walk"], [{"side": "left"}])
     with pytest.raises(ValueError, match="as many"):
         AttributeJudge().fit([], [], [])
+
+
+def test_the_recorded_examples_are_the_motions_of_one_action_and_each_step_cut_at_its_span():
+    from types import SimpleNamespace
+
+    import torch
+
+    from m2l_l2m.evaluation.kind_judging import recorded_attribute_examples
+
+    steps = [{"kind": "walk", "side": None, "direction": "left", "span": [0, 300]},
+             {"kind": "wave", "side": "right", "direction": None, "span": [280, 600]}]  # fmt: skip
+    meta = [{"synthetic": {"kind": "kick", "side": "left", "direction": None}},
+            {"synthetic": {"kind": "walk+wave", "side": None, "direction": None, "steps": steps}}]  # fmt: skip
+    joints = [torch.arange(400.0)[:, None].repeat(1, 2), torch.arange(600.0)[:, None].repeat(1, 2)]
+    corpus = SimpleNamespace(splits={"train": [0, 1]}, meta=meta, joints=joints, motion_ids=["a", "b"])
+    motions, kinds, attributes = recorded_attribute_examples(SimpleNamespace(corpus=corpus, factor=10), "train")
+    assert kinds == ["kick", "walk", "wave"]
+    assert [m.shape[0] for m in motions] == [40, 30, 32]  # the wave from frame 280 (28 at 10 Hz) to the end
+    assert motions[2][0, 0] == 280.0
+    assert attributes == [{"side": "left", "direction": None}, {"side": None, "direction": "left"},
+                          {"side": "right", "direction": None}]  # fmt: skip
+    corpus.meta = [{}, meta[1]]
+    with pytest.raises(ValueError, match="motion a has no synthetic truth"):
+        recorded_attribute_examples(SimpleNamespace(corpus=corpus, factor=10), "train")
