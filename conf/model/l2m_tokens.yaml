@@ -29,6 +29,7 @@ net:
   word_dropout: 0.0  # the share of a training sentence's words the encoder reads as UNK (word dropout)
   hide_counts: false  # the encoder reads the count's words ("three" of "three times", "twice") as UNK: the count reaches the decoder by count_input alone
   count_heads: false  # the posture, duration, rest and pace heads also read the count the count input reads (log(1 + n), named or not)
+  count_word_dropout: 0.0  # in training, the share of sentences whose count words the encoder reads as UNK (the count then reaches the decoder by count_input alone)
   word_vectors_limit: 200000  # the vectors' most frequent words added to the input vocabulary
 optim:
   lr: 1.0e-3

@@ -257,7 +257,7 @@ def test_generation_settings_are_checked_when_built():
 
 
 def _count_model(seed: int = 11, span_input: bool = False, pace_input: bool = False, hide_counts: bool = False,
-                 count_heads: bool = False):  # fmt: skip
+                 count_heads: bool = False, count_word_dropout: float = 0.0):  # fmt: skip
     from m2l_l2m.data.text import Vocabulary, count_lexicon
 
     vocab = Vocabulary(["PAD", "SOS", "EOS", "UNK", "a", "twice", "three", "times", "waves", "3"])
@@ -265,7 +265,8 @@ def _count_model(seed: int = 11, span_input: bool = False, pace_input: bool = Fa
     cfg = TokenL2MConfig(vocab_size=len(vocab), codes=6, encoder_units=8, embedding_size=8, decoder_units=16,
                          token_embedding_size=8, posture_features=3, progress_input=True,
                          count_input=True, span_input=span_input, pace_input=pace_input,
-                         hide_counts=hide_counts, count_heads=count_heads)  # fmt: skip
+                         hide_counts=hide_counts, count_heads=count_heads,
+                         count_word_dropout=count_word_dropout)  # fmt: skip
     return TokenLanguageToMotion(cfg, count_lexicon(vocab)).eval(), vocab
 
 
@@ -306,6 +307,24 @@ def test_hidden_counts_read_as_unk_by_the_encoder_and_as_counts_by_the_count_inp
     assert _count_model()[0].encoder_words(words).equal(words)
     with pytest.raises(ConfigError, match="hide_counts needs"):
         TokenL2MConfig(vocab_size=9, codes=6, hide_counts=True)
+
+
+def test_count_word_dropout_hides_the_count_words_of_a_share_of_training_sentences_only():
+    from m2l_l2m.data.text import UNK_ID
+
+    model, vocab = _count_model(count_word_dropout=0.5)
+    words = torch.tensor([vocab.encode(["a", "waves", "three", "times"])] * 400)
+    assert model.encoder_words(words).equal(words)  # generation reads every word
+    model.train()
+    torch.manual_seed(0)
+    read = model.encoder_words(words)
+    hidden = read[:, 3] == UNK_ID
+    assert 0.4 < hidden.float().mean() < 0.6
+    assert read[:, [1, 2, 4]].equal(words[:, [1, 2, 4]])  # only the count's number
+    with pytest.raises(ConfigError, match="count_word_dropout must be in"):
+        TokenL2MConfig(vocab_size=9, codes=6, count_word_dropout=1.0)
+    with pytest.raises(ConfigError, match="count_word_dropout needs"):
+        TokenL2MConfig(vocab_size=9, codes=6, count_word_dropout=0.2)
 
 
 def test_count_heads_read_the_named_count_beside_the_context_so_hidden_counts_still_set_the_length():

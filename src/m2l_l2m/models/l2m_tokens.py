@@ -63,11 +63,18 @@ class TokenL2MConfig:
     word_dropout: float = 0.0  # the share of a training sentence's words the encoder reads as UNK
     hide_counts: bool = False  # the encoder reads the count's words as UNK (the count reaches it by count_input)
     count_heads: bool = False  # the posture, duration, rest and pace heads also read the named count
+    count_word_dropout: float = 0.0  # in training, the share of sentences whose count words the encoder reads as UNK
 
     def __post_init__(self) -> None:
         check_word_vector_options(self.word_vectors_mode)
         if self.hide_counts and not self.count_input:
             raise ConfigError("model.net.hide_counts needs model.net.count_input (else the count reaches nothing)")
+        if not 0.0 <= self.count_word_dropout < 1.0:
+            raise ConfigError(f"model.net.count_word_dropout must be in [0, 1), got {self.count_word_dropout}")
+        if self.count_word_dropout > 0 and not self.count_input:
+            raise ConfigError(
+                "model.net.count_word_dropout needs model.net.count_input (else the count reaches nothing)"
+            )
         if self.count_heads and not self.count_input:
             raise ConfigError("model.net.count_heads needs model.net.count_input (the heads read its count)")
         if self.attention_kind not in ATTENTION_KINDS:
@@ -257,11 +264,15 @@ class TokenLanguageToMotion(nn.Module):
         """The word ids [B, L] the sentence encoder reads: ``words`` itself, or with
         ``cfg.hide_counts`` each count adverb ("twice") and each number before a "times" word
         ("three times", "4 reps") as UNK, in training and in generation alike, so that "3 times" and
-        "three times" read the same and the count reaches the decoder by the count input alone."""
-        if not self.cfg.hide_counts:
+        "three times" read the same and the count reaches the decoder by the count input alone; with
+        ``cfg.count_word_dropout`` p, in training only, so for a share p of the sentences."""
+        hiding = self.cfg.hide_counts or (self.training and self.cfg.count_word_dropout > 0)
+        if not hiding:
             return words
         hidden = self.count_adverbs[words] > 0
         hidden[:, :-1] |= (self.count_numbers[words[:, :-1]] > 0) & self.count_times[words[:, 1:]]
+        if not self.cfg.hide_counts:
+            hidden &= torch.rand(words.shape[0], 1, device=words.device) < self.cfg.count_word_dropout
         return words.masked_fill(hidden, UNK_ID)
 
     def named_counts(self, words: torch.Tensor) -> torch.Tensor:
