@@ -40,3 +40,5 @@ def test_form_shares_count_the_input_and_the_motion_per_form():
     assert form_shares(rows) == {"a": a, "b": b, "all": every}
     unread = form_shares([{"form": "c", "count": 2, "input": None, "counted": 3, "frames": 9}])["c"]
     assert unread["more"] == 1.0 and unread["read_repeats"] is None and unread["kind_right"] is None
+    uncounted = form_shares([{"form": "d", "count": 2, "input": 2, "counted": None, "frames": 9}])["d"]
+    assert uncounted["repeats"] == uncounted["fewer"] == uncounted["more"] == 0.0

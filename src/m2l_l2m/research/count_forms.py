@@ -33,7 +33,8 @@ FIXTURE = Path(__file__).resolve().parents[3] / "tests" / "fixtures" / "language
 def form_shares(rows: list[dict[str, Any]]) -> dict[str, dict[str, float | int]]:
     """Per form (in the order the rows first name them) and ``all``: ``n``, ``input_reads`` and
     ``repeats`` (shares of the rows whose ``input`` equals ``count`` and whose ``counted`` does),
-    ``fewer`` and ``more`` (counted below or above the count); and, over the rows whose input reads
+    ``fewer`` and ``more`` (counted below or above the count; a motion the counter cannot count, None,
+    is neither); and, over the rows whose input reads
     the count, ``read_repeats`` (None where there are none); ``length_ratio``: the mean of the rows'
     ``frames`` over their ``recorded_frames`` where the rows have both; ``kind_right``: the share of
     rows whose ``judged`` kind is their ``kind`` (None where no row was judged)."""
@@ -44,8 +45,8 @@ def form_shares(rows: list[dict[str, Any]]) -> dict[str, dict[str, float | int]]
     share = lambda hits: round(float(np.mean(hits)), 4) if hits else None  # noqa: E731
     return {form: {"n": len(g), "input_reads": share([r["input"] == r["count"] for r in g]),
                    "repeats": share([r["counted"] == r["count"] for r in g]),
-                   "fewer": share([r["counted"] < r["count"] for r in g]),
-                   "more": share([r["counted"] > r["count"] for r in g]),
+                   "fewer": share([r["counted"] is not None and r["counted"] < r["count"] for r in g]),
+                   "more": share([r["counted"] is not None and r["counted"] > r["count"] for r in g]),
                    "read_repeats": share([r["counted"] == r["count"] for r in g if r["input"] == r["count"]]),
                    "length_ratio": share([r["frames"] / r["recorded_frames"] for r in g if r.get("recorded_frames")]),
                    "kind_right": share([r["judged"] == r["kind"] for r in g if "judged" in r])}
