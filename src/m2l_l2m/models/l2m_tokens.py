@@ -24,9 +24,9 @@ from m2l_l2m.models.retired import RETIRED_IN, drop_retired
 from m2l_l2m.models.word_embedding import WordTable, check_word_vector_options
 
 CODE_OFFSET = 3
+"""Token id of code 0: after PAD, SOS and EOS."""
 COUNT_HEAD_FEATURES = 2
 """What the heads read of the named count with ``count_heads``: log(1 + count) and whether one is named."""
-"""Token id of code 0: after PAD, SOS and EOS."""
 
 RETIRED_OPTIONS = {"heads_encoder": False, "pace_detached": False, "guidance_dropout": 0.0}
 """``model.net`` options measured without a gain (docs/models.md, "Retired options"), with the value at

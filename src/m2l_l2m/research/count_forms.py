@@ -33,11 +33,11 @@ FIXTURE = Path(__file__).resolve().parents[3] / "tests" / "fixtures" / "language
 def form_shares(rows: list[dict[str, Any]]) -> dict[str, dict[str, float | int]]:
     """Per form (in the order the rows first name them) and ``all``: ``n``, ``input_reads`` and
     ``repeats`` (shares of the rows whose ``input`` equals ``count`` and whose ``counted`` does),
-    ``fewer`` and ``more`` (counted below or above the count; a motion the counter cannot count, None,
-    is neither); and, over the rows whose input reads
-    the count, ``read_repeats`` (None where there are none); ``length_ratio``: the mean of the rows'
-    ``frames`` over their ``recorded_frames`` where the rows have both; ``kind_right``: the share of
-    rows whose ``judged`` kind is their ``kind`` (None where no row was judged)."""
+    ``fewer`` and ``more`` (counted below or above the count; a motion the counter cannot count,
+    None, is neither), ``read_repeats`` (``repeats`` over the rows whose input reads the count),
+    ``length_ratio`` (the mean of the rows' ``frames`` over their ``recorded_frames`` where the rows
+    have both) and ``kind_right`` (the share of rows whose ``judged`` kind is their ``kind``); each
+    share None where it has no row."""
     groups: dict[str, list[dict[str, Any]]] = defaultdict(list)
     for row in rows:
         groups[row["form"]].append(row)
